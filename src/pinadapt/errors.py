@@ -1,0 +1,94 @@
+"""The exceptions pinadapt raises on purpose.
+
+Every error is a :class:`PinadaptError`; catch that to handle all of them. Each subclass
+stores what was wrong (file, field, value, time) as attributes and says it in its message.
+"""
+
+from __future__ import annotations
+
+
+class PinadaptError(Exception):
+    """Root of every error pinadapt raises on purpose."""
+
+
+class URDFError(PinadaptError, ValueError):
+    """A robot description that cannot be used: missing file, bad XML, bad content.
+
+    Attributes:
+        path: the file (or ``"<string>"`` for XML given as text).
+        element: the URDF element at fault (``"link 'link2'"``), or None.
+    """
+
+    def __init__(self, path: str, problem: str, element: str | None = None):
+        self.path = str(path)
+        self.element = element
+        self.problem = problem
+        where = f"{self.path}: {element}: " if element else f"{self.path}: "
+        super().__init__(where + problem)
+
+
+class UnknownRobotError(PinadaptError, KeyError):
+    """A robot name that is neither a file, ``"two_link"``, nor a fixed-base robot name.
+
+    Attributes:
+        name: the name asked for.
+        choices: the names that are accepted.
+    """
+
+    def __init__(self, name: str, choices: list[str], reason: str | None = None):
+        self.name = name
+        self.choices = list(choices)
+        reason = reason or "is not a file, 'two_link', nor a fixed-base example-robot-data robot"
+        super().__init__(f"{name!r} {reason}. Valid names: {', '.join(self.choices)}")
+
+    def __str__(self) -> str:  # KeyError would quote the whole message
+        return str(self.args[0])
+
+
+class InputError(PinadaptError, ValueError):
+    """An argument of the wrong shape, a non-finite value, or a gain that is not allowed."""
+
+
+class SimulationError(PinadaptError, RuntimeError):
+    """A closed-loop run or a control step that cannot go on.
+
+    Attributes:
+        time: simulated time [s] at which it stopped, or None when unknown.
+    """
+
+    def __init__(self, message: str, time: float | None = None):
+        self.time = time
+        super().__init__(message if time is None else f"t = {time:.6g} s: {message}")
+
+
+class EstimatorOverflowError(SimulationError):
+    """The exponential law's running integral left the range where exp(-s) is finite.
+
+    Attributes:
+        parameter: name (or index) of the first parameter whose integral overflowed.
+        integral: the value of its running integral s.
+    """
+
+    def __init__(self, parameter: str | int, integral: float, time: float | None = None):
+        self.parameter = parameter
+        self.integral = float(integral)
+        super().__init__(
+            f"exponential law overflow for parameter {parameter!r}: running integral "
+            f"s = {integral:.6g} < -709, so exp(-s) exceeds double precision",
+            time,
+        )
+
+    def at(self, time: float, parameter: str) -> EstimatorOverflowError:
+        """The same error, told with the simulated time and the parameter's name."""
+        return EstimatorOverflowError(parameter, self.integral, time)
+
+
+class MissingExtraError(PinadaptError, ImportError):
+    """An optional dependency is not installed; the message names the extra to install."""
+
+    def __init__(self, module: str, extra: str):
+        self.module = module
+        self.extra = extra
+        super().__init__(
+            f"{module} is needed for this and is not installed: pip install 'pinadapt[{extra}]'"
+        )

@@ -1,0 +1,118 @@
+"""The Slotine-Li regressor from Pinocchio, and the friction regressor of the paper.
+
+The Slotine-Li (passivity) regressor Y(q, dq, dq_r, ddq_r) satisfies
+
+    Y @ pi == M(q) ddq_r + C(q, dq) dq_r + g(q)
+
+with C the Christoffel-form Coriolis matrix (Mdot - 2C skew). Pinocchio's
+``computeJointTorqueRegressor(q, v, a)`` gives Yt with Yt pi = M a + C(q, v) v + g; because
+C(q, v) w is a symmetric bilinear form in (v, w), polarisation needs three calls:
+
+    Y = Yt(q, 0, ddq_r) + (Yt(q, dq + dq_r, 0) - Yt(q, dq - dq_r, 0)) / 4
+
+``computeJointTorqueRegressor`` leaves out the rotor inertia (``model.armature``) that the
+mass matrix includes; it enters as nv extra parameters with regressor columns diag(ddq_r).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+#: The 10 standard inertial parameters of one body, in Pinocchio's order.
+INERTIAL_FIELDS = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
+
+
+def dof_names(model: pin.Model) -> list[str]:
+    """One name per velocity coordinate: the joint's name (every supported joint has 1 DOF)."""
+    return [model.names[j] for j in range(1, model.njoints) for _ in range(model.joints[j].nv)]
+
+
+class SlotineLiRegressor:
+    """Y(q, dq, dq_r, ddq_r) for one Pinocchio model, with its own work data.
+
+    Args:
+        model: the Pinocchio model. Calls read only its kinematics, so Y stays valid for any
+            parameter vector; :meth:`parameters` reads its inertias and armature. The rotor
+            inertia columns are there when ``model.armature`` has a nonzero entry.
+    """
+
+    def __init__(self, model: pin.Model):
+        self.model = model
+        self.data = model.createData()
+        self.nv = model.nv
+        self.n_inertial = 10 * (model.njoints - 1)
+        self.with_armature = bool(np.any(np.asarray(model.armature) != 0))
+        self.n_parameters = self.n_inertial + (self.nv if self.with_armature else 0)
+        self._zero = np.zeros(self.nv)
+        self._diagonal = np.arange(self.nv)
+
+    def parameters(self) -> np.ndarray:
+        """The model's parameters, shape (n_parameters,): 10 per body in Pinocchio's
+        ``Inertia.toDynamicParameters()`` order [m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy,
+        I_xz, I_yz, I_zz] (kg, kg m, kg m^2; inertia about the joint frame origin), then the
+        armature (nv,) [kg m^2] when the model has any."""
+        bodies = [self.model.inertias[j].toDynamicParameters() for j in range(1, self.model.njoints)]
+        if self.with_armature:
+            bodies.append(np.asarray(self.model.armature, dtype=float))
+        return np.concatenate(bodies)
+
+    def parameter_names(self) -> list[str]:
+        """One name per parameter, ``"<joint>.<field>"``, in the order of :meth:`parameters`."""
+        joints = list(self.model.names)[1:]
+        names = [f"{joint}.{field}" for joint in joints for field in INERTIAL_FIELDS]
+        if self.with_armature:
+            names += [f"{joint}.armature" for joint in dof_names(self.model)]
+        return names
+
+    def __call__(
+        self,
+        q: np.ndarray,
+        dq: np.ndarray,
+        dq_r: np.ndarray,
+        ddq_r: np.ndarray,
+        out: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Y of shape (nv, n_parameters); ``out`` (same shape) is filled when given.
+
+        Args:
+            q: configuration (nq,); dq: measured velocity (nv,);
+            dq_r: reference velocity (nv,); ddq_r: reference acceleration (nv,).
+        """
+        Y = np.empty((self.nv, self.n_parameters)) if out is None else out
+        inertial = Y[:, : self.n_inertial]
+        m, d, zero = self.model, self.data, self._zero
+        # Each call overwrites Pinocchio's regressor buffer: consume it before the next call.
+        inertial[:] = pin.computeJointTorqueRegressor(m, d, q, zero, ddq_r)
+        inertial += 0.25 * pin.computeJointTorqueRegressor(m, d, q, dq + dq_r, zero)
+        inertial -= 0.25 * pin.computeJointTorqueRegressor(m, d, q, dq - dq_r, zero)
+        if self.n_parameters > self.n_inertial:
+            armature = Y[:, self.n_inertial :]
+            armature[:] = 0.0
+            armature[self._diagonal, self._diagonal] = ddq_r
+        return Y
+
+
+def sign(x: np.ndarray, width: float | None = None) -> np.ndarray:
+    """sgn(x) elementwise (0 at 0), or the smooth tanh(x / width) when ``width`` > 0 is given.
+
+    Args:
+        x: velocities (any shape), [rad/s] or [m/s].
+        width: velocity [same unit] over which the smooth sign goes from 0 to tanh(1) = 0.76.
+    """
+    if width is None:
+        return np.sign(x)
+    return np.tanh(np.asarray(x) / width)
+
+
+def friction_regressor(dq_r: np.ndarray, sign_width: float | None = None) -> np.ndarray:
+    """Yf(dq_r) = [diag(dq_r), diag(sgn(dq_r))], shape (nv, 2 nv), equation (2.6).
+
+    Yf @ [Fv_11..Fv_nn, Fc_11..Fc_nn] is the viscous plus Coulomb friction torque at dq_r.
+
+    Args:
+        dq_r: reference velocity (nv,).
+        sign_width: None for the exact sign, else the width of a tanh sign (see :func:`sign`).
+    """
+    dq_r = np.asarray(dq_r, dtype=float)
+    return np.hstack((np.diag(dq_r), np.diag(sign(dq_r, sign_width))))

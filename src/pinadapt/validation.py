@@ -1,0 +1,66 @@
+"""Checks at the public boundary: shapes, finiteness, positive definite gains."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import InputError
+
+
+def vector(value, size: int, name: str) -> np.ndarray:
+    """``value`` as a finite float array of shape (size,), a new copy.
+
+    Raises:
+        InputError: naming ``name``, the expected and the given shape, or the bad entries.
+    """
+    try:
+        array = np.array(value, dtype=float)
+    except (TypeError, ValueError) as err:
+        raise InputError(f"{name} must be numbers of shape ({size},): {err}") from err
+    if array.shape != (size,):
+        raise InputError(f"{name} must have shape ({size},), got {array.shape}")
+    if not np.all(np.isfinite(array)):
+        bad = np.flatnonzero(~np.isfinite(array)).tolist()
+        raise InputError(f"{name} has non-finite entries at {bad}: {array[bad].tolist()}")
+    return array
+
+
+def positive_scalar(value, name: str) -> float:
+    """``value`` as a finite float > 0."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError) as err:
+        raise InputError(f"{name} must be a positive number, got {value!r}") from err
+    if not np.isfinite(number) or number <= 0:
+        raise InputError(f"{name} must be a positive number, got {value!r}")
+    return number
+
+
+def gain_matrix(value, size: int, name: str) -> np.ndarray:
+    """A positive definite (size, size) gain from a scalar, a (size,) diagonal or a matrix.
+
+    Raises:
+        InputError: wrong shape, non-finite, not symmetric, or not positive definite.
+    """
+    try:
+        array = np.array(value, dtype=float)
+    except (TypeError, ValueError) as err:
+        raise InputError(f"{name} must be a number, ({size},) or ({size}, {size}): {err}") from err
+    if array.ndim == 0:
+        array = array * np.eye(size)
+    elif array.shape == (size,):
+        array = np.diag(array)
+    elif array.shape != (size, size):
+        raise InputError(
+            f"{name} must be a scalar, shape ({size},) or ({size}, {size}), got {array.shape}"
+        )
+    if not np.all(np.isfinite(array)):
+        raise InputError(f"{name} has non-finite entries")
+    if not np.allclose(array, array.T, rtol=1e-12, atol=1e-12 * np.abs(array).max()):
+        raise InputError(f"{name} must be symmetric")
+    smallest = np.linalg.eigvalsh(array)[0]
+    if smallest <= 0:
+        raise InputError(
+            f"{name} must be positive definite, its smallest eigenvalue is {smallest:.6g}"
+        )
+    return array

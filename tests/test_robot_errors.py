@@ -1,0 +1,168 @@
+"""Bad input gives a pinadapt error that names the problem, never a dependency traceback."""
+
+import numpy as np
+import pytest
+from helpers import chain_urdf
+
+import pinadapt
+from pinadapt import InputError, PinadaptError, UnknownRobotError, URDFError
+
+
+def load_text(write_urdf, text):
+    return pinadapt.load_robot(write_urdf(text))
+
+
+def test_missing_file_names_the_path(tmp_path):
+    path = tmp_path / "nowhere" / "arm.urdf"
+    with pytest.raises(URDFError, match="file not found") as info:
+        pinadapt.load_robot(path)
+    assert str(path) in str(info.value)
+
+
+def test_a_folder_is_not_a_urdf(tmp_path):
+    folder = tmp_path / "robot.urdf"
+    folder.mkdir()
+    with pytest.raises(URDFError, match="not a file"):
+        pinadapt.load_robot(folder)
+
+
+def test_unknown_name_lists_the_valid_ones():
+    with pytest.raises(UnknownRobotError) as info:
+        pinadapt.load_robot("ur55")
+    message = str(info.value)
+    assert "'ur55'" in message and "ur5" in message and "two_link" in message
+    assert "ur5" in info.value.choices
+
+
+def test_floating_base_name_is_refused_clearly():
+    with pytest.raises(UnknownRobotError, match="floating-base"):
+        pinadapt.load_robot("solo12")
+
+
+def test_malformed_xml_says_where(write_urdf):
+    text = chain_urdf(["revolute"]).replace("</robot>", "")
+    with pytest.raises(URDFError, match=r"malformed XML: .*line \d+"):
+        load_text(write_urdf, text)
+
+
+def test_root_element_must_be_robot(write_urdf):
+    with pytest.raises(URDFError, match="<robot>"):
+        load_text(write_urdf, "<sdf><model name='x'/></sdf>")
+
+
+def test_joint_naming_a_missing_link(write_urdf):
+    text = chain_urdf(["revolute", "revolute"]).replace('<parent link="link1"/>',
+                                                        '<parent link="link_7"/>')
+    with pytest.raises(URDFError, match="joint 'joint2': parent link 'link_7' is not defined"):
+        load_text(write_urdf, text)
+
+
+@pytest.mark.parametrize(
+    ("mass", "inertia", "match"),
+    [
+        (-1.0, (0.1, 0.1, 0.1), "mass must be positive, got -1.0"),
+        (0.0, (0.1, 0.1, 0.1), "mass must be positive, got 0.0"),
+        (1.0, (-0.1, 0.1, 0.1), "not positive \\(semi-\\)definite"),
+        ("nan", (0.1, 0.1, 0.1), "finite"),
+    ],
+)
+def test_bad_inertial_names_the_link(write_urdf, mass, inertia, match):
+    text = chain_urdf(["revolute", "revolute"], masses=[1.0, mass], inertias=[(0.1, 0.1, 0.1), inertia])
+    with pytest.raises(URDFError, match=match) as info:
+        load_text(write_urdf, text)
+    assert info.value.element == "link 'link2' <inertial>"
+
+
+def test_triangle_inequality_only_warns(write_urdf):
+    text = chain_urdf(["revolute"], inertias=[(0.01, 0.01, 0.5)])
+    with pytest.warns(UserWarning, match="triangle inequality"):
+        load_text(write_urdf, text)
+
+
+def test_non_numeric_mass_is_a_parse_error(write_urdf):
+    text = chain_urdf(["revolute"]).replace('<mass value="2.0"/>', '<mass value="heavy"/>')
+    with pytest.raises(URDFError, match="yourdfpy cannot parse"):
+        load_text(write_urdf, text)
+
+
+@pytest.mark.parametrize("kind", ["floating", "planar"])
+def test_floating_and_planar_joints_are_rejected(write_urdf, kind):
+    with pytest.raises(URDFError, match=f"{kind} joints are not supported: pinadapt handles fixed-base"):
+        load_text(write_urdf, chain_urdf(["revolute", kind]))
+
+
+def test_unknown_joint_type(write_urdf):
+    with pytest.raises(URDFError, match="type"):
+        load_text(write_urdf, chain_urdf(["revolute", "spherical"]))
+
+
+def test_revolute_joint_without_limits(write_urdf):
+    text = chain_urdf(["revolute"]).replace('<limit lower="-2" upper="2" effort="100" velocity="5"/>', "")
+    with pytest.raises(URDFError, match="<limit>"):
+        load_text(write_urdf, text)
+
+
+def test_two_roots(write_urdf):
+    text = chain_urdf(["revolute"]).replace("</robot>", '<link name="stray"/></robot>')
+    with pytest.raises(URDFError, match="exactly one root link, found 2"):
+        load_text(write_urdf, text)
+
+
+def test_duplicate_link_names(write_urdf):
+    text = chain_urdf(["revolute"]).replace("</robot>", '<link name="link1"/></robot>')
+    with pytest.raises(URDFError, match="link name 'link1' is used twice"):
+        load_text(write_urdf, text)
+
+
+def test_a_link_with_two_parents(write_urdf):
+    text = chain_urdf(["revolute", "revolute"]).replace('<parent link="link1"/>\n    <child link="link2"/>',
+                                                        '<parent link="base"/>\n    <child link="link1"/>')
+    with pytest.raises(URDFError, match="link 'link1' is already the child of joint 'joint1'"):
+        load_text(write_urdf, text)
+
+
+def test_no_moving_joint(write_urdf):
+    with pytest.raises(URDFError, match="no moving joint"):
+        load_text(write_urdf, chain_urdf(["fixed"]))
+
+
+def test_nothing_is_printed_by_the_parsers(write_urdf, capfd):
+    with pytest.raises(URDFError):
+        load_text(write_urdf, chain_urdf(["revolute"]).replace("</robot>", ""))
+    captured = capfd.readouterr()
+    assert captured.out == "" and captured.err == ""
+
+
+def test_wrong_array_sizes_name_the_argument(ur5):
+    z = np.zeros(6)
+    with pytest.raises(InputError, match=r"q must have shape \(6,\), got \(3,\)"):
+        ur5.regressor(np.zeros(3), z, z, z)
+    with pytest.raises(InputError, match="ddq_r must have shape"):
+        ur5.regressor(z, z, z, np.zeros((6, 1)))
+    with pytest.raises(InputError, match=r"dq has non-finite entries at \[2\]"):
+        ur5.regressor(z, np.array([0, 0, np.nan, 0, 0, 0]), z, z)
+    with pytest.raises(InputError, match="dq_r must have shape"):
+        ur5.friction_regressor(np.zeros(5))
+
+
+def test_continuous_joint_configuration_of_norm_zero():
+    robot = pinadapt.load_robot("double_pendulum_continuous")
+    with pytest.raises(InputError, match="norm zero"):
+        robot.regressor(np.zeros(4), np.zeros(2), np.zeros(2), np.zeros(2))
+
+
+def test_bad_payloads(two_link):
+    with pytest.raises(InputError, match="no link or frame 'link9'.*link2"):
+        two_link.with_payload(1.0, "link9")
+    with pytest.raises(InputError, match="payload mass must be a positive number"):
+        two_link.with_payload(-1.0, "link2")
+    with pytest.raises(InputError, match="fixed to the base"):
+        two_link.with_payload(1.0, "base")
+    with pytest.raises(InputError, match=r"payload offset must have shape \(3,\)"):
+        two_link.with_payload(1.0, "link2", offset=(1, 2))
+
+
+def test_every_error_is_a_pinadapt_error():
+    for cls in (URDFError, UnknownRobotError, InputError, pinadapt.SimulationError,
+                pinadapt.EstimatorOverflowError, pinadapt.MissingExtraError):
+        assert issubclass(cls, PinadaptError)

@@ -1,0 +1,158 @@
+"""The adaptive controller of equation (2.5): Slotine-Li structure, pluggable estimation law.
+
+    q~ = q_des - q,  dq_r = dq_des + Lambda q~,  ddq_r = ddq_des + Lambda dq~
+    sigma = dq_r - dq
+    tau = Y(q, dq, dq_r, ddq_r) pi_hat + Yf(dq_r) beta_hat + K sigma
+
+then pi_hat advances with u = Y' sigma and beta_hat with Yf' sigma.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+
+from .errors import EstimatorOverflowError, InputError
+from .laws import EstimationLaw, make_law
+from .regressor import sign
+from .robot import Robot
+from .validation import gain_matrix, positive_scalar, vector
+
+
+class AdaptiveController:
+    """One control period at a time, for any plant: it never reads the plant.
+
+    Args:
+        robot: the controller's model of the robot (kinematics and nominal parameters).
+        law: ``"exponential"`` (the paper), ``"slotine-li"``, ``"none"``, or an
+            :class:`~pinadapt.laws.EstimationLaw` (copied, never shared with the caller).
+        K: gain on sigma [N m s/rad], positive definite: scalar, (nv,) or (nv, nv).
+        Lambda: sliding-surface gain [1/s], same forms.
+        adapt_friction: estimate viscous + Coulomb friction (else beta_hat stays initial).
+        friction_law: law for beta_hat; default a fresh copy of ``law``.
+        regressor: the parametrisation: default ``robot.slotine_li`` (Pinocchio, 10 per body);
+            or e.g. :class:`pinadapt.paper.TwoLinkPaperRegressor` (the paper's 6 parameters).
+            Any callable ``(q, dq, dq_r, ddq_r) -> (nv, p)`` with ``parameters()``.
+        initial_parameters: pi_hat(0) (p,); default ``regressor.parameters()`` (Table 2).
+        initial_friction: beta_hat(0) (2 nv,) = [Fv_11..Fv_nn, Fc_11..Fc_nn]; default 0.
+        sign_width: None for the exact sgn in Yf, else a tanh width [rad/s].
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        law: str | EstimationLaw = "exponential",
+        *,
+        K,
+        Lambda,
+        adapt_friction: bool = True,
+        friction_law: str | EstimationLaw | None = None,
+        regressor=None,
+        initial_parameters=None,
+        initial_friction=None,
+        sign_width: float | None = None,
+    ):
+        nv = robot.nv
+        self.robot = robot
+        self.K = gain_matrix(K, nv, "K")
+        self.Lambda = gain_matrix(Lambda, nv, "Lambda")
+        self.regressor = robot.slotine_li if regressor is None else regressor
+        if getattr(self.regressor, "nv", nv) != nv:
+            raise InputError(f"regressor has nv = {self.regressor.nv}, the robot has nv = {nv}")
+        self.parameter_names = list(self.regressor.parameter_names())
+        self.sign_width = None if sign_width is None else positive_scalar(sign_width, "sign_width")
+        self.adapt_friction = bool(adapt_friction)
+        p = len(self.parameter_names)
+        pi0 = self.regressor.parameters() if initial_parameters is None else initial_parameters
+        beta0 = np.zeros(2 * nv) if initial_friction is None else initial_friction
+        self._initial_parameters = vector(pi0, p, "initial_parameters")
+        self._initial_friction = vector(beta0, 2 * nv, "initial_friction")
+        self.law = copy.deepcopy(make_law(law))
+        chosen = friction_law if friction_law is not None else law
+        self.friction_law = copy.deepcopy(make_law(chosen if adapt_friction else "none"))
+        self.friction_names = [f"{j}.Fv" for j in robot.joint_names] + [
+            f"{j}.Fc" for j in robot.joint_names
+        ]
+        self._Y = np.empty((nv, p))
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to the initial estimates and time 0."""
+        self.law.reset(self._initial_parameters)
+        self.friction_law.reset(self._initial_friction)
+        self.time = 0.0
+
+    @property
+    def parameter_estimate(self) -> np.ndarray:
+        """pi_hat (p,), read-only."""
+        return self.law.estimate
+
+    @property
+    def friction_estimate(self) -> np.ndarray:
+        """beta_hat (2 nv,) = [Fv_11..Fv_nn, Fc_11..Fc_nn], read-only."""
+        return self.friction_law.estimate
+
+    def describe(self) -> str:
+        """Law and gains in one line, for reports and legends."""
+        friction = self.friction_law.describe() if self.adapt_friction else "not adapted"
+        return (
+            f"law {self.law.describe()}, friction {friction}, "
+            f"K = {_gain_text(self.K)}, Lambda = {_gain_text(self.Lambda)}"
+        )
+
+    def step(self, q, dq, q_des, dq_des, ddq_des, dt: float) -> np.ndarray:
+        """One control period: the torque (nv,) [N m] for the measured state, then the
+        estimates advance by ``dt`` [s].
+
+        Args:
+            q: measured configuration (nq,); dq: measured velocity (nv,) [rad/s];
+            q_des (nq,), dq_des (nv,), ddq_des (nv,): the desired motion at this instant.
+
+        Raises:
+            InputError: mis-sized or non-finite input, dt <= 0.
+            EstimatorOverflowError: the exponential law left double precision (the
+                estimates keep their last finite values).
+        """
+        robot = self.robot
+        q = robot.configuration(q, "q")
+        q_des = robot.configuration(q_des, "q_des")
+        dq, dq_des, ddq_des = (
+            vector(x, robot.nv, name)
+            for x, name in ((dq, "dq"), (dq_des, "dq_des"), (ddq_des, "ddq_des"))
+        )
+        return self.step_unchecked(q, dq, q_des, dq_des, ddq_des, positive_scalar(dt, "dt"))
+
+    def step_unchecked(self, q, dq, q_des, dq_des, ddq_des, dt: float) -> np.ndarray:
+        """:meth:`step` without the input checks, for loops whose inputs are known good."""
+        error = self.robot.difference(q, q_des)
+        d_error = dq_des - dq
+        dq_r = dq_des + self.Lambda @ error
+        ddq_r = ddq_des + self.Lambda @ d_error
+        sigma = dq_r - dq
+        Y = self.regressor(q, dq, dq_r, ddq_r, out=self._Y)
+        sgn = sign(dq_r, self.sign_width)
+        nv = self.robot.nv
+        beta = self.friction_law.estimate
+        tau = Y @ self.law.estimate + beta[:nv] * dq_r + beta[nv:] * sgn + self.K @ sigma
+        # Yf' sigma = [dq_r * sigma, sgn(dq_r) * sigma]
+        self._advance(self.law, Y.T @ sigma, dt, self.parameter_names)
+        self._advance(self.friction_law, np.concatenate((dq_r * sigma, sgn * sigma)), dt,
+                      self.friction_names)
+        self.time += dt
+        return tau
+
+    def _advance(self, law: EstimationLaw, u: np.ndarray, dt: float, names: list[str]) -> None:
+        try:
+            law.update(u, dt)
+        except EstimatorOverflowError as err:
+            raise err.at(self.time + dt, names[err.parameter]) from None
+
+
+def _gain_text(matrix: np.ndarray) -> str:
+    diagonal = np.diag(matrix)
+    if np.all(matrix == np.diag(diagonal)):
+        if np.all(diagonal == diagonal[0]):
+            return f"{diagonal[0]:g}"
+        return "diag(" + ", ".join(f"{d:g}" for d in diagonal) + ")"
+    return "full matrix"

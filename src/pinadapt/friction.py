@@ -1,0 +1,43 @@
+"""Joint friction of the plant: F(dq) = Fv dq + Fc sgn(dq), equation (2.3)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import InputError
+from .regressor import sign
+from .robot import Robot
+from .validation import positive_scalar, vector
+
+
+class JointFriction:
+    """Viscous plus Coulomb friction per joint (diagonal Fv, Fc).
+
+    Args:
+        viscous: Fv diagonal (nv,) [N m s/rad], >= 0.
+        coulomb: Fc diagonal (nv,) [N m], >= 0.
+        sign_width: None for the exact sgn (0 at rest, no stiction), else a tanh width [rad/s].
+    """
+
+    def __init__(self, viscous, coulomb, sign_width: float | None = None):
+        viscous = np.atleast_1d(np.asarray(viscous, dtype=float))
+        self.viscous = vector(viscous, viscous.size, "viscous friction")
+        self.coulomb = vector(coulomb, viscous.size, "Coulomb friction")
+        for name, values in (("viscous", self.viscous), ("Coulomb", self.coulomb)):
+            if np.any(values < 0):
+                raise InputError(f"{name} friction must be >= 0, got {values.tolist()}")
+        self.sign_width = None if sign_width is None else positive_scalar(sign_width, "sign_width")
+
+    @classmethod
+    def from_robot(cls, robot: Robot, sign_width: float | None = None) -> JointFriction:
+        """The URDF's ``<dynamics damping friction>`` as viscous and Coulomb coefficients."""
+        return cls(robot.damping, robot.coulomb_friction, sign_width)
+
+    @property
+    def parameters(self) -> np.ndarray:
+        """[Fv_11..Fv_nn, Fc_11..Fc_nn] (2 nv,): the vector the controller estimates."""
+        return np.concatenate((self.viscous, self.coulomb))
+
+    def torque(self, dq: np.ndarray) -> np.ndarray:
+        """F(dq) (nv,) [N m]."""
+        return self.viscous * dq + self.coulomb * sign(dq, self.sign_width)

@@ -1,0 +1,178 @@
+"""The simulated "true" robot: dynamics, friction, disturbance, payload events, torque limits.
+
+    M(q) ddq + C(q, dq) dq + g(q) + F(dq) + tau_d(t) = sat(tau)            (2.1)
+
+The torque is held over each control period; inside it the state is integrated with
+classical Runge-Kutta 4 in fixed sub-steps, ddq from Pinocchio's ABA. For the 1-DOF joints
+pinadapt supports, RK4 on (q, dq) with ``pinocchio.integrate`` is exact Lie-group RK4.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import InputError, SimulationError
+from .friction import JointFriction
+from .robot import Robot
+from .validation import positive_scalar, vector
+
+#: Speed [rad/s or m/s] beyond which the plant is declared diverged.
+DIVERGED_SPEED = 1e4
+
+
+@dataclass(frozen=True)
+class Payload:
+    """A point mass that joins the robot at ``time`` [s]: ``mass`` [kg] at ``offset`` (3,) [m]
+    in the frame of ``link``."""
+
+    time: float
+    mass: float
+    link: str
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class SineDisturbance:
+    """tau_d(t) = amplitude * sin(frequency * t) on every joint [N m]; the paper's is
+    amplitude 5 N m, frequency 200 rad/s."""
+
+    amplitude: float
+    frequency: float
+
+    def __call__(self, t: float) -> float:
+        """The disturbance torque at t [s] (the same on every joint)."""
+        return self.amplitude * np.sin(self.frequency * t)
+
+
+class Plant:
+    """The robot being controlled, integrated over each control period.
+
+    Args:
+        robot: the true robot (may differ from the controller's model).
+        friction: :class:`~pinadapt.friction.JointFriction`; None means frictionless.
+        disturbance: callable t -> torque (nv,) or scalar [N m], subtracted from the input.
+        payloads: :class:`Payload` events; each adds its mass from its time on.
+        torque_limit: None, ``"urdf"`` (the URDF effort limits) or (nv,) [N m]: the applied
+            torque is clipped to +-limit.
+        substeps: RK4 steps per control period.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        friction: JointFriction | None = None,
+        disturbance: Callable[[float], np.ndarray | float] | None = None,
+        payloads: Sequence[Payload] = (),
+        torque_limit=None,
+        substeps: int = 1,
+    ):
+        self.robot = robot
+        nv = robot.nv
+        self.friction = friction if friction is not None else JointFriction(np.zeros(nv), np.zeros(nv))
+        if self.friction.viscous.size != nv:
+            raise InputError(f"friction has {self.friction.viscous.size} joints, the robot {nv}")
+        self.disturbance = disturbance
+        self.payloads = tuple(sorted(payloads, key=lambda p: p.time))
+        self._stages = [(-np.inf, robot)]
+        current = robot
+        for payload in self.payloads:
+            current = current.with_payload(payload.mass, payload.link, payload.offset)
+            self._stages.append((float(payload.time), current))
+        self.torque_limit = self._torque_limit(torque_limit)
+        if not isinstance(substeps, int | np.integer) or substeps < 1:
+            raise InputError(f"substeps must be a positive integer, got {substeps!r}")
+        self.substeps = int(substeps)
+        self._datas = [stage.model.createData() for _, stage in self._stages]
+        self.reset(robot.q0, np.zeros(nv))
+
+    def _torque_limit(self, limit) -> np.ndarray | None:
+        if limit is None:
+            return None
+        if isinstance(limit, str):
+            if limit != "urdf":
+                raise InputError(f"torque_limit must be None, 'urdf' or (nv,), got {limit!r}")
+            limit = self.robot.effort_limit
+        limit = vector(limit, self.robot.nv, "torque_limit")
+        if np.any(limit <= 0):
+            raise InputError(f"torque limits must be > 0, got {limit.tolist()}")
+        return limit
+
+    def reset(self, q, dq, t: float = 0.0) -> None:
+        """Put the plant at configuration q (nq,), velocity dq (nv,), time t [s]."""
+        self.q = self.robot.configuration(q, "initial q")
+        self.dq = vector(dq, self.robot.nv, "initial dq")
+        self.t = float(t)
+        self._check_mass_matrix()
+
+    def _check_mass_matrix(self) -> None:
+        M = self.robot.mass_matrix(self.q)
+        if np.linalg.eigvalsh(M)[0] <= 1e-12 * max(1.0, np.abs(M).max()):
+            light = [self.robot.joint_names[i] for i in np.flatnonzero(np.diag(M) <= 1e-12)]
+            raise InputError(
+                f"{self.robot.name}: the mass matrix is singular at the initial configuration"
+                + (f"; joints that move no mass: {light}" if light else "")
+                + ": the plant cannot be simulated"
+            )
+
+    def stage(self, t: float) -> int:
+        """Index of the robot variant in force at time t (0 before the first payload)."""
+        index = 0
+        for i, (start, _) in enumerate(self._stages):
+            if t >= start - 1e-12:
+                index = i
+        return index
+
+    def robot_at(self, t: float) -> Robot:
+        """The true robot at time t [s], payloads included."""
+        return self._stages[self.stage(t)][1]
+
+    def applied_torque(self, tau: np.ndarray) -> np.ndarray:
+        """tau after the torque limits (nv,)."""
+        if self.torque_limit is None:
+            return tau
+        return np.clip(tau, -self.torque_limit, self.torque_limit)
+
+    def advance(self, tau: np.ndarray, dt: float) -> None:
+        """Hold ``tau`` (nv,) [N m] for ``dt`` [s] and integrate the state.
+
+        Raises:
+            SimulationError: the state became non-finite or faster than ``DIVERGED_SPEED``.
+        """
+        dt = positive_scalar(dt, "dt")
+        index = self.stage(self.t)
+        model, data = self._stages[index][1].model, self._datas[index]
+        tau = self.applied_torque(tau)
+        h = dt / self.substeps
+        q, v, t = self.q, self.dq, self.t
+        for _ in range(self.substeps):
+            q, v = self._rk4(model, data, q, v, tau, t, h)
+            t += h
+        if not (np.all(np.isfinite(q)) and np.all(np.abs(v) < DIVERGED_SPEED)):
+            raise SimulationError(
+                f"the plant diverged (|dq| up to {np.nanmax(np.abs(v)):.3g}; check the gains "
+                "against dt)",
+                self.t + dt,
+            )
+        self.q, self.dq, self.t = q, v, self.t + dt
+
+    def _acceleration(self, model, data, q, v, tau, t) -> np.ndarray:
+        load = tau - self.friction.torque(v)
+        if self.disturbance is not None:
+            load = load - self.disturbance(t)
+        return pin.aba(model, data, q, v, load)
+
+    def _rk4(self, model, data, q, v, tau, t, h):
+        a1 = self._acceleration(model, data, q, v, tau, t)
+        v2 = v + 0.5 * h * a1
+        a2 = self._acceleration(model, data, pin.integrate(model, q, 0.5 * h * v), v2, tau, t + 0.5 * h)
+        v3 = v + 0.5 * h * a2
+        a3 = self._acceleration(model, data, pin.integrate(model, q, 0.5 * h * v2), v3, tau, t + 0.5 * h)
+        v4 = v + h * a3
+        a4 = self._acceleration(model, data, pin.integrate(model, q, h * v3), v4, tau, t + h)
+        q_next = pin.integrate(model, q, h / 6.0 * (v + 2 * v2 + 2 * v3 + v4))
+        v_next = v + h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
+        return q_next, v_next

@@ -1,0 +1,148 @@
+"""The closed loop: controller and plant exchanging measurements and torques each period."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .controller import AdaptiveController
+from .errors import InputError, PinadaptError, SimulationError
+from .plant import Plant
+from .result import Result
+from .trajectory import Trajectory
+from .validation import positive_scalar
+
+
+@dataclass(frozen=True)
+class MeasurementNoise:
+    """Uniform noise on what the controller measures: q + U(-position, position) [rad or m],
+    dq + U(-velocity, velocity) [rad/s], from a seeded generator."""
+
+    position: float = 0.0
+    velocity: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self):
+        if not (self.position >= 0 and self.velocity >= 0):
+            raise InputError(f"noise amplitudes must be >= 0, got {self.position}, {self.velocity}")
+
+
+def simulate(
+    plant: Plant,
+    controller: AdaptiveController,
+    trajectory: Trajectory,
+    duration: float,
+    dt: float = 1e-3,
+    noise: MeasurementNoise | None = None,
+    initial_state: tuple | None = None,
+) -> Result:
+    """Run the closed loop for ``duration`` [s] with control period ``dt`` [s].
+
+    The plant starts at rest on the trajectory (or at ``initial_state`` = (q, dq)); the
+    controller restarts from its initial estimates. Samples are taken at t = 0, dt, ..., T.
+    If a step fails (estimator overflow, plant divergence, Ctrl-C), the Result keeps the
+    samples computed so far and says when and why it stopped.
+    """
+    duration = positive_scalar(duration, "duration")
+    dt = positive_scalar(dt, "dt")
+    periods = int(round(duration / dt))
+    if periods < 1 or abs(periods * dt - duration) > 1e-9 * duration:
+        raise InputError(f"duration {duration} s must be a whole number of periods dt = {dt} s")
+    robot = controller.robot
+    for name, part in (("plant", plant.robot), ("trajectory", trajectory)):
+        if (part.nq, part.nv) != (robot.nq, robot.nv):
+            raise InputError(
+                f"the {name} has (nq, nv) = ({part.nq}, {part.nv}), the controller's robot "
+                f"({robot.nq}, {robot.nv})"
+            )
+    if initial_state is None:
+        q_start, _, _ = trajectory(0.0)
+        plant.reset(q_start, trajectory(0.0)[1])
+    else:
+        plant.reset(*initial_state)
+    controller.reset()
+    rng = np.random.default_rng(noise.seed) if noise is not None else None
+
+    rows = periods + 1
+    nq, nv = robot.nq, robot.nv
+    series = {
+        "t": dt * np.arange(rows),
+        "q": np.empty((rows, nq)), "dq": np.empty((rows, nv)),
+        "q_des": np.empty((rows, nq)), "dq_des": np.empty((rows, nv)),
+        "error": np.empty((rows, nv)), "tau": np.empty((rows, nv)),
+        "tau_applied": np.empty((rows, nv)),
+        "parameter_estimate": np.empty((rows, controller.parameter_estimate.size)),
+        "friction_estimate": np.empty((rows, controller.friction_estimate.size)),
+    }  # fmt: skip
+    done, failure = rows, None
+    for k in range(rows):
+        t = series["t"][k]
+        try:
+            q_des, dq_des, ddq_des = trajectory(t)
+            q_meas, dq_meas = _measure(robot, plant.q, plant.dq, noise, rng)
+            estimate, friction = controller.parameter_estimate, controller.friction_estimate
+            tau = controller.step_unchecked(q_meas, dq_meas, q_des, dq_des, ddq_des, dt)
+            if not np.all(np.isfinite(tau)):
+                raise SimulationError("the controller produced a non-finite torque", t)
+        except PinadaptError as err:
+            done, failure = k, err
+            break
+        except KeyboardInterrupt:
+            done, failure = k, SimulationError("interrupted", t)
+            break
+        row = (plant.q, plant.dq, q_des, dq_des, robot.difference(plant.q, q_des), tau,
+               plant.applied_torque(tau), estimate, friction)  # fmt: skip
+        for name, value in zip(list(series)[1:], row, strict=True):
+            series[name][k] = value
+        if k == periods:
+            break
+        try:
+            plant.advance(tau, dt)
+        except PinadaptError as err:
+            done, failure = k + 1, err
+            break
+        except KeyboardInterrupt:
+            done, failure = k + 1, SimulationError("interrupted", t + dt)
+            break
+
+    info = _describe(plant, controller, duration, dt, noise)
+    if failure is None:
+        return Result(**series, info=info)
+    stopped_at = getattr(failure, "time", None)
+    stopped_at = float(series["t"][min(done, periods)]) if stopped_at is None else stopped_at
+    return Result(
+        **{name: array[:done] for name, array in series.items()},
+        completed=False,
+        message=str(failure),
+        stopped_at=stopped_at,
+        info=info,
+    )
+
+
+def _measure(robot, q, dq, noise, rng):
+    if noise is None:
+        return q, dq
+    q_meas = robot.integrate(q, rng.uniform(-noise.position, noise.position, robot.nv))
+    return q_meas, dq + rng.uniform(-noise.velocity, noise.velocity, robot.nv)
+
+
+def _describe(plant: Plant, controller: AdaptiveController, duration, dt, noise) -> dict:
+    return {
+        "robot": controller.robot.name,
+        "law": controller.law.name,
+        "controller": controller.describe(),
+        "K": np.diag(controller.K).tolist(),
+        "Lambda": np.diag(controller.Lambda).tolist(),
+        "adapt_friction": controller.adapt_friction,
+        "duration": duration,
+        "dt": dt,
+        "substeps": plant.substeps,
+        "joint_names": controller.robot.joint_names,
+        "parameter_names": controller.parameter_names,
+        "friction_names": controller.friction_names,
+        "true_friction": plant.friction.parameters.tolist(),
+        "payloads": [asdict(p) for p in plant.payloads],
+        "noise": asdict(noise) if noise is not None else None,
+    }
+

@@ -1,0 +1,126 @@
+"""Desired joint trajectories: (q, dq, ddq) at time t.
+
+Every trajectory is a motion x(t) in the tangent space (nv,) laid on a start configuration:
+q(t) = integrate(q_start, x(t)), dq = dx/dt, ddq = d2x/dt2. For the 1-DOF joints pinadapt
+supports (revolute, continuous, prismatic) this is exact, continuous joints included.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+from .errors import InputError
+from .robot import Robot
+from .validation import positive_scalar, vector
+
+
+class Trajectory(ABC):
+    """A desired motion. Call it with t [s] to get (q (nq,), dq (nv,), ddq (nv,))."""
+
+    def __init__(self, robot: Robot | None, start, nv: int):
+        self.robot = robot
+        size = robot.nq if robot is not None else nv
+        self.start = robot.configuration(start, "start") if robot else vector(start, size, "start")
+        self.nq, self.nv = size, nv
+
+    @abstractmethod
+    def tangent(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """x(t), dx/dt, d2x/dt2, each (nv,)."""
+
+    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, dq, ddq) at t [s]."""
+        x, dx, ddx = self.tangent(t)
+        q = self.robot.integrate(self.start, x) if self.robot is not None else self.start + x
+        return q, dx, ddx
+
+
+class PolynomialTrajectory(Trajectory):
+    """Rest to rest from ``start`` to ``goal`` in ``duration`` [s], then holds the goal.
+
+    Args:
+        start, goal: configurations (nq,); the motion is difference(start, goal) scaled by a
+            cubic 3s^2 - 2s^3 or quintic 10s^3 - 15s^4 + 6s^5 profile, s = t / duration.
+        robot: needed when nq != nv (continuous joints); else None works on plain vectors.
+    """
+
+    def __init__(self, start, goal, duration: float, order: int = 3, robot: Robot | None = None):
+        start_arr = np.asarray(start, dtype=float)
+        if robot is None and start_arr.ndim != 1:
+            raise InputError(f"start must be a vector, got shape {start_arr.shape}")
+        nv = robot.nv if robot is not None else start_arr.size
+        super().__init__(robot, start, nv)
+        goal = robot.configuration(goal, "goal") if robot else vector(goal, self.nq, "goal")
+        self.goal = goal
+        self.displacement = robot.difference(self.start, goal) if robot else goal - self.start
+        self.duration = positive_scalar(duration, "duration")
+        if order not in (3, 5):
+            raise InputError(f"order must be 3 (cubic) or 5 (quintic), got {order!r}")
+        self.order = order
+
+    def profile(self, t: float) -> tuple[float, float, float]:
+        """s(t), ds/dt, d2s/dt2 of the scalar profile, s from 0 to 1."""
+        T = self.duration
+        if t >= T:
+            return 1.0, 0.0, 0.0
+        s = max(t, 0.0) / T
+        if self.order == 3:
+            return 3 * s**2 - 2 * s**3, (6 * s - 6 * s**2) / T, (6 - 12 * s) / T**2
+        return (
+            10 * s**3 - 15 * s**4 + 6 * s**5,
+            (30 * s**2 - 60 * s**3 + 30 * s**4) / T,
+            (60 * s - 180 * s**2 + 120 * s**3) / T**2,
+        )
+
+    def tangent(self, t: float):
+        """The displacement times the profile."""
+        s, ds, dds = self.profile(t)
+        d = self.displacement
+        return s * d, ds * d, dds * d
+
+
+def cubic(start, goal, duration: float, robot: Robot | None = None) -> PolynomialTrajectory:
+    """The paper's cubic rest-to-rest motion (zero velocity at both ends)."""
+    return PolynomialTrajectory(start, goal, duration, order=3, robot=robot)
+
+
+def quintic(start, goal, duration: float, robot: Robot | None = None) -> PolynomialTrajectory:
+    """Rest to rest with zero velocity and acceleration at both ends."""
+    return PolynomialTrajectory(start, goal, duration, order=5, robot=robot)
+
+
+class SineExcitation(Trajectory):
+    """A smooth multi-joint excitation from rest:
+
+        x_i(t) = sum_k a_ik (1 - cos(w_ik t))
+
+    so q(0) = start and dq(0) = 0. With the defaults each joint gets three harmonics of its
+    own base frequency, so the joints move independently (a persistently exciting motion).
+
+    Args:
+        start: configuration (nq,) around which the robot moves.
+        amplitude: peak of each joint's excursion [rad or m]: scalar or (nv,).
+        frequency: base frequency [Hz]; joint i uses (1 + 0.13 i) times it, harmonics 1, 2, 3.
+        robot: the robot (for nq != nv and for joint count).
+    """
+
+    harmonics = (1.0, 2.0, 3.0)
+    weights = (0.5, 0.3, 0.2)
+
+    def __init__(self, start, robot: Robot, amplitude=0.5, frequency: float = 0.25):
+        super().__init__(robot, start, robot.nv)
+        amplitude = np.broadcast_to(np.asarray(amplitude, dtype=float), (robot.nv,))
+        self.amplitude = vector(amplitude, robot.nv, "amplitude")
+        base = positive_scalar(frequency, "frequency") * (1.0 + 0.13 * np.arange(robot.nv))
+        self._omega = 2 * np.pi * np.outer(base, self.harmonics)  # (nv, 3)
+        # (1 - cos) peaks at 2: halve so each joint's excursion stays within its amplitude.
+        self._a = 0.5 * np.outer(self.amplitude, self.weights)
+
+    def tangent(self, t: float):
+        """Sum of the harmonics."""
+        wt = self._omega * t
+        x = np.sum(self._a * (1 - np.cos(wt)), axis=1)
+        dx = np.sum(self._a * self._omega * np.sin(wt), axis=1)
+        ddx = np.sum(self._a * self._omega**2 * np.cos(wt), axis=1)
+        return x, dx, ddx

@@ -8,12 +8,15 @@ K = diag(105, 105), Lambda = diag(110, 110). Case 1: exponential law; Case 2: Sl
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from pathlib import Path
 
 from . import paper
 from .controller import AdaptiveController
+from .errors import InputError
 from .friction import JointFriction
 from .plant import Payload, Plant, SineDisturbance
+from .report import format_comparison, write_outputs
 from .result import Result
 from .robot import Robot, load_robot
 from .simulate import MeasurementNoise, simulate
@@ -69,8 +72,6 @@ def paper_case(
         substeps=protocol.substeps,
     )
     if regressor not in ("paper", "pinocchio"):
-        from .errors import InputError
-
         raise InputError(f"regressor must be 'paper' or 'pinocchio', got {regressor!r}")
     controller = AdaptiveController(
         robot,
@@ -97,3 +98,64 @@ def run_paper_case(
     result = simulate(plant, controller, trajectory, protocol.duration, protocol.dt, noise=noise)
     result.info["regressor"] = regressor
     return result
+
+
+#: Key of metrics.json for the runs with Pinocchio's generic 20-parameter regressor.
+GENERIC_KEY = "cases_pinocchio_regressor"
+
+
+def reproduce(out: Path | None = None, figures: bool = True,
+              protocol: PaperProtocol | None = None) -> tuple[dict, dict[str, Result]]:
+    """Run Table 5's two cases in the paper's 6 parameters and with the generic regressor,
+    plus the same protocol without adaptation (``"none"``) as a reference.
+
+    Returns:
+        (document, results): ``document`` is what ``metrics.json`` holds; ``results`` maps
+        ``"<law>"`` (paper regressor) and ``"<law>/pinocchio"`` to each Result.
+        With ``out``, writes metrics.json, timeseries-<law>.npz and (``figures``) PNGs there.
+    """
+    protocol = protocol or PaperProtocol()
+    results: dict[str, Result] = {}
+    for law in (*CASES, "none"):
+        results[law] = run_paper_case(law, "paper", protocol)
+    for law in CASES:
+        results[f"{law}/pinocchio"] = run_paper_case(law, "pinocchio", protocol)
+    document = {
+        "cases": {law: results[law].metrics() for law in CASES},
+        "paper": {law: dict(paper.TABLE5[law]) for law in CASES},
+        GENERIC_KEY: {law: results[f"{law}/pinocchio"].metrics() for law in CASES},
+        "no_adaptation": results["none"].metrics(),
+        "status": {name: result.status for name, result in results.items()},
+        "protocol": asdict(protocol),
+        "controllers": {name: result.info["controller"] for name, result in results.items()},
+        "final_estimates": {
+            law: {
+                "parameters": dict(zip(results[law].info["parameter_names"],
+                                       results[law].parameter_estimate[-1].tolist(), strict=True)),
+                "friction": dict(zip(results[law].info["friction_names"],
+                                     results[law].friction_estimate[-1].tolist(), strict=True)),
+            }
+            for law in CASES
+        },
+    }  # fmt: skip
+    if out is not None:
+        write_outputs(out, document, {law: results[law] for law in CASES})
+        if figures:
+            from .plots import save_figures
+
+            true = dict(zip(results["exponential"].info["friction_names"],
+                            (*protocol.viscous, *protocol.coulomb), strict=True))  # fmt: skip
+            save_figures({law: results[law] for law in CASES}, out,
+                         friction_names=("joint1.Fc", "joint2.Fv"), true_friction=true)
+    return document, results
+
+
+def format_table5(document: dict) -> str:
+    """Table 5, ours beside the paper's, for both regressors."""
+    first = format_comparison(document["cases"], document["paper"],
+                              "Table 5, paper's 6-parameter regressor: ours vs printed")
+    second = format_comparison(document[GENERIC_KEY], document["paper"],
+                               "Table 5, Pinocchio's generic regressor (20 parameters)")
+    third = format_comparison({"none": document["no_adaptation"]}, None,
+                              "Same protocol without adaptation (estimates fixed)")
+    return "\n\n".join((first, second, third))

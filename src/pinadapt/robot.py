@@ -61,6 +61,15 @@ class Robot:
         return dof_names(self.model)
 
     @property
+    def joint_units(self) -> list[str]:
+        """Unit of each degree of freedom's position, ``"m"`` (prismatic) or ``"rad"``, (nv,)."""
+        units = []
+        for j in range(1, self.model.njoints):
+            prismatic = self.model.joints[j].shortname().startswith("JointModelP")
+            units += ["m" if prismatic else "rad"] * self.model.nvs[j]
+        return units
+
+    @property
     def damping(self) -> np.ndarray:
         """Viscous friction per joint from the URDF ``<dynamics damping>``, (nv,) [N m s/rad]."""
         return np.array(self.model.damping, dtype=float)

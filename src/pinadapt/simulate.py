@@ -139,6 +139,7 @@ def _describe(plant: Plant, controller: AdaptiveController, duration, dt, noise)
         "dt": dt,
         "substeps": plant.substeps,
         "joint_names": controller.robot.joint_names,
+        "joint_units": controller.robot.joint_units,
         "parameter_names": controller.parameter_names,
         "friction_names": controller.friction_names,
         "true_friction": plant.friction.parameters.tolist(),

@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/pinadapt robots --details
+	$(BIN)/pinadapt reproduce --out results
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

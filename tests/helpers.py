@@ -43,13 +43,28 @@ def chain_urdf(joint_types, masses=None, inertias=None, damping=0.0, friction=0.
     axes = ["0 0 1", "0 1 0", "1 0 0"]
     for i, kind in enumerate(joint_types):
         ixx, iyy, izz = inertias[i]
-        parts.append(URDF_LINK.format(name=f"link{i + 1}", com="0.1 0.05 0.2", mass=masses[i],
-                                      ixx=ixx, iyy=iyy, izz=izz))
-        limit = ('<limit lower="-2" upper="2" effort="100" velocity="5"/>'
-                 if kind in ("revolute", "prismatic") else "")
-        parts.append(URDF_JOINT.format(
-            name=f"joint{i + 1}", type=kind, parent="base" if i == 0 else f"link{i}",
-            child=f"link{i + 1}", xyz="0 0 0.3" if i else "0 0 0", axis=axes[i % 3],
-            limit=limit, damping=damping, friction=friction))
+        parts.append(
+            URDF_LINK.format(
+                name=f"link{i + 1}", com="0.1 0.05 0.2", mass=masses[i], ixx=ixx, iyy=iyy, izz=izz
+            )
+        )
+        limit = (
+            '<limit lower="-2" upper="2" effort="100" velocity="5"/>'
+            if kind in ("revolute", "prismatic")
+            else ""
+        )
+        parts.append(
+            URDF_JOINT.format(
+                name=f"joint{i + 1}",
+                type=kind,
+                parent="base" if i == 0 else f"link{i}",
+                child=f"link{i + 1}",
+                xyz="0 0 0.3" if i else "0 0 0",
+                axis=axes[i % 3],
+                limit=limit,
+                damping=damping,
+                friction=friction,
+            )
+        )
     parts.append("</robot>\n")
     return "".join(parts)

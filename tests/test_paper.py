@@ -3,8 +3,8 @@
 import numpy as np
 import pinocchio as pin
 import pytest
-from helpers import full_mass_matrix, random_state
 
+from helpers import full_mass_matrix, random_state
 from pinadapt import paper
 
 PI = paper.six_parameters(**paper.TABLE1)
@@ -19,19 +19,26 @@ def test_urdf_dynamics_equal_the_closed_form(two_link, rng):
     model, data = two_link.model, two_link.model.createData()
     for _ in range(10):
         q, dq, _, _ = random_state(two_link, rng, spread=3.0)
-        np.testing.assert_allclose(full_mass_matrix(model, data, q), paper.mass_matrix(q, PI), atol=1e-12)
-        np.testing.assert_allclose(pin.computeCoriolisMatrix(model, data, q, dq),
-                                   paper.coriolis_matrix(q, dq, PI), atol=1e-12)
-        np.testing.assert_allclose(pin.computeGeneralizedGravity(model, data, q),
-                                   paper.gravity(q, PI), atol=1e-12)
+        np.testing.assert_allclose(
+            full_mass_matrix(model, data, q), paper.mass_matrix(q, PI), atol=1e-12
+        )
+        np.testing.assert_allclose(
+            pin.computeCoriolisMatrix(model, data, q, dq),
+            paper.coriolis_matrix(q, dq, PI),
+            atol=1e-12,
+        )
+        np.testing.assert_allclose(
+            pin.computeGeneralizedGravity(model, data, q), paper.gravity(q, PI), atol=1e-12
+        )
 
 
 def test_gravity_is_the_horizontal_angle_form(two_link):
     # q1 = 0: both links horizontal; q1 = pi/2, q2 = 0: pointing straight up, no torque.
     g0 = pin.computeGeneralizedGravity(two_link.model, two_link.model.createData(), np.zeros(2))
     np.testing.assert_allclose(g0, [9.81 * (10 * 0.5 + 5 * 1 + 5 * 0.5), 9.81 * 5 * 0.5])
-    up = pin.computeGeneralizedGravity(two_link.model, two_link.model.createData(),
-                                         np.array([np.pi / 2, 0.0]))
+    up = pin.computeGeneralizedGravity(
+        two_link.model, two_link.model.createData(), np.array([np.pi / 2, 0.0])
+    )
     np.testing.assert_allclose(up, 0.0, atol=1e-12)
 
 
@@ -40,8 +47,11 @@ def test_paper_regressor_identity_and_agreement_with_pinocchio(two_link, rng):
     np.testing.assert_allclose(Y6.parameters(), PI)
     for _ in range(10):
         q, dq, dq_r, ddq_r = random_state(two_link, rng, spread=3.0)
-        closed = (paper.mass_matrix(q, PI) @ ddq_r + paper.coriolis_matrix(q, dq, PI) @ dq_r
-                  + paper.gravity(q, PI))
+        closed = (
+            paper.mass_matrix(q, PI) @ ddq_r
+            + paper.coriolis_matrix(q, dq, PI) @ dq_r
+            + paper.gravity(q, PI)
+        )
         np.testing.assert_allclose(Y6(q, dq, dq_r, ddq_r) @ PI, closed, atol=1e-12)
         generic = two_link.regressor(q, dq, dq_r, ddq_r) @ two_link.parameters()
         np.testing.assert_allclose(Y6(q, dq, dq_r, ddq_r) @ PI, generic, atol=1e-11)

@@ -3,9 +3,9 @@
 import numpy as np
 import pinocchio as pin
 import pytest
-from helpers import chain_urdf, full_mass_matrix, random_state
 
 import pinadapt
+from helpers import chain_urdf, full_mass_matrix, random_state
 from pinadapt.regressor import friction_regressor, sign
 
 ROBOTS_BY_KIND = {
@@ -48,13 +48,16 @@ def test_regressor_is_linear_in_parameters_of_another_model(robot, rng):
     model = robot.model.copy()
     for j in range(1, model.njoints):
         model.inertias[j] = pin.Inertia.Random()
-    model.armature = np.abs(rng.standard_normal(model.nv)) if robot.slotine_li.with_armature \
-        else model.armature
+    model.armature = (
+        np.abs(rng.standard_normal(model.nv)) if robot.slotine_li.with_armature else model.armature
+    )
     other = pinadapt.Robot(robot.name, model, robot.files, robot.q0)
     q, dq, dq_r, ddq_r = random_state(robot, rng)
     Y = robot.regressor(q, dq, dq_r, ddq_r)
     expected = slotine_li_reference(robot, q, dq, dq_r, ddq_r, model=model)
-    np.testing.assert_allclose(Y @ other.parameters(), expected, atol=1e-10 * (1 + abs(expected).max()))
+    np.testing.assert_allclose(
+        Y @ other.parameters(), expected, atol=1e-10 * (1 + abs(expected).max())
+    )
 
 
 def test_regressor_with_dq_r_equal_dq_gives_rnea(robot, rng):
@@ -67,7 +70,7 @@ def test_regressor_with_dq_r_equal_dq_gives_rnea(robot, rng):
 def test_armature_enters_the_parameters_and_the_mass_matrix():
     robot = pinadapt.load_robot("talos_arm")
     assert robot.slotine_li.with_armature
-    np.testing.assert_allclose(robot.parameters()[-robot.nv:], robot.model.armature)
+    np.testing.assert_allclose(robot.parameters()[-robot.nv :], robot.model.armature)
     assert robot.parameter_names()[-robot.nv] == f"{robot.joint_names[0]}.armature"
     q = robot.q0
     without = robot.model.copy()
@@ -81,8 +84,11 @@ def test_prismatic_chain_from_a_user_urdf(write_urdf, rng):
     assert (robot.nq, robot.nv) == (4, 3)
     q, dq, dq_r, ddq_r = random_state(robot, rng)
     expected = slotine_li_reference(robot, q, dq, dq_r, ddq_r)
-    np.testing.assert_allclose(robot.regressor(q, dq, dq_r, ddq_r) @ robot.parameters(), expected,
-                               atol=1e-11 * (1 + abs(expected).max()))
+    np.testing.assert_allclose(
+        robot.regressor(q, dq, dq_r, ddq_r) @ robot.parameters(),
+        expected,
+        atol=1e-11 * (1 + abs(expected).max()),
+    )
 
 
 def test_mdot_minus_2c_is_skew_along_a_trajectory(ur5):
@@ -93,7 +99,9 @@ def test_mdot_minus_2c_is_skew_along_a_trajectory(ur5):
         q_of = lambda s: ur5.q0 + np.sin(np.arange(1, 7) * s)  # noqa: E731
         q = q_of(t)
         dq = np.arange(1, 7) * np.cos(np.arange(1, 7) * t)
-        Mdot = (full_mass_matrix(model, data, q_of(t + h)) - full_mass_matrix(model, data, q_of(t - h))) / (2 * h)
+        Mdot = (
+            full_mass_matrix(model, data, q_of(t + h)) - full_mass_matrix(model, data, q_of(t - h))
+        ) / (2 * h)
         C = pin.computeCoriolisMatrix(model, data, q, dq)
         N = Mdot - 2 * C
         assert np.abs(N + N.T).max() < 1e-6 * (1 + np.abs(N).max())

@@ -2,10 +2,9 @@
 
 import numpy as np
 import pinocchio as pin
-import pytest
-from helpers import chain_urdf
 
 import pinadapt
+from helpers import chain_urdf
 from pinadapt.robot_files import TWO_LINK, robot_names
 
 
@@ -39,8 +38,9 @@ def test_continuous_joints_have_two_coordinates():
 
 
 def test_urdf_dynamics_give_damping_and_coulomb(write_urdf):
-    robot = pinadapt.load_robot(write_urdf(chain_urdf(["revolute", "revolute"], damping=0.7,
-                                                      friction=1.5)))
+    robot = pinadapt.load_robot(
+        write_urdf(chain_urdf(["revolute", "revolute"], damping=0.7, friction=1.5))
+    )
     np.testing.assert_allclose(robot.damping, [0.7, 0.7])
     np.testing.assert_allclose(robot.coulomb_friction, [1.5, 1.5])
     np.testing.assert_allclose(robot.effort_limit, [100, 100])
@@ -51,14 +51,19 @@ def test_payload_at_link2_com_adds_its_gravity_torque(two_link):
     q = np.array([0.3, 0.4])
     g = lambda r: pin.computeGeneralizedGravity(r.model, r.model.createData(), q)  # noqa: E731
     # A point mass at link 2's COM adds 5 kg to m2 and nothing to I2 about its COM.
-    extra = 9.81 * 5.0 * np.array([np.cos(q[0]) + 0.5 * np.cos(q[0] + q[1]), 0.5 * np.cos(q[0] + q[1])])
+    extra = (
+        9.81 * 5.0 * np.array([np.cos(q[0]) + 0.5 * np.cos(q[0] + q[1]), 0.5 * np.cos(q[0] + q[1])])
+    )
     np.testing.assert_allclose(g(heavy) - g(two_link), extra, atol=1e-12)
     assert heavy.parameters()[10] == 10.0
     assert two_link.parameters()[10] == 5.0  # the original is unchanged
     M_delta = heavy.mass_matrix(q) - two_link.mass_matrix(q)
     c2 = np.cos(q[1])
-    np.testing.assert_allclose(M_delta, 5.0 * np.array([[1 + 0.25 + c2, 0.25 + 0.5 * c2],
-                                                        [0.25 + 0.5 * c2, 0.25]]), atol=1e-12)
+    np.testing.assert_allclose(
+        M_delta,
+        5.0 * np.array([[1 + 0.25 + c2, 0.25 + 0.5 * c2], [0.25 + 0.5 * c2, 0.25]]),
+        atol=1e-12,
+    )
 
 
 def test_payload_at_a_frame_uses_the_frame_placement(two_link):

@@ -2,9 +2,9 @@
 
 import numpy as np
 import pytest
-from helpers import chain_urdf
 
 import pinadapt
+from helpers import chain_urdf
 from pinadapt import InputError, PinadaptError, UnknownRobotError, URDFError
 
 
@@ -51,8 +51,9 @@ def test_root_element_must_be_robot(write_urdf):
 
 
 def test_joint_naming_a_missing_link(write_urdf):
-    text = chain_urdf(["revolute", "revolute"]).replace('<parent link="link1"/>',
-                                                        '<parent link="link_7"/>')
+    text = chain_urdf(["revolute", "revolute"]).replace(
+        '<parent link="link1"/>', '<parent link="link_7"/>'
+    )
     with pytest.raises(URDFError, match="joint 'joint2': parent link 'link_7' is not defined"):
         load_text(write_urdf, text)
 
@@ -67,7 +68,9 @@ def test_joint_naming_a_missing_link(write_urdf):
     ],
 )
 def test_bad_inertial_names_the_link(write_urdf, mass, inertia, match):
-    text = chain_urdf(["revolute", "revolute"], masses=[1.0, mass], inertias=[(0.1, 0.1, 0.1), inertia])
+    text = chain_urdf(
+        ["revolute", "revolute"], masses=[1.0, mass], inertias=[(0.1, 0.1, 0.1), inertia]
+    )
     with pytest.raises(URDFError, match=match) as info:
         load_text(write_urdf, text)
     assert info.value.element == "link 'link2' <inertial>"
@@ -87,7 +90,9 @@ def test_non_numeric_mass_is_a_parse_error(write_urdf):
 
 @pytest.mark.parametrize("kind", ["floating", "planar"])
 def test_floating_and_planar_joints_are_rejected(write_urdf, kind):
-    with pytest.raises(URDFError, match=f"{kind} joints are not supported: pinadapt handles fixed-base"):
+    with pytest.raises(
+        URDFError, match=f"{kind} joints are not supported: pinadapt handles fixed-base"
+    ):
         load_text(write_urdf, chain_urdf(["revolute", kind]))
 
 
@@ -97,7 +102,9 @@ def test_unknown_joint_type(write_urdf):
 
 
 def test_revolute_joint_without_limits(write_urdf):
-    text = chain_urdf(["revolute"]).replace('<limit lower="-2" upper="2" effort="100" velocity="5"/>', "")
+    text = chain_urdf(["revolute"]).replace(
+        '<limit lower="-2" upper="2" effort="100" velocity="5"/>', ""
+    )
     with pytest.raises(URDFError, match="<limit>"):
         load_text(write_urdf, text)
 
@@ -115,8 +122,10 @@ def test_duplicate_link_names(write_urdf):
 
 
 def test_a_link_with_two_parents(write_urdf):
-    text = chain_urdf(["revolute", "revolute"]).replace('<parent link="link1"/>\n    <child link="link2"/>',
-                                                        '<parent link="base"/>\n    <child link="link1"/>')
+    text = chain_urdf(["revolute", "revolute"]).replace(
+        '<parent link="link1"/>\n    <child link="link2"/>',
+        '<parent link="base"/>\n    <child link="link1"/>',
+    )
     with pytest.raises(URDFError, match="link 'link1' is already the child of joint 'joint1'"):
         load_text(write_urdf, text)
 
@@ -163,6 +172,12 @@ def test_bad_payloads(two_link):
 
 
 def test_every_error_is_a_pinadapt_error():
-    for cls in (URDFError, UnknownRobotError, InputError, pinadapt.SimulationError,
-                pinadapt.EstimatorOverflowError, pinadapt.MissingExtraError):
+    for cls in (
+        URDFError,
+        UnknownRobotError,
+        InputError,
+        pinadapt.SimulationError,
+        pinadapt.EstimatorOverflowError,
+        pinadapt.MissingExtraError,
+    ):
         assert issubclass(cls, PinadaptError)

@@ -1,5 +1,6 @@
 """pinadapt: adaptive trajectory-tracking control of robot manipulators on Pinocchio."""
 
+from .controller import AdaptiveController
 from .errors import (
     EstimatorOverflowError,
     InputError,
@@ -9,12 +10,23 @@ from .errors import (
     UnknownRobotError,
     URDFError,
 )
+from .laws import EstimationLaw, ExponentialLaw, FixedLaw, SlotineLiLaw
+from .result import Result
 from .robot import Robot, load_robot
 from .robot_files import robot_names
+from .simulate import MeasurementNoise, simulate
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "AdaptiveController",
+    "EstimationLaw",
+    "ExponentialLaw",
+    "FixedLaw",
+    "MeasurementNoise",
+    "Result",
+    "SlotineLiLaw",
+    "simulate",
     "EstimatorOverflowError",
     "InputError",
     "MissingExtraError",

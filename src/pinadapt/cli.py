@@ -1,9 +1,11 @@
-"""The ``pinadapt`` command: ``robots``."""
+"""The ``pinadapt`` command: ``reproduce``, ``run``, ``robots``."""
 
 from __future__ import annotations
 
 import argparse
 import sys
+import time
+from pathlib import Path
 
 from .errors import PinadaptError
 
@@ -29,6 +31,94 @@ def _robots(args: argparse.Namespace) -> int:
     return 0
 
 
+def _reproduce(args: argparse.Namespace) -> int:
+    from .paper_study import format_table5, reproduce
+
+    start = time.perf_counter()
+    document, results = reproduce(args.out, figures=not args.no_figures)
+    print(format_table5(document))
+    for name, result in results.items():
+        if not result.completed:
+            print(f"{name}: {result.status}")
+    print(f"\nwall time {time.perf_counter() - start:.2f} s")
+    if args.out is not None:
+        print(f"wrote metrics.json, time series and figures to {args.out}")
+    return 0 if all(r.completed for r in results.values()) else 1
+
+
+def _run(args: argparse.Namespace) -> int:
+    import json
+
+    from .report import format_comparison, write_outputs
+    from .robot import load_robot
+    from .scenario import Scenario, run
+
+    robot = load_robot(args.robot)
+    scenario = Scenario(
+        duration=args.duration,
+        dt=args.dt,
+        trajectory=args.trajectory,
+        amplitude=args.amplitude,
+        K=args.K,
+        Lambda=args.Lambda,
+        payload_mass=args.payload_mass,
+        payload_time=args.payload_time,
+        payload_link=args.payload_link,
+        viscous=args.viscous,
+        coulomb=args.coulomb,
+        mass_scale=args.mass_scale,
+        noise_position=args.noise_position,
+        noise_velocity=args.noise_velocity,
+        seed=args.seed,
+        torque_limit=args.torque_limit,
+    )
+    laws = args.law or ["exponential"]
+    results, settings = run(robot, laws, scenario, adapt_friction=not args.no_friction_adaptation)
+    metrics = {name: result.metrics() for name, result in results.items()}
+    print(f"{robot!r}: {json.dumps({k: settings[k] for k in _SHOWN})}")
+    print(format_comparison(metrics, None, f"{robot.name}, {scenario.duration:g} s"))
+    for name, result in results.items():
+        print(f"{name}: {result.info['controller']}; {result.status}")
+    if args.out is not None:
+        document = {
+            "cases": metrics,
+            "scenario": settings,
+            "status": {n: r.status for n, r in results.items()},
+        }
+        write_outputs(args.out, document, results)
+        if not args.no_figures:
+            from .plots import save_figures
+
+            save_figures(results, args.out)
+        print(f"wrote metrics.json, time series and figures to {args.out}")
+    if args.html is not None:
+        from .viz import export_html
+
+        export_html(robot, next(iter(results.values())), args.html)
+        print(f"wrote {args.html}")
+    return 0 if all(r.completed for r in results.values()) else 1
+
+
+_SHOWN = (
+    "trajectory",
+    "K",
+    "Lambda",
+    "payload_mass",
+    "payload_time",
+    "payload_link",
+    "viscous",
+    "coulomb",
+    "friction_source",
+    "mass_scale",
+)
+
+
+def _numbers(text: str):
+    """A scalar or a comma-separated list of numbers."""
+    values = [float(v) for v in text.split(",")]
+    return values[0] if len(values) == 1 else values
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``pinadapt`` command."""
     parser = argparse.ArgumentParser(
@@ -38,6 +128,48 @@ def build_parser() -> argparse.ArgumentParser:
     robots = commands.add_parser("robots", help="list the robot names load_robot accepts")
     robots.add_argument("--details", action="store_true", help="load each and print its sizes")
     robots.set_defaults(run=_robots)
+
+    reproduce = commands.add_parser(
+        "reproduce", help="the paper's 2-link study: Table 5 beside the printed numbers"
+    )
+    reproduce.add_argument("--out", type=Path, help="write metrics.json, .npz and PNGs here")
+    reproduce.add_argument("--no-figures", action="store_true", help="skip the PNGs")
+    reproduce.set_defaults(run=_reproduce)
+
+    run = commands.add_parser("run", help="the default tracking scenario on any robot")
+    run.add_argument("--robot", required=True, help="URDF path, example-robot-data name, two_link")
+    run.add_argument(
+        "--law",
+        action="append",
+        choices=["exponential", "slotine-li", "none"],
+        help="estimation law; repeat to compare (default exponential)",
+    )
+    run.add_argument("--duration", type=float, default=5.0, help="[s] (default 5)")
+    run.add_argument("--dt", type=float, default=1e-3, help="control period [s] (default 1e-3)")
+    run.add_argument("--trajectory", choices=["excitation", "quintic"], default="excitation")
+    run.add_argument("--amplitude", type=float, default=0.5, help="joint excursion [rad]")
+    run.add_argument("--K", type=_numbers, help="gain K: number or list (default 100 M_ii)")
+    run.add_argument("--Lambda", type=_numbers, default=20.0, help="gain Lambda (default 20)")
+    run.add_argument("--payload-mass", type=float, help="[kg] (default 20%% of robot mass)")
+    run.add_argument("--payload-time", type=float, help="[s] (default duration / 3)")
+    run.add_argument("--payload-link", help="link or frame (default last revolute link)")
+    run.add_argument("--viscous", type=_numbers, help="true Fv (default URDF or 0.5 M_ii)")
+    run.add_argument("--coulomb", type=_numbers, help="true Fc (default URDF or 1.0 M_ii)")
+    run.add_argument(
+        "--mass-scale",
+        type=float,
+        default=1.0,
+        help="true inertias = model's times this (parameter mismatch)",
+    )
+    run.add_argument("--noise-position", type=float, default=0.0, help="uniform noise [rad]")
+    run.add_argument("--noise-velocity", type=float, default=0.0, help="uniform noise [rad/s]")
+    run.add_argument("--seed", type=int, default=0, help="noise seed")
+    run.add_argument("--torque-limit", choices=["urdf"], help="clip torques to URDF efforts")
+    run.add_argument("--no-friction-adaptation", action="store_true")
+    run.add_argument("--out", type=Path, help="write metrics.json, .npz and PNGs here")
+    run.add_argument("--no-figures", action="store_true", help="skip the PNGs")
+    run.add_argument("--html", type=Path, help="write a standalone MeshCat animation (extra viz)")
+    run.set_defaults(run=_run)
     return parser
 
 

@@ -37,6 +37,7 @@ class AdaptiveController:
         initial_parameters: pi_hat(0) (p,); default ``regressor.parameters()`` (Table 2).
         initial_friction: beta_hat(0) (2 nv,) = [Fv_11..Fv_nn, Fc_11..Fc_nn]; default 0.
         sign_width: None for the exact sgn in Yf, else a tanh width [rad/s].
+
     """
 
     def __init__(
@@ -113,6 +114,7 @@ class AdaptiveController:
             InputError: mis-sized or non-finite input, dt <= 0.
             EstimatorOverflowError: the exponential law left double precision (the
                 estimates keep their last finite values).
+
         """
         robot = self.robot
         q = robot.configuration(q, "q")
@@ -137,8 +139,9 @@ class AdaptiveController:
         tau = Y @ self.law.estimate + beta[:nv] * dq_r + beta[nv:] * sgn + self.K @ sigma
         # Yf' sigma = [dq_r * sigma, sgn(dq_r) * sigma]
         self._advance(self.law, Y.T @ sigma, dt, self.parameter_names)
-        self._advance(self.friction_law, np.concatenate((dq_r * sigma, sgn * sigma)), dt,
-                      self.friction_names)
+        self._advance(
+            self.friction_law, np.concatenate((dq_r * sigma, sgn * sigma)), dt, self.friction_names
+        )
         self.time += dt
         return tau
 

@@ -17,6 +17,7 @@ class URDFError(PinadaptError, ValueError):
     Attributes:
         path: the file (or ``"<string>"`` for XML given as text).
         element: the URDF element at fault (``"link 'link2'"``), or None.
+
     """
 
     def __init__(self, path: str, problem: str, element: str | None = None):
@@ -33,6 +34,7 @@ class UnknownRobotError(PinadaptError, KeyError):
     Attributes:
         name: the name asked for.
         choices: the names that are accepted.
+
     """
 
     def __init__(self, name: str, choices: list[str], reason: str | None = None):
@@ -54,6 +56,7 @@ class SimulationError(PinadaptError, RuntimeError):
 
     Attributes:
         time: simulated time [s] at which it stopped, or None when unknown.
+
     """
 
     def __init__(self, message: str, time: float | None = None):
@@ -67,6 +70,7 @@ class EstimatorOverflowError(SimulationError):
     Attributes:
         parameter: name (or index) of the first parameter whose integral overflowed.
         integral: the value of its running integral s.
+
     """
 
     def __init__(self, parameter: str | int, integral: float, time: float | None = None):

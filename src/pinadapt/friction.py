@@ -17,6 +17,7 @@ class JointFriction:
         viscous: Fv diagonal (nv,) [N m s/rad], >= 0.
         coulomb: Fc diagonal (nv,) [N m], >= 0.
         sign_width: None for the exact sgn (0 at rest, no stiction), else a tanh width [rad/s].
+
     """
 
     def __init__(self, viscous, coulomb, sign_width: float | None = None):

@@ -44,7 +44,9 @@ class EstimationLaw(ABC):
 
 
 class ExponentialLaw(EstimationLaw):
-    """Ohri & Dewan (2009), equations (3.23)/(3.24), elementwise:
+    """The exponential estimation law of Ohri & Dewan (2009), equations (3.23)/(3.24).
+
+    Elementwise::
 
         s(t) = integral_0^t u dt,   estimate = initial + 2c (exp(-s / (2c)) - exp(-s / c))
 
@@ -79,7 +81,7 @@ class ExponentialLaw(EstimationLaw):
         return view
 
     def update(self, u: np.ndarray, dt: float) -> None:
-        """s += u dt (forward Euler over the period), then the closed form (3.23)."""
+        """S += u dt (forward Euler over the period), then the closed form (3.23)."""
         integral = self._integral + u * dt
         x = integral / self.scale
         if np.any(x < -EXP_LIMIT):
@@ -102,7 +104,7 @@ class ExponentialLaw(EstimationLaw):
 
     @property
     def estimate(self) -> np.ndarray:
-        """initial + 2c (exp(-s/(2c)) - exp(-s/c)), (n,)."""
+        """Initial + 2c (exp(-s/(2c)) - exp(-s/c)), (n,)."""
         view = self._estimate.view()
         view.flags.writeable = False
         return view
@@ -118,6 +120,7 @@ class SlotineLiLaw(EstimationLaw):
     Args:
         gamma: Gamma, positive definite: a scalar, an (n,) diagonal or an (n, n) matrix.
             The default 1 has the same small-signal gain as the exponential law.
+
     """
 
     name = "slotine-li"
@@ -137,7 +140,7 @@ class SlotineLiLaw(EstimationLaw):
         self._diagonal = np.diag(self._gain).copy() if _is_diagonal(self._gain) else None
 
     def update(self, u: np.ndarray, dt: float) -> None:
-        """estimate += Gamma u dt (exact for u constant over the period)."""
+        """Estimate += Gamma u dt (exact for u constant over the period)."""
         step = self._diagonal * u if self._diagonal is not None else self._gain @ u
         self._estimate = self._estimate + step * dt
 

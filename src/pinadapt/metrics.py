@@ -48,7 +48,8 @@ MEASURES = ("max_abs_error", "error_norm_sampled", "error_rms", "effort_norm_sam
 
 def table5(result) -> dict[str, list[float] | float]:
     """The Table 5 measures of a :class:`~pinadapt.result.Result` as lists per joint, plus
-    the scalar ``effort_integral``."""
+    the scalar ``effort_integral``.
+    """
     t, error, tau = result.t, result.error, result.tau
     return {
         "max_abs_error": max_abs_error(error).tolist(),

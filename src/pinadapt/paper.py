@@ -14,8 +14,16 @@ import numpy as np
 GRAVITY = 9.81
 
 #: Table 1, nominal parameters: masses [kg], lengths [m], inertias about the COM [kg m^2].
-TABLE1 = {"m1": 10.0, "m2": 5.0, "l1": 1.0, "l2": 1.0, "lc1": 0.5, "lc2": 0.5,
-          "I1": 0.833, "I2": 0.416}  # fmt: skip
+TABLE1 = {
+    "m1": 10.0,
+    "m2": 5.0,
+    "l1": 1.0,
+    "l2": 1.0,
+    "lc1": 0.5,
+    "lc2": 0.5,
+    "I1": 0.833,
+    "I2": 0.416,
+}
 
 #: Table 2 as printed (rounded); :func:`six_parameters` computes them from Table 1.
 TABLE2_PRINTED = (8.33, 1.67, 2.5, 5.0, 5.0, 2.5)
@@ -51,9 +59,15 @@ def six_parameters(m1, m2, l1, l2, lc1, lc2, I1, I2) -> np.ndarray:  # noqa: N80
     pi4 = m1 lc1, pi5 = m2 l1, pi6 = m2 lc2. (l2 does not enter.)
     """
     return np.array(
-        [m1 * lc1**2 + m2 * l1**2 + I1, m2 * lc2**2 + I2, m2 * l1 * lc2, m1 * lc1, m2 * l1,
-         m2 * lc2]
-    )  # fmt: skip
+        [
+            m1 * lc1**2 + m2 * l1**2 + I1,
+            m2 * lc2**2 + I2,
+            m2 * l1 * lc2,
+            m1 * lc1,
+            m2 * l1,
+            m2 * lc2,
+        ]
+    )
 
 
 class TwoLinkPaperRegressor:

@@ -60,6 +60,7 @@ def paper_case(
         regressor: ``"paper"`` (the 6-parameter closed form, Table 2 start) or ``"pinocchio"``
             (the generic 20-parameter regressor, start at the URDF's nominal parameters).
         controller_options: passed on to :class:`~pinadapt.controller.AdaptiveController`.
+
     """
     protocol = protocol or PaperProtocol()
     robot = robot or load_robot("two_link")
@@ -67,8 +68,14 @@ def paper_case(
         robot,
         friction=JointFriction(protocol.viscous, protocol.coulomb),
         disturbance=SineDisturbance(protocol.disturbance_amplitude, protocol.disturbance_frequency),
-        payloads=[Payload(protocol.payload_time, protocol.payload_mass, protocol.payload_link,
-                          protocol.payload_offset)],  # fmt: skip
+        payloads=[
+            Payload(
+                protocol.payload_time,
+                protocol.payload_mass,
+                protocol.payload_link,
+                protocol.payload_offset,
+            )
+        ],
         substeps=protocol.substeps,
     )
     if regressor not in ("paper", "pinocchio"):
@@ -104,8 +111,9 @@ def run_paper_case(
 GENERIC_KEY = "cases_pinocchio_regressor"
 
 
-def reproduce(out: Path | None = None, figures: bool = True,
-              protocol: PaperProtocol | None = None) -> tuple[dict, dict[str, Result]]:
+def reproduce(
+    out: Path | None = None, figures: bool = True, protocol: PaperProtocol | None = None
+) -> tuple[dict, dict[str, Result]]:
     """Run Table 5's two cases in the paper's 6 parameters and with the generic regressor,
     plus the same protocol without adaptation (``"none"``) as a reference.
 
@@ -113,6 +121,7 @@ def reproduce(out: Path | None = None, figures: bool = True,
         (document, results): ``document`` is what ``metrics.json`` holds; ``results`` maps
         ``"<law>"`` (paper regressor) and ``"<law>/pinocchio"`` to each Result.
         With ``out``, writes metrics.json, timeseries-<law>.npz and (``figures``) PNGs there.
+
     """
     protocol = protocol or PaperProtocol()
     results: dict[str, Result] = {}
@@ -130,32 +139,60 @@ def reproduce(out: Path | None = None, figures: bool = True,
         "controllers": {name: result.info["controller"] for name, result in results.items()},
         "final_estimates": {
             law: {
-                "parameters": dict(zip(results[law].info["parameter_names"],
-                                       results[law].parameter_estimate[-1].tolist(), strict=True)),
-                "friction": dict(zip(results[law].info["friction_names"],
-                                     results[law].friction_estimate[-1].tolist(), strict=True)),
+                "parameters": dict(
+                    zip(
+                        results[law].info["parameter_names"],
+                        results[law].parameter_estimate[-1].tolist(),
+                        strict=True,
+                    )
+                ),
+                "friction": dict(
+                    zip(
+                        results[law].info["friction_names"],
+                        results[law].friction_estimate[-1].tolist(),
+                        strict=True,
+                    )
+                ),
             }
             for law in CASES
         },
-    }  # fmt: skip
+    }
     if out is not None:
         write_outputs(out, document, {law: results[law] for law in CASES})
         if figures:
             from .plots import save_figures
 
-            true = dict(zip(results["exponential"].info["friction_names"],
-                            (*protocol.viscous, *protocol.coulomb), strict=True))  # fmt: skip
-            save_figures({law: results[law] for law in CASES}, out,
-                         friction_names=("joint1.Fc", "joint2.Fv"), true_friction=true)
+            true = dict(
+                zip(
+                    results["exponential"].info["friction_names"],
+                    (*protocol.viscous, *protocol.coulomb),
+                    strict=True,
+                )
+            )
+            save_figures(
+                {law: results[law] for law in CASES},
+                out,
+                friction_names=("joint1.Fc", "joint2.Fv"),
+                true_friction=true,
+            )
     return document, results
 
 
 def format_table5(document: dict) -> str:
     """Table 5, ours beside the paper's, for both regressors."""
-    first = format_comparison(document["cases"], document["paper"],
-                              "Table 5, paper's 6-parameter regressor: ours vs printed")
-    second = format_comparison(document[GENERIC_KEY], document["paper"],
-                               "Table 5, Pinocchio's generic regressor (20 parameters)")
-    third = format_comparison({"none": document["no_adaptation"]}, None,
-                              "Same protocol without adaptation (estimates fixed)")
+    first = format_comparison(
+        document["cases"],
+        document["paper"],
+        "Table 5, paper's 6-parameter regressor: ours vs printed",
+    )
+    second = format_comparison(
+        document[GENERIC_KEY],
+        document["paper"],
+        "Table 5, Pinocchio's generic regressor (20 parameters)",
+    )
+    third = format_comparison(
+        {"none": document["no_adaptation"]},
+        None,
+        "Same protocol without adaptation (estimates fixed)",
+    )
     return "\n\n".join((first, second, third))

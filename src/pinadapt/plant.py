@@ -27,7 +27,8 @@ DIVERGED_SPEED = 1e4
 @dataclass(frozen=True)
 class Payload:
     """A point mass that joins the robot at ``time`` [s]: ``mass`` [kg] at ``offset`` (3,) [m]
-    in the frame of ``link``."""
+    in the frame of ``link``.
+    """
 
     time: float
     mass: float
@@ -38,7 +39,8 @@ class Payload:
 @dataclass(frozen=True)
 class SineDisturbance:
     """tau_d(t) = amplitude * sin(frequency * t) on every joint [N m]; the paper's is
-    amplitude 5 N m, frequency 200 rad/s."""
+    amplitude 5 N m, frequency 200 rad/s.
+    """
 
     amplitude: float
     frequency: float
@@ -59,6 +61,7 @@ class Plant:
         torque_limit: None, ``"urdf"`` (the URDF effort limits) or (nv,) [N m]: the applied
             torque is clipped to +-limit.
         substeps: RK4 steps per control period.
+
     """
 
     def __init__(
@@ -72,7 +75,9 @@ class Plant:
     ):
         self.robot = robot
         nv = robot.nv
-        self.friction = friction if friction is not None else JointFriction(np.zeros(nv), np.zeros(nv))
+        self.friction = (
+            friction if friction is not None else JointFriction(np.zeros(nv), np.zeros(nv))
+        )
         if self.friction.viscous.size != nv:
             raise InputError(f"friction has {self.friction.viscous.size} joints, the robot {nv}")
         self.disturbance = disturbance
@@ -131,7 +136,7 @@ class Plant:
         return self._stages[self.stage(t)][1]
 
     def applied_torque(self, tau: np.ndarray) -> np.ndarray:
-        """tau after the torque limits (nv,)."""
+        """Tau after the torque limits (nv,)."""
         if self.torque_limit is None:
             return tau
         return np.clip(tau, -self.torque_limit, self.torque_limit)
@@ -141,6 +146,7 @@ class Plant:
 
         Raises:
             SimulationError: the state became non-finite or faster than ``DIVERGED_SPEED``.
+
         """
         dt = positive_scalar(dt, "dt")
         index = self.stage(self.t)
@@ -168,9 +174,13 @@ class Plant:
     def _rk4(self, model, data, q, v, tau, t, h):
         a1 = self._acceleration(model, data, q, v, tau, t)
         v2 = v + 0.5 * h * a1
-        a2 = self._acceleration(model, data, pin.integrate(model, q, 0.5 * h * v), v2, tau, t + 0.5 * h)
+        a2 = self._acceleration(
+            model, data, pin.integrate(model, q, 0.5 * h * v), v2, tau, t + 0.5 * h
+        )
         v3 = v + 0.5 * h * a2
-        a3 = self._acceleration(model, data, pin.integrate(model, q, 0.5 * h * v2), v3, tau, t + 0.5 * h)
+        a3 = self._acceleration(
+            model, data, pin.integrate(model, q, 0.5 * h * v2), v3, tau, t + 0.5 * h
+        )
         v4 = v + h * a3
         a4 = self._acceleration(model, data, pin.integrate(model, q, h * v3), v4, tau, t + h)
         q_next = pin.integrate(model, q, h / 6.0 * (v + 2 * v2 + 2 * v3 + v4))

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -49,7 +48,9 @@ def _joints(result: Result, joints: Sequence[int] | None) -> list[int]:
 
 
 def _joint_label(result: Result, j: int) -> tuple[str, str]:
-    names = result.info.get("joint_names") or [f"joint {i + 1}" for i in range(result.error.shape[1])]
+    names = result.info.get("joint_names") or [
+        f"joint {i + 1}" for i in range(result.error.shape[1])
+    ]
     units = result.info.get("joint_units") or ["rad"] * len(names)
     return names[j], units[j]
 
@@ -137,10 +138,15 @@ def error_norms(results: Mapping[str, Result]) -> Figure:
     return fig
 
 
-def estimates(result: Result, which: str = "parameters", names: Sequence[str] | None = None,
-              true: Mapping[str, float] | None = None) -> Figure:
+def estimates(
+    result: Result,
+    which: str = "parameters",
+    names: Sequence[str] | None = None,
+    true: Mapping[str, float] | None = None,
+) -> Figure:
     """Estimates over time: ``which`` is ``"parameters"`` or ``"friction"``; ``names`` picks
-    some (default: up to 12 that move most); ``true`` draws reference values as dashed lines."""
+    some (default: up to 12 that move most); ``true`` draws reference values as dashed lines.
+    """
     if which not in ("parameters", "friction"):
         raise InputError(f"which must be 'parameters' or 'friction', got {which!r}")
     series = result.parameter_estimate if which == "parameters" else result.friction_estimate
@@ -167,8 +173,9 @@ def estimates(result: Result, which: str = "parameters", names: Sequence[str] | 
     return fig
 
 
-def friction_comparison(results: Mapping[str, Result], names: Sequence[str],
-                        true: Mapping[str, float] | None = None) -> Figure:
+def friction_comparison(
+    results: Mapping[str, Result], names: Sequence[str], true: Mapping[str, float] | None = None
+) -> Figure:
     """Some friction estimates of several results, one panel per name (Figs. 11-12)."""
     fig, axes = _figure(len(names), sharex=True)
     for ax, name in zip(axes[:, 0], names, strict=True):
@@ -220,8 +227,12 @@ def plot_result(result: Result, kind: str = "tracking", **kwargs) -> Figure:
     return kinds[kind]()
 
 
-def save_figures(results: Mapping[str, Result], out: Path, friction_names: Sequence[str] = (),
-                 true_friction: Mapping[str, float] | None = None) -> list[Path]:
+def save_figures(
+    results: Mapping[str, Result],
+    out: Path,
+    friction_names: Sequence[str] = (),
+    true_friction: Mapping[str, float] | None = None,
+) -> list[Path]:
     """Write the standard set of PNGs for ``results`` into ``out``; returns the paths."""
     out.mkdir(parents=True, exist_ok=True)
     figures = {}

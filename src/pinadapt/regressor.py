@@ -35,6 +35,7 @@ class SlotineLiRegressor:
         model: the Pinocchio model. Calls read only its kinematics, so Y stays valid for any
             parameter vector; :meth:`parameters` reads its inertias and armature. The rotor
             inertia columns are there when ``model.armature`` has a nonzero entry.
+
     """
 
     def __init__(self, model: pin.Model):
@@ -51,8 +52,11 @@ class SlotineLiRegressor:
         """The model's parameters, shape (n_parameters,): 10 per body in Pinocchio's
         ``Inertia.toDynamicParameters()`` order [m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy,
         I_xz, I_yz, I_zz] (kg, kg m, kg m^2; inertia about the joint frame origin), then the
-        armature (nv,) [kg m^2] when the model has any."""
-        bodies = [self.model.inertias[j].toDynamicParameters() for j in range(1, self.model.njoints)]
+        armature (nv,) [kg m^2] when the model has any.
+        """
+        bodies = [
+            self.model.inertias[j].toDynamicParameters() for j in range(1, self.model.njoints)
+        ]
         if self.with_armature:
             bodies.append(np.asarray(self.model.armature, dtype=float))
         return np.concatenate(bodies)
@@ -78,6 +82,7 @@ class SlotineLiRegressor:
         Args:
             q: configuration (nq,); dq: measured velocity (nv,);
             dq_r: reference velocity (nv,); ddq_r: reference acceleration (nv,).
+
         """
         Y = np.empty((self.nv, self.n_parameters)) if out is None else out
         inertial = Y[:, : self.n_inertial]
@@ -99,6 +104,7 @@ def sign(x: np.ndarray, width: float | None = None) -> np.ndarray:
     Args:
         x: velocities (any shape), [rad/s] or [m/s].
         width: velocity [same unit] over which the smooth sign goes from 0 to tanh(1) = 0.76.
+
     """
     if width is None:
         return np.sign(x)
@@ -113,6 +119,7 @@ def friction_regressor(dq_r: np.ndarray, sign_width: float | None = None) -> np.
     Args:
         dq_r: reference velocity (nv,).
         sign_width: None for the exact sign, else the width of a tanh sign (see :func:`sign`).
+
     """
     dq_r = np.asarray(dq_r, dtype=float)
     return np.hstack((np.diag(dq_r), np.diag(sign(dq_r, sign_width))))

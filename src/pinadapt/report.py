@@ -21,14 +21,16 @@ def _number(value: float | None) -> str:
     return f"{value:.4g}" if abs(value) < 1e4 else f"{value:.4e}"
 
 
-def format_comparison(ours: dict[str, dict], printed: dict[str, dict] | None = None,
-                      title: str = "") -> str:
+def format_comparison(
+    ours: dict[str, dict], printed: dict[str, dict] | None = None, title: str = ""
+) -> str:
     """A text table: one row per measure and joint, for each case our value (and the
     printed one, where ``printed`` has it).
 
     Args:
         ours: {case name: metrics dict} (lists per joint, see :func:`pinadapt.metrics.table5`).
         printed: {case name: metrics dict} of printed values, or None.
+
     """
     printed = printed or {}
     header = ["measure", "joint"]

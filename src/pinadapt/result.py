@@ -10,9 +10,17 @@ import numpy as np
 
 #: The arrays of a Result, in the order they are written to .npz.
 SERIES = (
-    "t", "q", "dq", "q_des", "dq_des", "error", "tau", "tau_applied",
-    "parameter_estimate", "friction_estimate",
-)  # fmt: skip
+    "t",
+    "q",
+    "dq",
+    "q_des",
+    "dq_des",
+    "error",
+    "tau",
+    "tau_applied",
+    "parameter_estimate",
+    "friction_estimate",
+)
 
 
 @dataclass
@@ -29,6 +37,7 @@ class Result:
         message: why it stopped early ("" when completed).
         stopped_at: simulated time [s] of the failure, or None.
         info: what was run: robot, law, gains, dt, duration, parameter names.
+
     """
 
     t: np.ndarray
@@ -70,8 +79,12 @@ class Result:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         arrays = {name: getattr(self, name) for name in SERIES}
-        meta = {"completed": self.completed, "message": self.message,
-                "stopped_at": self.stopped_at, "info": self.info}  # fmt: skip
+        meta = {
+            "completed": self.completed,
+            "message": self.message,
+            "stopped_at": self.stopped_at,
+            "info": self.info,
+        }
         np.savez_compressed(path, **arrays, meta=np.array(json.dumps(meta)))
         return path
 

@@ -26,6 +26,7 @@ class Robot:
         q0: home configuration (nq,): the SRDF reference pose when there is one, else neutral.
         slotine_li: the unchecked regressor (:class:`~pinadapt.regressor.SlotineLiRegressor`),
             for loops whose inputs were checked once.
+
     """
 
     def __init__(self, name: str, model: pin.Model, files: RobotFiles, q0: np.ndarray):
@@ -86,7 +87,8 @@ class Robot:
 
     def parameters(self) -> np.ndarray:
         """Standard inertial parameters, (10 * nbodies [+ nv],); see
-        :meth:`~pinadapt.regressor.SlotineLiRegressor.parameters`."""
+        :meth:`~pinadapt.regressor.SlotineLiRegressor.parameters`.
+        """
         return self.slotine_li.parameters()
 
     def parameter_names(self) -> list[str]:
@@ -100,6 +102,7 @@ class Robot:
         Args:
             q: configuration (nq,); dq: velocity (nv,) [rad/s];
             dq_r: reference velocity (nv,); ddq_r: reference acceleration (nv,) [rad/s^2].
+
         """
         q = self.configuration(q, "q")
         dq, dq_r, ddq_r = (
@@ -109,7 +112,8 @@ class Robot:
 
     def friction_regressor(self, dq_r, sign_width: float | None = None) -> np.ndarray:
         """Yf(dq_r) = [diag(dq_r), diag(sgn(dq_r))], (nv, 2 nv); a tanh sign of the given
-        width [rad/s] when ``sign_width`` is set."""
+        width [rad/s] when ``sign_width`` is set.
+        """
         if sign_width is not None:
             sign_width = positive_scalar(sign_width, "sign_width")
         return friction_regressor(vector(dq_r, self.nv, "dq_r"), sign_width)
@@ -131,7 +135,7 @@ class Robot:
         return pin.difference(self.model, q, q_goal)
 
     def integrate(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """q moved by the tangent vector v, (nq,): ``pinocchio.integrate(model, q, v)``."""
+        """Q moved by the tangent vector v, (nq,): ``pinocchio.integrate(model, q, v)``."""
         return pin.integrate(self.model, q, v)
 
     def mass_matrix(self, q) -> np.ndarray:
@@ -141,7 +145,8 @@ class Robot:
 
     def with_payload(self, mass: float, link: str, offset=(0.0, 0.0, 0.0)) -> Robot:
         """A copy carrying a point mass ``mass`` [kg] at ``offset`` (3,) [m] in the frame of
-        ``link`` (any link or frame name of the model). The original is unchanged."""
+        ``link`` (any link or frame name of the model). The original is unchanged.
+        """
         mass = positive_scalar(mass, "payload mass")
         offset = vector(offset, 3, "payload offset")
         if not self.model.existFrame(link):
@@ -158,7 +163,8 @@ class Robot:
 
     def with_scaled_inertia(self, factor: float) -> Robot:
         """A copy whose every body's mass, first and second moments are multiplied by
-        ``factor`` > 0 (a uniformly heavier or lighter robot)."""
+        ``factor`` > 0 (a uniformly heavier or lighter robot).
+        """
         factor = positive_scalar(factor, "inertia scale factor")
         model = self.model.copy()
         for j in range(1, model.njoints):
@@ -184,6 +190,7 @@ def load_robot(source: str | Path) -> Robot:
     Raises:
         UnknownRobotError: a name that is not known (the message lists the valid ones).
         URDFError: a missing, malformed or physically invalid description.
+
     """
     files = locate(source)
     checked = read_urdf(files.urdf)

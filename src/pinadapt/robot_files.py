@@ -23,6 +23,7 @@ class RobotFiles:
         package_dirs: folders where ``package://`` mesh paths are looked up.
         rotor_parameters: whether the SRDF's rotor inertia and gear ratios give the armature.
         reference_pose: the SRDF pose used as home configuration, or None for neutral.
+
     """
 
     name: str
@@ -46,7 +47,8 @@ def _example_robot_data_loaders() -> dict:
 
 def robot_names() -> list[str]:
     """Names :func:`pinadapt.load_robot` accepts: ``"two_link"`` and the fixed-base robots of
-    example-robot-data (those it loads from a URDF without a free-flyer root joint)."""
+    example-robot-data (those it loads from a URDF without a free-flyer root joint).
+    """
     loaders = _example_robot_data_loaders()
     fixed = [n for n, cls in loaders.items() if cls.urdf_filename and not cls.free_flyer]
     return [TWO_LINK, *sorted(fixed)]
@@ -57,6 +59,7 @@ def locate(source: str | Path) -> RobotFiles:
 
     Raises:
         UnknownRobotError: a name that is none of these, or a floating-base robot's name.
+
     """
     text = str(source)
     if text == TWO_LINK:

@@ -17,7 +17,8 @@ from .validation import positive_scalar
 @dataclass(frozen=True)
 class MeasurementNoise:
     """Uniform noise on what the controller measures: q + U(-position, position) [rad or m],
-    dq + U(-velocity, velocity) [rad/s], from a seeded generator."""
+    dq + U(-velocity, velocity) [rad/s], from a seeded generator.
+    """
 
     position: float = 0.0
     velocity: float = 0.0
@@ -68,13 +69,16 @@ def simulate(
     nq, nv = robot.nq, robot.nv
     series = {
         "t": dt * np.arange(rows),
-        "q": np.empty((rows, nq)), "dq": np.empty((rows, nv)),
-        "q_des": np.empty((rows, nq)), "dq_des": np.empty((rows, nv)),
-        "error": np.empty((rows, nv)), "tau": np.empty((rows, nv)),
+        "q": np.empty((rows, nq)),
+        "dq": np.empty((rows, nv)),
+        "q_des": np.empty((rows, nq)),
+        "dq_des": np.empty((rows, nv)),
+        "error": np.empty((rows, nv)),
+        "tau": np.empty((rows, nv)),
         "tau_applied": np.empty((rows, nv)),
         "parameter_estimate": np.empty((rows, controller.parameter_estimate.size)),
         "friction_estimate": np.empty((rows, controller.friction_estimate.size)),
-    }  # fmt: skip
+    }
     done, failure = rows, None
     for k in range(rows):
         t = series["t"][k]
@@ -91,8 +95,17 @@ def simulate(
         except KeyboardInterrupt:
             done, failure = k, SimulationError("interrupted", t)
             break
-        row = (plant.q, plant.dq, q_des, dq_des, robot.difference(plant.q, q_des), tau,
-               plant.applied_torque(tau), estimate, friction)  # fmt: skip
+        row = (
+            plant.q,
+            plant.dq,
+            q_des,
+            dq_des,
+            robot.difference(plant.q, q_des),
+            tau,
+            plant.applied_torque(tau),
+            estimate,
+            friction,
+        )
         for name, value in zip(list(series)[1:], row, strict=True):
             series[name][k] = value
         if k == periods:
@@ -146,4 +159,3 @@ def _describe(plant: Plant, controller: AdaptiveController, duration, dt, noise)
         "payloads": [asdict(p) for p in plant.payloads],
         "noise": asdict(noise) if noise is not None else None,
     }
-

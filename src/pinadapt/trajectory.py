@@ -43,6 +43,7 @@ class PolynomialTrajectory(Trajectory):
         start, goal: configurations (nq,); the motion is difference(start, goal) scaled by a
             cubic 3s^2 - 2s^3 or quintic 10s^3 - 15s^4 + 6s^5 profile, s = t / duration.
         robot: needed when nq != nv (continuous joints); else None works on plain vectors.
+
     """
 
     def __init__(self, start, goal, duration: float, order: int = 3, robot: Robot | None = None):
@@ -91,7 +92,9 @@ def quintic(start, goal, duration: float, robot: Robot | None = None) -> Polynom
 
 
 class SineExcitation(Trajectory):
-    """A smooth multi-joint excitation from rest:
+    """A smooth multi-joint excitation from rest.
+
+    Each joint follows::
 
         x_i(t) = sum_k a_ik (1 - cos(w_ik t))
 
@@ -103,6 +106,7 @@ class SineExcitation(Trajectory):
         amplitude: peak of each joint's excursion [rad or m]: scalar or (nv,).
         frequency: base frequency [Hz]; joint i uses (1 + 0.13 i) times it, harmonics 1, 2, 3.
         robot: the robot (for nq != nv and for joint count).
+
     """
 
     harmonics = (1.0, 2.0, 3.0)

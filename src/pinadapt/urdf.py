@@ -40,6 +40,7 @@ class CheckedURDF:
         xml: the URDF text, as given.
         path: the file it came from, or ``"<string>"``.
         urdf: the yourdfpy model (no scene graph, no meshes loaded).
+
     """
 
     xml: str
@@ -52,6 +53,7 @@ def read_urdf(source: str | Path, xml: str | None = None) -> CheckedURDF:
 
     Raises:
         URDFError: naming the file and, where there is one, the element at fault.
+
     """
     path = str(source)
     if xml is None:

@@ -12,6 +12,7 @@ def vector(value, size: int, name: str) -> np.ndarray:
 
     Raises:
         InputError: naming ``name``, the expected and the given shape, or the bad entries.
+
     """
     try:
         array = np.array(value, dtype=float)
@@ -41,6 +42,7 @@ def gain_matrix(value, size: int, name: str) -> np.ndarray:
 
     Raises:
         InputError: wrong shape, non-finite, not symmetric, or not positive definite.
+
     """
     try:
         array = np.array(value, dtype=float)

@@ -1,0 +1,186 @@
+"""A default tracking scenario for any robot: what ``pinadapt run`` simulates.
+
+From the robot's home pose, a smooth excitation (or a quintic move), a payload joins the
+last revolute link part-way, friction acts on every joint, and the controller may start
+from wrong parameters (the true robot's inertia scaled). Gains and friction scale with
+each joint's inertia M_ii(q0), so the same defaults suit a 2-link arm and a 7-DOF one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .controller import AdaptiveController
+from .errors import InputError
+from .friction import JointFriction
+from .plant import Payload, Plant
+from .result import Result
+from .robot import Robot
+from .simulate import MeasurementNoise, simulate
+from .trajectory import SineExcitation, Trajectory, quintic
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Settings of a run; None means "derived from the robot" (see :func:`build`).
+
+    Attributes:
+        duration, dt: [s]. trajectory: ``"excitation"`` or ``"quintic"``.
+        amplitude: excursion per joint [rad or m] (excitation peak, quintic displacement).
+        frequency: excitation base frequency [Hz].
+        K_bandwidth: K_i = K_bandwidth * M_ii(q0) [1/s] when K is None.
+        K, Lambda: gains (scalar or (nv,)); Lambda default 20 1/s.
+        payload_mass: [kg], default 20 % of the robot's mass; 0 for none.
+        payload_time: [s], default duration / 3. payload_link: default the last revolute link.
+        viscous, coulomb: true friction (scalar or (nv,)); default the URDF's <dynamics>, or
+            0.5 M_ii(q0) N m s/rad and 1.0 M_ii(q0) N m when the URDF has none.
+        mass_scale: the true robot's inertias are the model's times this (1 = exact model).
+        noise_position, noise_velocity, seed: uniform measurement noise.
+        torque_limit: None or ``"urdf"``.
+
+    """
+
+    duration: float = 5.0
+    dt: float = 1e-3
+    trajectory: str = "excitation"
+    amplitude: float = 0.5
+    frequency: float = 0.25
+    K_bandwidth: float = 100.0
+    K: object = None
+    Lambda: object = 20.0
+    payload_mass: float | None = None
+    payload_time: float | None = None
+    payload_link: str | None = None
+    viscous: object = None
+    coulomb: object = None
+    mass_scale: float = 1.0
+    noise_position: float = 0.0
+    noise_velocity: float = 0.0
+    seed: int = 0
+    torque_limit: str | None = None
+
+
+def last_revolute_link(robot: Robot) -> str:
+    """The link moved by the last revolute or continuous joint (in model order)."""
+    model = robot.model
+    revolute = [
+        j
+        for j in range(1, model.njoints)
+        if not model.joints[j].shortname().startswith("JointModelP")
+    ]
+    joint = revolute[-1] if revolute else model.njoints - 1
+    for frame in model.frames:
+        if frame.type == pin.FrameType.BODY and frame.parentJoint == joint:
+            return frame.name
+    raise InputError(f"{robot.name}: no link is attached to joint {model.names[joint]!r}")
+
+
+def total_mass(robot: Robot) -> float:
+    """Sum of the body masses [kg]."""
+    return float(sum(robot.model.inertias[j].mass for j in range(1, robot.model.njoints)))
+
+
+@dataclass
+class Setup:
+    """A scenario made concrete: the parts :func:`pinadapt.simulate` needs, plus what was
+    chosen (``settings``, JSON-ready).
+    """
+
+    plant: Plant
+    trajectory: Trajectory
+    K: np.ndarray
+    Lambda: np.ndarray
+    noise: MeasurementNoise | None
+    settings: dict
+
+
+def build(robot: Robot, scenario: Scenario) -> Setup:
+    """Derive every default of ``scenario`` for ``robot`` and build plant and trajectory."""
+    inertia = np.diag(robot.mass_matrix(robot.q0))
+    K = scenario.K_bandwidth * inertia if scenario.K is None else scenario.K
+    if (
+        scenario.viscous is None
+        and scenario.coulomb is None
+        and (np.any(robot.damping) or np.any(robot.coulomb_friction))
+    ):
+        viscous, coulomb, friction_source = robot.damping, robot.coulomb_friction, "URDF"
+    else:
+        viscous = 0.5 * inertia if scenario.viscous is None else scenario.viscous
+        coulomb = 1.0 * inertia if scenario.coulomb is None else scenario.coulomb
+        friction_source = "scenario"
+    friction = JointFriction(
+        np.broadcast_to(viscous, (robot.nv,)), np.broadcast_to(coulomb, (robot.nv,))
+    )
+    mass = 0.2 * total_mass(robot) if scenario.payload_mass is None else scenario.payload_mass
+    payload_time = scenario.duration / 3 if scenario.payload_time is None else scenario.payload_time
+    link = scenario.payload_link or last_revolute_link(robot)
+    payloads = [Payload(payload_time, mass, link)] if mass > 0 else []
+    true_robot = (
+        robot if scenario.mass_scale == 1.0 else robot.with_scaled_inertia(scenario.mass_scale)
+    )
+    plant = Plant(
+        true_robot, friction=friction, payloads=payloads, torque_limit=scenario.torque_limit
+    )
+    trajectory = _trajectory(robot, scenario)
+    noise = None
+    if scenario.noise_position > 0 or scenario.noise_velocity > 0:
+        noise = MeasurementNoise(scenario.noise_position, scenario.noise_velocity, scenario.seed)
+    settings = asdict(scenario) | {
+        "K": np.broadcast_to(np.asarray(K, dtype=float), (robot.nv,)).tolist(),
+        "Lambda": np.broadcast_to(np.asarray(scenario.Lambda, dtype=float), (robot.nv,)).tolist(),
+        "payload_mass": mass,
+        "payload_time": payload_time,
+        "payload_link": link if mass > 0 else None,
+        "viscous": friction.viscous.tolist(),
+        "coulomb": friction.coulomb.tolist(),
+        "friction_source": friction_source,
+        "robot": robot.name,
+    }
+    return Setup(
+        plant,
+        trajectory,
+        np.asarray(K, dtype=float),
+        np.asarray(scenario.Lambda, dtype=float),
+        noise,
+        settings,
+    )
+
+
+def _trajectory(robot: Robot, scenario: Scenario) -> Trajectory:
+    if scenario.trajectory == "excitation":
+        return SineExcitation(robot.q0, robot, scenario.amplitude, scenario.frequency)
+    if scenario.trajectory == "quintic":
+        goal = robot.integrate(robot.q0, np.full(robot.nv, scenario.amplitude))
+        return quintic(robot.q0, goal, scenario.duration, robot=robot)
+    raise InputError(f"trajectory must be 'excitation' or 'quintic', got {scenario.trajectory!r}")
+
+
+def run(
+    robot: Robot, laws, scenario: Scenario | None = None, **controller_options
+) -> tuple[dict[str, Result], dict]:
+    """Simulate ``scenario`` once per law (a name or law object each) on the same plant.
+
+    Returns:
+        ({law name: Result}, settings) where settings says what every default became.
+
+    """
+    scenario = scenario or Scenario()
+    setup = build(robot, scenario)
+    results = {}
+    for law in laws:
+        controller = AdaptiveController(
+            robot, law, K=setup.K, Lambda=setup.Lambda, **controller_options
+        )
+        result = simulate(
+            setup.plant,
+            controller,
+            setup.trajectory,
+            scenario.duration,
+            scenario.dt,
+            noise=setup.noise,
+        )
+        results[controller.law.name] = result
+    return results, setup.settings

@@ -1,0 +1,147 @@
+"""The pinadapt command end to end, called in-process."""
+
+import json
+
+import numpy as np
+import pytest
+
+from pinadapt.cli import main
+
+
+@pytest.fixture(scope="module")
+def reproduced(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce")
+    return main(["reproduce", "--out", str(out)]), out
+
+
+def test_reproduce_writes_metrics_in_the_documented_shape(reproduced, capsys):
+    status, out = reproduced
+    assert status == 0
+    document = json.loads((out / "metrics.json").read_text())
+    for block in ("cases", "paper", "cases_pinocchio_regressor"):
+        assert set(document[block]) == {"exponential", "slotine-li"}
+    for measure in ("max_abs_error", "error_norm_sampled", "error_rms", "effort_norm_sampled"):
+        for law in ("exponential", "slotine-li"):
+            assert len(document["cases"][law][measure]) == 2
+    assert "error_rms" not in document["paper"]["exponential"]
+    assert document["paper"]["slotine-li"]["max_abs_error"] == [0.0976, 0.0346]
+
+
+def test_reproduce_writes_time_series_and_figures(reproduced):
+    _, out = reproduced
+    for law in ("exponential", "slotine-li"):
+        with np.load(out / f"timeseries-{law}.npz") as data:
+            for name in ("t", "q", "q_des", "tau", "parameter_estimate", "friction_estimate"):
+                assert data[name].shape[0] == 3001
+            assert data["parameter_estimate"].shape == (3001, 6)
+            assert data["friction_estimate"].shape == (3001, 4)
+    for png in ("tracking-exponential", "errors", "effort-integral", "friction-estimates"):
+        assert (out / f"{png}.png").stat().st_size > 10_000
+
+
+def test_reproduce_prints_the_table(capsys):
+    assert main(["reproduce"]) == 0
+    text = capsys.readouterr().out
+    assert "Table 5" in text and "exponential (paper)" in text and "0.0202" in text
+
+
+@pytest.mark.parametrize("robot", ["ur5", "double_pendulum_continuous"])
+def test_run_any_robot(robot, tmp_path, capsys):
+    status = main(
+        [
+            "run",
+            "--robot",
+            robot,
+            "--law",
+            "exponential",
+            "--law",
+            "none",
+            "--duration",
+            "0.3",
+            "--out",
+            str(tmp_path),
+            "--no-figures",
+        ]
+    )
+    assert status == 0
+    document = json.loads((tmp_path / "metrics.json").read_text())
+    assert set(document["cases"]) == {"exponential", "none"}
+    assert document["scenario"]["robot"] == robot
+    assert (tmp_path / "timeseries-exponential.npz").exists()
+    assert "completed" in capsys.readouterr().out
+
+
+def test_run_a_user_urdf_with_options(two_link, tmp_path, capsys):
+    status = main(
+        [
+            "run",
+            "--robot",
+            str(two_link.files.urdf),
+            "--duration",
+            "0.2",
+            "--K",
+            "50,20",
+            "--Lambda",
+            "10",
+            "--payload-mass",
+            "1",
+            "--payload-link",
+            "tip",
+            "--viscous",
+            "1",
+            "--coulomb",
+            "0.5",
+            "--noise-position",
+            "1e-4",
+        ]
+    )
+    assert status == 0
+    assert '"K": [50.0, 20.0]' in capsys.readouterr().out
+
+
+def test_robots_lists_names(capsys):
+    assert main(["robots"]) == 0
+    names = capsys.readouterr().out.split()
+    assert "two_link" in names and "ur5" in names
+
+
+def test_errors_are_one_line_with_status_2(capsys):
+    assert main(["run", "--robot", "no_such_robot", "--duration", "0.1"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("pinadapt: error: 'no_such_robot' is not") and err.count("\n") == 1
+
+
+def test_readme_table5_is_what_reproduce_measures(reproduced):
+    """The README's numbers must be those of a fresh run (4 significant digits)."""
+    from pathlib import Path
+
+    _, out = reproduced
+    document = json.loads((out / "metrics.json").read_text())
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    table = readme.split("<!-- table5:start -->")[1].split("<!-- table5:end -->")[0]
+    rows = [line.split("|")[1:-1] for line in table.strip().splitlines()[2:]]
+    keys = {
+        "max abs error": "max_abs_error",
+        "2-norm of sampled error": "error_norm_sampled",
+        "RMS error": "error_rms",
+        "2-norm of sampled effort": "effort_norm_sampled",
+    }
+    assert len(rows) == 8
+    for label, joint, ours1, paper1, ours2, paper2 in (map(str.strip, r) for r in rows):
+        measure = next(v for k, v in keys.items() if label.startswith(k))
+        j = int(joint) - 1
+        assert float(ours1) == pytest.approx(document["cases"]["exponential"][measure][j], rel=1e-3)
+        assert float(ours2) == pytest.approx(document["cases"]["slotine-li"][measure][j], rel=1e-3)
+        if paper1 != "-":
+            assert float(paper1) == pytest.approx(document["paper"]["exponential"][measure][j])
+            assert float(paper2) == pytest.approx(document["paper"]["slotine-li"][measure][j])
+
+
+def test_readme_gives_the_two_make_commands():
+    from pathlib import Path
+
+    root = Path(__file__).parents[1]
+    readme, makefile = (root / "README.md").read_text(), (root / "Makefile").read_text()
+    assert "make demo" in readme and "make test" in readme
+    assert "\ndemo:" in makefile and "\ntest:" in makefile
+    assert "pinadapt reproduce" in makefile

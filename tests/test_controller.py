@@ -1,0 +1,138 @@
+"""The controller step against equation (2.5) computed independently."""
+
+import numpy as np
+import pytest
+
+import pinadapt
+from helpers import random_state
+from pinadapt import EstimatorOverflowError, InputError, paper
+from pinadapt.controller import AdaptiveController
+from pinadapt.laws import ExponentialLaw, SlotineLiLaw
+
+
+def reference_torque(robot, q, dq, q_des, dq_des, ddq_des, K, Lambda, pi, beta):
+    e = robot.difference(q, q_des)
+    de = dq_des - dq
+    dq_r = dq_des + Lambda @ e
+    ddq_r = ddq_des + Lambda @ de
+    sigma = dq_r - dq
+    Y = robot.regressor(q, dq, dq_r, ddq_r)
+    Yf = robot.friction_regressor(dq_r)
+    return Y @ pi + Yf @ beta + K @ sigma, Y, Yf, sigma
+
+
+@pytest.mark.parametrize("name", ["ur5", "double_pendulum_continuous"])
+def test_step_is_equation_2_5_then_the_estimates_advance(name, rng):
+    robot = pinadapt.load_robot(name)
+    nv = robot.nv
+    A = rng.standard_normal((nv, nv))
+    K, Lambda = A @ A.T + nv * np.eye(nv), np.diag(rng.uniform(1, 5, nv))
+    beta0 = rng.uniform(0, 1, 2 * nv)
+    ctrl = AdaptiveController(robot, SlotineLiLaw(2.0), K=K, Lambda=Lambda, initial_friction=beta0)
+    q, dq, _, _ = random_state(robot, rng)
+    q_des = robot.integrate(q, 0.1 * rng.standard_normal(nv))
+    dq_des, ddq_des = rng.standard_normal((2, nv))
+    tau = ctrl.step(q, dq, q_des, dq_des, ddq_des, 1e-3)
+    expected, Y, Yf, sigma = reference_torque(
+        robot, q, dq, q_des, dq_des, ddq_des, K, Lambda, robot.parameters(), beta0
+    )
+    np.testing.assert_allclose(tau, expected, rtol=1e-12, atol=1e-10)
+    np.testing.assert_allclose(
+        ctrl.parameter_estimate,
+        robot.parameters() + 2.0 * Y.T @ sigma * 1e-3,
+        rtol=1e-12,
+        atol=1e-14,
+    )
+    np.testing.assert_allclose(
+        ctrl.friction_estimate, beta0 + 2.0 * Yf.T @ sigma * 1e-3, rtol=1e-12
+    )
+    assert ctrl.time == pytest.approx(1e-3)
+
+
+def test_paper_and_generic_regressors_give_the_same_torque_at_nominal(two_link, rng):
+    generic = AdaptiveController(two_link, "exponential", K=105, Lambda=110)
+    closed = AdaptiveController(
+        two_link, "exponential", K=105, Lambda=110, regressor=paper.TwoLinkPaperRegressor()
+    )
+    assert closed.parameter_names == list(paper.PARAMETER_NAMES)
+    q, dq, q_des, dq_des = rng.standard_normal((4, 2))
+    ddq = rng.standard_normal(2)
+    np.testing.assert_allclose(
+        generic.step(q, dq, q_des, dq_des, ddq, 1e-3),
+        closed.step(q, dq, q_des, dq_des, ddq, 1e-3),
+        atol=1e-9,
+    )
+
+
+def test_no_friction_adaptation_keeps_beta(two_link):
+    ctrl = AdaptiveController(two_link, "slotine-li", K=10, Lambda=5, adapt_friction=False)
+    ctrl.step([0.1, 0.2], [0.5, 0.5], [0, 0], [1, 1], [0, 0], 1e-3)
+    np.testing.assert_array_equal(ctrl.friction_estimate, np.zeros(4))
+    assert np.any(ctrl.parameter_estimate != two_link.parameters())
+
+
+def test_law_objects_are_copied_not_shared(two_link):
+    law = ExponentialLaw()
+    a = AdaptiveController(two_link, law, K=10, Lambda=5)
+    b = AdaptiveController(two_link, law, K=10, Lambda=5)
+    a.step([0.1, 0.2], [0.5, 0.5], [0, 0], [1, 1], [0, 0], 1e-3)
+    np.testing.assert_array_equal(b.parameter_estimate, two_link.parameters())
+    assert a.law is not law and a.friction_law is not a.law
+
+
+def test_caller_arrays_are_not_aliased(two_link):
+    pi0 = two_link.parameters()
+    ctrl = AdaptiveController(two_link, "slotine-li", K=10, Lambda=5, initial_parameters=pi0)
+    pi0[:] = 0
+    assert ctrl.parameter_estimate[0] == 10.0
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"K": -1, "Lambda": 1}, "K must be positive definite"),
+        ({"K": [1, 2, 3], "Lambda": 1}, r"K must be a scalar, shape \(2,\)"),
+        ({"K": 1, "Lambda": [[1, 0], [0, -1]]}, "Lambda must be positive definite"),
+        (
+            {"K": 1, "Lambda": 1, "initial_parameters": np.zeros(3)},
+            r"initial_parameters must have shape \(20,\)",
+        ),
+        (
+            {"K": 1, "Lambda": 1, "initial_friction": [0, 0, np.inf, 0]},
+            "initial_friction has non-finite",
+        ),
+        ({"K": 1, "Lambda": 1, "law": "fast"}, "unknown law 'fast'"),
+    ],
+)
+def test_construction_is_checked(two_link, kwargs, match):
+    with pytest.raises(InputError, match=match):
+        AdaptiveController(two_link, **kwargs)
+
+
+def test_step_rejects_bad_input(two_link):
+    ctrl = AdaptiveController(two_link, "exponential", K=10, Lambda=5)
+    z = np.zeros(2)
+    with pytest.raises(InputError, match=r"q_des must have shape \(2,\), got \(3,\)"):
+        ctrl.step(z, z, np.zeros(3), z, z, 1e-3)
+    with pytest.raises(InputError, match="dq has non-finite entries at \\[1\\]"):
+        ctrl.step(z, [0, np.nan], z, z, z, 1e-3)
+    with pytest.raises(InputError, match="dt must be a positive number"):
+        ctrl.step(z, z, z, z, z, 0.0)
+    np.testing.assert_array_equal(ctrl.parameter_estimate, two_link.parameters())
+
+
+def test_overflow_in_a_step_names_time_and_parameter(two_link):
+    ctrl = AdaptiveController(
+        two_link,
+        ExponentialLaw(scale=1e-6),
+        K=10,
+        Lambda=5,
+        regressor=paper.TwoLinkPaperRegressor(),
+    )
+    with pytest.raises(EstimatorOverflowError) as info:
+        for _ in range(10):
+            ctrl.step([0.0, 0.0], [0.0, 0.0], [-0.5, -0.5], [0.0, 0.0], [0.0, 0.0], 1e-3)
+    assert info.value.parameter in paper.PARAMETER_NAMES
+    assert info.value.time == pytest.approx(1e-3)
+    assert "t = 0.001 s" in str(info.value)
+    assert np.all(np.isfinite(ctrl.parameter_estimate))

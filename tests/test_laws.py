@@ -1,0 +1,125 @@
+"""The estimation laws against their closed forms, derivatives and bounds."""
+
+import numpy as np
+import pytest
+
+from pinadapt import EstimatorOverflowError, InputError
+from pinadapt.laws import EXP_LIMIT, ExponentialLaw, FixedLaw, SlotineLiLaw, make_law
+
+
+def run(law, initial, inputs, dt):
+    law.reset(initial)
+    history = [law.estimate.copy()]
+    for u in inputs:
+        law.update(u, dt)
+        history.append(law.estimate.copy())
+    return np.array(history)
+
+
+def test_exponential_estimate_is_its_closed_form(rng):
+    initial = rng.standard_normal(4)
+    inputs = rng.standard_normal((200, 4)) * 3
+    dt = 1e-2
+    history = run(ExponentialLaw(), initial, inputs, dt)
+    s = np.vstack([np.zeros(4), np.cumsum(inputs * dt, axis=0)])
+    np.testing.assert_allclose(history, initial + 2 * (np.exp(-s / 2) - np.exp(-s)), rtol=1e-12)
+
+
+def test_exponential_derivative_is_gamma_times_u():
+    s = np.linspace(-3, 8, 45)
+    h = 1e-6
+    increment = ExponentialLaw.closed_form_increment
+    slope = (increment(s + h) - increment(s - h)) / (2 * h)
+    np.testing.assert_allclose(slope, 2 * np.exp(-s) - np.exp(-s / 2), atol=1e-7)
+    np.testing.assert_allclose(ExponentialLaw.gain(s), 2 * np.exp(-s) - np.exp(-s / 2))
+    assert ExponentialLaw.gain(np.array(0.0)) == 1.0
+    assert np.all(ExponentialLaw.gain(s[s > 2 * np.log(2) + 1e-9]) < 0)
+
+
+def test_exponential_small_signal_matches_slotine_li_with_gain_one():
+    inputs = np.full((10, 3), 1e-3)
+    exp = run(ExponentialLaw(), np.zeros(3), inputs, 1e-3)
+    sl = run(SlotineLiLaw(1.0), np.zeros(3), inputs, 1e-3)
+    np.testing.assert_allclose(exp, sl, atol=1e-9)
+
+
+def test_exponential_never_exceeds_initial_plus_half(rng):
+    s = np.linspace(-2, 60, 20001)
+    increment = ExponentialLaw.closed_form_increment(s)
+    assert increment.max() <= 0.5
+    assert increment.max() == pytest.approx(0.5, abs=1e-6)
+    assert s[np.argmax(increment)] == pytest.approx(2 * np.log(2), abs=1e-2)
+    walk = run(ExponentialLaw(), np.ones(5), rng.standard_normal((2000, 5)) * 5, 1e-2)
+    assert np.all(walk <= 1.5 + 1e-15)
+
+
+def test_scaled_exponential_keeps_slope_one_and_bound_c_over_two():
+    for c in (0.1, 3.0, 10.0):
+        s = np.linspace(-1, 80, 4001) * c
+        increment = ExponentialLaw.closed_form_increment(s, c)
+        assert increment.max() == pytest.approx(c / 2, rel=1e-5)
+        h = 1e-6
+        slope0 = (
+            ExponentialLaw.closed_form_increment(h, c) - ExponentialLaw.closed_form_increment(-h, c)
+        ) / (2 * h)
+        assert slope0 == pytest.approx(1.0, rel=1e-6)
+
+
+def test_exponential_overflow_raises_and_keeps_the_last_finite_state():
+    law = ExponentialLaw()
+    law.reset(np.zeros(3))
+    law.update(np.array([0.0, -700.0, 0.0]), 1.0)
+    before = law.estimate.copy()
+    assert np.all(np.isfinite(before))
+    with pytest.raises(EstimatorOverflowError) as info:
+        law.update(np.array([0.0, -20.0, 0.0]), 1.0)
+    assert info.value.parameter == 1
+    assert info.value.integral == pytest.approx(-720.0)
+    assert -720 < -EXP_LIMIT
+    np.testing.assert_array_equal(law.estimate, before)
+
+
+def test_slotine_li_integrates_constant_input_exactly(rng):
+    u = rng.standard_normal(3)
+    A = rng.standard_normal((3, 3))
+    for gamma in (2.5, np.array([1.0, 2.0, 3.0]), A @ A.T + 3 * np.eye(3)):
+        law = SlotineLiLaw(gamma)
+        history = run(law, np.ones(3), [u] * 50, 1e-3)
+        G = (
+            gamma * np.eye(3)
+            if np.ndim(gamma) == 0
+            else (np.diag(gamma) if np.ndim(gamma) == 1 else gamma)
+        )
+        np.testing.assert_allclose(history[-1], 1.0 + G @ u * 50 * 1e-3, rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "gamma, match",
+    [
+        (-1.0, "Gamma must be a positive number"),
+        (np.array([1.0, -2.0, 1.0]), "positive definite"),
+        (np.ones(4), r"shape \(3,\)"),
+        (np.array([[1.0, 2.0, 0], [0, 1.0, 0], [0, 0, 1.0]]), "symmetric"),
+    ],
+)
+def test_slotine_li_rejects_bad_gamma(gamma, match):
+    with pytest.raises(InputError, match=match):
+        SlotineLiLaw(gamma).reset(np.zeros(3))
+
+
+def test_fixed_law_does_not_move():
+    history = run(FixedLaw(), np.array([1.0, 2.0]), [np.array([5.0, -5.0])] * 5, 0.1)
+    np.testing.assert_array_equal(history, [[1.0, 2.0]] * 6)
+
+
+def test_estimates_are_read_only():
+    law = make_law("exponential")
+    law.reset(np.zeros(2))
+    with pytest.raises(ValueError):
+        law.estimate[0] = 1.0
+
+
+def test_make_law_names_the_choices():
+    assert isinstance(make_law("slotine-li"), SlotineLiLaw)
+    with pytest.raises(InputError, match="unknown law 'gradient'.*exponential"):
+        make_law("gradient")

@@ -1,0 +1,121 @@
+"""The plant's integrator against an independent ODE solver, energy, events, limits."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.integrate import solve_ivp
+
+import pinadapt
+from helpers import chain_urdf, full_mass_matrix
+from pinadapt import InputError, SimulationError
+from pinadapt.friction import JointFriction
+from pinadapt.metrics import MEASURES
+from pinadapt.paper_study import PaperProtocol, run_paper_case
+from pinadapt.plant import Payload, Plant, SineDisturbance
+
+
+def energy(robot, q, dq):
+    data = robot.model.createData()
+    return pin.computeKineticEnergy(robot.model, data, q, dq) + pin.computePotentialEnergy(
+        robot.model, data, q
+    )
+
+
+def test_matches_scipy_solve_ivp_with_friction_and_disturbance(two_link):
+    friction = JointFriction([11.0, 1.0], [5.0, 1.0], sign_width=0.05)
+    disturbance = SineDisturbance(5.0, 200.0)
+    plant = Plant(two_link, friction=friction, disturbance=disturbance)
+    tau = np.array([150.0, 30.0])
+    q0, dq0 = np.array([0.1, 0.2]), np.array([0.5, -0.3])
+    plant.reset(q0, dq0)
+    for _ in range(200):
+        plant.advance(tau, 1e-3)
+    model, data = two_link.model, two_link.model.createData()
+
+    def rhs(t, x):
+        q, v = x[:2], x[2:]
+        M = full_mass_matrix(model, data, q)
+        h = pin.nonLinearEffects(model, data, q, v)
+        return np.concatenate(
+            (v, np.linalg.solve(M, tau - h - friction.torque(v) - disturbance(t)))
+        )
+
+    ref = solve_ivp(rhs, (0, 0.2), np.concatenate((q0, dq0)), rtol=1e-11, atol=1e-12).y[:, -1]
+    np.testing.assert_allclose(plant.q, ref[:2], atol=1e-8)
+    np.testing.assert_allclose(plant.dq, ref[2:], atol=1e-6)
+    assert plant.t == pytest.approx(0.2)
+
+
+def test_energy_is_conserved_without_friction_and_lost_with_it(ur5):
+    q0, dq0 = ur5.q0 + 0.3, np.full(6, 0.5)
+    free = Plant(ur5)
+    free.reset(q0, dq0)
+    for _ in range(500):
+        free.advance(np.zeros(6), 1e-3)
+    assert energy(ur5, free.q, free.dq) == pytest.approx(energy(ur5, q0, dq0), rel=1e-7)
+    damped = Plant(ur5, friction=JointFriction(np.full(6, 0.5), np.full(6, 0.2)))
+    damped.reset(q0, dq0)
+    for _ in range(500):
+        damped.advance(np.zeros(6), 1e-3)
+    assert energy(ur5, damped.q, damped.dq) < energy(ur5, q0, dq0) - 1e-3
+
+
+def test_continuous_joints_stay_on_the_circle():
+    robot = pinadapt.load_robot("double_pendulum_continuous")
+    plant = Plant(robot)
+    plant.reset(robot.q0, np.array([8.0, -6.0]))
+    for _ in range(1000):
+        plant.advance(np.zeros(2), 1e-3)
+    pairs = plant.q.reshape(2, 2)
+    np.testing.assert_allclose(np.linalg.norm(pairs, axis=1), 1.0, atol=1e-12)
+
+
+def test_payload_switches_the_model_at_its_time(two_link):
+    plant = Plant(two_link, payloads=[Payload(1.0, 5.0, "link2", (0, 0.5, 0))])
+    assert plant.robot_at(0.999).parameters()[10] == 5.0
+    assert plant.robot_at(1.0).parameters()[10] == 10.0
+    assert plant.robot_at(1000 * 1e-3).parameters()[10] == 10.0
+
+
+def test_gravity_compensation_holds_the_arm_until_the_payload_arrives(two_link):
+    plant = Plant(two_link, payloads=[Payload(0.05, 5.0, "link2", (0, 0.5, 0))])
+    q = np.array([0.3, 0.2])
+    plant.reset(q, np.zeros(2))
+    g = pin.computeGeneralizedGravity(two_link.model, two_link.model.createData(), q)
+    for _ in range(50):
+        plant.advance(g, 1e-3)
+    np.testing.assert_allclose(plant.q, q, atol=1e-12)
+    for _ in range(50):
+        plant.advance(g, 1e-3)
+    assert plant.q[0] < q[0] - 1e-3  # the extra mass pulls the arm down
+
+
+def test_torque_limits_clip(two_link):
+    plant = Plant(two_link, torque_limit=[10.0, 5.0])
+    np.testing.assert_array_equal(plant.applied_torque(np.array([50.0, -50.0])), [10.0, -5.0])
+    with pytest.raises(InputError, match="torque limits must be > 0"):
+        Plant(two_link, torque_limit=[10.0, 0.0])
+
+
+def test_halving_the_substep_changes_table5_by_less_than_one_percent():
+    """Justifies RK4 with one sub-step per 1 ms period (the default)."""
+    coarse = run_paper_case("exponential", protocol=PaperProtocol(substeps=1)).metrics()
+    fine = run_paper_case("exponential", protocol=PaperProtocol(substeps=2)).metrics()
+    for measure in MEASURES:
+        np.testing.assert_allclose(coarse[measure], fine[measure], rtol=0.01)
+
+
+def test_singular_mass_matrix_is_refused(write_urdf):
+    massless_tip = chain_urdf(
+        ["revolute", "revolute"], masses=[1.0, 0.0], inertias=[(0.1, 0.1, 0.1), (0, 0, 0)]
+    )
+    robot = pinadapt.load_robot(write_urdf(massless_tip))
+    with pytest.raises(InputError, match="singular.*joint2"):
+        Plant(robot)
+
+
+def test_divergence_is_reported(two_link):
+    plant = Plant(two_link)
+    with pytest.raises(SimulationError, match="diverged"):
+        for _ in range(100):
+            plant.advance(np.array([1e9, -1e9]), 1e-3)

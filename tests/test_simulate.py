@@ -1,0 +1,120 @@
+"""Closed-loop runs: the paper's case, UR5 with a payload, clean stops, files."""
+
+import numpy as np
+import pytest
+
+import pinadapt
+from pinadapt import InputError, paper
+from pinadapt.controller import AdaptiveController
+from pinadapt.laws import ExponentialLaw
+from pinadapt.paper_study import paper_case, run_paper_case
+from pinadapt.plant import Plant
+from pinadapt.result import SERIES, Result
+from pinadapt.scenario import Scenario, run
+from pinadapt.simulate import MeasurementNoise, simulate
+from pinadapt.trajectory import cubic
+
+
+@pytest.fixture(scope="module")
+def paper_runs():
+    return {law: run_paper_case(law) for law in ("exponential", "slotine-li")}
+
+
+def test_paper_run_has_3001_samples_and_completes(paper_runs):
+    for result in paper_runs.values():
+        assert result.completed and result.status == "completed"
+        assert result.t.shape == (3001,) and result.t[-1] == pytest.approx(3.0)
+        assert result.tau.shape == (3001, 2) and result.parameter_estimate.shape == (3001, 6)
+        np.testing.assert_allclose(result.q_des[-1], [2.5, 2.5])
+
+
+def test_both_laws_track_the_paper_trajectory(paper_runs):
+    for result in paper_runs.values():
+        m = result.metrics()
+        assert max(m["max_abs_error"]) < 0.01  # rad, on a 2.5 rad move
+        assert abs(result.error[-1]).max() < 0.005
+        assert np.all(np.isfinite(result.tau))
+
+
+def test_estimates_recorded_are_those_used(paper_runs):
+    result = paper_runs["slotine-li"]
+    np.testing.assert_allclose(result.parameter_estimate[0], paper.six_parameters(**paper.TABLE1))
+    np.testing.assert_array_equal(result.friction_estimate[0], np.zeros(4))
+    assert np.any(result.parameter_estimate[-1] != result.parameter_estimate[0])
+
+
+def test_exponential_friction_estimates_stay_below_half(paper_runs):
+    """From beta_hat(0) = 0, (3.24) cannot exceed 0.5: the paper's Fig. 11 (Fc1 -> 5) cannot be."""
+    assert paper_runs["exponential"].friction_estimate.max() <= 0.5
+
+
+def test_adaptation_lowers_the_error_on_ur5_with_a_payload(ur5):
+    scenario = Scenario(duration=2.0, payload_mass=4.0, payload_time=0.3, K_bandwidth=40.0)
+    results, settings = run(ur5, ["exponential", "slotine-li", "none"], scenario)
+    total = {law: sum(r.metrics()["error_norm_sampled"]) for law, r in results.items()}
+    assert settings["payload_link"] == "wrist_3_link"
+    assert all(r.completed for r in results.values())
+    assert total["exponential"] < 0.8 * total["none"]
+    assert total["slotine-li"] < 0.8 * total["none"]
+
+
+def test_overflow_stops_cleanly_with_partial_results(two_link):
+    plant, _, trajectory = paper_case("exponential")
+    ctrl = AdaptiveController(
+        two_link,
+        ExponentialLaw(scale=1e-3),
+        K=105,
+        Lambda=110,
+        regressor=paper.TwoLinkPaperRegressor(),
+    )
+    result = simulate(plant, ctrl, trajectory, 3.0, 1e-3)
+    assert not result.completed
+    assert "exponential law overflow for parameter 'pi" in result.message
+    assert 0 < result.stopped_at < 3.0
+    n = result.t.size
+    assert 1 < n < 3001 and result.t[-1] < result.stopped_at
+    for name in SERIES:
+        assert getattr(result, name).shape[0] == n
+        assert np.all(np.isfinite(getattr(result, name)))
+    assert result.status.startswith("stopped at t = ")
+
+
+def test_noise_is_seeded(two_link):
+    def once(seed):
+        plant, ctrl, traj = paper_case("slotine-li")
+        return simulate(plant, ctrl, traj, 0.2, 1e-3, noise=MeasurementNoise(1e-3, 1e-2, seed))
+
+    a, b, c = once(1), once(1), once(2)
+    np.testing.assert_array_equal(a.tau, b.tau)
+    assert np.abs(a.tau - c.tau).max() > 1e-3
+
+
+def test_continuous_joint_robot_runs_closed_loop():
+    robot = pinadapt.load_robot("double_pendulum_continuous")
+    results, _ = run(
+        robot, ["exponential"], Scenario(duration=1.0, trajectory="quintic", amplitude=4.0)
+    )
+    result = results["exponential"]
+    assert result.completed
+    assert result.q.shape[1] == 4 and result.error.shape[1] == 2
+    assert np.abs(result.error).max() < 0.05
+
+
+def test_result_round_trips_through_npz(paper_runs, tmp_path):
+    result = paper_runs["exponential"]
+    path = result.to_npz(tmp_path / "run.npz")
+    again = Result.from_npz(path)
+    for name in SERIES:
+        np.testing.assert_array_equal(getattr(again, name), getattr(result, name))
+    assert again.info["parameter_names"] == list(paper.PARAMETER_NAMES)
+    assert again.completed
+
+
+def test_simulate_checks_its_arguments(two_link, ur5):
+    plant, ctrl, traj = paper_case("exponential")
+    with pytest.raises(InputError, match="whole number of periods"):
+        simulate(plant, ctrl, traj, 0.0105, 1e-3)
+    with pytest.raises(InputError, match=r"the plant has \(nq, nv\) = \(6, 6\)"):
+        simulate(Plant(ur5), ctrl, traj, 1.0, 1e-3)
+    with pytest.raises(InputError, match=r"the trajectory has"):
+        simulate(plant, ctrl, cubic(np.zeros(3), np.ones(3), 1.0), 1.0, 1e-3)

@@ -1,4 +1,4 @@
-"""The ``pinadapt`` command: ``reproduce``, ``run``, ``robots``."""
+"""The ``pinadapt`` command: ``reproduce``, ``run``, ``sweep``, ``robots``."""
 
 from __future__ import annotations
 
@@ -99,6 +99,36 @@ def _run(args: argparse.Namespace) -> int:
     return 0 if all(r.completed for r in results.values()) else 1
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    from .sweep import grid, summary_figure, sweep, write_csv
+
+    values = {
+        "law": args.law or ["exponential", "slotine-li"],
+        "K": args.K,
+        "Lambda": args.Lambda,
+        "payload_mass": args.payload_mass,
+        "friction_scale": args.friction_scale,
+        "mass_scale": args.mass_scale,
+        "noise_position": args.noise_position,
+        "seed": list(range(args.seeds)),
+        "duration": args.duration,
+        "robot": args.robot,
+    }
+    cases = grid(**{k: v for k, v in values.items() if v is not None})
+    start = time.perf_counter()
+    rows = sweep(cases, workers=args.workers, progress=not args.no_progress)
+    elapsed = time.perf_counter() - start
+    table = write_csv(rows, args.out / "sweep.csv")
+    figure = args.out / "sweep.png"
+    summary_figure(rows).savefig(figure, dpi=110)
+    stopped = [r for r in rows if r["status"] != "completed"]
+    print(
+        f"{len(rows)} runs in {elapsed:.1f} s ({len(stopped)} stopped early); "
+        f"wrote {table} and {figure}"
+    )
+    return 0
+
+
 _SHOWN = (
     "trajectory",
     "K",
@@ -117,6 +147,11 @@ def _numbers(text: str):
     """A scalar or a comma-separated list of numbers."""
     values = [float(v) for v in text.split(",")]
     return values[0] if len(values) == 1 else values
+
+
+def _list(text: str) -> list[float]:
+    """A comma-separated list of numbers."""
+    return [float(v) for v in text.split(",")]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -170,6 +205,29 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-figures", action="store_true", help="skip the PNGs")
     run.add_argument("--html", type=Path, help="write a standalone MeshCat animation (extra viz)")
     run.set_defaults(run=_run)
+
+    sweep = commands.add_parser(
+        "sweep", help="many runs in parallel (gains, payloads, friction, seeds): one CSV, one PNG"
+    )
+    sweep.add_argument("--robot", help="default: the paper's study on two_link")
+    sweep.add_argument(
+        "--law",
+        action="append",
+        choices=["exponential", "slotine-li", "none"],
+        help="repeat for several (default exponential and slotine-li)",
+    )
+    sweep.add_argument("--K", type=_list, help="comma-separated values of K")
+    sweep.add_argument("--Lambda", type=_list, help="comma-separated values of Lambda")
+    sweep.add_argument("--payload-mass", type=_list, help="comma-separated masses [kg]")
+    sweep.add_argument("--friction-scale", type=_list, help="true friction times these")
+    sweep.add_argument("--mass-scale", type=_list, help="true inertias times these")
+    sweep.add_argument("--noise-position", type=_list, help="uniform noise amplitudes [rad]")
+    sweep.add_argument("--seeds", type=int, default=1, help="noise seeds per case (Monte Carlo)")
+    sweep.add_argument("--duration", type=float, help="[s] (default: the study's own)")
+    sweep.add_argument("--workers", type=int, help="processes (default: all cores)")
+    sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sweep.add_argument("--out", type=Path, default=Path("sweep"), help="folder (default sweep/)")
+    sweep.set_defaults(run=_sweep)
     return parser
 
 

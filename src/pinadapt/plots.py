@@ -21,11 +21,12 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 
-def _figure(rows: int, cols: int = 1, height: float = 2.6, width: float = 7.5, **kwargs):
+def new_figure(rows: int, cols: int = 1, height: float = 2.6, width: float = 7.5, **kwargs):
     try:
         from matplotlib.figure import Figure
     except ImportError as err:
         raise MissingExtraError("matplotlib", "plot") from err
+    """A constrained-layout Figure with a (rows, cols) array of axes; needs matplotlib."""
     fig = Figure(figsize=(width, max(2.8, height * rows)), layout="constrained")
     axes = fig.subplots(rows, cols, squeeze=False, **kwargs)
     return fig, axes
@@ -58,7 +59,7 @@ def _joint_label(result: Result, j: int) -> tuple[str, str]:
 def tracking(result: Result, joints: Sequence[int] | None = None) -> Figure:
     """Desired and actual position per joint (the paper's Figs. 1-4)."""
     joints = _joints(result, joints)
-    fig, axes = _figure(len(joints))
+    fig, axes = new_figure(len(joints))
     nq_equals_nv = result.q.shape[1] == result.error.shape[1]
     for ax, j in zip(axes[:, 0], joints, strict=True):
         name, unit = _joint_label(result, j)
@@ -80,7 +81,7 @@ def errors(results: Mapping[str, Result], joints: Sequence[int] | None = None) -
     """Tracking error q_des - q per joint, every result on shared axes (Figs. 5-6)."""
     first = next(iter(results.values()))
     joints = _joints(first, joints)
-    fig, axes = _figure(len(joints), sharex=True)
+    fig, axes = new_figure(len(joints), sharex=True)
     for ax, j in zip(axes[:, 0], joints, strict=True):
         name, unit = _joint_label(first, j)
         for label, result in results.items():
@@ -95,7 +96,7 @@ def errors(results: Mapping[str, Result], joints: Sequence[int] | None = None) -
 
 def torques(result: Result) -> Figure:
     """Commanded torque of every joint over time (Fig. 10)."""
-    fig, axes = _figure(1)
+    fig, axes = new_figure(1)
     ax = axes[0, 0]
     for j in range(result.tau.shape[1]):
         name, unit = _joint_label(result, j)
@@ -110,7 +111,7 @@ def torques(result: Result) -> Figure:
 
 def effort_integral(results: Mapping[str, Result]) -> Figure:
     """integral_0^t tau' tau dt over time, every result (Fig. 9)."""
-    fig, axes = _figure(1)
+    fig, axes = new_figure(1)
     ax = axes[0, 0]
     for label, result in results.items():
         ax.plot(result.t, effort_integral_series(result.t, result.tau), label=label)
@@ -126,7 +127,7 @@ def error_norms(results: Mapping[str, Result]) -> Figure:
     """The paper's sampled 2-norm of the error per joint, one bar per result (Figs. 7-8)."""
     first = next(iter(results.values()))
     joints = _joints(first, None)
-    fig, axes = _figure(1, len(joints), width=3.0 * len(joints) + 1.5, height=3.0)
+    fig, axes = new_figure(1, len(joints), width=3.0 * len(joints) + 1.5, height=3.0)
     for ax, j in zip(axes[0], joints, strict=True):
         name, _ = _joint_label(first, j)
         values = [error_norm_sampled(r.error)[j] for r in results.values()]
@@ -158,7 +159,7 @@ def estimates(
         chosen = [all_names[i] for i in sorted(order)]
     else:
         chosen = list(names)
-    fig, axes = _figure(1)
+    fig, axes = new_figure(1)
     ax = axes[0, 0]
     for i, name in enumerate(chosen):
         column = series[:, all_names.index(name)]
@@ -177,7 +178,7 @@ def friction_comparison(
     results: Mapping[str, Result], names: Sequence[str], true: Mapping[str, float] | None = None
 ) -> Figure:
     """Some friction estimates of several results, one panel per name (Figs. 11-12)."""
-    fig, axes = _figure(len(names), sharex=True)
+    fig, axes = new_figure(len(names), sharex=True)
     for ax, name in zip(axes[:, 0], names, strict=True):
         for label, result in results.items():
             column = result.info["friction_names"].index(name)
@@ -196,7 +197,7 @@ def comparison(results: Mapping[str, Result]) -> Figure:
     """Errors of every joint and the torque norm of several results on shared time axes."""
     first = next(iter(results.values()))
     nv = first.error.shape[1]
-    fig, axes = _figure(nv + 1, sharex=True, height=1.9)
+    fig, axes = new_figure(nv + 1, sharex=True, height=1.9)
     for j in range(nv):
         name, unit = _joint_label(first, j)
         for label, result in results.items():

@@ -38,6 +38,7 @@ class Scenario:
         viscous, coulomb: true friction (scalar or (nv,)); default the URDF's <dynamics>, or
             0.5 M_ii(q0) N m s/rad and 1.0 M_ii(q0) N m when the URDF has none.
         mass_scale: the true robot's inertias are the model's times this (1 = exact model).
+        friction_scale: the true friction (viscous and Coulomb) is multiplied by this.
         noise_position, noise_velocity, seed: uniform measurement noise.
         torque_limit: None or ``"urdf"``.
 
@@ -57,6 +58,7 @@ class Scenario:
     viscous: object = None
     coulomb: object = None
     mass_scale: float = 1.0
+    friction_scale: float = 1.0
     noise_position: float = 0.0
     noise_velocity: float = 0.0
     seed: int = 0
@@ -111,8 +113,9 @@ def build(robot: Robot, scenario: Scenario) -> Setup:
         viscous = 0.5 * inertia if scenario.viscous is None else scenario.viscous
         coulomb = 1.0 * inertia if scenario.coulomb is None else scenario.coulomb
         friction_source = "scenario"
+    scale = scenario.friction_scale
     friction = JointFriction(
-        np.broadcast_to(viscous, (robot.nv,)), np.broadcast_to(coulomb, (robot.nv,))
+        scale * np.broadcast_to(viscous, (robot.nv,)), scale * np.broadcast_to(coulomb, (robot.nv,))
     )
     mass = 0.2 * total_mass(robot) if scenario.payload_mass is None else scenario.payload_mass
     payload_time = scenario.duration / 3 if scenario.payload_time is None else scenario.payload_time

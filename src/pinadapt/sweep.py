@@ -126,6 +126,7 @@ def sweep(
 
     Returns:
         One row per case, in the order of ``cases``.
+
     """
     cases = [dict(c) for c in cases]
     for case in cases:
@@ -174,7 +175,8 @@ def write_csv(rows: Sequence[Mapping], path: Path) -> Path:
 
 def summary_figure(rows: Sequence[Mapping], measure: str = "error_rms_total"):
     """``measure`` against the first setting that varies (other than law), one line per law
-    with the min-max band over the other settings."""
+    with the min-max band over the other settings.
+    """
     from .plots import new_figure
 
     varying = [k for k in CASE_KEYS if k != "law" and len({str(r[k]) for r in rows}) > 1]

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from pinadapt import EstimatorOverflowError, InputError
-from pinadapt.laws import EXP_LIMIT, ExponentialLaw, FixedLaw, SlotineLiLaw, make_law
+from pinadapt.laws import ExponentialLaw, FixedLaw, SlotineLiLaw, make_law
 
 
 def run(law, initial, inputs, dt):
@@ -75,8 +75,16 @@ def test_exponential_overflow_raises_and_keeps_the_last_finite_state():
         law.update(np.array([0.0, -20.0, 0.0]), 1.0)
     assert info.value.parameter == 1
     assert info.value.integral == pytest.approx(-720.0)
-    assert -720 < -EXP_LIMIT
     np.testing.assert_array_equal(law.estimate, before)
+
+
+def test_exponential_estimate_overflowing_before_exp_itself_is_caught():
+    """At s = -709.5, exp(-s) = 1.35e308 is finite but 2 (exp(-s/2) - exp(-s)) is not."""
+    law = ExponentialLaw()
+    law.reset(np.zeros(1))
+    with pytest.raises(EstimatorOverflowError):
+        law.update(np.array([-709.5]), 1.0)
+    assert np.isfinite(np.exp(709.5))
 
 
 def test_slotine_li_integrates_constant_input_exactly(rng):

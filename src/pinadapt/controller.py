@@ -13,7 +13,7 @@ import copy
 
 import numpy as np
 
-from .errors import EstimatorOverflowError, InputError
+from .errors import EstimatorOverflowError, InputError, SimulationError
 from .laws import EstimationLaw, make_law
 from .regressor import sign
 from .robot import Robot
@@ -112,6 +112,7 @@ class AdaptiveController:
 
         Raises:
             InputError: mis-sized or non-finite input, dt <= 0.
+            SimulationError: the torque would not be finite.
             EstimatorOverflowError: the exponential law left double precision (the
                 estimates keep their last finite values).
 
@@ -136,7 +137,12 @@ class AdaptiveController:
         sgn = sign(dq_r, self.sign_width)
         nv = self.robot.nv
         beta = self.friction_law.estimate
-        tau = Y @ self.law.estimate + beta[:nv] * dq_r + beta[nv:] * sgn + self.K @ sigma
+        with np.errstate(over="ignore", invalid="ignore"):
+            tau = Y @ self.law.estimate + beta[:nv] * dq_r + beta[nv:] * sgn + self.K @ sigma
+        if not np.all(np.isfinite(tau)):
+            raise SimulationError(
+                "the torque is not finite (estimates or state too large)", self.time
+            )
         # Yf' sigma = [dq_r * sigma, sgn(dq_r) * sigma]
         self._advance(self.law, Y.T @ sigma, dt, self.parameter_names)
         self._advance(

@@ -77,8 +77,9 @@ class EstimatorOverflowError(SimulationError):
         self.parameter = parameter
         self.integral = float(integral)
         super().__init__(
-            f"exponential law overflow for parameter {parameter!r}: running integral "
-            f"s = {integral:.6g} < -709, so exp(-s) exceeds double precision",
+            f"exponential law overflow for parameter {parameter!r}: at running integral "
+            f"s = {integral:.6g} the estimate exceeds double precision (exp(-s) overflows "
+            "for s < -709)",
             time,
         )
 

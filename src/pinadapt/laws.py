@@ -7,16 +7,12 @@ subclass with :meth:`reset`, :meth:`update` and :attr:`estimate`.
 
 from __future__ import annotations
 
-import math
 from abc import ABC, abstractmethod
 
 import numpy as np
 
 from .errors import EstimatorOverflowError, InputError
 from .validation import gain_matrix, positive_scalar
-
-#: Largest -s for which exp(-s) is finite in double precision (log of the largest double).
-EXP_LIMIT = math.log(np.finfo(float).max)
 
 
 class EstimationLaw(ABC):
@@ -55,8 +51,9 @@ class ExponentialLaw(EstimationLaw):
     small s); the estimate never exceeds initial + c / 2. ``scale`` != 1 is an extension.
 
     Raises (from :meth:`update`):
-        EstimatorOverflowError: when some s / c < -709 (exp(-s / c) would overflow); the
-            state is left at the last finite step.
+        EstimatorOverflowError: when an estimate leaves double precision (exp(-s / c)
+            overflows once s / c < -709, the estimate itself slightly before); the state is
+            left at the last finite step.
     """
 
     name = "exponential"
@@ -81,14 +78,15 @@ class ExponentialLaw(EstimationLaw):
         return view
 
     def update(self, u: np.ndarray, dt: float) -> None:
-        """S += u dt (forward Euler over the period), then the closed form (3.23)."""
+        """Add u dt to s (forward Euler over the period), then apply the closed form (3.23)."""
         integral = self._integral + u * dt
-        x = integral / self.scale
-        if np.any(x < -EXP_LIMIT):
-            index = int(np.flatnonzero(x < -EXP_LIMIT)[0])
+        with np.errstate(over="ignore", invalid="ignore"):
+            estimate = self._initial + self.closed_form_increment(integral, self.scale)
+        if not np.all(np.isfinite(estimate)):
+            index = int(np.flatnonzero(~np.isfinite(estimate))[0])
             raise EstimatorOverflowError(index, integral[index])
         self._integral = integral
-        self._estimate = self._initial + self.closed_form_increment(integral, self.scale)
+        self._estimate = estimate
 
     @staticmethod
     def closed_form_increment(s: np.ndarray, scale: float = 1.0) -> np.ndarray:

@@ -22,11 +22,11 @@ if TYPE_CHECKING:
 
 
 def new_figure(rows: int, cols: int = 1, height: float = 2.6, width: float = 7.5, **kwargs):
+    """A constrained-layout Figure and its (rows, cols) array of axes; sizes in inches."""
     try:
         from matplotlib.figure import Figure
     except ImportError as err:
         raise MissingExtraError("matplotlib", "plot") from err
-    """A constrained-layout Figure with a (rows, cols) array of axes; needs matplotlib."""
     fig = Figure(figsize=(width, max(2.8, height * rows)), layout="constrained")
     axes = fig.subplots(rows, cols, squeeze=False, **kwargs)
     return fig, axes

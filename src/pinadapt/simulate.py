@@ -87,8 +87,6 @@ def simulate(
             q_meas, dq_meas = _measure(robot, plant.q, plant.dq, noise, rng)
             estimate, friction = controller.parameter_estimate, controller.friction_estimate
             tau = controller.step_unchecked(q_meas, dq_meas, q_des, dq_des, ddq_des, dt)
-            if not np.all(np.isfinite(tau)):
-                raise SimulationError("the controller produced a non-finite torque", t)
         except PinadaptError as err:
             done, failure = k, err
             break

@@ -121,7 +121,10 @@ def test_step_rejects_bad_input(two_link):
     np.testing.assert_array_equal(ctrl.parameter_estimate, two_link.parameters())
 
 
+@pytest.mark.filterwarnings("error")
 def test_overflow_in_a_step_names_time_and_parameter(two_link):
+    """With c = 1e-6 the first step jumps s far past the limit: the law stops with its own
+    error, and no numpy overflow warning escapes."""
     ctrl = AdaptiveController(
         two_link,
         ExponentialLaw(scale=1e-6),

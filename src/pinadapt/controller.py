@@ -10,12 +10,13 @@ then pi_hat advances with u = Y' sigma and beta_hat with Yf' sigma.
 from __future__ import annotations
 
 import copy
+import math
 
 import numpy as np
+import pinocchio as pin
 
 from .errors import EstimatorOverflowError, InputError, SimulationError
 from .laws import EstimationLaw, make_law
-from .regressor import sign
 from .robot import Robot
 from .validation import gain_matrix, positive_scalar, vector
 
@@ -75,7 +76,20 @@ class AdaptiveController:
         self.friction_names = [f"{j}.Fv" for j in robot.joint_names] + [
             f"{j}.Fc" for j in robot.joint_names
         ]
-        self._Y = np.empty((nv, p))
+        # Work arrays, reused every period. The extended regressor [Y, diag(dq_r), diag(sgn)]
+        # gives the torque and both adaptation inputs in one product each:
+        # tau = Yx @ [pi_hat; beta_hat] + K sigma, [Y' sigma; Yf' sigma] = sigma @ Yx.
+        self._Yx = np.zeros((nv, p + 2 * nv))
+        self._Y = self._Yx[:, :p]
+        flat = self._Yx.reshape(-1)
+        stride = p + 2 * nv + 1
+        self._Yx_dq_r = flat[p::stride][:nv]  # views of the two diagonals
+        self._Yx_sign = flat[p + nv :: stride][:nv]
+        self._theta = np.empty(p + 2 * nv)
+        self._p = p
+        self._Lambda_diagonal = _diagonal(self.Lambda)
+        self._K_diagonal = _diagonal(self.K)
+        self._de, self._dq_r, self._ddq_r, self._sigma, self._scratch = np.empty((5, nv))
         self.reset()
 
     def reset(self) -> None:
@@ -128,26 +142,34 @@ class AdaptiveController:
 
     def step_unchecked(self, q, dq, q_des, dq_des, ddq_des, dt: float) -> np.ndarray:
         """:meth:`step` without the input checks, for loops whose inputs are known good."""
-        error = self.robot.difference(q, q_des)
-        d_error = dq_des - dq
-        dq_r = dq_des + self.Lambda @ error
-        ddq_r = ddq_des + self.Lambda @ d_error
-        sigma = dq_r - dq
-        Y = self.regressor(q, dq, dq_r, ddq_r, out=self._Y)
-        sgn = sign(dq_r, self.sign_width)
-        nv = self.robot.nv
-        beta = self.friction_law.estimate
-        with np.errstate(over="ignore", invalid="ignore"):
-            tau = Y @ self.law.estimate + beta[:nv] * dq_r + beta[nv:] * sgn + self.K @ sigma
-        if not np.all(np.isfinite(tau)):
+        de, dq_r, ddq_r, sigma = self._de, self._dq_r, self._ddq_r, self._sigma
+        error = pin.difference(self.robot.model, q, q_des)
+        np.subtract(dq_des, dq, out=de)
+        _apply(self.Lambda, self._Lambda_diagonal, error, out=dq_r)
+        dq_r += dq_des
+        _apply(self.Lambda, self._Lambda_diagonal, de, out=ddq_r)
+        ddq_r += ddq_des
+        np.subtract(dq_r, dq, out=sigma)
+
+        self.regressor(q, dq, dq_r, ddq_r, out=self._Y)
+        np.copyto(self._Yx_dq_r, dq_r)
+        if self.sign_width is None:
+            np.sign(dq_r, out=self._Yx_sign)
+        else:
+            np.tanh(dq_r / self.sign_width, out=self._Yx_sign)
+        theta, p = self._theta, self._p
+        theta[:p] = self.law.estimate
+        theta[p:] = self.friction_law.estimate
+        tau = self._Yx @ theta
+        tau += _apply(self.K, self._K_diagonal, sigma, out=self._scratch)
+        if not math.isfinite(tau @ tau):
             raise SimulationError(
                 "the torque is not finite (estimates or state too large)", self.time
             )
-        # Yf' sigma = [dq_r * sigma, sgn(dq_r) * sigma]
-        self._advance(self.law, Y.T @ sigma, dt, self.parameter_names)
-        self._advance(
-            self.friction_law, np.concatenate((dq_r * sigma, sgn * sigma)), dt, self.friction_names
-        )
+
+        u = sigma @ self._Yx
+        self._advance(self.law, u[:p], dt, self.parameter_names)
+        self._advance(self.friction_law, u[p:], dt, self.friction_names)
         self.time += dt
         return tau
 
@@ -156,6 +178,19 @@ class AdaptiveController:
             law.update(u, dt)
         except EstimatorOverflowError as err:
             raise err.at(self.time + dt, names[err.parameter]) from None
+
+
+def _diagonal(matrix: np.ndarray) -> np.ndarray | None:
+    """The diagonal of a diagonal matrix, else None."""
+    diagonal = np.diag(matrix).copy()
+    return diagonal if np.array_equal(matrix, np.diag(diagonal)) else None
+
+
+def _apply(matrix: np.ndarray, diagonal: np.ndarray | None, x: np.ndarray, out: np.ndarray):
+    """matrix @ x into ``out``, elementwise when the matrix is diagonal."""
+    if diagonal is not None:
+        return np.multiply(diagonal, x, out=out)
+    return np.dot(matrix, x, out=out)
 
 
 def _gain_text(matrix: np.ndarray) -> str:

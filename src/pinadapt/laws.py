@@ -7,6 +7,7 @@ subclass with :meth:`reset`, :meth:`update` and :attr:`estimate`.
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 
 import numpy as np
@@ -16,10 +17,16 @@ from .validation import gain_matrix, positive_scalar
 
 
 class EstimationLaw(ABC):
-    """An estimate driven by u = Y' sigma, advanced in steps of dt."""
+    """An estimate driven by u = Y' sigma, advanced in steps of dt.
+
+    Subclasses implement :meth:`reset` and :meth:`update` and keep the current estimate with
+    :meth:`_publish`, which makes it read-only: a value read from :attr:`estimate` is a
+    snapshot that later updates do not change.
+    """
 
     #: Short name used in reports and on the command line.
     name: str = ""
+    _estimate: np.ndarray = np.zeros(0)
 
     @abstractmethod
     def reset(self, initial: np.ndarray) -> None:
@@ -30,9 +37,13 @@ class EstimationLaw(ABC):
         """Advance by one period: u (n,) is Y' sigma, dt [s] the period."""
 
     @property
-    @abstractmethod
     def estimate(self) -> np.ndarray:
-        """The current estimate (n,) (a read-only view)."""
+        """The current estimate (n,), read-only."""
+        return self._estimate
+
+    def _publish(self, estimate: np.ndarray) -> None:
+        estimate.flags.writeable = False
+        self._estimate = estimate
 
     def describe(self) -> str:
         """The law and its gains, for reports."""
@@ -51,42 +62,53 @@ class ExponentialLaw(EstimationLaw):
     small s); the estimate never exceeds initial + c / 2. ``scale`` != 1 is an extension.
 
     Raises (from :meth:`update`):
-        EstimatorOverflowError: when an estimate leaves double precision (exp(-s / c)
-            overflows once s / c < -709, the estimate itself slightly before); the state is
-            left at the last finite step.
+        EstimatorOverflowError: when the estimate would leave double precision: for c = 1
+            at s < -708.4 (exp(-s) itself overflows at -709.78); the state is left at the
+            last finite step.
     """
 
     name = "exponential"
 
     def __init__(self, scale: float = 1.0):
         self.scale = positive_scalar(scale, "exponential law scale")
+        # The state is z = -s / (2c), so that exp(-s / (2c)) = exp(z).
+        self._z_per_u = -0.5 / self.scale
+        # Largest exp(z) for which exp(2z) and 2c exp(2z) stay below half the largest double.
+        log_max = math.log(np.finfo(float).max)
+        self._half_limit = math.exp(0.5 * (log_max - math.log(4.0 * max(1.0, self.scale))))
+        self._z_cap = math.log(self._half_limit) + 1.0
         self._initial = np.zeros(0)
-        self._integral = np.zeros(0)
-        self._estimate = np.zeros(0)
+        self._z = np.zeros(0)
+        self._ones = np.zeros(0)
 
     def reset(self, initial: np.ndarray) -> None:
         """Start from ``initial`` (n,) with s = 0."""
         self._initial = np.array(initial, dtype=float)
-        self._integral = np.zeros_like(self._initial)
-        self._estimate = self._initial.copy()
+        self._z = np.zeros_like(self._initial)
+        self._ones = np.ones_like(self._initial)
+        self._publish(self._initial.copy())
 
     @property
     def integral(self) -> np.ndarray:
         """The running integral s (n,) of u."""
-        view = self._integral.view()
-        view.flags.writeable = False
-        return view
+        return self._z * (-2.0 * self.scale)
 
     def update(self, u: np.ndarray, dt: float) -> None:
         """Add u dt to s (forward Euler over the period), then apply the closed form (3.23)."""
-        integral = self._integral + u * dt
-        with np.errstate(over="ignore", invalid="ignore"):
-            estimate = self._initial + self.closed_form_increment(integral, self.scale)
-        if not np.all(np.isfinite(estimate)):
-            index = int(np.flatnonzero(~np.isfinite(estimate))[0])
-            raise EstimatorOverflowError(index, integral[index])
-        self._integral = integral
-        self._estimate = estimate
+        z = self._z + u * (dt * self._z_per_u)
+        half = np.minimum(z, self._z_cap)  # keeps exp finite; past the limit anyway
+        np.exp(half, out=half)  # exp(-s / (2c))
+        if not self._ones @ half <= self._half_limit:  # a sum: cheap; also true for NaN
+            bad = ~(half <= self._half_limit)
+            if bad.any():
+                index = int(np.flatnonzero(bad)[0])
+                raise EstimatorOverflowError(index, -2.0 * self.scale * z[index])
+        estimate = half * half
+        np.subtract(half, estimate, out=estimate)
+        estimate *= 2.0 * self.scale
+        estimate += self._initial
+        self._z = z
+        self._publish(estimate)
 
     @staticmethod
     def closed_form_increment(s: np.ndarray, scale: float = 1.0) -> np.ndarray:
@@ -99,13 +121,6 @@ class ExponentialLaw(EstimationLaw):
         """gamma(s) = 2 exp(-s/c) - exp(-s/(2c)): d estimate / dt = gamma(s) u."""
         half = np.exp(-0.5 * np.asarray(s) / scale)
         return 2.0 * half * half - half
-
-    @property
-    def estimate(self) -> np.ndarray:
-        """Initial + 2c (exp(-s/(2c)) - exp(-s/c)), (n,)."""
-        view = self._estimate.view()
-        view.flags.writeable = False
-        return view
 
     def describe(self) -> str:
         """``"exponential"`` or ``"exponential (scale c)"``."""
@@ -125,29 +140,25 @@ class SlotineLiLaw(EstimationLaw):
 
     def __init__(self, gamma=1.0):
         self.gamma = gamma
-        gain = np.asarray(gamma, dtype=float)
-        if gain.ndim == 0:
+        if np.ndim(gamma) == 0:
             positive_scalar(gamma, "Gamma")
         self._gain = np.zeros((0, 0))
-        self._estimate = np.zeros(0)
+        self._diagonal = None
 
     def reset(self, initial: np.ndarray) -> None:
         """Start from ``initial`` (n,); Gamma is checked against n here."""
-        self._estimate = np.array(initial, dtype=float)
-        self._gain = gain_matrix(self.gamma, self._estimate.size, "Gamma")
-        self._diagonal = np.diag(self._gain).copy() if _is_diagonal(self._gain) else None
+        estimate = np.array(initial, dtype=float)
+        self._gain = gain_matrix(self.gamma, estimate.size, "Gamma")
+        diagonal = np.diag(self._gain).copy()
+        self._diagonal = diagonal if np.array_equal(self._gain, np.diag(diagonal)) else None
+        self._publish(estimate)
 
     def update(self, u: np.ndarray, dt: float) -> None:
         """Estimate += Gamma u dt (exact for u constant over the period)."""
         step = self._diagonal * u if self._diagonal is not None else self._gain @ u
-        self._estimate = self._estimate + step * dt
-
-    @property
-    def estimate(self) -> np.ndarray:
-        """The current estimate (n,)."""
-        view = self._estimate.view()
-        view.flags.writeable = False
-        return view
+        step *= dt
+        step += self._estimate
+        self._publish(step)
 
     def describe(self) -> str:
         """``"slotine-li (Gamma ...)"``."""
@@ -163,16 +174,10 @@ class FixedLaw(EstimationLaw):
 
     def reset(self, initial: np.ndarray) -> None:
         """Hold ``initial`` (n,)."""
-        self._estimate = np.array(initial, dtype=float)
-        self._estimate.flags.writeable = False
+        self._publish(np.array(initial, dtype=float))
 
     def update(self, u: np.ndarray, dt: float) -> None:
         """Nothing moves."""
-
-    @property
-    def estimate(self) -> np.ndarray:
-        """The initial estimate (n,)."""
-        return self._estimate
 
 
 LAWS = {law.name: law for law in (ExponentialLaw, SlotineLiLaw, FixedLaw)}
@@ -185,7 +190,3 @@ def make_law(law: str | EstimationLaw) -> EstimationLaw:
     if isinstance(law, str) and law in LAWS:
         return LAWS[law]()
     raise InputError(f"unknown law {law!r}; choose one of {sorted(LAWS)} or an EstimationLaw")
-
-
-def _is_diagonal(matrix: np.ndarray) -> bool:
-    return bool(np.all(matrix == np.diag(np.diag(matrix))))

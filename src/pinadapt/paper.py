@@ -8,6 +8,8 @@ Tables 1-5 are kept as printed.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 #: Gravity [m/s^2] of the paper, the same as Pinocchio's default.
@@ -93,8 +95,8 @@ class TwoLinkPaperRegressor:
 
     def __call__(self, q, dq, dq_r, ddq_r, out: np.ndarray | None = None) -> np.ndarray:
         """Y(q, dq, dq_r, ddq_r), (2, 6): Y pi = M ddq_r + C(q, dq) dq_r + g."""
-        c1, c2, s2 = np.cos(q[0]), np.cos(q[1]), np.sin(q[1])
-        c12 = np.cos(q[0] + q[1])
+        c1, c2, s2 = math.cos(q[0]), math.cos(q[1]), math.sin(q[1])
+        c12 = math.cos(q[0] + q[1])
         Y = np.zeros((2, 6)) if out is None else out
         Y[0, 0] = ddq_r[0]
         Y[0, 1] = Y[1, 1] = ddq_r[0] + ddq_r[1]

@@ -9,6 +9,7 @@ pinadapt supports, RK4 on (q, dq) with ``pinocchio.integrate`` is exact Lie-grou
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -17,8 +18,9 @@ import pinocchio as pin
 
 from .errors import InputError, SimulationError
 from .friction import JointFriction
+from .regressor import sign
 from .robot import Robot
-from .validation import positive_scalar, vector
+from .validation import vector
 
 #: Speed [rad/s or m/s] beyond which the plant is declared diverged.
 DIVERGED_SPEED = 1e4
@@ -92,6 +94,9 @@ class Plant:
             raise InputError(f"substeps must be a positive integer, got {substeps!r}")
         self.substeps = int(substeps)
         self._datas = [stage.model.createData() for _, stage in self._stages]
+        self._stage_start, self._stage_end, self._current = np.inf, -np.inf, None
+        self._has_coulomb = bool(np.any(self.friction.coulomb))
+        self._friction_buffer, self._v2, self._v3, self._v4 = np.empty((4, nv))
         self.reset(robot.q0, np.zeros(nv))
 
     def _torque_limit(self, limit) -> np.ndarray | None:
@@ -148,16 +153,16 @@ class Plant:
             SimulationError: the state became non-finite or faster than ``DIVERGED_SPEED``.
 
         """
-        dt = positive_scalar(dt, "dt")
-        index = self.stage(self.t)
-        model, data = self._stages[index][1].model, self._datas[index]
+        if not dt > 0:
+            raise InputError(f"dt must be a positive number, got {dt!r}")
+        robot, data = self._stage_at(self.t)
         tau = self.applied_torque(tau)
         h = dt / self.substeps
         q, v, t = self.q, self.dq, self.t
         for _ in range(self.substeps):
-            q, v = self._rk4(model, data, q, v, tau, t, h)
+            q, v = self._rk4(robot.model, data, q, v, tau, t, h)
             t += h
-        if not (np.all(np.isfinite(q)) and np.all(np.abs(v) < DIVERGED_SPEED)):
+        if not (math.isfinite(q @ q) and v @ v < DIVERGED_SPEED**2):
             raise SimulationError(
                 f"the plant diverged (|dq| up to {np.nanmax(np.abs(v)):.3g}; check the gains "
                 "against dt)",
@@ -165,24 +170,65 @@ class Plant:
             )
         self.q, self.dq, self.t = q, v, self.t + dt
 
-    def _acceleration(self, model, data, q, v, tau, t) -> np.ndarray:
-        load = tau - self.friction.torque(v)
-        if self.disturbance is not None:
-            load = load - self.disturbance(t)
-        return pin.aba(model, data, q, v, load)
+    def _stage_at(self, t: float):
+        """(robot, data) in force at t, remembering the stage between calls."""
+        if not self._stage_start <= t < self._stage_end:
+            index = self.stage(t)
+            self._stage_start = self._stages[index][0] - 1e-12
+            following = self._stages[index + 1][0] if index + 1 < len(self._stages) else np.inf
+            self._stage_end = following - 1e-12
+            self._current = (self._stages[index][1], self._datas[index])
+        return self._current
+
+    def _load(self, tau: np.ndarray, v: np.ndarray, disturbance) -> np.ndarray:
+        """tau - F(v) - tau_d: the generalized force that accelerates the robot (new array)."""
+        friction = self._friction_buffer
+        np.multiply(self.friction.viscous, v, out=friction)
+        if self._has_coulomb:
+            coulomb = sign(v, self.friction.sign_width)
+            coulomb *= self.friction.coulomb
+            friction += coulomb
+        load = tau - friction
+        if disturbance is not None:
+            load -= disturbance
+        return load
 
     def _rk4(self, model, data, q, v, tau, t, h):
-        a1 = self._acceleration(model, data, q, v, tau, t)
-        v2 = v + 0.5 * h * a1
-        a2 = self._acceleration(
-            model, data, pin.integrate(model, q, 0.5 * h * v), v2, tau, t + 0.5 * h
+        """One classical Runge-Kutta 4 step of (q, v) over h [s] (new arrays)."""
+        half = 0.5 * h
+        d0, d_half, d_end = (
+            (None, None, None)
+            if self.disturbance is None
+            else (self.disturbance(t), self.disturbance(t + half), self.disturbance(t + h))
         )
-        v3 = v + 0.5 * h * a2
-        a3 = self._acceleration(
-            model, data, pin.integrate(model, q, 0.5 * h * v2), v3, tau, t + 0.5 * h
+        v2, v3, v4 = self._v2, self._v3, self._v4
+        a1 = pin.aba(model, data, q, v, self._load(tau, v, d0))
+        np.multiply(a1, half, out=v2)
+        v2 += v
+        a2 = pin.aba(
+            model, data, pin.integrate(model, q, half * v), v2, self._load(tau, v2, d_half)
         )
-        v4 = v + h * a3
-        a4 = self._acceleration(model, data, pin.integrate(model, q, h * v3), v4, tau, t + h)
-        q_next = pin.integrate(model, q, h / 6.0 * (v + 2 * v2 + 2 * v3 + v4))
-        v_next = v + h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
-        return q_next, v_next
+        np.multiply(a2, half, out=v3)
+        v3 += v
+        a3 = pin.aba(
+            model, data, pin.integrate(model, q, half * v2), v3, self._load(tau, v3, d_half)
+        )
+        np.multiply(a3, h, out=v4)
+        v4 += v
+        a4 = pin.aba(model, data, pin.integrate(model, q, h * v3), v4, self._load(tau, v4, d_end))
+        # q_next = q (+) h/6 (v + 2 v2 + 2 v3 + v4); v_next = v + h/6 (a1 + 2 a2 + 2 a3 + a4)
+        step = 2.0 * v2
+        step += v
+        v3 *= 2.0
+        step += v3
+        step += v4
+        step *= h / 6.0
+        q_next = pin.integrate(model, q, step)
+        a2 *= 2.0
+        a2 += a1
+        a3 *= 2.0
+        a2 += a3
+        a2 += a4
+        a2 *= h / 6.0
+        a2 += v
+        return q_next, a2

@@ -47,6 +47,7 @@ class SlotineLiRegressor:
         self.n_parameters = self.n_inertial + (self.nv if self.with_armature else 0)
         self._zero = np.zeros(self.nv)
         self._diagonal = np.arange(self.nv)
+        self._v_plus, self._v_minus = np.empty((2, self.nv))
 
     def parameters(self) -> np.ndarray:
         """The model's parameters, shape (n_parameters,): 10 per body in Pinocchio's
@@ -85,13 +86,15 @@ class SlotineLiRegressor:
 
         """
         Y = np.empty((self.nv, self.n_parameters)) if out is None else out
-        inertial = Y[:, : self.n_inertial]
         m, d, zero = self.model, self.data, self._zero
-        # Each call overwrites Pinocchio's regressor buffer: consume it before the next call.
-        inertial[:] = pin.computeJointTorqueRegressor(m, d, q, zero, ddq_r)
-        inertial += 0.25 * pin.computeJointTorqueRegressor(m, d, q, dq + dq_r, zero)
-        inertial -= 0.25 * pin.computeJointTorqueRegressor(m, d, q, dq - dq_r, zero)
-        if self.n_parameters > self.n_inertial:
+        np.add(dq, dq_r, out=self._v_plus)
+        np.subtract(dq, dq_r, out=self._v_minus)
+        inertia = pin.computeJointTorqueRegressor(m, d, q, zero, ddq_r)
+        coriolis = pin.computeJointTorqueRegressor(m, d, q, self._v_plus, zero)
+        coriolis -= pin.computeJointTorqueRegressor(m, d, q, self._v_minus, zero)
+        coriolis *= 0.25
+        np.add(inertia, coriolis, out=Y[:, : self.n_inertial])
+        if self.with_armature:
             armature = Y[:, self.n_inertial :]
             armature[:] = 0.0
             armature[self._diagonal, self._diagonal] = ddq_r

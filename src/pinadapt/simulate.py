@@ -5,11 +5,12 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
+import pinocchio as pin
 
 from .controller import AdaptiveController
 from .errors import InputError, PinadaptError, SimulationError
 from .plant import Plant
-from .result import Result
+from .result import SERIES, Result
 from .trajectory import Trajectory
 from .validation import positive_scalar
 
@@ -79,13 +80,19 @@ def simulate(
         "parameter_estimate": np.empty((rows, controller.parameter_estimate.size)),
         "friction_estimate": np.empty((rows, controller.friction_estimate.size)),
     }
+    q_out, dq_out, q_des_out, dq_des_out, error_out, tau_out, applied_out, pi_out, beta_out = (
+        series[name] for name in SERIES[1:]
+    )
+    model = robot.model
     done, failure = rows, None
     for k in range(rows):
-        t = series["t"][k]
+        t = k * dt
         try:
+            q, dq = plant.q, plant.dq
             q_des, dq_des, ddq_des = trajectory(t)
-            q_meas, dq_meas = _measure(robot, plant.q, plant.dq, noise, rng)
-            estimate, friction = controller.parameter_estimate, controller.friction_estimate
+            pi_out[k] = controller.parameter_estimate  # the estimates this period uses
+            beta_out[k] = controller.friction_estimate
+            q_meas, dq_meas = (q, dq) if noise is None else _measure(robot, q, dq, noise, rng)
             tau = controller.step_unchecked(q_meas, dq_meas, q_des, dq_des, ddq_des, dt)
         except PinadaptError as err:
             done, failure = k, err
@@ -93,19 +100,10 @@ def simulate(
         except KeyboardInterrupt:
             done, failure = k, SimulationError("interrupted", t)
             break
-        row = (
-            plant.q,
-            plant.dq,
-            q_des,
-            dq_des,
-            robot.difference(plant.q, q_des),
-            tau,
-            plant.applied_torque(tau),
-            estimate,
-            friction,
-        )
-        for name, value in zip(list(series)[1:], row, strict=True):
-            series[name][k] = value
+        q_out[k], dq_out[k], q_des_out[k], dq_des_out[k] = q, dq, q_des, dq_des
+        error_out[k] = pin.difference(model, q, q_des)
+        tau_out[k] = tau
+        applied_out[k] = plant.applied_torque(tau)
         if k == periods:
             break
         try:

@@ -22,7 +22,7 @@ from .regressor import sign
 from .robot import Robot
 from .validation import vector
 
-#: Speed [rad/s or m/s] beyond which the plant is declared diverged.
+#: Speed (sum of |dq_i|) [rad/s or m/s] beyond which the plant is declared diverged.
 DIVERGED_SPEED = 1e4
 
 
@@ -96,6 +96,7 @@ class Plant:
         self._datas = [stage.model.createData() for _, stage in self._stages]
         self._stage_start, self._stage_end, self._current = np.inf, -np.inf, None
         self._has_coulomb = bool(np.any(self.friction.coulomb))
+        self._ones, self._ones_q = np.ones(nv), np.ones(robot.nq)
         self._friction_buffer, self._v2, self._v3, self._v4 = np.empty((4, nv))
         self.reset(robot.q0, np.zeros(nv))
 
@@ -162,7 +163,7 @@ class Plant:
         for _ in range(self.substeps):
             q, v = self._rk4(robot.model, data, q, v, tau, t, h)
             t += h
-        if not (math.isfinite(q @ q) and v @ v < DIVERGED_SPEED**2):
+        if not (np.abs(v) @ self._ones < DIVERGED_SPEED and math.isfinite(q @ self._ones_q)):
             raise SimulationError(
                 f"the plant diverged (|dq| up to {np.nanmax(np.abs(v)):.3g}; check the gains "
                 "against dt)",

@@ -77,7 +77,7 @@ def test_law_objects_are_copied_not_shared(two_link):
     b = AdaptiveController(two_link, law, K=10, Lambda=5)
     a.step([0.1, 0.2], [0.5, 0.5], [0, 0], [1, 1], [0, 0], 1e-3)
     np.testing.assert_array_equal(b.parameter_estimate, two_link.parameters())
-    assert a.law is not law and a.friction_law is not a.law
+    assert a.estimator is not law and a.estimator is not b.estimator
 
 
 def test_caller_arrays_are_not_aliased(two_link):
@@ -139,3 +139,25 @@ def test_overflow_in_a_step_names_time_and_parameter(two_link):
     assert info.value.time == pytest.approx(1e-3)
     assert "t = 0.001 s" in str(info.value)
     assert np.all(np.isfinite(ctrl.parameter_estimate))
+
+
+def test_a_different_friction_law_runs_beside_the_parameter_law(two_link):
+    ctrl = AdaptiveController(
+        two_link, "exponential", friction_law=SlotineLiLaw(5.0), K=10, Lambda=5
+    )
+    assert ctrl.estimator.name == "exponential + slotine-li"
+    q, dq, q_des, dq_des, ddq = [0.1, 0.2], [0.5, 0.5], [0.0, 0.0], [1.0, 1.0], [0.0, 0.0]
+    ctrl.step(q, dq, q_des, dq_des, ddq, 1e-3)
+    _, _, Yf, sigma = reference_torque(
+        two_link,
+        np.array(q),
+        np.array(dq),
+        np.array(q_des),
+        np.array(dq_des),
+        np.array(ddq),
+        ctrl.K,
+        ctrl.Lambda,
+        two_link.parameters(),
+        np.zeros(4),
+    )
+    np.testing.assert_allclose(ctrl.friction_estimate, 5.0 * Yf.T @ sigma * 1e-3, rtol=1e-12)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from pinadapt import EstimatorOverflowError, InputError
-from pinadapt.laws import ExponentialLaw, FixedLaw, SlotineLiLaw, make_law
+from pinadapt.laws import ExponentialLaw, FixedLaw, SlotineLiLaw, StackedLaw, make_law, stack
 
 
 def run(law, initial, inputs, dt):
@@ -131,3 +131,31 @@ def test_make_law_names_the_choices():
     assert isinstance(make_law("slotine-li"), SlotineLiLaw)
     with pytest.raises(InputError, match="unknown law 'gradient'.*exponential"):
         make_law("gradient")
+
+
+def test_stack_makes_one_law_when_the_laws_are_the_same():
+    assert isinstance(stack([ExponentialLaw(), ExponentialLaw()], [3, 2]), ExponentialLaw)
+    assert isinstance(stack([SlotineLiLaw(2.0), SlotineLiLaw(2.0)], [3, 2]), SlotineLiLaw)
+    assert isinstance(stack([ExponentialLaw(), ExponentialLaw(scale=2.0)], [3, 2]), StackedLaw)
+    assert isinstance(stack([SlotineLiLaw(np.ones(3)), SlotineLiLaw(1.0)], [3, 2]), StackedLaw)
+    assert isinstance(stack([ExponentialLaw(), FixedLaw()], [3, 2]), StackedLaw)
+
+
+def test_stacked_law_runs_each_law_on_its_slice(rng):
+    initial, inputs = rng.standard_normal(5), rng.standard_normal((20, 5))
+    stacked = run(StackedLaw([ExponentialLaw(), SlotineLiLaw(3.0)], [3, 2]), initial, inputs, 0.01)
+    first = run(ExponentialLaw(), initial[:3], inputs[:, :3], 0.01)
+    second = run(SlotineLiLaw(3.0), initial[3:], inputs[:, 3:], 0.01)
+    np.testing.assert_allclose(stacked, np.hstack((first, second)), rtol=1e-14)
+
+
+def test_stacked_law_overflow_names_the_whole_index_and_rolls_back():
+    law = StackedLaw([SlotineLiLaw(1.0), ExponentialLaw()], [2, 2])
+    law.reset(np.zeros(4))
+    law.update(np.array([1.0, 1.0, 0.0, 0.0]), 1.0)
+    before = law.estimate.copy()
+    with pytest.raises(EstimatorOverflowError) as info:
+        law.update(np.array([1.0, 1.0, 0.0, -800.0]), 1.0)
+    assert info.value.parameter == 3
+    np.testing.assert_array_equal(law.estimate, before)
+    np.testing.assert_array_equal(law.laws[0].estimate, before[:2])

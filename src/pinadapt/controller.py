@@ -9,14 +9,13 @@ then pi_hat advances with u = Y' sigma and beta_hat with Yf' sigma.
 
 from __future__ import annotations
 
-import copy
 import math
 
 import numpy as np
 import pinocchio as pin
 
 from .errors import EstimatorOverflowError, InputError, SimulationError
-from .laws import EstimationLaw, make_law
+from .laws import EstimationLaw, make_law, stack
 from .robot import Robot
 from .validation import gain_matrix, positive_scalar, vector
 
@@ -28,6 +27,7 @@ class AdaptiveController:
         robot: the controller's model of the robot (kinematics and nominal parameters).
         law: ``"exponential"`` (the paper), ``"slotine-li"``, ``"none"``, or an
             :class:`~pinadapt.laws.EstimationLaw` (copied, never shared with the caller).
+            The running law is :attr:`estimator`, over [pi_hat; beta_hat].
         K: gain on sigma [N m s/rad], positive definite: scalar, (nv,) or (nv, nv).
         Lambda: sliding-surface gain [1/s], same forms.
         adapt_friction: estimate viscous + Coulomb friction (else beta_hat stays initial).
@@ -70,12 +70,16 @@ class AdaptiveController:
         beta0 = np.zeros(2 * nv) if initial_friction is None else initial_friction
         self._initial_parameters = vector(pi0, p, "initial_parameters")
         self._initial_friction = vector(beta0, 2 * nv, "initial_friction")
-        self.law = copy.deepcopy(make_law(law))
         chosen = friction_law if friction_law is not None else law
-        self.friction_law = copy.deepcopy(make_law(chosen if adapt_friction else "none"))
+        self._laws = (make_law(law), make_law(chosen if adapt_friction else "none"))
+        self.law_name = self._laws[0].name
+        # One estimator over theta = [pi_hat; beta_hat] (its own copies of the laws): a single
+        # law when the friction law is the same as the parameter law, as in (3.23)/(3.24).
+        self.estimator = stack(self._laws, (p, 2 * nv))
         self.friction_names = [f"{j}.Fv" for j in robot.joint_names] + [
             f"{j}.Fc" for j in robot.joint_names
         ]
+        self._names = self.parameter_names + self.friction_names
         # Work arrays, reused every period. The extended regressor [Y, diag(dq_r), diag(sgn)]
         # gives the torque and both adaptation inputs in one product each:
         # tau = Yx @ [pi_hat; beta_hat] + K sigma, [Y' sigma; Yf' sigma] = sigma @ Yx.
@@ -85,8 +89,8 @@ class AdaptiveController:
         stride = p + 2 * nv + 1
         self._Yx_dq_r = flat[p::stride][:nv]  # views of the two diagonals
         self._Yx_sign = flat[p + nv :: stride][:nv]
-        self._theta = np.empty(p + 2 * nv)
         self._p = p
+        self._model = robot.model
         self._Lambda_diagonal = _diagonal(self.Lambda)
         self._K_diagonal = _diagonal(self.K)
         self._de, self._dq_r, self._ddq_r, self._sigma, self._scratch = np.empty((5, nv))
@@ -94,25 +98,24 @@ class AdaptiveController:
 
     def reset(self) -> None:
         """Back to the initial estimates and time 0."""
-        self.law.reset(self._initial_parameters)
-        self.friction_law.reset(self._initial_friction)
+        self.estimator.reset(np.concatenate((self._initial_parameters, self._initial_friction)))
         self.time = 0.0
 
     @property
     def parameter_estimate(self) -> np.ndarray:
         """pi_hat (p,), read-only."""
-        return self.law.estimate
+        return self.estimator.estimate[: self._p]
 
     @property
     def friction_estimate(self) -> np.ndarray:
         """beta_hat (2 nv,) = [Fv_11..Fv_nn, Fc_11..Fc_nn], read-only."""
-        return self.friction_law.estimate
+        return self.estimator.estimate[self._p :]
 
     def describe(self) -> str:
         """Law and gains in one line, for reports and legends."""
-        friction = self.friction_law.describe() if self.adapt_friction else "not adapted"
+        friction = self._laws[1].describe() if self.adapt_friction else "not adapted"
         return (
-            f"law {self.law.describe()}, friction {friction}, "
+            f"law {self._laws[0].describe()}, friction {friction}, "
             f"K = {_gain_text(self.K)}, Lambda = {_gain_text(self.Lambda)}"
         )
 
@@ -143,11 +146,15 @@ class AdaptiveController:
     def step_unchecked(self, q, dq, q_des, dq_des, ddq_des, dt: float) -> np.ndarray:
         """:meth:`step` without the input checks, for loops whose inputs are known good."""
         de, dq_r, ddq_r, sigma = self._de, self._dq_r, self._ddq_r, self._sigma
-        error = pin.difference(self.robot.model, q, q_des)
+        error = pin.difference(self._model, q, q_des)
         np.subtract(dq_des, dq, out=de)
-        _apply(self.Lambda, self._Lambda_diagonal, error, out=dq_r)
+        if self._Lambda_diagonal is not None:
+            np.multiply(self._Lambda_diagonal, error, out=dq_r)
+            np.multiply(self._Lambda_diagonal, de, out=ddq_r)
+        else:
+            np.dot(self.Lambda, error, out=dq_r)
+            np.dot(self.Lambda, de, out=ddq_r)
         dq_r += dq_des
-        _apply(self.Lambda, self._Lambda_diagonal, de, out=ddq_r)
         ddq_r += ddq_des
         np.subtract(dq_r, dq, out=sigma)
 
@@ -157,40 +164,27 @@ class AdaptiveController:
             np.sign(dq_r, out=self._Yx_sign)
         else:
             np.tanh(dq_r / self.sign_width, out=self._Yx_sign)
-        theta, p = self._theta, self._p
-        theta[:p] = self.law.estimate
-        theta[p:] = self.friction_law.estimate
-        tau = self._Yx @ theta
-        tau += _apply(self.K, self._K_diagonal, sigma, out=self._scratch)
+        tau = self._Yx @ self.estimator.estimate
+        if self._K_diagonal is not None:
+            tau += np.multiply(self._K_diagonal, sigma, out=self._scratch)
+        else:
+            tau += np.dot(self.K, sigma, out=self._scratch)
         if not math.isfinite(tau @ tau):
             raise SimulationError(
                 "the torque is not finite (estimates or state too large)", self.time
             )
-
-        u = sigma @ self._Yx
-        self._advance(self.law, u[:p], dt, self.parameter_names)
-        self._advance(self.friction_law, u[p:], dt, self.friction_names)
+        try:
+            self.estimator.update(sigma @ self._Yx, dt)
+        except EstimatorOverflowError as err:
+            raise err.at(self.time + dt, self._names[err.parameter]) from None
         self.time += dt
         return tau
-
-    def _advance(self, law: EstimationLaw, u: np.ndarray, dt: float, names: list[str]) -> None:
-        try:
-            law.update(u, dt)
-        except EstimatorOverflowError as err:
-            raise err.at(self.time + dt, names[err.parameter]) from None
 
 
 def _diagonal(matrix: np.ndarray) -> np.ndarray | None:
     """The diagonal of a diagonal matrix, else None."""
     diagonal = np.diag(matrix).copy()
     return diagonal if np.array_equal(matrix, np.diag(diagonal)) else None
-
-
-def _apply(matrix: np.ndarray, diagonal: np.ndarray | None, x: np.ndarray, out: np.ndarray):
-    """matrix @ x into ``out``, elementwise when the matrix is diagonal."""
-    if diagonal is not None:
-        return np.multiply(diagonal, x, out=out)
-    return np.dot(matrix, x, out=out)
 
 
 def _gain_text(matrix: np.ndarray) -> str:

@@ -7,8 +7,10 @@ subclass with :meth:`reset`, :meth:`update` and :attr:`estimate`.
 
 from __future__ import annotations
 
+import copy
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -48,6 +50,12 @@ class EstimationLaw(ABC):
     def describe(self) -> str:
         """The law and its gains, for reports."""
         return self.name
+
+    def can_share(self, other: EstimationLaw) -> bool:
+        """Whether one instance of this law can also run ``other``'s elements (the same
+        elementwise law with the same gains); :func:`stack` then makes a single law.
+        """
+        return False
 
 
 class ExponentialLaw(EstimationLaw):
@@ -126,6 +134,10 @@ class ExponentialLaw(EstimationLaw):
         """``"exponential"`` or ``"exponential (scale c)"``."""
         return self.name if self.scale == 1.0 else f"{self.name} (scale {self.scale:g})"
 
+    def can_share(self, other: EstimationLaw) -> bool:
+        """Same law, same scale."""
+        return type(other) is ExponentialLaw and other.scale == self.scale
+
 
 class SlotineLiLaw(EstimationLaw):
     """Slotine & Li (1987) gradient law: d estimate / dt = Gamma u.
@@ -166,6 +178,15 @@ class SlotineLiLaw(EstimationLaw):
         text = f"{float(gain):g}" if gain.ndim == 0 else f"shape {gain.shape}"
         return f"{self.name} (Gamma {text})"
 
+    def can_share(self, other: EstimationLaw) -> bool:
+        """Same law with the same scalar Gamma."""
+        return (
+            type(other) is SlotineLiLaw
+            and np.ndim(self.gamma) == 0
+            and np.ndim(other.gamma) == 0
+            and float(self.gamma) == float(other.gamma)
+        )
+
 
 class FixedLaw(EstimationLaw):
     """No adaptation: the estimate stays at its initial value (a reference for comparisons)."""
@@ -178,6 +199,65 @@ class FixedLaw(EstimationLaw):
 
     def update(self, u: np.ndarray, dt: float) -> None:
         """Nothing moves."""
+
+    def can_share(self, other: EstimationLaw) -> bool:
+        """Any other fixed law."""
+        return type(other) is FixedLaw
+
+
+class StackedLaw(EstimationLaw):
+    """Several laws side by side, each on its own consecutive slice of one vector.
+
+    Args:
+        laws: the laws, in order (used as given: pass copies).
+        sizes: the length of each one's slice.
+
+    """
+
+    def __init__(self, laws: Sequence[EstimationLaw], sizes: Sequence[int]):
+        if len(laws) != len(sizes):
+            raise InputError(f"{len(laws)} laws for {len(sizes)} slices")
+        self.laws = list(laws)
+        bounds = np.cumsum([0, *sizes])
+        self.slices = [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+        self.name = " + ".join(law.name for law in self.laws)
+
+    def reset(self, initial: np.ndarray) -> None:
+        """Reset each law on its slice of ``initial``."""
+        initial = np.asarray(initial, dtype=float)
+        if initial.size != self.slices[-1].stop:
+            raise InputError(
+                f"initial has {initial.size} entries, the slices {self.slices[-1].stop}"
+            )
+        for law, part in zip(self.laws, self.slices, strict=True):
+            law.reset(initial[part])
+        self._publish(np.concatenate([law.estimate for law in self.laws]))
+
+    def update(self, u: np.ndarray, dt: float) -> None:
+        """Update each law on its slice; if one overflows, the others are put back."""
+        states = [dict(vars(law)) for law in self.laws]
+        for law, part in zip(self.laws, self.slices, strict=True):
+            try:
+                law.update(u[part], dt)
+            except EstimatorOverflowError as err:
+                for other, state in zip(self.laws, states, strict=True):
+                    vars(other).update(state)
+                raise EstimatorOverflowError(part.start + err.parameter, err.integral) from None
+        self._publish(np.concatenate([law.estimate for law in self.laws]))
+
+    def describe(self) -> str:
+        """Each law's description, in order."""
+        return " + ".join(law.describe() for law in self.laws)
+
+
+def stack(laws: Sequence[EstimationLaw], sizes: Sequence[int]) -> EstimationLaw:
+    """One law over the concatenated slices: a copy of the first law when it can share
+    every other one's elements (the usual case: (3.23) and (3.24) are the same law), else a
+    :class:`StackedLaw` of copies.
+    """
+    if all(laws[0].can_share(law) for law in laws[1:]):
+        return copy.deepcopy(laws[0])
+    return StackedLaw([copy.deepcopy(law) for law in laws], sizes)
 
 
 LAWS = {law.name: law for law in (ExponentialLaw, SlotineLiLaw, FixedLaw)}

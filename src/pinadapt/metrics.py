@@ -9,7 +9,6 @@ text defines; both are here, under different names.
 from __future__ import annotations
 
 import numpy as np
-from scipy.integrate import cumulative_trapezoid, trapezoid
 
 
 def max_abs_error(error: np.ndarray) -> np.ndarray:
@@ -24,7 +23,7 @@ def error_norm_sampled(error: np.ndarray) -> np.ndarray:
 
 def error_rms(t: np.ndarray, error: np.ndarray) -> np.ndarray:
     """Time-normalised RMS, (1/T integral q~_i^2 dt)^(1/2) per joint (nv,) [rad], trapezoid."""
-    return np.sqrt(trapezoid(np.square(error), t, axis=0) / (t[-1] - t[0]))
+    return np.sqrt(np.trapezoid(np.square(error), t, axis=0) / (t[-1] - t[0]))
 
 
 def effort_norm_sampled(tau: np.ndarray) -> np.ndarray:
@@ -34,12 +33,14 @@ def effort_norm_sampled(tau: np.ndarray) -> np.ndarray:
 
 def effort_integral(t: np.ndarray, tau: np.ndarray) -> float:
     """integral_0^T tau' tau dt [N^2 m^2 s], trapezoid (the paper's Fig. 9 at T)."""
-    return float(trapezoid(np.sum(np.square(tau), axis=1), t))
+    return float(np.trapezoid(np.sum(np.square(tau), axis=1), t))
 
 
 def effort_integral_series(t: np.ndarray, tau: np.ndarray) -> np.ndarray:
     """integral_0^t tau' tau dt at every sample (samples,), as plotted in the paper's Fig. 9."""
-    return cumulative_trapezoid(np.sum(np.square(tau), axis=1), t, initial=0.0)
+    power = np.sum(np.square(tau), axis=1)
+    areas = 0.5 * (power[1:] + power[:-1]) * np.diff(t)
+    return np.concatenate(([0.0], np.cumsum(areas)))
 
 
 #: The names of :func:`table5`'s entries, in print order.

@@ -18,7 +18,6 @@ import pinocchio as pin
 
 from .errors import InputError, SimulationError
 from .friction import JointFriction
-from .regressor import sign
 from .robot import Robot
 from .validation import vector
 
@@ -49,7 +48,7 @@ class SineDisturbance:
 
     def __call__(self, t: float) -> float:
         """The disturbance torque at t [s] (the same on every joint)."""
-        return self.amplitude * np.sin(self.frequency * t)
+        return self.amplitude * math.sin(self.frequency * t)
 
 
 class Plant:
@@ -97,7 +96,9 @@ class Plant:
         self._stage_start, self._stage_end, self._current = np.inf, -np.inf, None
         self._has_coulomb = bool(np.any(self.friction.coulomb))
         self._ones, self._ones_q = np.ones(nv), np.ones(robot.nq)
-        self._friction_buffer, self._v2, self._v3, self._v4 = np.empty((4, nv))
+        self._friction_buffer, self._coulomb_buffer = np.empty((2, nv))
+        self._stage_velocities, self._stage_accelerations = np.empty((2, 4, nv))
+        self._rk4_weights = np.array([1.0, 2.0, 2.0, 1.0]) / 6.0
         self.reset(robot.q0, np.zeros(nv))
 
     def _torque_limit(self, limit) -> np.ndarray | None:
@@ -181,55 +182,46 @@ class Plant:
             self._current = (self._stages[index][1], self._datas[index])
         return self._current
 
-    def _load(self, tau: np.ndarray, v: np.ndarray, disturbance) -> np.ndarray:
-        """tau - F(v) - tau_d: the generalized force that accelerates the robot (new array)."""
-        friction = self._friction_buffer
-        np.multiply(self.friction.viscous, v, out=friction)
+    def _load(self, tau_d: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """tau - tau_d - F(v): the generalized force that accelerates the robot (new array)."""
+        friction = np.multiply(self.friction.viscous, v, out=self._friction_buffer)
         if self._has_coulomb:
-            coulomb = sign(v, self.friction.sign_width)
+            coulomb = self._coulomb_buffer
+            if self.friction.sign_width is None:
+                np.sign(v, out=coulomb)
+            else:
+                np.tanh(v / self.friction.sign_width, out=coulomb)
             coulomb *= self.friction.coulomb
             friction += coulomb
-        load = tau - friction
-        if disturbance is not None:
-            load -= disturbance
-        return load
+        return tau_d - friction
 
     def _rk4(self, model, data, q, v, tau, t, h):
         """One classical Runge-Kutta 4 step of (q, v) over h [s] (new arrays)."""
         half = 0.5 * h
-        d0, d_half, d_end = (
-            (None, None, None)
-            if self.disturbance is None
-            else (self.disturbance(t), self.disturbance(t + half), self.disturbance(t + h))
+        if self.disturbance is None:
+            start = middle = end = tau
+        else:
+            disturbance = self.disturbance
+            start, middle, end = (
+                tau - disturbance(t),
+                tau - disturbance(t + half),
+                tau - disturbance(t + h),
+            )
+        V, A = self._stage_velocities, self._stage_accelerations  # rows: the 4 stages
+        V[0] = v
+        A[0] = pin.aba(model, data, q, v, self._load(start, v))
+        np.multiply(A[0], half, out=V[1])
+        V[1] += v
+        A[1] = pin.aba(
+            model, data, pin.integrate(model, q, half * v), V[1], self._load(middle, V[1])
         )
-        v2, v3, v4 = self._v2, self._v3, self._v4
-        a1 = pin.aba(model, data, q, v, self._load(tau, v, d0))
-        np.multiply(a1, half, out=v2)
-        v2 += v
-        a2 = pin.aba(
-            model, data, pin.integrate(model, q, half * v), v2, self._load(tau, v2, d_half)
+        np.multiply(A[1], half, out=V[2])
+        V[2] += v
+        A[2] = pin.aba(
+            model, data, pin.integrate(model, q, half * V[1]), V[2], self._load(middle, V[2])
         )
-        np.multiply(a2, half, out=v3)
-        v3 += v
-        a3 = pin.aba(
-            model, data, pin.integrate(model, q, half * v2), v3, self._load(tau, v3, d_half)
-        )
-        np.multiply(a3, h, out=v4)
-        v4 += v
-        a4 = pin.aba(model, data, pin.integrate(model, q, h * v3), v4, self._load(tau, v4, d_end))
-        # q_next = q (+) h/6 (v + 2 v2 + 2 v3 + v4); v_next = v + h/6 (a1 + 2 a2 + 2 a3 + a4)
-        step = 2.0 * v2
-        step += v
-        v3 *= 2.0
-        step += v3
-        step += v4
-        step *= h / 6.0
-        q_next = pin.integrate(model, q, step)
-        a2 *= 2.0
-        a2 += a1
-        a3 *= 2.0
-        a2 += a3
-        a2 += a4
-        a2 *= h / 6.0
-        a2 += v
-        return q_next, a2
+        np.multiply(A[2], h, out=V[3])
+        V[3] += v
+        A[3] = pin.aba(model, data, pin.integrate(model, q, h * V[2]), V[3], self._load(end, V[3]))
+        weights = self._rk4_weights * h  # h/6 (1, 2, 2, 1)
+        return pin.integrate(model, q, weights @ V), v + weights @ A

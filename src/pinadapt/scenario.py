@@ -185,5 +185,5 @@ def run(
             scenario.dt,
             noise=setup.noise,
         )
-        results[controller.law.name] = result
+        results[controller.law_name] = result
     return results, setup.settings

@@ -58,9 +58,9 @@ def simulate(
                 f"the {name} has (nq, nv) = ({part.nq}, {part.nv}), the controller's robot "
                 f"({robot.nq}, {robot.nv})"
             )
+    desired = trajectory.sample(dt * np.arange(periods + 1))
     if initial_state is None:
-        q_start, _, _ = trajectory(0.0)
-        plant.reset(q_start, trajectory(0.0)[1])
+        plant.reset(desired[0][0], desired[1][0])
     else:
         plant.reset(*initial_state)
     controller.reset()
@@ -72,24 +72,25 @@ def simulate(
         "t": dt * np.arange(rows),
         "q": np.empty((rows, nq)),
         "dq": np.empty((rows, nv)),
-        "q_des": np.empty((rows, nq)),
-        "dq_des": np.empty((rows, nv)),
+        "q_des": desired[0],
+        "dq_des": desired[1],
         "error": np.empty((rows, nv)),
         "tau": np.empty((rows, nv)),
         "tau_applied": np.empty((rows, nv)),
         "parameter_estimate": np.empty((rows, controller.parameter_estimate.size)),
         "friction_estimate": np.empty((rows, controller.friction_estimate.size)),
     }
-    q_out, dq_out, q_des_out, dq_des_out, error_out, tau_out, applied_out, pi_out, beta_out = (
+    q_out, dq_out, _, _, error_out, tau_out, applied_out, pi_out, beta_out = (
         series[name] for name in SERIES[1:]
     )
     model = robot.model
+    limited = plant.torque_limit is not None
     done, failure = rows, None
     for k in range(rows):
         t = k * dt
         try:
             q, dq = plant.q, plant.dq
-            q_des, dq_des, ddq_des = trajectory(t)
+            q_des, dq_des, ddq_des = desired[0][k], desired[1][k], desired[2][k]
             pi_out[k] = controller.parameter_estimate  # the estimates this period uses
             beta_out[k] = controller.friction_estimate
             q_meas, dq_meas = (q, dq) if noise is None else _measure(robot, q, dq, noise, rng)
@@ -100,10 +101,11 @@ def simulate(
         except KeyboardInterrupt:
             done, failure = k, SimulationError("interrupted", t)
             break
-        q_out[k], dq_out[k], q_des_out[k], dq_des_out[k] = q, dq, q_des, dq_des
+        q_out[k], dq_out[k] = q, dq
         error_out[k] = pin.difference(model, q, q_des)
         tau_out[k] = tau
-        applied_out[k] = plant.applied_torque(tau)
+        if limited:
+            applied_out[k] = plant.applied_torque(tau)
         if k == periods:
             break
         try:
@@ -115,6 +117,8 @@ def simulate(
             done, failure = k + 1, SimulationError("interrupted", t + dt)
             break
 
+    if not limited:
+        np.copyto(series["tau_applied"], series["tau"])
     info = _describe(plant, controller, duration, dt, noise)
     if failure is None:
         return Result(**series, info=info)
@@ -139,7 +143,7 @@ def _measure(robot, q, dq, noise, rng):
 def _describe(plant: Plant, controller: AdaptiveController, duration, dt, noise) -> dict:
     return {
         "robot": controller.robot.name,
-        "law": controller.law.name,
+        "law": controller.law_name,
         "controller": controller.describe(),
         "K": np.diag(controller.K).tolist(),
         "Lambda": np.diag(controller.Lambda).tolist(),

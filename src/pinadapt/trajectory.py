@@ -17,7 +17,9 @@ from .validation import positive_scalar, vector
 
 
 class Trajectory(ABC):
-    """A desired motion. Call it with t [s] to get (q (nq,), dq (nv,), ddq (nv,))."""
+    """A desired motion. Call it with t [s] to get (q (nq,), dq (nv,), ddq (nv,)), or
+    :meth:`sample` it on many times at once.
+    """
 
     def __init__(self, robot: Robot | None, start, nv: int):
         self.robot = robot
@@ -26,14 +28,22 @@ class Trajectory(ABC):
         self.nq, self.nv = size, nv
 
     @abstractmethod
-    def tangent(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """x(t), dx/dt, d2x/dt2, each (nv,)."""
+    def tangent(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """x, dx/dt, d2x/dt2 at ``times`` (N,) [s], each (N, nv)."""
+
+    def sample(self, times) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """q (N, nq), dq (N, nv), ddq (N, nv) at ``times`` (N,) [s]."""
+        x, dx, ddx = self.tangent(np.atleast_1d(np.asarray(times, dtype=float)))
+        if self.robot is None:
+            q = self.start + x
+        else:
+            q = np.array([self.robot.integrate(self.start, row) for row in x])
+        return q, dx, ddx
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q, dq, ddq) at t [s]."""
-        x, dx, ddx = self.tangent(t)
-        q = self.robot.integrate(self.start, x) if self.robot is not None else self.start + x
-        return q, dx, ddx
+        q, dq, ddq = self.sample([t])
+        return q[0], dq[0], ddq[0]
 
 
 class PolynomialTrajectory(Trajectory):
@@ -60,25 +70,28 @@ class PolynomialTrajectory(Trajectory):
             raise InputError(f"order must be 3 (cubic) or 5 (quintic), got {order!r}")
         self.order = order
 
-    def profile(self, t: float) -> tuple[float, float, float]:
-        """s(t), ds/dt, d2s/dt2 of the scalar profile, s from 0 to 1."""
+    def profile(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """s, ds/dt, d2s/dt2 of the scalar profile (s from 0 to 1) at ``times`` (N,)."""
         T = self.duration
-        if t >= T:
-            return 1.0, 0.0, 0.0
-        s = max(t, 0.0) / T
+        moving = (times > 0) & (times < T)
+        s = np.clip(times / T, 0.0, 1.0)
         if self.order == 3:
-            return 3 * s**2 - 2 * s**3, (6 * s - 6 * s**2) / T, (6 - 12 * s) / T**2
-        return (
-            10 * s**3 - 15 * s**4 + 6 * s**5,
-            (30 * s**2 - 60 * s**3 + 30 * s**4) / T,
-            (60 * s - 180 * s**2 + 120 * s**3) / T**2,
-        )
+            value = 3 * s**2 - 2 * s**3
+            rate, curve = (6 * s - 6 * s**2) / T, (6 - 12 * s) / T**2
+        else:
+            value = 10 * s**3 - 15 * s**4 + 6 * s**5
+            rate = (30 * s**2 - 60 * s**3 + 30 * s**4) / T
+            curve = (60 * s - 180 * s**2 + 120 * s**3) / T**2
+        # Before the start and after the end the motion rests (the cubic's jump in
+        # acceleration at t = 0 is its own: at t = 0 it starts accelerating).
+        curve = np.where(moving | (times == 0), curve, 0.0)
+        return value, np.where(moving, rate, 0.0), curve
 
-    def tangent(self, t: float):
+    def tangent(self, times: np.ndarray):
         """The displacement times the profile."""
-        s, ds, dds = self.profile(t)
+        s, ds, dds = self.profile(times)
         d = self.displacement
-        return s * d, ds * d, dds * d
+        return np.outer(s, d), np.outer(ds, d), np.outer(dds, d)
 
 
 def cubic(start, goal, duration: float, robot: Robot | None = None) -> PolynomialTrajectory:
@@ -121,10 +134,11 @@ class SineExcitation(Trajectory):
         # (1 - cos) peaks at 2: halve so each joint's excursion stays within its amplitude.
         self._a = 0.5 * np.outer(self.amplitude, self.weights)
 
-    def tangent(self, t: float):
+    def tangent(self, times: np.ndarray):
         """Sum of the harmonics."""
-        wt = self._omega * t
-        x = np.sum(self._a * (1 - np.cos(wt)), axis=1)
-        dx = np.sum(self._a * self._omega * np.sin(wt), axis=1)
-        ddx = np.sum(self._a * self._omega**2 * np.cos(wt), axis=1)
+        wt = self._omega * times[:, None, None]  # (N, nv, 3)
+        cos, sin = np.cos(wt), np.sin(wt)
+        x = np.sum(self._a * (1 - cos), axis=2)
+        dx = np.sum(self._a * self._omega * sin, axis=2)
+        ddx = np.sum(self._a * self._omega**2 * cos, axis=2)
         return x, dx, ddx

@@ -134,14 +134,15 @@ class AdaptiveController:
                 estimates keep their last finite values).
 
         """
-        robot = self.robot
-        q = robot.configuration(q, "q")
-        q_des = robot.configuration(q_des, "q_des")
-        dq, dq_des, ddq_des = (
-            vector(x, robot.nv, name)
-            for x, name in ((dq, "dq"), (dq_des, "dq_des"), (ddq_des, "ddq_des"))
+        robot, nv = self.robot, self.robot.nv
+        return self.step_unchecked(
+            robot.configuration(q, "q"),
+            vector(dq, nv, "dq"),
+            robot.configuration(q_des, "q_des"),
+            vector(dq_des, nv, "dq_des"),
+            vector(ddq_des, nv, "ddq_des"),
+            positive_scalar(dt, "dt"),
         )
-        return self.step_unchecked(q, dq, q_des, dq_des, ddq_des, positive_scalar(dt, "dt"))
 
     def step_unchecked(self, q, dq, q_des, dq_des, ddq_des, dt: float) -> np.ndarray:
         """:meth:`step` without the input checks, for loops whose inputs are known good."""

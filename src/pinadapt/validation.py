@@ -20,7 +20,7 @@ def vector(value, size: int, name: str) -> np.ndarray:
         raise InputError(f"{name} must be numbers of shape ({size},): {err}") from err
     if array.shape != (size,):
         raise InputError(f"{name} must have shape ({size},), got {array.shape}")
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         bad = np.flatnonzero(~np.isfinite(array)).tolist()
         raise InputError(f"{name} has non-finite entries at {bad}: {array[bad].tolist()}")
     return array

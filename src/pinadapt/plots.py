@@ -38,10 +38,26 @@ def label_of(result: Result) -> str:
     K, Lambda = info.get("K", []), info.get("Lambda", [])
     gains = ""
     if K and Lambda:
-        k = f"{K[0]:g}" if len(set(K)) == 1 else "diag"
-        lam = f"{Lambda[0]:g}" if len(set(Lambda)) == 1 else "diag"
-        gains = f", K = {k}, Λ = {lam}"
+        gains = f", K = {_diagonal_text(K)}, Λ = {_diagonal_text(Lambda)}"
     return f"{info.get('law', 'run')}{gains}"
+
+
+def _diagonal_text(values: Sequence[float]) -> str:
+    """One number when all are equal, the values up to three joints, else their range."""
+    if len(set(values)) == 1:
+        return f"{values[0]:.3g}"
+    if len(values) <= 3:
+        return "diag(" + ", ".join(f"{v:.3g}" for v in values) + ")"
+    return f"diag({min(values):.3g} to {max(values):.3g})"
+
+
+def _gains_of(results: Mapping[str, Result]) -> str:
+    """The gains shared by every result, as ", K = .., Λ = ..", or a note that they differ."""
+    labels = {label_of(r).partition(", ")[2] for r in results.values()}
+    if len(labels) == 1:
+        gains = labels.pop()
+        return f", {gains}" if gains else ""
+    return ", gains differ (see each run's info)"
 
 
 def _joints(result: Result, joints: Sequence[int] | None) -> list[int]:
@@ -90,7 +106,7 @@ def errors(results: Mapping[str, Result], joints: Sequence[int] | None = None) -
         ax.grid(alpha=0.3)
         ax.legend(loc="best", fontsize="small")
     axes[-1, 0].set_xlabel("time [s]")
-    fig.suptitle("Tracking error q_des - q")
+    fig.suptitle(f"Tracking error q_des - q{_gains_of(results)}")
     return fig
 
 
@@ -119,7 +135,7 @@ def effort_integral(results: Mapping[str, Result]) -> Figure:
     ax.set_ylabel("∫ τᵀτ dt [N² m² s]")
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize="small")
-    fig.suptitle("Control effort integral")
+    fig.suptitle(f"Control effort integral{_gains_of(results)}")
     return fig
 
 
@@ -135,7 +151,7 @@ def error_norms(results: Mapping[str, Result]) -> Figure:
         ax.set_xticks(range(len(values)), list(results), rotation=20, fontsize="small")
         ax.set_title(name, fontsize="medium")
         ax.set_ylabel("sqrt(Σ q~²)")
-    fig.suptitle("2-norm of the sampled tracking error")
+    fig.suptitle(f"2-norm of the sampled tracking error{_gains_of(results)}")
     return fig
 
 
@@ -189,7 +205,7 @@ def friction_comparison(
         ax.grid(alpha=0.3)
         ax.legend(loc="best", fontsize="small")
     axes[-1, 0].set_xlabel("time [s]")
-    fig.suptitle("Friction estimates (Fv [N m s/rad], Fc [N m])")
+    fig.suptitle(f"Friction estimates (Fv [N m s/rad], Fc [N m]){_gains_of(results)}")
     return fig
 
 
@@ -210,7 +226,7 @@ def comparison(results: Mapping[str, Result]) -> Figure:
     axes[nv, 0].set_xlabel("time [s]")
     axes[nv, 0].grid(alpha=0.3)
     axes[0, 0].legend(loc="best", fontsize="small")
-    fig.suptitle("Comparison: tracking errors and torque norm")
+    fig.suptitle(f"Tracking errors and torque norm{_gains_of(results)}")
     return fig
 
 

@@ -183,7 +183,8 @@ def estimates(
         if true and name in true:
             ax.axhline(true[name], color=f"C{i % 10}", ls="--", lw=0.8)
     ax.set_xlabel("time [s]")
-    ax.set_ylabel("estimate (SI units of each parameter)")
+    unit = "[kg, kg m, kg m²]" if which == "parameters" else "[N m s/rad (Fv), N m (Fc)]"
+    ax.set_ylabel(f"estimate {unit}")
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize="x-small", ncol=2)
     fig.suptitle(f"{which.capitalize()} estimates: {label_of(result)}")

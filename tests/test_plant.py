@@ -119,3 +119,48 @@ def test_divergence_is_reported(two_link):
     with pytest.raises(SimulationError, match="diverged"):
         for _ in range(100):
             plant.advance(np.array([1e9, -1e9]), 1e-3)
+
+
+def test_stiff_damping_gets_enough_substeps(write_urdf):
+    """A light joint with strong viscous damping (decay rate Fv / M far above 1 / dt) makes
+    explicit RK4 at one step per period blow up; the plant takes more steps and stays
+    accurate against scipy's stiff solver."""
+    text = chain_urdf(
+        ["revolute", "revolute"],
+        masses=[1.0, 0.05],
+        inertias=[(0.01, 0.01, 0.01), (1e-5, 1e-5, 1e-5)],
+    )
+    robot = pinadapt.load_robot(write_urdf(text))
+    friction = JointFriction([0.5, 10.0], [0.0, 0.0])
+    plant = Plant(robot, friction=friction)
+    model, data = robot.model, robot.model.createData()
+    rate = np.max(
+        np.linalg.eigvals(
+            np.linalg.solve(robot.mass_matrix(robot.q0), np.diag(friction.viscous))
+        ).real
+    )
+    assert rate * 1e-3 > 2.78  # one RK4 step per millisecond would be unstable
+    assert plant.steps_per_period(1e-3) >= rate * 1e-3
+    q0, dq0, tau = robot.q0 + 0.2, np.array([1.0, -2.0]), np.array([0.3, 0.01])
+    plant.reset(q0, dq0)
+    for _ in range(100):
+        plant.advance(tau, 1e-3)
+
+    def rhs(t, x):
+        q, v = x[:2], x[2:]
+        M = full_mass_matrix(model, data, q)
+        return np.concatenate(
+            (
+                v,
+                np.linalg.solve(
+                    M, tau - pin.nonLinearEffects(model, data, q, v) - friction.torque(v)
+                ),
+            )
+        )
+
+    ref = solve_ivp(
+        rhs, (0, 0.1), np.concatenate((q0, dq0)), method="Radau", rtol=1e-10, atol=1e-12
+    ).y[:, -1]
+    np.testing.assert_allclose(plant.q, ref[:2], atol=1e-7)
+    np.testing.assert_allclose(plant.dq, ref[2:], atol=1e-5)
+    assert Plant(robot).steps_per_period(1e-3) == 1  # frictionless: one step per period

@@ -90,7 +90,10 @@ UR5 = {
 
 def test_ur5_noisy_scenario():
     ur5 = pinadapt.load_robot("ur5")
-    scenario = Scenario(duration=0.5, noise_position=1e-4, noise_velocity=1e-3, seed=3)
+    # The defaults of the scenario when these numbers were taken: K = 100 M_ii(q0), and
+    # the URDF friction when the URDF has some.
+    K = 100 * np.diag(ur5.mass_matrix(ur5.q0))
+    scenario = Scenario(duration=0.5, K=K, noise_position=1e-4, noise_velocity=1e-3, seed=3)
     results, _ = run(ur5, list(UR5), scenario)
     for law, (tau_end, estimate_sum) in UR5.items():
         np.testing.assert_allclose(results[law].tau[-1], tau_end, rtol=1e-7, atol=1e-9)
@@ -99,9 +102,9 @@ def test_ur5_noisy_scenario():
 
 def test_continuous_joints_scenario():
     robot = pinadapt.load_robot("double_pendulum_continuous")
-    results, _ = run(
-        robot, ["exponential"], Scenario(duration=1.0, trajectory="quintic", amplitude=4.0)
-    )
+    K = 100 * np.diag(robot.mass_matrix(robot.q0))
+    scenario = Scenario(duration=1.0, trajectory="quintic", amplitude=4.0, K=K, friction="urdf")
+    results, _ = run(robot, ["exponential"], scenario)
     result = results["exponential"]
     np.testing.assert_allclose(
         result.q[-1],

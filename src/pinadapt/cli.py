@@ -49,6 +49,7 @@ def _reproduce(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace) -> int:
     import json
 
+    from .laws import SlotineLiLaw
     from .report import format_comparison, write_outputs
     from .robot import load_robot
     from .scenario import Scenario, run
@@ -64,6 +65,7 @@ def _run(args: argparse.Namespace) -> int:
         payload_mass=args.payload_mass,
         payload_time=args.payload_time,
         payload_link=args.payload_link,
+        friction=args.friction,
         viscous=args.viscous,
         coulomb=args.coulomb,
         mass_scale=args.mass_scale,
@@ -72,10 +74,16 @@ def _run(args: argparse.Namespace) -> int:
         seed=args.seed,
         torque_limit=args.torque_limit,
     )
-    laws = args.law or ["exponential"]
+    laws = [
+        SlotineLiLaw(args.gamma) if law == "slotine-li" else law
+        for law in args.law or ["exponential"]
+    ]
     results, settings = run(robot, laws, scenario, adapt_friction=not args.no_friction_adaptation)
     metrics = {name: result.metrics() for name, result in results.items()}
-    print(f"{robot!r}: {json.dumps({k: settings[k] for k in _SHOWN})}")
+    shown = {k: settings[k] for k in _SHOWN}
+    if args.K is None:
+        shown["K"] = f"{scenario.K_bandwidth:g} M(q0)"
+    print(f"{robot!r}: {json.dumps(shown)}")
     print(format_comparison(metrics, None, f"{robot.name}, {scenario.duration:g} s"))
     for name, result in results.items():
         print(f"{name}: {result.info['controller']}; {result.status}")
@@ -138,7 +146,7 @@ _SHOWN = (
     "payload_link",
     "viscous",
     "coulomb",
-    "friction_source",
+    "friction",
     "mass_scale",
 )
 
@@ -183,13 +191,23 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--dt", type=float, default=1e-3, help="control period [s] (default 1e-3)")
     run.add_argument("--trajectory", choices=["excitation", "quintic"], default="excitation")
     run.add_argument("--amplitude", type=float, default=0.5, help="joint excursion [rad]")
-    run.add_argument("--K", type=_numbers, help="gain K: number or list (default 100 M_ii)")
+    run.add_argument("--K", type=_numbers, help="gain K: number or list (default 100 M(q0))")
     run.add_argument("--Lambda", type=_numbers, default=20.0, help="gain Lambda (default 20)")
     run.add_argument("--payload-mass", type=float, help="[kg] (default 20%% of robot mass)")
     run.add_argument("--payload-time", type=float, help="[s] (default duration / 3)")
     run.add_argument("--payload-link", help="link or frame (default last revolute link)")
-    run.add_argument("--viscous", type=_numbers, help="true Fv (default URDF or 0.5 M_ii)")
-    run.add_argument("--coulomb", type=_numbers, help="true Fc (default URDF or 1.0 M_ii)")
+    run.add_argument(
+        "--friction",
+        choices=["scaled", "urdf"],
+        default="scaled",
+        help="true friction: 0.5 M_ii viscous, 1.0 M_ii Coulomb (default), "
+        "or the URDF's <dynamics>",
+    )
+    run.add_argument("--viscous", type=_numbers, help="true Fv, overrides --friction")
+    run.add_argument("--coulomb", type=_numbers, help="true Fc, overrides --friction")
+    run.add_argument(
+        "--gamma", type=float, default=1.0, help="Slotine-Li adaptation gain Gamma (default 1)"
+    )
     run.add_argument(
         "--mass-scale",
         type=float,

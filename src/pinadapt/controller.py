@@ -9,8 +9,6 @@ then pi_hat advances with u = Y' sigma and beta_hat with Yf' sigma.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pinocchio as pin
 
@@ -170,7 +168,7 @@ class AdaptiveController:
             tau += np.multiply(self._K_diagonal, sigma, out=self._scratch)
         else:
             tau += np.dot(self.K, sigma, out=self._scratch)
-        if not math.isfinite(tau @ tau):
+        if not np.isfinite(tau).all():
             raise SimulationError(
                 "the torque is not finite (estimates or state too large)", self.time
             )

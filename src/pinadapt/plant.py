@@ -61,7 +61,8 @@ class Plant:
         payloads: :class:`Payload` events; each adds its mass from its time on.
         torque_limit: None, ``"urdf"`` (the URDF effort limits) or (nv,) [N m]: the applied
             torque is clipped to +-limit.
-        substeps: RK4 steps per control period.
+        substeps: the least number of RK4 steps per control period. More are taken when the
+            friction makes the dynamics stiff: each step is at most :attr:`max_step`.
 
     """
 
@@ -100,6 +101,7 @@ class Plant:
         self._stage_velocities, self._stage_accelerations = np.empty((2, 4, nv))
         self._rk4_weights = np.array([1.0, 2.0, 2.0, 1.0]) / 6.0
         self.reset(robot.q0, np.zeros(nv))
+        self.max_step = self._stable_step()  # after reset: M(q0) is known to be definite
 
     def _torque_limit(self, limit) -> np.ndarray | None:
         if limit is None:
@@ -159,18 +161,46 @@ class Plant:
             raise InputError(f"dt must be a positive number, got {dt!r}")
         robot, data = self._stage_at(self.t)
         tau = self.applied_torque(tau)
-        h = dt / self.substeps
+        steps = self.steps_per_period(dt)
+        h = dt / steps
         q, v, t = self.q, self.dq, self.t
-        for _ in range(self.substeps):
+        for _ in range(steps):
             q, v = self._rk4(robot.model, data, q, v, tau, t, h)
             t += h
         if not (np.abs(v) @ self._ones < DIVERGED_SPEED and math.isfinite(q @ self._ones_q)):
+            speed = np.abs(v).max() if np.isfinite(v).all() else math.inf
             raise SimulationError(
-                f"the plant diverged (|dq| up to {np.nanmax(np.abs(v)):.3g}; check the gains "
-                "against dt)",
+                f"the plant diverged (|dq| up to {speed:.3g}): the gains are too high for the "
+                "control period or the adaptation is unstable; try lower K, Lambda or Gamma",
                 self.t + dt,
             )
         self.q, self.dq, self.t = q, v, self.t + dt
+
+    def steps_per_period(self, dt: float) -> int:
+        """RK4 steps in a period of ``dt`` [s]: ``substeps``, or more if the step would
+        exceed :attr:`max_step`.
+        """
+        return max(self.substeps, math.ceil(dt / self.max_step - 1e-9))
+
+    def _stable_step(self) -> float:
+        """The largest RK4 step [s] that the friction's decay rates allow, with margin.
+
+        Viscous friction (and a smooth Coulomb sign, slope Fc / width) damps the joints at
+        rates lambda, the eigenvalues of M(q0)^-1 D with D = diag(Fv + Fc / width). Explicit
+        RK4 is stable for h lambda < 2.78; this keeps h lambda <= 1.
+        """
+        damping = self.friction.viscous.copy()
+        if self.friction.sign_width is not None:
+            damping += self.friction.coulomb / self.friction.sign_width
+        if not np.any(damping > 0):
+            return math.inf
+        fastest = 0.0
+        for _, stage in self._stages:
+            M = stage.mass_matrix(self.robot.q0)
+            root = np.linalg.inv(np.linalg.cholesky(M))
+            rates = np.linalg.eigvalsh(root @ np.diag(damping) @ root.T)
+            fastest = max(fastest, float(rates[-1]))
+        return 1.0 / fastest
 
     def _stage_at(self, t: float):
         """(robot, data) in force at t, remembering the stage between calls."""

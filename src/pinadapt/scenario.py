@@ -2,8 +2,9 @@
 
 From the robot's home pose, a smooth excitation (or a quintic move), a payload joins the
 last revolute link part-way, friction acts on every joint, and the controller may start
-from wrong parameters (the true robot's inertia scaled). Gains and friction scale with
-each joint's inertia M_ii(q0), so the same defaults suit a 2-link arm and a 7-DOF one.
+from wrong parameters (the true robot's inertia scaled). The gain K and the friction scale
+with the robot's inertia at the home pose (K = 100 M(q0), so M^-1 K = 100/s there), so the
+same defaults suit a 2-link arm and a 7-DOF one.
 """
 
 from __future__ import annotations
@@ -31,12 +32,15 @@ class Scenario:
         duration, dt: [s]. trajectory: ``"excitation"`` or ``"quintic"``.
         amplitude: excursion per joint [rad or m] (excitation peak, quintic displacement).
         frequency: excitation base frequency [Hz].
-        K_bandwidth: K_i = K_bandwidth * M_ii(q0) [1/s] when K is None.
+        K_bandwidth: K = K_bandwidth * M(q0) (a full matrix) [1/s] when K is None.
         K, Lambda: gains (scalar or (nv,)); Lambda default 20 1/s.
         payload_mass: [kg], default 20 % of the robot's mass; 0 for none.
         payload_time: [s], default duration / 3. payload_link: default the last revolute link.
-        viscous, coulomb: true friction (scalar or (nv,)); default the URDF's <dynamics>, or
-            0.5 M_ii(q0) N m s/rad and 1.0 M_ii(q0) N m when the URDF has none.
+        friction: the plant's true friction: ``"scaled"`` (default) 0.5 M_ii(q0) N m s/rad
+            viscous and 1.0 M_ii(q0) N m Coulomb, the same relative size on every robot; or
+            ``"urdf"``, the URDF's ``<dynamics damping friction>`` (often far larger than a
+            1 kHz loop with these gains can hold on light wrist joints).
+        viscous, coulomb: override either (scalar or (nv,)).
         mass_scale: the true robot's inertias are the model's times this (1 = exact model).
         friction_scale: the true friction (viscous and Coulomb) is multiplied by this.
         noise_position, noise_velocity, seed: uniform measurement noise.
@@ -55,6 +59,7 @@ class Scenario:
     payload_mass: float | None = None
     payload_time: float | None = None
     payload_link: str | None = None
+    friction: str = "scaled"
     viscous: object = None
     coulomb: object = None
     mass_scale: float = 1.0
@@ -101,18 +106,17 @@ class Setup:
 
 def build(robot: Robot, scenario: Scenario) -> Setup:
     """Derive every default of ``scenario`` for ``robot`` and build plant and trajectory."""
-    inertia = np.diag(robot.mass_matrix(robot.q0))
-    K = scenario.K_bandwidth * inertia if scenario.K is None else scenario.K
-    if (
-        scenario.viscous is None
-        and scenario.coulomb is None
-        and (np.any(robot.damping) or np.any(robot.coulomb_friction))
-    ):
-        viscous, coulomb, friction_source = robot.damping, robot.coulomb_friction, "URDF"
+    mass_matrix = robot.mass_matrix(robot.q0)
+    inertia = np.diag(mass_matrix)
+    K = scenario.K_bandwidth * mass_matrix if scenario.K is None else scenario.K
+    if scenario.friction not in ("scaled", "urdf"):
+        raise InputError(f"friction must be 'scaled' or 'urdf', got {scenario.friction!r}")
+    if scenario.friction == "urdf":
+        viscous, coulomb = robot.damping, robot.coulomb_friction
     else:
-        viscous = 0.5 * inertia if scenario.viscous is None else scenario.viscous
-        coulomb = 1.0 * inertia if scenario.coulomb is None else scenario.coulomb
-        friction_source = "scenario"
+        viscous, coulomb = 0.5 * inertia, 1.0 * inertia
+    viscous = viscous if scenario.viscous is None else scenario.viscous
+    coulomb = coulomb if scenario.coulomb is None else scenario.coulomb
     scale = scenario.friction_scale
     friction = JointFriction(
         scale * np.broadcast_to(viscous, (robot.nv,)), scale * np.broadcast_to(coulomb, (robot.nv,))
@@ -132,14 +136,14 @@ def build(robot: Robot, scenario: Scenario) -> Setup:
     if scenario.noise_position > 0 or scenario.noise_velocity > 0:
         noise = MeasurementNoise(scenario.noise_position, scenario.noise_velocity, scenario.seed)
     settings = asdict(scenario) | {
-        "K": np.broadcast_to(np.asarray(K, dtype=float), (robot.nv,)).tolist(),
-        "Lambda": np.broadcast_to(np.asarray(scenario.Lambda, dtype=float), (robot.nv,)).tolist(),
+        "K": _gain_list(K, robot.nv),
+        "Lambda": _gain_list(scenario.Lambda, robot.nv),
         "payload_mass": mass,
         "payload_time": payload_time,
         "payload_link": link if mass > 0 else None,
         "viscous": friction.viscous.tolist(),
         "coulomb": friction.coulomb.tolist(),
-        "friction_source": friction_source,
+        "friction": scenario.friction,
         "robot": robot.name,
     }
     return Setup(
@@ -150,6 +154,12 @@ def build(robot: Robot, scenario: Scenario) -> Setup:
         noise,
         settings,
     )
+
+
+def _gain_list(gain, nv: int) -> list:
+    """A gain as JSON: (nv,) numbers for a scalar or diagonal, rows for a matrix."""
+    gain = np.asarray(gain, dtype=float)
+    return (gain if gain.ndim == 2 else np.broadcast_to(gain, (nv,))).tolist()
 
 
 def _trajectory(robot: Robot, scenario: Scenario) -> Trajectory:

@@ -150,7 +150,7 @@ def _describe(plant: Plant, controller: AdaptiveController, duration, dt, noise)
         "adapt_friction": controller.adapt_friction,
         "duration": duration,
         "dt": dt,
-        "substeps": plant.substeps,
+        "substeps": plant.steps_per_period(dt),
         "joint_names": controller.robot.joint_names,
         "joint_units": controller.robot.joint_units,
         "parameter_names": controller.parameter_names,

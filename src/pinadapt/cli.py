@@ -42,7 +42,8 @@ def _reproduce(args: argparse.Namespace) -> int:
             print(f"{name}: {result.status}")
     print(f"\nwall time {time.perf_counter() - start:.2f} s")
     if args.out is not None:
-        print(f"wrote metrics.json, time series and figures to {args.out}")
+        figures = "" if args.no_figures else " and figures"
+        print(f"wrote metrics.json, time series{figures} to {args.out}")
     return 0 if all(r.completed for r in results.values()) else 1
 
 
@@ -98,7 +99,8 @@ def _run(args: argparse.Namespace) -> int:
             from .plots import save_figures
 
             save_figures(results, args.out)
-        print(f"wrote metrics.json, time series and figures to {args.out}")
+        figures = "" if args.no_figures else " and figures"
+        print(f"wrote metrics.json, time series{figures} to {args.out}")
     if args.html is not None:
         from .viz import export_html
 

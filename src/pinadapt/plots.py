@@ -42,8 +42,11 @@ def label_of(result: Result) -> str:
     return f"{info.get('law', 'run')}{gains}"
 
 
-def _diagonal_text(values: Sequence[float]) -> str:
-    """One number when all are equal, the values up to three joints, else their range."""
+def _diagonal_text(values: Sequence) -> str:
+    """One number when all are equal, the values up to three joints, else their range; a
+    full matrix (rows) is named so."""
+    if isinstance(values[0], list):
+        return "full matrix"
     if len(set(values)) == 1:
         return f"{values[0]:.3g}"
     if len(values) <= 3:

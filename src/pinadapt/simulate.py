@@ -140,13 +140,19 @@ def _measure(robot, q, dq, noise, rng):
     return q_meas, dq + rng.uniform(-noise.velocity, noise.velocity, robot.nv)
 
 
+def _gain_json(matrix: np.ndarray) -> list:
+    """The diagonal (nv,) of a diagonal gain, else its rows (nv, nv)."""
+    diagonal = np.diag(matrix)
+    return (diagonal if np.array_equal(matrix, np.diag(diagonal)) else matrix).tolist()
+
+
 def _describe(plant: Plant, controller: AdaptiveController, duration, dt, noise) -> dict:
     return {
         "robot": controller.robot.name,
         "law": controller.law_name,
         "controller": controller.describe(),
-        "K": np.diag(controller.K).tolist(),
-        "Lambda": np.diag(controller.Lambda).tolist(),
+        "K": _gain_json(controller.K),
+        "Lambda": _gain_json(controller.Lambda),
         "adapt_friction": controller.adapt_friction,
         "duration": duration,
         "dt": dt,

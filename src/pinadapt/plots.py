@@ -44,7 +44,8 @@ def label_of(result: Result) -> str:
 
 def _diagonal_text(values: Sequence) -> str:
     """One number when all are equal, the values up to three joints, else their range; a
-    full matrix (rows) is named so."""
+    full matrix (rows) is named so.
+    """
     if isinstance(values[0], list):
         return "full matrix"
     if len(set(values)) == 1:
@@ -61,6 +62,12 @@ def _gains_of(results: Mapping[str, Result]) -> str:
         gains = labels.pop()
         return f", {gains}" if gains else ""
     return ", gains differ (see each run's info)"
+
+
+def _decorate(ax, fontsize: str = "small", ncol: int = 1) -> None:
+    """The grid and legend every time plot here has."""
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=fontsize, ncol=ncol)
 
 
 def _joints(result: Result, joints: Sequence[int] | None) -> list[int]:
@@ -89,8 +96,7 @@ def tracking(result: Result, joints: Sequence[int] | None = None) -> Figure:
         else:  # continuous joints: show the error-free reference as q_des - error
             ax.plot(result.t, result.error[:, j], label="q_des - q")
             ax.set_ylabel(f"{name} error [{unit}]")
-        ax.legend(loc="best", fontsize="small")
-        ax.grid(alpha=0.3)
+        _decorate(ax)
     axes[-1, 0].set_xlabel("time [s]")
     fig.suptitle(f"Tracking: {label_of(result)}")
     return fig
@@ -106,8 +112,7 @@ def errors(results: Mapping[str, Result], joints: Sequence[int] | None = None) -
         for label, result in results.items():
             ax.plot(result.t, result.error[:, j], label=label)
         ax.set_ylabel(f"{name} error [{unit}]")
-        ax.grid(alpha=0.3)
-        ax.legend(loc="best", fontsize="small")
+        _decorate(ax)
     axes[-1, 0].set_xlabel("time [s]")
     fig.suptitle(f"Tracking error q_des - q{_gains_of(results)}")
     return fig
@@ -122,8 +127,7 @@ def torques(result: Result) -> Figure:
         ax.plot(result.t, result.tau[:, j], label=f"τ {name}")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("torque [N m] (force [N] for prismatic)")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="best", fontsize="small", ncol=2)
+    _decorate(ax, ncol=2)
     fig.suptitle(f"Control effort: {label_of(result)}")
     return fig
 
@@ -136,8 +140,7 @@ def effort_integral(results: Mapping[str, Result]) -> Figure:
         ax.plot(result.t, effort_integral_series(result.t, result.tau), label=label)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("∫ τᵀτ dt [N² m² s]")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="best", fontsize="small")
+    _decorate(ax)
     fig.suptitle(f"Control effort integral{_gains_of(results)}")
     return fig
 
@@ -188,8 +191,7 @@ def estimates(
     ax.set_xlabel("time [s]")
     unit = "[kg, kg m, kg m²]" if which == "parameters" else "[N m s/rad (Fv), N m (Fc)]"
     ax.set_ylabel(f"estimate {unit}")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="best", fontsize="x-small", ncol=2)
+    _decorate(ax, fontsize="x-small", ncol=2)
     fig.suptitle(f"{which.capitalize()} estimates: {label_of(result)}")
     return fig
 
@@ -206,8 +208,7 @@ def friction_comparison(
         if true and name in true:
             ax.axhline(true[name], color="k", ls="--", lw=0.8, label="true value")
         ax.set_ylabel(f"{name} estimate")
-        ax.grid(alpha=0.3)
-        ax.legend(loc="best", fontsize="small")
+        _decorate(ax)
     axes[-1, 0].set_xlabel("time [s]")
     fig.suptitle(f"Friction estimates (Fv [N m s/rad], Fc [N m]){_gains_of(results)}")
     return fig

@@ -213,7 +213,7 @@ class Plant:
         return self._current
 
     def _load(self, tau_d: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """tau - tau_d - F(v): the generalized force that accelerates the robot (new array)."""
+        """tau_d - F(v), with tau_d = tau - tau_dist: the force that accelerates the robot."""
         friction = np.multiply(self.friction.viscous, v, out=self._friction_buffer)
         if self._has_coulomb:
             coulomb = self._coulomb_buffer

@@ -133,9 +133,8 @@ def simulate(
     )
 
 
-def _measure(robot, q, dq, noise, rng):
-    if noise is None:
-        return q, dq
+def _measure(robot, q, dq, noise: MeasurementNoise, rng):
+    """q and dq as a noisy sensor reads them."""
     q_meas = robot.integrate(q, rng.uniform(-noise.position, noise.position, robot.nv))
     return q_meas, dq + rng.uniform(-noise.velocity, noise.velocity, robot.nv)
 

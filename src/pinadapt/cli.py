@@ -32,18 +32,20 @@ def _robots(args: argparse.Namespace) -> int:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from .paper_study import format_table5, reproduce
+    from .paper_study import format_table5, reproduce, save_paper_figures
 
     start = time.perf_counter()
-    document, results = reproduce(args.out, figures=not args.no_figures)
+    document, results = reproduce(args.out, figures=False)
     print(format_table5(document))
     for name, result in results.items():
         if not result.completed:
             print(f"{name}: {result.status}")
-    print(f"\nwall time {time.perf_counter() - start:.2f} s")
     if args.out is not None:
-        figures = "" if args.no_figures else " and figures"
-        print(f"wrote metrics.json, time series{figures} to {args.out}")
+        print(f"\nwrote metrics.json and time series to {args.out}")
+        if not args.no_figures:
+            save_paper_figures(results, args.out)
+            print(f"wrote figures to {args.out}")
+    print(f"wall time {time.perf_counter() - start:.2f} s")
     return 0 if all(r.completed for r in results.values()) else 1
 
 
@@ -95,12 +97,12 @@ def _run(args: argparse.Namespace) -> int:
             "status": {n: r.status for n, r in results.items()},
         }
         write_outputs(args.out, document, results)
+        print(f"wrote metrics.json and time series to {args.out}")
         if not args.no_figures:
             from .plots import save_figures
 
             save_figures(results, args.out)
-        figures = "" if args.no_figures else " and figures"
-        print(f"wrote metrics.json, time series{figures} to {args.out}")
+            print(f"wrote figures to {args.out}")
     if args.html is not None:
         from .viz import export_html
 

@@ -91,9 +91,10 @@ class EstimatorOverflowError(SimulationError):
 class MissingExtraError(PinadaptError, ImportError):
     """An optional dependency is not installed; the message names the extra to install."""
 
-    def __init__(self, module: str, extra: str):
+    def __init__(self, module: str, extra: str, alternative: str = ""):
         self.module = module
         self.extra = extra
         super().__init__(
             f"{module} is needed for this and is not installed: pip install 'pinadapt[{extra}]'"
+            + (f" ({alternative})" if alternative else "")
         )

@@ -120,7 +120,8 @@ def reproduce(
     Returns:
         (document, results): ``document`` is what ``metrics.json`` holds; ``results`` maps
         ``"<law>"`` (paper regressor) and ``"<law>/pinocchio"`` to each Result.
-        With ``out``, writes metrics.json, timeseries-<law>.npz and (``figures``) PNGs there.
+        With ``out``, writes metrics.json, timeseries-<law>.npz and (``figures``) the PNGs
+        of :func:`save_paper_figures` there.
 
     """
     protocol = protocol or PaperProtocol()
@@ -160,22 +161,23 @@ def reproduce(
     if out is not None:
         write_outputs(out, document, {law: results[law] for law in CASES})
         if figures:
-            from .plots import save_figures
-
-            true = dict(
-                zip(
-                    results["exponential"].info["friction_names"],
-                    (*protocol.viscous, *protocol.coulomb),
-                    strict=True,
-                )
-            )
-            save_figures(
-                {law: results[law] for law in CASES},
-                out,
-                friction_names=("joint1.Fc", "joint2.Fv"),
-                true_friction=true,
-            )
+            save_paper_figures(results, out, protocol)
     return document, results
+
+
+def save_paper_figures(
+    results: dict[str, Result], out: Path, protocol: PaperProtocol | None = None
+) -> list[Path]:
+    """The paper's figures (tracking, errors, effort, friction estimates) of the two cases
+    of :func:`reproduce`'s results as PNGs in ``out`` (extra ``plot``).
+    """
+    from .plots import save_figures
+
+    protocol = protocol or PaperProtocol()
+    cases = {law: results[law] for law in CASES}
+    names = cases["exponential"].info["friction_names"]
+    true = dict(zip(names, (*protocol.viscous, *protocol.coulomb), strict=True))
+    return save_figures(cases, out, friction_names=("joint1.Fc", "joint2.Fv"), true_friction=true)
 
 
 def format_table5(document: dict) -> str:

@@ -158,7 +158,9 @@ def _progress_bar(total: int):
     try:
         from tqdm import tqdm
     except ImportError as err:
-        raise MissingExtraError("tqdm", "sweep") from err
+        raise MissingExtraError(
+            "tqdm", "sweep", "or run without a progress bar: --no-progress"
+        ) from err
     return tqdm(total=total, unit="run", desc="sweep")
 
 

@@ -158,3 +158,21 @@ def test_readme_python_examples_run(tmp_path, monkeypatch):
     for block in blocks:
         exec(compile(block, "README.md", "exec"), {})
     assert (tmp_path / "run.npz").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--viscous", "1,2"], r"viscous must have shape \(6,\), got \(2,\)"),
+        (["--K", "1,2"], r"K must be a scalar, shape \(6,\) or \(6, 6\), got \(2,\)"),
+        (["--Lambda", "-3"], "Lambda must be positive definite"),
+        (["--payload-link", "nope"], "no link or frame 'nope' in ur5"),
+        (["--duration", "0.0105"], "whole number of periods"),
+    ],
+)
+def test_run_rejects_bad_options_in_one_line(args, message, capsys):
+    import re
+
+    assert main(["run", "--robot", "ur5", "--duration", "0.1", *args]) == 2
+    err = capsys.readouterr().err
+    assert re.search(message, err) and err.count("\n") == 1

@@ -22,6 +22,7 @@ from .result import Result
 from .robot import Robot
 from .simulate import MeasurementNoise, simulate
 from .trajectory import SineExcitation, Trajectory, quintic
+from .validation import gain_matrix, gain_to_json, per_joint
 
 
 @dataclass(frozen=True)
@@ -106,21 +107,23 @@ class Setup:
 
 def build(robot: Robot, scenario: Scenario) -> Setup:
     """Derive every default of ``scenario`` for ``robot`` and build plant and trajectory."""
+    nv = robot.nv
     mass_matrix = robot.mass_matrix(robot.q0)
     inertia = np.diag(mass_matrix)
-    K = scenario.K_bandwidth * mass_matrix if scenario.K is None else scenario.K
+    K = gain_matrix(
+        scenario.K_bandwidth * mass_matrix if scenario.K is None else scenario.K, nv, "K"
+    )
+    Lambda = gain_matrix(scenario.Lambda, nv, "Lambda")
     if scenario.friction not in ("scaled", "urdf"):
         raise InputError(f"friction must be 'scaled' or 'urdf', got {scenario.friction!r}")
     if scenario.friction == "urdf":
         viscous, coulomb = robot.damping, robot.coulomb_friction
     else:
         viscous, coulomb = 0.5 * inertia, 1.0 * inertia
-    viscous = viscous if scenario.viscous is None else scenario.viscous
-    coulomb = coulomb if scenario.coulomb is None else scenario.coulomb
+    viscous = viscous if scenario.viscous is None else per_joint(scenario.viscous, nv, "viscous")
+    coulomb = coulomb if scenario.coulomb is None else per_joint(scenario.coulomb, nv, "coulomb")
     scale = scenario.friction_scale
-    friction = JointFriction(
-        scale * np.broadcast_to(viscous, (robot.nv,)), scale * np.broadcast_to(coulomb, (robot.nv,))
-    )
+    friction = JointFriction(scale * viscous, scale * coulomb)
     mass = 0.2 * total_mass(robot) if scenario.payload_mass is None else scenario.payload_mass
     payload_time = scenario.duration / 3 if scenario.payload_time is None else scenario.payload_time
     link = scenario.payload_link or last_revolute_link(robot)
@@ -136,8 +139,8 @@ def build(robot: Robot, scenario: Scenario) -> Setup:
     if scenario.noise_position > 0 or scenario.noise_velocity > 0:
         noise = MeasurementNoise(scenario.noise_position, scenario.noise_velocity, scenario.seed)
     settings = asdict(scenario) | {
-        "K": _gain_list(K, robot.nv),
-        "Lambda": _gain_list(scenario.Lambda, robot.nv),
+        "K": gain_to_json(K),
+        "Lambda": gain_to_json(Lambda),
         "payload_mass": mass,
         "payload_time": payload_time,
         "payload_link": link if mass > 0 else None,
@@ -146,20 +149,7 @@ def build(robot: Robot, scenario: Scenario) -> Setup:
         "friction": scenario.friction,
         "robot": robot.name,
     }
-    return Setup(
-        plant,
-        trajectory,
-        np.asarray(K, dtype=float),
-        np.asarray(scenario.Lambda, dtype=float),
-        noise,
-        settings,
-    )
-
-
-def _gain_list(gain, nv: int) -> list:
-    """A gain as JSON: (nv,) numbers for a scalar or diagonal, rows for a matrix."""
-    gain = np.asarray(gain, dtype=float)
-    return (gain if gain.ndim == 2 else np.broadcast_to(gain, (nv,))).tolist()
+    return Setup(plant, trajectory, K, Lambda, noise, settings)
 
 
 def _trajectory(robot: Robot, scenario: Scenario) -> Trajectory:
@@ -182,18 +172,17 @@ def run(
     """
     scenario = scenario or Scenario()
     setup = build(robot, scenario)
-    results = {}
-    for law in laws:
-        controller = AdaptiveController(
-            robot, law, K=setup.K, Lambda=setup.Lambda, **controller_options
+    controllers = [
+        AdaptiveController(robot, law, K=setup.K, Lambda=setup.Lambda, **controller_options)
+        for law in laws
+    ]
+    names = [controller.law_name for controller in controllers]
+    if len(set(names)) != len(names):
+        raise InputError(f"the laws must differ in name, got {names}")
+    results = {
+        controller.law_name: simulate(
+            setup.plant, controller, setup.trajectory, scenario.duration, scenario.dt, setup.noise
         )
-        result = simulate(
-            setup.plant,
-            controller,
-            setup.trajectory,
-            scenario.duration,
-            scenario.dt,
-            noise=setup.noise,
-        )
-        results[controller.law_name] = result
+        for controller in controllers
+    }
     return results, setup.settings

@@ -12,7 +12,7 @@ from .errors import InputError, PinadaptError, SimulationError
 from .plant import Plant
 from .result import SERIES, Result
 from .trajectory import Trajectory
-from .validation import positive_scalar
+from .validation import gain_to_json, positive_scalar
 
 
 @dataclass(frozen=True)
@@ -139,19 +139,13 @@ def _measure(robot, q, dq, noise: MeasurementNoise, rng):
     return q_meas, dq + rng.uniform(-noise.velocity, noise.velocity, robot.nv)
 
 
-def _gain_json(matrix: np.ndarray) -> list:
-    """The diagonal (nv,) of a diagonal gain, else its rows (nv, nv)."""
-    diagonal = np.diag(matrix)
-    return (diagonal if np.array_equal(matrix, np.diag(diagonal)) else matrix).tolist()
-
-
 def _describe(plant: Plant, controller: AdaptiveController, duration, dt, noise) -> dict:
     return {
         "robot": controller.robot.name,
         "law": controller.law_name,
         "controller": controller.describe(),
-        "K": _gain_json(controller.K),
-        "Lambda": _gain_json(controller.Lambda),
+        "K": gain_to_json(controller.K),
+        "Lambda": gain_to_json(controller.Lambda),
         "adapt_friction": controller.adapt_friction,
         "duration": duration,
         "dt": dt,

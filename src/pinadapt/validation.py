@@ -26,6 +26,13 @@ def vector(value, size: int, name: str) -> np.ndarray:
     return array
 
 
+def per_joint(value, size: int, name: str) -> np.ndarray:
+    """A scalar (the same for every joint) or a (size,) vector, as a finite (size,) array."""
+    if np.ndim(value) == 0:
+        return vector(np.full(size, value, dtype=float), size, name)
+    return vector(value, size, name)
+
+
 def positive_scalar(value, name: str) -> float:
     """``value`` as a finite float > 0."""
     try:
@@ -66,3 +73,9 @@ def gain_matrix(value, size: int, name: str) -> np.ndarray:
             f"{name} must be positive definite, its smallest eigenvalue is {smallest:.6g}"
         )
     return array
+
+
+def gain_to_json(matrix: np.ndarray) -> list:
+    """A gain matrix as JSON: its diagonal (nv,) when it is diagonal, else its rows."""
+    diagonal = np.diag(matrix)
+    return (diagonal if np.array_equal(matrix, np.diag(diagonal)) else matrix).tolist()

@@ -78,3 +78,5 @@ def test_bad_trajectory_arguments(ur5):
         cubic([0, 0], [1, 1, 1], 1.0)
     with pytest.raises(InputError, match=r"start must have shape \(6,\)"):
         cubic([0, 0], [1, 1], 1.0, robot=ur5)
+    with pytest.raises(InputError, match=r"amplitude must have shape \(6,\), got \(2,\)"):
+        SineExcitation(ur5.q0, ur5, amplitude=[0.1, 0.2])

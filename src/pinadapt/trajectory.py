@@ -13,7 +13,7 @@ import numpy as np
 
 from .errors import InputError
 from .robot import Robot
-from .validation import positive_scalar, vector
+from .validation import per_joint, positive_scalar, vector
 
 
 class Trajectory(ABC):
@@ -127,8 +127,7 @@ class SineExcitation(Trajectory):
 
     def __init__(self, start, robot: Robot, amplitude=0.5, frequency: float = 0.25):
         super().__init__(robot, start, robot.nv)
-        amplitude = np.broadcast_to(np.asarray(amplitude, dtype=float), (robot.nv,))
-        self.amplitude = vector(amplitude, robot.nv, "amplitude")
+        self.amplitude = per_joint(amplitude, robot.nv, "amplitude")
         base = positive_scalar(frequency, "frequency") * (1.0 + 0.13 * np.arange(robot.nv))
         self._omega = 2 * np.pi * np.outer(base, self.harmonics)  # (nv, 3)
         # (1 - cos) peaks at 2: halve so each joint's excursion stays within its amplitude.

@@ -210,7 +210,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--viscous", type=_numbers, help="true Fv, overrides --friction")
     run.add_argument("--coulomb", type=_numbers, help="true Fc, overrides --friction")
     run.add_argument(
-        "--gamma", type=float, default=1.0, help="Slotine-Li adaptation gain Gamma (default 1)"
+        "--gamma",
+        type=float,
+        default=1.0,
+        help="Gamma of the slotine-li law (default 1; the exponential law has no gain)",
     )
     run.add_argument(
         "--mass-scale",
@@ -225,7 +228,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-friction-adaptation", action="store_true")
     run.add_argument("--out", type=Path, help="write metrics.json, .npz and PNGs here")
     run.add_argument("--no-figures", action="store_true", help="skip the PNGs")
-    run.add_argument("--html", type=Path, help="write a standalone MeshCat animation (extra viz)")
+    run.add_argument(
+        "--html",
+        type=Path,
+        help="write the first law's run as a standalone MeshCat page (extra viz)",
+    )
     run.set_defaults(run=_run)
 
     sweep = commands.add_parser(

@@ -14,8 +14,9 @@ import pinocchio as pin
 
 from .errors import EstimatorOverflowError, InputError, SimulationError
 from .laws import EstimationLaw, make_law, stack
+from .regressor import sign
 from .robot import Robot
-from .validation import gain_matrix, positive_scalar, vector
+from .validation import diagonal_of, gain_matrix, positive_scalar, vector
 
 
 class AdaptiveController:
@@ -89,8 +90,8 @@ class AdaptiveController:
         self._Yx_sign = flat[p + nv :: stride][:nv]
         self._p = p
         self._model = robot.model
-        self._Lambda_diagonal = _diagonal(self.Lambda)
-        self._K_diagonal = _diagonal(self.K)
+        self._Lambda_diagonal = diagonal_of(self.Lambda)
+        self._K_diagonal = diagonal_of(self.K)
         self._de, self._dq_r, self._ddq_r, self._sigma, self._scratch = np.empty((5, nv))
         self.reset()
 
@@ -159,10 +160,7 @@ class AdaptiveController:
 
         self.regressor(q, dq, dq_r, ddq_r, out=self._Y)
         np.copyto(self._Yx_dq_r, dq_r)
-        if self.sign_width is None:
-            np.sign(dq_r, out=self._Yx_sign)
-        else:
-            np.tanh(dq_r / self.sign_width, out=self._Yx_sign)
+        sign(dq_r, self.sign_width, out=self._Yx_sign)
         tau = self._Yx @ self.estimator.estimate
         if self._K_diagonal is not None:
             tau += np.multiply(self._K_diagonal, sigma, out=self._scratch)
@@ -180,16 +178,10 @@ class AdaptiveController:
         return tau
 
 
-def _diagonal(matrix: np.ndarray) -> np.ndarray | None:
-    """The diagonal of a diagonal matrix, else None."""
-    diagonal = np.diag(matrix).copy()
-    return diagonal if np.array_equal(matrix, np.diag(diagonal)) else None
-
-
 def _gain_text(matrix: np.ndarray) -> str:
-    diagonal = np.diag(matrix)
-    if np.all(matrix == np.diag(diagonal)):
-        if np.all(diagonal == diagonal[0]):
-            return f"{diagonal[0]:g}"
-        return "diag(" + ", ".join(f"{d:g}" for d in diagonal) + ")"
-    return "full matrix"
+    diagonal = diagonal_of(matrix)
+    if diagonal is None:
+        return "full matrix"
+    if np.all(diagonal == diagonal[0]):
+        return f"{diagonal[0]:g}"
+    return "diag(" + ", ".join(f"{d:g}" for d in diagonal) + ")"

@@ -28,6 +28,8 @@ class JointFriction:
             if np.any(values < 0):
                 raise InputError(f"{name} friction must be >= 0, got {values.tolist()}")
         self.sign_width = None if sign_width is None else positive_scalar(sign_width, "sign_width")
+        self._has_coulomb = bool(np.any(self.coulomb))
+        self._sign = np.empty_like(self.coulomb)  # work array of torque()
 
     @classmethod
     def from_robot(cls, robot: Robot, sign_width: float | None = None) -> JointFriction:
@@ -39,6 +41,11 @@ class JointFriction:
         """[Fv_11..Fv_nn, Fc_11..Fc_nn] (2 nv,): the vector the controller estimates."""
         return np.concatenate((self.viscous, self.coulomb))
 
-    def torque(self, dq: np.ndarray) -> np.ndarray:
-        """F(dq) (nv,) [N m]."""
-        return self.viscous * dq + self.coulomb * sign(dq, self.sign_width)
+    def torque(self, dq: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """F(dq) (nv,) [N m], written into ``out`` (nv,) when given."""
+        out = np.multiply(self.viscous, dq, out=out)
+        if self._has_coulomb:
+            coulomb = sign(dq, self.sign_width, out=self._sign)
+            coulomb *= self.coulomb
+            out += coulomb
+        return out

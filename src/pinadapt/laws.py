@@ -15,7 +15,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from .errors import EstimatorOverflowError, InputError
-from .validation import gain_matrix, positive_scalar
+from .validation import diagonal_of, gain_matrix, positive_scalar
 
 
 class EstimationLaw(ABC):
@@ -161,8 +161,7 @@ class SlotineLiLaw(EstimationLaw):
         """Start from ``initial`` (n,); Gamma is checked against n here."""
         estimate = np.array(initial, dtype=float)
         self._gain = gain_matrix(self.gamma, estimate.size, "Gamma")
-        diagonal = np.diag(self._gain).copy()
-        self._diagonal = diagonal if np.array_equal(self._gain, np.diag(diagonal)) else None
+        self._diagonal = diagonal_of(self._gain)
         self._publish(estimate)
 
     def update(self, u: np.ndarray, dt: float) -> None:

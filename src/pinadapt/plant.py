@@ -95,9 +95,8 @@ class Plant:
         self.substeps = int(substeps)
         self._datas = [stage.model.createData() for _, stage in self._stages]
         self._stage_start, self._stage_end, self._current = np.inf, -np.inf, None
-        self._has_coulomb = bool(np.any(self.friction.coulomb))
         self._ones, self._ones_q = np.ones(nv), np.ones(robot.nq)
-        self._friction_buffer, self._coulomb_buffer = np.empty((2, nv))
+        self._friction_buffer = np.empty(nv)
         self._stage_velocities, self._stage_accelerations = np.empty((2, 4, nv))
         self._rk4_weights = np.array([1.0, 2.0, 2.0, 1.0]) / 6.0
         self.reset(robot.q0, np.zeros(nv))
@@ -214,16 +213,7 @@ class Plant:
 
     def _load(self, tau_d: np.ndarray, v: np.ndarray) -> np.ndarray:
         """tau_d - F(v), with tau_d = tau - tau_dist: the force that accelerates the robot."""
-        friction = np.multiply(self.friction.viscous, v, out=self._friction_buffer)
-        if self._has_coulomb:
-            coulomb = self._coulomb_buffer
-            if self.friction.sign_width is None:
-                np.sign(v, out=coulomb)
-            else:
-                np.tanh(v / self.friction.sign_width, out=coulomb)
-            coulomb *= self.friction.coulomb
-            friction += coulomb
-        return tau_d - friction
+        return tau_d - self.friction.torque(v, out=self._friction_buffer)
 
     def _rk4(self, model, data, q, v, tau, t, h):
         """One classical Runge-Kutta 4 step of (q, v) over h [s] (new arrays)."""

@@ -101,17 +101,18 @@ class SlotineLiRegressor:
         return Y
 
 
-def sign(x: np.ndarray, width: float | None = None) -> np.ndarray:
+def sign(x: np.ndarray, width: float | None = None, out: np.ndarray | None = None) -> np.ndarray:
     """sgn(x) elementwise (0 at 0), or the smooth tanh(x / width) when ``width`` > 0 is given.
 
     Args:
         x: velocities (any shape), [rad/s] or [m/s].
         width: velocity [same unit] over which the smooth sign goes from 0 to tanh(1) = 0.76.
+        out: an array of x's shape to write into (returned), or None for a new one.
 
     """
     if width is None:
-        return np.sign(x)
-    return np.tanh(np.asarray(x) / width)
+        return np.sign(x, out=out)
+    return np.tanh(np.asarray(x) / width, out=out)
 
 
 def friction_regressor(dq_r: np.ndarray, sign_width: float | None = None) -> np.ndarray:

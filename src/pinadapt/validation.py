@@ -75,7 +75,13 @@ def gain_matrix(value, size: int, name: str) -> np.ndarray:
     return array
 
 
+def diagonal_of(matrix: np.ndarray) -> np.ndarray | None:
+    """The diagonal (n,) of a diagonal matrix (a copy), else None."""
+    diagonal = np.diag(matrix).copy()
+    return diagonal if np.array_equal(matrix, np.diag(diagonal)) else None
+
+
 def gain_to_json(matrix: np.ndarray) -> list:
     """A gain matrix as JSON: its diagonal (nv,) when it is diagonal, else its rows."""
-    diagonal = np.diag(matrix)
-    return (diagonal if np.array_equal(matrix, np.diag(diagonal)) else matrix).tolist()
+    diagonal = diagonal_of(matrix)
+    return (matrix if diagonal is None else diagonal).tolist()

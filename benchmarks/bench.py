@@ -229,20 +229,11 @@ def times(numerator: list[float] | None, denominator: list[float] | None) -> str
 
 
 def joint_friction(viscous, coulomb):
-    cls = getattr(pinadapt, "JointFriction", None)
-    if cls is None:
-        try:
-            from pinadapt.friction import JointFriction as cls
-        except ImportError:
-            from pinadapt.plant import JointFriction as cls
-    return cls(viscous, coulomb)
+    return pinadapt.JointFriction(viscous, coulomb)
 
 
 def prismatic_mask(robot) -> np.ndarray:
-    try:
-        return np.array([u == "m" for u in robot.joint_units], dtype=bool)
-    except Exception:  # noqa: BLE001 - API changed: treat all joints as revolute
-        return np.zeros(robot.nv, dtype=bool)
+    return np.array([u == "m" for u in robot.joint_units], dtype=bool)
 
 
 def random_states(robot, rng: np.random.Generator, count: int) -> list[tuple]:
@@ -422,7 +413,7 @@ STEP_HEADER = [
 
 
 def bench_loop(settings: Settings, notes: list[str]) -> list[list[str]]:
-    from pinadapt.plant import Plant
+    from pinadapt import Plant
 
     periods = settings.periods
     law = "exponential"
@@ -548,19 +539,19 @@ def wall(fn: Callable[[], object]) -> float:
 
 
 def bench_paper(settings: Settings, notes: list[str]) -> list[list[str]]:
-    from pinadapt.paper_study import run_paper_case
+    from pinadapt.studies.paper import simulate_paper_case
 
-    result = run_paper_case("exponential")  # warm-up
+    result = simulate_paper_case("exponential")  # warm-up
     samples = len(getattr(result, "t", []))
     if not getattr(result, "completed", True):
         notes.append(f"paper case did not complete: {getattr(result, 'message', '?')}")
     runs = []
     for _ in range(settings.paper_rounds):
         gc.collect()
-        runs.append(wall(lambda: run_paper_case("exponential")))
+        runs.append(wall(lambda: simulate_paper_case("exponential")))
     return [
         [
-            'run_paper_case("exponential"), 3 s at 1 ms',
+            'simulate_paper_case("exponential"), 3 s at 1 ms',
             f"{samples}",
             Stat(runs).text(1e-6, 0),
             us([x / max(samples, 1) for x in runs]),
@@ -574,7 +565,7 @@ PAPER_HEADER = ["simulation", "samples", "wall [ms]", "per sample [µs]", "sim s
 
 def cli_row(tmp: Path) -> list[str]:
     script = Path(sys.executable).with_name("pinadapt")
-    command = [str(script)] if script.exists() else [sys.executable, "-m", "pinadapt.cli"]
+    command = [str(script)] if script.exists() else [sys.executable, "-m", "pinadapt"]
     command += ["reproduce", "--out"]
 
     def run(*extra):
@@ -590,9 +581,20 @@ def cli_row(tmp: Path) -> list[str]:
     ]
 
 
-def bench_reproduce(settings: Settings, notes: list[str], cold: bool) -> list[list[str]]:
-    from pinadapt.paper_study import reproduce
+def reproduce(out: Path, figures: bool) -> None:
+    """What ``pinadapt reproduce --out`` does, in this process."""
+    from pinadapt.output.files import write_outputs
+    from pinadapt.output.paper_report import save_paper_figures
+    from pinadapt.studies.paper import CASES
+    from pinadapt.studies.paper import reproduce as run_cases
 
+    document, results = run_cases()
+    write_outputs(out, document, {law: results[law] for law in CASES})
+    if figures:
+        save_paper_figures(results, out)
+
+
+def bench_reproduce(settings: Settings, notes: list[str], cold: bool) -> list[list[str]]:
     rows = []
     with tempfile.TemporaryDirectory(prefix="pinadapt-bench-") as tmp:
         tmp = Path(tmp)

@@ -5,9 +5,10 @@ import pytest
 
 import pinadapt
 from helpers import random_state
-from pinadapt import EstimatorOverflowError, InputError, paper
+from pinadapt import EstimatorOverflowError, InputError
 from pinadapt.controller import AdaptiveController
 from pinadapt.laws import ExponentialLaw, SlotineLiLaw
+from pinadapt.studies import paper
 
 
 def reference_torque(robot, q, dq, q_des, dq_des, ddq_des, K, Lambda, pi, beta):

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from pinadapt import metrics
+from pinadapt.sim import metrics
 
 
 def test_sampled_norms_and_max():

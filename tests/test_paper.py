@@ -5,7 +5,7 @@ import pinocchio as pin
 import pytest
 
 from helpers import full_mass_matrix, random_state
-from pinadapt import paper
+from pinadapt.studies import paper
 
 PI = paper.six_parameters(**paper.TABLE1)
 

@@ -8,10 +8,10 @@ from scipy.integrate import solve_ivp
 import pinadapt
 from helpers import chain_urdf, full_mass_matrix
 from pinadapt import InputError, SimulationError
-from pinadapt.friction import JointFriction
-from pinadapt.metrics import MEASURES
-from pinadapt.paper_study import PaperProtocol, run_paper_case
-from pinadapt.plant import Payload, Plant, SineDisturbance
+from pinadapt.model.friction import JointFriction
+from pinadapt.sim import Payload, Plant, SineDisturbance
+from pinadapt.sim.metrics import MEASURES
+from pinadapt.studies.paper import PaperProtocol, simulate_paper_case
 
 
 def energy(robot, q, dq):
@@ -99,8 +99,8 @@ def test_torque_limits_clip(two_link):
 
 def test_halving_the_substep_changes_table5_by_less_than_one_percent():
     """Justifies RK4 with one sub-step per 1 ms period (the default)."""
-    coarse = run_paper_case("exponential", protocol=PaperProtocol(substeps=1)).metrics()
-    fine = run_paper_case("exponential", protocol=PaperProtocol(substeps=2)).metrics()
+    coarse = simulate_paper_case("exponential", protocol=PaperProtocol(substeps=1)).metrics()
+    fine = simulate_paper_case("exponential", protocol=PaperProtocol(substeps=2)).metrics()
     for measure in MEASURES:
         np.testing.assert_allclose(coarse[measure], fine[measure], rtol=0.01)
 

@@ -6,7 +6,7 @@ import pytest
 
 import pinadapt
 from helpers import chain_urdf, full_mass_matrix, random_state
-from pinadapt.regressor import friction_regressor, sign
+from pinadapt.model.friction import friction_regressor, sign
 
 ROBOTS_BY_KIND = {
     "two_link": "two_link",

@@ -5,7 +5,7 @@ import pinocchio as pin
 
 import pinadapt
 from helpers import chain_urdf
-from pinadapt.robot_files import TWO_LINK, robot_names
+from pinadapt.model.files import TWO_LINK, robot_names
 
 
 def test_names_include_the_arms_and_exclude_floating_bases():

@@ -4,20 +4,20 @@ import numpy as np
 import pytest
 
 import pinadapt
-from pinadapt import InputError, paper
+from pinadapt import InputError
 from pinadapt.controller import AdaptiveController
 from pinadapt.laws import ExponentialLaw
-from pinadapt.paper_study import paper_case, run_paper_case
-from pinadapt.plant import Plant
-from pinadapt.result import SERIES, Result
-from pinadapt.scenario import Scenario, run
-from pinadapt.simulate import MeasurementNoise, simulate
-from pinadapt.trajectory import cubic
+from pinadapt.sim import MeasurementNoise, Plant, simulate
+from pinadapt.sim.result import SERIES, Result
+from pinadapt.sim.trajectory import cubic
+from pinadapt.studies import paper
+from pinadapt.studies.paper import build_paper_case, simulate_paper_case
+from pinadapt.studies.scenario import Scenario, simulate_scenario
 
 
 @pytest.fixture(scope="module")
 def paper_runs():
-    return {law: run_paper_case(law) for law in ("exponential", "slotine-li")}
+    return {law: simulate_paper_case(law) for law in ("exponential", "slotine-li")}
 
 
 def test_paper_run_has_3001_samples_and_completes(paper_runs):
@@ -50,7 +50,7 @@ def test_exponential_friction_estimates_stay_below_half(paper_runs):
 
 def test_adaptation_lowers_the_error_on_ur5_with_a_payload(ur5):
     scenario = Scenario(duration=2.0, payload_mass=4.0, payload_time=0.3, K_bandwidth=40.0)
-    results, settings = run(ur5, ["exponential", "slotine-li", "none"], scenario)
+    results, settings = simulate_scenario(ur5, ["exponential", "slotine-li", "none"], scenario)
     total = {law: sum(r.metrics()["error_norm_sampled"]) for law, r in results.items()}
     assert settings["payload_link"] == "wrist_3_link"
     assert all(r.completed for r in results.values())
@@ -59,7 +59,7 @@ def test_adaptation_lowers_the_error_on_ur5_with_a_payload(ur5):
 
 
 def test_overflow_stops_cleanly_with_partial_results(two_link):
-    plant, _, trajectory = paper_case("exponential")
+    plant, _, trajectory = build_paper_case("exponential")
     ctrl = AdaptiveController(
         two_link,
         ExponentialLaw(scale=1e-3),
@@ -81,7 +81,7 @@ def test_overflow_stops_cleanly_with_partial_results(two_link):
 
 def test_noise_is_seeded(two_link):
     def once(seed):
-        plant, ctrl, traj = paper_case("slotine-li")
+        plant, ctrl, traj = build_paper_case("slotine-li")
         return simulate(plant, ctrl, traj, 0.2, 1e-3, noise=MeasurementNoise(1e-3, 1e-2, seed))
 
     a, b, c = once(1), once(1), once(2)
@@ -91,7 +91,7 @@ def test_noise_is_seeded(two_link):
 
 def test_continuous_joint_robot_runs_closed_loop():
     robot = pinadapt.load_robot("double_pendulum_continuous")
-    results, _ = run(
+    results, _ = simulate_scenario(
         robot, ["exponential"], Scenario(duration=1.0, trajectory="quintic", amplitude=4.0)
     )
     result = results["exponential"]
@@ -111,7 +111,7 @@ def test_result_round_trips_through_npz(paper_runs, tmp_path):
 
 
 def test_simulate_checks_its_arguments(two_link, ur5):
-    plant, ctrl, traj = paper_case("exponential")
+    plant, ctrl, traj = build_paper_case("exponential")
     with pytest.raises(InputError, match="whole number of periods"):
         simulate(plant, ctrl, traj, 0.0105, 1e-3)
     with pytest.raises(InputError, match=r"the plant has \(nq, nv\) = \(6, 6\)"):

@@ -6,7 +6,8 @@ import pytest
 
 from pinadapt import InputError
 from pinadapt.cli import main
-from pinadapt.sweep import grid, run_case, sweep
+from pinadapt.studies.executors import run_sweep
+from pinadapt.studies.sweep import grid, simulate_case
 
 
 def test_grid_is_the_cartesian_product():
@@ -19,8 +20,8 @@ def test_grid_is_the_cartesian_product():
 
 def test_parallel_rows_equal_serial_rows():
     cases = grid(law=["exponential", "slotine-li"], K=[10.0, 105.0], duration=0.3)
-    serial = sweep(cases, workers=1, progress=False)
-    parallel = sweep(cases, workers=2, progress=False)
+    serial = run_sweep(cases, workers=1, progress=False)
+    parallel = run_sweep(cases, workers=2, progress=False)
     for a, b in zip(serial, parallel, strict=True):
         assert a["law"] == b["law"] and a["K"] == b["K"]
         assert a["error_rms_total"] == b["error_rms_total"]
@@ -28,14 +29,18 @@ def test_parallel_rows_equal_serial_rows():
 
 
 def test_seeds_change_the_noisy_runs_only():
-    rows = sweep(grid(law="slotine-li", noise_position=1e-3, seed=[0, 1], duration=0.2), 1, False)
+    rows = run_sweep(
+        grid(law="slotine-li", noise_position=1e-3, seed=[0, 1], duration=0.2), 1, False
+    )
     assert rows[0]["error_rms_1"] != rows[1]["error_rms_1"]
-    quiet = sweep(grid(law="slotine-li", seed=[0, 1], duration=0.2), 1, False)
+    quiet = run_sweep(grid(law="slotine-li", seed=[0, 1], duration=0.2), 1, False)
     assert quiet[0]["error_rms_1"] == quiet[1]["error_rms_1"]
 
 
 def test_a_robot_case_uses_the_default_scenario():
-    row = run_case({"robot": "ur5", "law": "exponential", "duration": 0.2, "friction_scale": 2.0})
+    row = simulate_case(
+        {"robot": "ur5", "law": "exponential", "duration": 0.2, "friction_scale": 2.0}
+    )
     assert row["status"] == "completed" and "error_rms_6" in row
 
 

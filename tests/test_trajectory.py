@@ -5,7 +5,7 @@ import pytest
 
 import pinadapt
 from pinadapt import InputError
-from pinadapt.trajectory import SineExcitation, cubic, quintic
+from pinadapt.sim.trajectory import SineExcitation, cubic, quintic
 
 
 def numeric_derivatives(trajectory, robot, t, h=1e-5):

@@ -18,9 +18,9 @@ import pytest
 
 import pinadapt
 from helpers import chain_urdf
-from pinadapt import viz
-from pinadapt.result import Result
-from pinadapt.scenario import Scenario, run
+from pinadapt.output import viz
+from pinadapt.sim.result import Result
+from pinadapt.studies.scenario import Scenario, simulate_scenario
 
 needs_meshcat = pytest.mark.skipif(
     importlib.util.find_spec("meshcat") is None, reason="meshcat (extra viz) is not installed"
@@ -103,7 +103,7 @@ def pages(tmp_path_factory):
     out = {}
     for name in ("two_link", "ur5"):
         robot = pinadapt.load_robot(name)
-        results, _ = run(robot, ["exponential"], Scenario(duration=DURATION, dt=2e-3))
+        results, _ = simulate_scenario(robot, ["exponential"], Scenario(duration=DURATION, dt=2e-3))
         path = viz.export_html(robot, results["exponential"], folder / f"{name}.html", fps=FPS)
         out[name] = (robot, path)
     return out
@@ -284,6 +284,6 @@ def test_every_function_names_the_viz_extra_without_meshcat(monkeypatch, two_lin
 
 
 def test_importing_pinadapt_does_not_import_meshcat():
-    code = "import sys, pinadapt, pinadapt.viz; print('meshcat' in sys.modules)"
+    code = "import sys, pinadapt, pinadapt.output.viz; print('meshcat' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"

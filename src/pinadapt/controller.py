@@ -14,8 +14,9 @@ import pinocchio as pin
 
 from .errors import EstimatorOverflowError, InputError, SimulationError
 from .laws import EstimationLaw, make_law, stack
-from .regressor import sign
-from .robot import Robot
+from .model.friction import sign
+from .model.regressor import Regressor
+from .model.robot import Robot
 from .validation import diagonal_of, gain_matrix, positive_scalar, vector
 
 
@@ -26,14 +27,15 @@ class AdaptiveController:
         robot: the controller's model of the robot (kinematics and nominal parameters).
         law: ``"exponential"`` (the paper), ``"slotine-li"``, ``"none"``, or an
             :class:`~pinadapt.laws.EstimationLaw` (copied, never shared with the caller).
+            ``pinadapt laws`` lists the registered names.
             The running law is :attr:`estimator`, over [pi_hat; beta_hat].
         K: gain on sigma [N m s/rad], positive definite: scalar, (nv,) or (nv, nv).
         Lambda: sliding-surface gain [1/s], same forms.
         adapt_friction: estimate viscous + Coulomb friction (else beta_hat stays initial).
         friction_law: law for beta_hat; default a fresh copy of ``law``.
-        regressor: the parametrisation: default ``robot.slotine_li`` (Pinocchio, 10 per body);
-            or e.g. :class:`pinadapt.paper.TwoLinkPaperRegressor` (the paper's 6 parameters).
-            Any callable ``(q, dq, dq_r, ddq_r) -> (nv, p)`` with ``parameters()``.
+        regressor: the parametrisation, a :class:`~pinadapt.model.regressor.Regressor`:
+            default ``robot.slotine_li`` (Pinocchio, 10 per body), or e.g.
+            :class:`~pinadapt.studies.paper.TwoLinkPaperRegressor` (the paper's 6 parameters).
         initial_parameters: pi_hat(0) (p,); default ``regressor.parameters()`` (Table 2).
         initial_friction: beta_hat(0) (2 nv,) = [Fv_11..Fv_nn, Fc_11..Fc_nn]; default 0.
         sign_width: None for the exact sgn in Yf, else a tanh width [rad/s].
@@ -49,7 +51,7 @@ class AdaptiveController:
         Lambda,
         adapt_friction: bool = True,
         friction_law: str | EstimationLaw | None = None,
-        regressor=None,
+        regressor: Regressor | None = None,
         initial_parameters=None,
         initial_friction=None,
         sign_width: float | None = None,
@@ -58,8 +60,13 @@ class AdaptiveController:
         self.robot = robot
         self.K = gain_matrix(K, nv, "K")
         self.Lambda = gain_matrix(Lambda, nv, "Lambda")
-        self.regressor = robot.slotine_li if regressor is None else regressor
-        if getattr(self.regressor, "nv", nv) != nv:
+        self.regressor: Regressor = robot.slotine_li if regressor is None else regressor
+        if not isinstance(self.regressor, Regressor):
+            raise InputError(
+                f"regressor must be a pinadapt Regressor (nv, n_parameters, parameters(), "
+                f"parameter_names(), __call__), got {type(regressor).__name__}"
+            )
+        if self.regressor.nv != nv:
             raise InputError(f"regressor has nv = {self.regressor.nv}, the robot has nv = {nv}")
         self.parameter_names = list(self.regressor.parameter_names())
         self.sign_width = None if sign_width is None else positive_scalar(sign_width, "sign_width")
@@ -173,7 +180,7 @@ class AdaptiveController:
         try:
             self.estimator.update(sigma @ self._Yx, dt)
         except EstimatorOverflowError as err:
-            raise err.at(self.time + dt, self._names[err.parameter]) from None
+            raise err.at(self.time + dt, self._names[int(err.parameter)]) from None
         self.time += dt
         return tau
 

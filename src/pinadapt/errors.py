@@ -1,7 +1,9 @@
-"""The exceptions pinadapt raises on purpose.
+"""The exceptions and warnings pinadapt raises on purpose.
 
 Every error is a :class:`PinadaptError`; catch that to handle all of them. Each subclass
 stores what was wrong (file, field, value, time) as attributes and says it in its message.
+Every warning is a :class:`PinadaptWarning`: something unusual that pinadapt accepted,
+saying what it assumed.
 """
 
 from __future__ import annotations
@@ -98,3 +100,11 @@ class MissingExtraError(PinadaptError, ImportError):
             f"{module} is needed for this and is not installed: pip install 'pinadapt[{extra}]'"
             + (f" ({alternative})" if alternative else "")
         )
+
+
+class PinadaptWarning(UserWarning):
+    """Root of every warning pinadapt gives: input it accepted, and what it assumed."""
+
+
+class PhysicalConsistencyWarning(PinadaptWarning):
+    """An inertia that Pinocchio can use but that no rigid body can have."""

@@ -1,0 +1,39 @@
+"""``pinadapt reproduce``: the paper's 2-link study, Table 5 beside the printed numbers."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+
+def add_parser(commands) -> argparse.ArgumentParser:
+    """The ``reproduce`` sub-command's parser."""
+    parser = commands.add_parser(
+        "reproduce", help="the paper's 2-link study: Table 5 beside the printed numbers"
+    )
+    parser.add_argument("--out", type=Path, help="write metrics.json, .npz and PNGs here")
+    parser.add_argument("--no-figures", action="store_true", help="skip the PNGs")
+    return parser
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run both cases, print Table 5, write the files; 1 when a case stopped early."""
+    from ..output.files import write_outputs
+    from ..output.paper_report import format_table5, save_paper_figures
+    from ..studies.paper import CASES, reproduce
+
+    start = time.perf_counter()
+    document, results = reproduce()
+    print(format_table5(document))
+    for name, result in results.items():
+        if not result.completed:
+            print(f"{name}: {result.status}")
+    if args.out is not None:
+        write_outputs(args.out, document, {law: results[law] for law in CASES})
+        print(f"\nwrote metrics.json and time series to {args.out}")
+        if not args.no_figures:
+            save_paper_figures(results, args.out)
+            print(f"wrote figures to {args.out}")
+    print(f"wall time {time.perf_counter() - start:.2f} s")
+    return 0 if all(r.completed for r in results.values()) else 1

@@ -1,0 +1,35 @@
+"""``pinadapt robots``: the robot names load_robot accepts."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..errors import PinadaptError
+
+
+def add_parser(commands) -> argparse.ArgumentParser:
+    """The ``robots`` sub-command's parser."""
+    parser = commands.add_parser("robots", help="list the robot names load_robot accepts")
+    parser.add_argument("--details", action="store_true", help="load each and print its sizes")
+    return parser
+
+
+def main(args: argparse.Namespace) -> int:
+    """List the names (with ``--details``, load each and print its sizes)."""
+    from ..model import load_robot, robot_names
+
+    names = robot_names()
+    if not args.details:
+        print("\n".join(names))
+        return 0
+    for name in names:
+        try:
+            robot = load_robot(name)
+        except PinadaptError as err:
+            print(f"{name:28s} cannot be loaded: {err}")
+            continue
+        print(
+            f"{name:28s} nq={robot.nq:<3d} nv={robot.nv:<3d} parameters={robot.n_parameters:<4d}"
+            f" armature={'yes' if robot.slotine_li.with_armature else 'no'}"
+        )
+    return 0

@@ -1,0 +1,66 @@
+"""``pinadapt sweep``: a grid of runs in parallel processes, one CSV and one figure."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from ..laws import REGISTRY
+from ..studies.paper import PaperProtocol
+from ..studies.scenario import Scenario
+from .options import add_grid_settings
+
+
+def add_parser(commands) -> argparse.ArgumentParser:
+    """The ``sweep`` sub-command's parser: every setting of the paper's protocol and of the
+    robot scenario is a comma-separated grid axis.
+    """
+    parser = commands.add_parser(
+        "sweep", help="many runs in parallel (gains, payloads, friction, seeds): one CSV, one PNG"
+    )
+    parser.add_argument(
+        "--robot",
+        action="append",
+        help="repeat for several (default: the paper's study on two_link)",
+    )
+    parser.add_argument(
+        "--law",
+        action="append",
+        choices=list(REGISTRY),
+        help="repeat for several (default exponential and slotine-li)",
+    )
+    add_grid_settings(parser, PaperProtocol, Scenario, skip=("seed",))
+    parser.add_argument("--seeds", type=int, default=1, help="noise seeds 0..N-1 per case")
+    parser.add_argument("--workers", type=int, help="processes (default: all cores)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--out", type=Path, default=Path("sweep"), help="folder (default sweep/)")
+    return parser
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run the grid, write ``sweep.csv`` and ``sweep.png``."""
+    from ..output.figures import sweep_figure
+    from ..output.files import write_csv
+    from ..studies.executors import run_sweep
+    from ..studies.sweep import CASE_KEYS, grid
+
+    skip = {*CASE_KEYS, "seeds", "workers", "no_progress", "out", "main", "command"}
+    values = {k: v for k, v in vars(args).items() if k not in skip and v is not None}
+    values |= {
+        "robot": args.robot or [None],
+        "law": args.law or ["exponential", "slotine-li"],
+        "seed": list(range(args.seeds)),
+    }
+    start = time.perf_counter()
+    rows = run_sweep(grid(**values), workers=args.workers, progress=not args.no_progress)
+    elapsed = time.perf_counter() - start
+    table = write_csv(rows, args.out / "sweep.csv")
+    figure = args.out / "sweep.png"
+    sweep_figure(rows).savefig(figure, dpi=110)
+    stopped = [r for r in rows if r["status"] != "completed"]
+    print(
+        f"{len(rows)} runs in {elapsed:.1f} s ({len(stopped)} stopped early); "
+        f"wrote {table} and {figure}"
+    )
+    return 0

@@ -1,0 +1,71 @@
+"""Estimation laws: how the parameter estimate moves with u = Y' sigma.
+
+One file per law; each registers itself (see :mod:`pinadapt.laws.law` and
+``CONTRIBUTING.md``, "adding a law"). :func:`make_law` builds one by name with options,
+:func:`describe_laws` lists them for ``pinadapt laws``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ..errors import InputError
+from .exponential import ExponentialLaw
+from .fixed import FixedLaw
+from .law import REGISTRY, EstimationLaw, LawOption, register
+from .slotine_li import SlotineLiLaw
+from .stacked import StackedLaw, stack
+
+__all__ = [
+    "REGISTRY",
+    "EstimationLaw",
+    "ExponentialLaw",
+    "FixedLaw",
+    "LawOption",
+    "SlotineLiLaw",
+    "StackedLaw",
+    "describe_laws",
+    "make_law",
+    "register",
+    "stack",
+]
+
+
+def make_law(law: str | EstimationLaw, **options: Any) -> EstimationLaw:
+    """A law object from its registered name and options, or ``law`` itself when it is one.
+
+    Raises:
+        InputError: an unknown name or option (the message lists the valid ones).
+
+    """
+    if isinstance(law, EstimationLaw):
+        if options:
+            raise InputError(f"options {sorted(options)} given with a law object")
+        return law
+    cls = REGISTRY.get(law) if isinstance(law, str) else None
+    if cls is None:
+        raise InputError(f"unknown law {law!r}; choose one of {list(REGISTRY)} or an EstimationLaw")
+    known = [option.name for option in cls.options]
+    unknown = sorted(set(options) - set(known))
+    if unknown:
+        raise InputError(f"law {law!r} has no option {unknown}; its options: {known}")
+    return cls(**options)
+
+
+def describe_laws() -> list[dict[str, Any]]:
+    """Every registered law as a JSON-ready dict: name, summary, bounded,
+    physically_consistent, and options (name, default, unit, help).
+    """
+    return [
+        {
+            "name": cls.name,
+            "summary": cls.summary,
+            "bounded": cls.bounded,
+            "physically_consistent": cls.physically_consistent,
+            "options": [
+                {"name": o.name, "default": o.default, "unit": o.unit, "help": o.help}
+                for o in cls.options
+            ],
+        }
+        for cls in REGISTRY.values()
+    ]

@@ -1,0 +1,27 @@
+"""No adaptation: the reference every adaptive law is compared with."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .law import EstimationLaw, register
+
+
+@register
+class FixedLaw(EstimationLaw):
+    """No adaptation: the estimate stays at its initial value (a reference for comparisons)."""
+
+    name = "none"
+    summary = "no adaptation: the estimate stays at its initial value"
+    bounded = True
+
+    def reset(self, initial: np.ndarray) -> None:
+        """Hold ``initial`` (n,)."""
+        self._publish(np.array(initial, dtype=float))
+
+    def update(self, u: np.ndarray, dt: float) -> None:
+        """Nothing moves."""
+
+    def can_share(self, other: EstimationLaw) -> bool:
+        """Any other fixed law."""
+        return type(other) is FixedLaw

@@ -1,0 +1,94 @@
+"""The base class of every estimation law, and the registry that names them.
+
+A law is reset with the initial estimate, then advanced once per control period with
+``update(u, dt)``, u = Y' sigma; :attr:`EstimationLaw.estimate` is the current value.
+A law class says what it is in class attributes (``name``, ``summary``, ``options``,
+``bounded``, ``physically_consistent``) and joins the registry with :func:`register`;
+the command line, ``pinadapt laws`` and :func:`pinadapt.laws.make_law` read it from there.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class LawOption:
+    """One keyword argument of a law's constructor, as the registry shows it.
+
+    Attributes:
+        name: the keyword (also the command-line option ``--<name>``).
+        default: its default value.
+        unit: its unit, ``"1"`` when dimensionless.
+        help: one line.
+
+    """
+
+    name: str
+    default: object
+    unit: str
+    help: str
+
+
+#: Every registered law class by name, in the order they registered.
+REGISTRY: dict[str, type[EstimationLaw]] = {}
+
+
+def register(cls: type[EstimationLaw]) -> type[EstimationLaw]:
+    """Class decorator: add a law to :data:`REGISTRY` under its ``name``."""
+    if not cls.name or cls.name in REGISTRY:
+        raise ValueError(f"law name {cls.name!r} is empty or already registered")
+    REGISTRY[cls.name] = cls
+    return cls
+
+
+class EstimationLaw(ABC):
+    """An estimate driven by u = Y' sigma, advanced in steps of dt.
+
+    Subclasses implement :meth:`reset` and :meth:`update` and keep the current estimate with
+    :meth:`_publish`, which makes it read-only: a value read from :attr:`estimate` is a
+    snapshot that later updates do not change.
+    """
+
+    #: Short name used in reports and on the command line (the registry's key).
+    name: str = ""
+    #: One line for ``pinadapt laws``.
+    summary: ClassVar[str] = ""
+    #: The constructor's keyword arguments, with units and defaults.
+    options: ClassVar[tuple[LawOption, ...]] = ()
+    #: Whether the estimate stays in a bounded set whatever the input.
+    bounded: ClassVar[bool] = False
+    #: Whether every body's estimate stays physically consistent by construction.
+    physically_consistent: ClassVar[bool] = False
+    _estimate: np.ndarray = np.zeros(0)
+
+    @abstractmethod
+    def reset(self, initial: np.ndarray) -> None:
+        """Start again from ``initial`` (n,); checks the law's gains against n."""
+
+    @abstractmethod
+    def update(self, u: np.ndarray, dt: float) -> None:
+        """Advance by one period: u (n,) is Y' sigma, dt [s] the period."""
+
+    @property
+    def estimate(self) -> np.ndarray:
+        """The current estimate (n,), read-only."""
+        return self._estimate
+
+    def _publish(self, estimate: np.ndarray) -> None:
+        estimate.flags.writeable = False
+        self._estimate = estimate
+
+    def describe(self) -> str:
+        """The law and its gains, for reports."""
+        return self.name
+
+    def can_share(self, other: EstimationLaw) -> bool:
+        """Whether one instance of this law can also run ``other``'s elements (the same
+        elementwise law with the same gains); :func:`stack` then makes a single law.
+        """
+        return False

@@ -1,0 +1,66 @@
+"""Several laws over consecutive slices of one estimate (parameters, then friction)."""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..errors import EstimatorOverflowError, InputError
+from .law import EstimationLaw
+
+
+class StackedLaw(EstimationLaw):
+    """Several laws side by side, each on its own consecutive slice of one vector.
+
+    Args:
+        laws: the laws, in order (used as given: pass copies).
+        sizes: the length of each one's slice.
+
+    """
+
+    def __init__(self, laws: Sequence[EstimationLaw], sizes: Sequence[int]):
+        if len(laws) != len(sizes):
+            raise InputError(f"{len(laws)} laws for {len(sizes)} slices")
+        self.laws = list(laws)
+        bounds = np.cumsum([0, *sizes])
+        self.slices = [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+        self.name = " + ".join(law.name for law in self.laws)
+
+    def reset(self, initial: np.ndarray) -> None:
+        """Reset each law on its slice of ``initial``."""
+        initial = np.asarray(initial, dtype=float)
+        if initial.size != self.slices[-1].stop:
+            raise InputError(
+                f"initial has {initial.size} entries, the slices {self.slices[-1].stop}"
+            )
+        for law, part in zip(self.laws, self.slices, strict=True):
+            law.reset(initial[part])
+        self._publish(np.concatenate([law.estimate for law in self.laws]))
+
+    def update(self, u: np.ndarray, dt: float) -> None:
+        """Update each law on its slice; if one overflows, the others are put back."""
+        states = [dict(vars(law)) for law in self.laws]
+        for law, part in zip(self.laws, self.slices, strict=True):
+            try:
+                law.update(u[part], dt)
+            except EstimatorOverflowError as err:
+                for other, state in zip(self.laws, states, strict=True):
+                    vars(other).update(state)
+                raise EstimatorOverflowError(part.start + int(err.parameter), err.integral) from None
+        self._publish(np.concatenate([law.estimate for law in self.laws]))
+
+    def describe(self) -> str:
+        """Each law's description, in order."""
+        return " + ".join(law.describe() for law in self.laws)
+
+
+def stack(laws: Sequence[EstimationLaw], sizes: Sequence[int]) -> EstimationLaw:
+    """One law over the concatenated slices: a copy of the first law when it can share
+    every other one's elements (the usual case: (3.23) and (3.24) are the same law), else a
+    :class:`StackedLaw` of copies.
+    """
+    if all(laws[0].can_share(law) for law in laws[1:]):
+        return copy.deepcopy(laws[0])
+    return StackedLaw([copy.deepcopy(law) for law in laws], sizes)

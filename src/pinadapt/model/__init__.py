@@ -1,0 +1,21 @@
+"""The model layer: robot descriptions checked and loaded into Pinocchio, their inertial
+parameters, the Slotine-Li and friction regressors. Knows nothing of laws or simulation.
+"""
+
+from .files import RobotFiles, robot_names
+from .friction import JointFriction, friction_regressor, sign
+from .loading import load_robot
+from .regressor import Regressor, SlotineLiRegressor
+from .robot import Robot
+
+__all__ = [
+    "JointFriction",
+    "Regressor",
+    "Robot",
+    "RobotFiles",
+    "SlotineLiRegressor",
+    "friction_regressor",
+    "load_robot",
+    "robot_names",
+    "sign",
+]

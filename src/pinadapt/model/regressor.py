@@ -1,0 +1,140 @@
+"""The Slotine-Li regressor from Pinocchio, and the interface every regressor meets.
+
+The Slotine-Li (passivity) regressor Y(q, dq, dq_r, ddq_r) satisfies
+
+    Y @ pi == M(q) ddq_r + C(q, dq) dq_r + g(q)
+
+with C the Christoffel-form Coriolis matrix (Mdot - 2C skew). Pinocchio's
+``computeJointTorqueRegressor(q, v, a)`` gives Yt with Yt pi = M a + C(q, v) v + g; because
+C(q, v) w is a symmetric bilinear form in (v, w), polarisation needs three calls:
+
+    Y = Yt(q, 0, ddq_r) + (Yt(q, dq + dq_r, 0) - Yt(q, dq - dq_r, 0)) / 4
+
+``computeJointTorqueRegressor`` leaves out the rotor inertia (``model.armature``) that the
+mass matrix includes; it enters as nv extra parameters with regressor columns diag(ddq_r).
+"""
+
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+import pinocchio as pin
+
+#: The 10 standard inertial parameters of one body, in Pinocchio's order.
+INERTIAL_FIELDS = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
+
+
+def dof_names(model: pin.Model) -> list[str]:
+    """One name per velocity coordinate: the joint's name (every supported joint has 1 DOF)."""
+    return [model.names[j] for j in range(1, model.njoints) for _ in range(model.joints[j].nv)]
+
+
+@runtime_checkable
+class Regressor(Protocol):
+    """A linear parametrisation of the rigid-body dynamics: Y(q, dq, dq_r, ddq_r) @ theta ==
+    M(q) ddq_r + C(q, dq) dq_r + g(q) for the model's parameters theta.
+
+    :class:`SlotineLiRegressor` (Pinocchio, 10 per body) and the paper's 6-parameter
+    :class:`~pinadapt.studies.paper.arm.TwoLinkPaperRegressor` implement it.
+
+    Attributes:
+        nv: degrees of freedom (rows of Y).
+        n_parameters: columns of Y.
+
+    """
+
+    nv: int
+    n_parameters: int
+
+    def parameters(self) -> np.ndarray:
+        """Nominal parameters (n_parameters,)."""
+        ...
+
+    def parameter_names(self) -> list[str]:
+        """One name per parameter."""
+        ...
+
+    def __call__(
+        self,
+        q: np.ndarray,
+        dq: np.ndarray,
+        dq_r: np.ndarray,
+        ddq_r: np.ndarray,
+        out: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Y (nv, n_parameters), written into ``out`` when given."""
+        ...
+
+
+class SlotineLiRegressor:
+    """Y(q, dq, dq_r, ddq_r) for one Pinocchio model, with its own work data.
+
+    Args:
+        model: the Pinocchio model. Calls read only its kinematics, so Y stays valid for any
+            parameter vector; :meth:`parameters` reads its inertias and armature. The rotor
+            inertia columns are there when ``model.armature`` has a nonzero entry.
+
+    """
+
+    def __init__(self, model: pin.Model):
+        self.model = model
+        self.data = model.createData()
+        self.nv = model.nv
+        self.n_inertial = 10 * (model.njoints - 1)
+        self.with_armature = bool(np.any(np.asarray(model.armature) != 0))
+        self.n_parameters = self.n_inertial + (self.nv if self.with_armature else 0)
+        self._zero = np.zeros(self.nv)
+        self._diagonal = np.arange(self.nv)
+        self._v_plus, self._v_minus = np.empty((2, self.nv))
+
+    def parameters(self) -> np.ndarray:
+        """The model's parameters, shape (n_parameters,): 10 per body in Pinocchio's
+        ``Inertia.toDynamicParameters()`` order [m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy,
+        I_xz, I_yz, I_zz] (kg, kg m, kg m^2; inertia about the joint frame origin), then the
+        armature (nv,) [kg m^2] when the model has any.
+        """
+        bodies = [
+            self.model.inertias[j].toDynamicParameters() for j in range(1, self.model.njoints)
+        ]
+        if self.with_armature:
+            bodies.append(np.asarray(self.model.armature, dtype=float))
+        return np.concatenate(bodies)
+
+    def parameter_names(self) -> list[str]:
+        """One name per parameter, ``"<joint>.<field>"``, in the order of :meth:`parameters`."""
+        joints = list(self.model.names)[1:]
+        names = [f"{joint}.{field}" for joint in joints for field in INERTIAL_FIELDS]
+        if self.with_armature:
+            names += [f"{joint}.armature" for joint in dof_names(self.model)]
+        return names
+
+    def __call__(
+        self,
+        q: np.ndarray,
+        dq: np.ndarray,
+        dq_r: np.ndarray,
+        ddq_r: np.ndarray,
+        out: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Y of shape (nv, n_parameters); ``out`` (same shape) is filled when given.
+
+        Args:
+            q: configuration (nq,); dq: measured velocity (nv,);
+            dq_r: reference velocity (nv,); ddq_r: reference acceleration (nv,).
+
+        """
+        Y = np.empty((self.nv, self.n_parameters)) if out is None else out
+        m, d, zero = self.model, self.data, self._zero
+        np.add(dq, dq_r, out=self._v_plus)
+        np.subtract(dq, dq_r, out=self._v_minus)
+        inertia = pin.computeJointTorqueRegressor(m, d, q, zero, ddq_r)
+        coriolis = pin.computeJointTorqueRegressor(m, d, q, self._v_plus, zero)
+        coriolis -= pin.computeJointTorqueRegressor(m, d, q, self._v_minus, zero)
+        coriolis *= 0.25
+        np.add(inertia, coriolis, out=Y[:, : self.n_inertial])
+        if self.with_armature:
+            armature = Y[:, self.n_inertial :]
+            armature[:] = 0.0
+            armature[self._diagonal, self._diagonal] = ddq_r
+        return Y

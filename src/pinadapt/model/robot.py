@@ -1,0 +1,191 @@
+"""Robot: a checked Pinocchio model with its inertial parameters and regressors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import InputError
+from ..validation import positive_scalar, vector
+from .files import RobotFiles
+from .friction import friction_regressor
+from .regressor import SlotineLiRegressor, dof_names
+
+
+class Robot:
+    """A fixed-base manipulator: Pinocchio model, nominal parameters, regressors.
+
+    Build it with :func:`load_robot`. Every vector argument is checked for size and finiteness.
+
+    Attributes:
+        name: short name (``"ur5"``, ``"two_link"``, or the URDF file's stem).
+        model: the ``pinocchio.Model``.
+        files: where the description came from (:class:`~pinadapt.model.files.RobotFiles`).
+        q0: home configuration (nq,): the SRDF reference pose when there is one, else neutral.
+        slotine_li: the unchecked regressor (:class:`~pinadapt.model.regressor.SlotineLiRegressor`),
+            for loops whose inputs were checked once.
+
+    """
+
+    def __init__(self, name: str, model: pin.Model, files: RobotFiles, q0: np.ndarray):
+        self.name = name
+        self.model = model
+        self.files = files
+        self.q0 = np.array(q0, dtype=float)
+        self.slotine_li = SlotineLiRegressor(model)
+        self._data = model.createData()
+        self._unbounded_joints = [j for j in range(1, model.njoints) if model.nqs[j] == 2]
+
+    def __repr__(self) -> str:
+        return f"Robot({self.name!r}, nq={self.nq}, nv={self.nv}, parameters={self.n_parameters})"
+
+    @property
+    def nq(self) -> int:
+        """Size of a configuration vector."""
+        return self.model.nq
+
+    @property
+    def nv(self) -> int:
+        """Number of degrees of freedom (size of velocity, torque)."""
+        return self.model.nv
+
+    @property
+    def n_parameters(self) -> int:
+        """Length of :meth:`parameters`."""
+        return self.slotine_li.n_parameters
+
+    @property
+    def joint_names(self) -> list[str]:
+        """One name per degree of freedom, shape (nv,)."""
+        return dof_names(self.model)
+
+    @property
+    def joint_units(self) -> list[str]:
+        """Unit of each degree of freedom's position, ``"m"`` (prismatic) or ``"rad"``, (nv,)."""
+        units = []
+        for j in range(1, self.model.njoints):
+            prismatic = self.model.joints[j].shortname().startswith("JointModelP")
+            units += ["m" if prismatic else "rad"] * self.model.nvs[j]
+        return units
+
+    @property
+    def damping(self) -> np.ndarray:
+        """Viscous friction per joint from the URDF ``<dynamics damping>``, (nv,) [N m s/rad]."""
+        return np.array(self.model.damping, dtype=float)
+
+    @property
+    def coulomb_friction(self) -> np.ndarray:
+        """Coulomb friction per joint from the URDF ``<dynamics friction>``, (nv,) [N m]."""
+        return np.array(self.model.friction, dtype=float)
+
+    @property
+    def effort_limit(self) -> np.ndarray:
+        """Torque limit per joint from the URDF ``<limit effort>``, (nv,) [N m]."""
+        return np.array(self.model.effortLimit, dtype=float)
+
+    def parameters(self) -> np.ndarray:
+        """Standard inertial parameters, (10 * nbodies [+ nv],); see
+        :meth:`~pinadapt.model.regressor.SlotineLiRegressor.parameters`.
+        """
+        return self.slotine_li.parameters()
+
+    def parameter_names(self) -> list[str]:
+        """Names of :meth:`parameters`, ``"<joint>.<field>"``."""
+        return self.slotine_li.parameter_names()
+
+    def regressor(self, q, dq, dq_r, ddq_r) -> np.ndarray:
+        """Slotine-Li regressor Y, (nv, n_parameters): Y @ parameters() = M(q) ddq_r +
+        C(q, dq) dq_r + g(q).
+
+        Args:
+            q: configuration (nq,); dq: velocity (nv,) [rad/s];
+            dq_r: reference velocity (nv,); ddq_r: reference acceleration (nv,) [rad/s^2].
+
+        """
+        q = self.configuration(q, "q")
+        dq, dq_r, ddq_r = (
+            vector(x, self.nv, n) for x, n in ((dq, "dq"), (dq_r, "dq_r"), (ddq_r, "ddq_r"))
+        )
+        return self.slotine_li(q, dq, dq_r, ddq_r)
+
+    def friction_regressor(self, dq_r, sign_width: float | None = None) -> np.ndarray:
+        """Yf(dq_r) = [diag(dq_r), diag(sgn(dq_r))], (nv, 2 nv); a tanh sign of the given
+        width [rad/s] when ``sign_width`` is set.
+        """
+        if sign_width is not None:
+            sign_width = positive_scalar(sign_width, "sign_width")
+        return friction_regressor(vector(dq_r, self.nv, "dq_r"), sign_width)
+
+    def configuration(self, q, name: str = "q") -> np.ndarray:
+        """``q`` checked as a configuration: shape (nq,), finite, unit cos/sin pairs."""
+        q = vector(q, self.nq, name)
+        for j in self._unbounded_joints:
+            pair = q[self.model.idx_qs[j] : self.model.idx_qs[j] + 2]
+            if not np.hypot(*pair) > 1e-9:
+                raise InputError(
+                    f"{name}: the (cos, sin) pair of continuous joint {self.model.names[j]!r} "
+                    f"has norm zero: {pair.tolist()}"
+                )
+        return pin.normalize(self.model, q) if self._unbounded_joints else q
+
+    def difference(self, q: np.ndarray, q_goal: np.ndarray) -> np.ndarray:
+        """q_goal - q in the tangent space, (nv,): ``pinocchio.difference(model, q, q_goal)``."""
+        return pin.difference(self.model, q, q_goal)
+
+    def integrate(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Q moved by the tangent vector v, (nq,): ``pinocchio.integrate(model, q, v)``."""
+        return pin.integrate(self.model, q, v)
+
+    def mass_matrix(self, q) -> np.ndarray:
+        """Joint-space inertia M(q), full symmetric (nv, nv), armature included."""
+        M = pin.crba(self.model, self._data, self.configuration(q))
+        return np.triu(M) + np.triu(M, 1).T
+
+    def with_payload(self, mass: float, link: str, offset=(0.0, 0.0, 0.0)) -> Robot:
+        """A copy carrying a point mass ``mass`` [kg] at ``offset`` (3,) [m] in the frame of
+        ``link`` (any link or frame name of the model). The original is unchanged.
+        """
+        mass = positive_scalar(mass, "payload mass")
+        offset = vector(offset, 3, "payload offset")
+        if not self.model.existFrame(link):
+            frames = [f.name for f in self.model.frames if f.type == pin.FrameType.BODY]
+            raise InputError(f"no link or frame {link!r} in {self.name}; links: {frames}")
+        frame = self.model.frames[self.model.getFrameId(link)]
+        if frame.parentJoint == 0:
+            raise InputError(f"{link!r} is fixed to the base: a payload there does not move")
+        model = self.model.copy()
+        lever = frame.placement.act(offset)
+        point = pin.Inertia(mass, lever, np.zeros((3, 3)))
+        model.inertias[frame.parentJoint] = model.inertias[frame.parentJoint] + point
+        return Robot(self.name, model, self.files, self.q0)
+
+    def with_scaled_inertia(self, factor: float) -> Robot:
+        """A copy whose every body's mass, first and second moments are multiplied by
+        ``factor`` > 0 (a uniformly heavier or lighter robot).
+        """
+        factor = positive_scalar(factor, "inertia scale factor")
+        model = self.model.copy()
+        for j in range(1, model.njoints):
+            inertia = model.inertias[j]
+            model.inertias[j] = pin.Inertia(
+                factor * inertia.mass, inertia.lever, factor * inertia.inertia
+            )
+        return Robot(self.name, model, self.files, self.q0)
+
+    def total_mass(self) -> float:
+        """Sum of the body masses [kg]."""
+        return float(sum(self.model.inertias[j].mass for j in range(1, self.model.njoints)))
+
+    def last_revolute_link(self) -> str:
+        """The link moved by the last revolute or continuous joint (in model order)."""
+        model = self.model
+        revolute = [
+            j
+            for j in range(1, model.njoints)
+            if not model.joints[j].shortname().startswith("JointModelP")
+        ]
+        joint = revolute[-1] if revolute else model.njoints - 1
+        for frame in model.frames:
+            if frame.type == pin.FrameType.BODY and frame.parentJoint == joint:
+                return frame.name
+        raise InputError(f"{self.name}: no link is attached to joint {model.names[joint]!r}")

@@ -1,0 +1,44 @@
+"""The paper's study as a reader sees it: Table 5 beside the printed numbers, the figures."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..sim.result import Result
+from ..studies.paper import CASES, GENERIC_KEY, PaperProtocol
+from .tables import format_comparison
+
+
+def format_table5(document: dict) -> str:
+    """Table 5, ours beside the paper's, for both regressors, and without adaptation."""
+    first = format_comparison(
+        document["cases"],
+        document["paper"],
+        "Table 5, paper's 6-parameter regressor: ours vs printed",
+    )
+    second = format_comparison(
+        document[GENERIC_KEY],
+        document["paper"],
+        "Table 5, Pinocchio's generic regressor (20 parameters)",
+    )
+    third = format_comparison(
+        {"none": document["no_adaptation"]},
+        None,
+        "Same protocol without adaptation (estimates fixed)",
+    )
+    return "\n\n".join((first, second, third))
+
+
+def save_paper_figures(
+    results: dict[str, Result], out: Path, protocol: PaperProtocol | None = None
+) -> list[Path]:
+    """The paper's figures (tracking, errors, effort, friction estimates) of the two cases
+    of :func:`~pinadapt.studies.paper.reproduce`'s results as PNGs in ``out`` (extra ``plot``).
+    """
+    from .figures import save_figures
+
+    protocol = protocol or PaperProtocol()
+    cases = {law: results[law] for law in CASES}
+    names = cases["exponential"].info["friction_names"]
+    true = dict(zip(names, (*protocol.viscous, *protocol.coulomb), strict=True))
+    return save_figures(cases, out, friction_names=("joint1.Fc", "joint2.Fv"), true_friction=true)

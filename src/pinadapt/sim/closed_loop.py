@@ -1,0 +1,161 @@
+"""The closed loop: controller and plant exchanging measurements and torques each period."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ..controller import AdaptiveController
+from ..errors import InputError, PinadaptError, SimulationError
+from ..validation import gain_to_json, positive_scalar
+from .plant import Plant
+from .result import SERIES, Result
+from .trajectory import Trajectory
+
+
+@dataclass(frozen=True)
+class MeasurementNoise:
+    """Uniform noise on what the controller measures: q + U(-position, position) [rad or m],
+    dq + U(-velocity, velocity) [rad/s], from a seeded generator.
+    """
+
+    position: float = 0.0
+    velocity: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self):
+        if not (self.position >= 0 and self.velocity >= 0):
+            raise InputError(f"noise amplitudes must be >= 0, got {self.position}, {self.velocity}")
+
+
+def simulate(
+    plant: Plant,
+    controller: AdaptiveController,
+    trajectory: Trajectory,
+    duration: float,
+    dt: float = 1e-3,
+    noise: MeasurementNoise | None = None,
+    initial_state: tuple | None = None,
+) -> Result:
+    """Run the closed loop for ``duration`` [s] with control period ``dt`` [s].
+
+    The plant starts at rest on the trajectory (or at ``initial_state`` = (q, dq)); the
+    controller restarts from its initial estimates. Samples are taken at t = 0, dt, ..., T.
+    If a step fails (estimator overflow, plant divergence, Ctrl-C), the Result keeps the
+    samples computed so far and says when and why it stopped.
+    """
+    duration = positive_scalar(duration, "duration")
+    dt = positive_scalar(dt, "dt")
+    periods = int(round(duration / dt))
+    if periods < 1 or abs(periods * dt - duration) > 1e-9 * duration:
+        raise InputError(f"duration {duration} s must be a whole number of periods dt = {dt} s")
+    robot = controller.robot
+    for name, part in (("plant", plant.robot), ("trajectory", trajectory)):
+        if (part.nq, part.nv) != (robot.nq, robot.nv):
+            raise InputError(
+                f"the {name} has (nq, nv) = ({part.nq}, {part.nv}), the controller's robot "
+                f"({robot.nq}, {robot.nv})"
+            )
+    desired = trajectory.sample(dt * np.arange(periods + 1))
+    if initial_state is None:
+        plant.reset(desired[0][0], desired[1][0])
+    else:
+        plant.reset(*initial_state)
+    controller.reset()
+    rng = np.random.default_rng(noise.seed) if noise is not None else None
+
+    rows = periods + 1
+    nq, nv = robot.nq, robot.nv
+    series: dict[str, Any] = {
+        "t": dt * np.arange(rows),
+        "q": np.empty((rows, nq)),
+        "dq": np.empty((rows, nv)),
+        "q_des": desired[0],
+        "dq_des": desired[1],
+        "error": np.empty((rows, nv)),
+        "tau": np.empty((rows, nv)),
+        "tau_applied": np.empty((rows, nv)),
+        "parameter_estimate": np.empty((rows, controller.parameter_estimate.size)),
+        "friction_estimate": np.empty((rows, controller.friction_estimate.size)),
+    }
+    q_out, dq_out, _, _, error_out, tau_out, applied_out, pi_out, beta_out = (
+        series[name] for name in SERIES[1:]
+    )
+    model = robot.model
+    limited = plant.torque_limit is not None
+    done, failure = rows, None
+    for k in range(rows):
+        t = k * dt
+        try:
+            q, dq = plant.q, plant.dq
+            q_des, dq_des, ddq_des = desired[0][k], desired[1][k], desired[2][k]
+            pi_out[k] = controller.parameter_estimate  # the estimates this period uses
+            beta_out[k] = controller.friction_estimate
+            q_meas, dq_meas = (q, dq) if noise is None else _measure(robot, q, dq, noise, rng)
+            tau = controller.step_unchecked(q_meas, dq_meas, q_des, dq_des, ddq_des, dt)
+        except PinadaptError as err:
+            done, failure = k, err
+            break
+        except KeyboardInterrupt:
+            done, failure = k, SimulationError("interrupted", t)
+            break
+        q_out[k], dq_out[k] = q, dq
+        error_out[k] = pin.difference(model, q, q_des)
+        tau_out[k] = tau
+        if limited:
+            applied_out[k] = plant.applied_torque(tau)
+        if k == periods:
+            break
+        try:
+            plant.advance(tau, dt)
+        except PinadaptError as err:
+            done, failure = k + 1, err
+            break
+        except KeyboardInterrupt:
+            done, failure = k + 1, SimulationError("interrupted", t + dt)
+            break
+
+    if not limited:
+        np.copyto(series["tau_applied"], series["tau"])
+    info = _describe(plant, controller, duration, dt, noise)
+    if failure is None:
+        return Result(**series, info=info)
+    stopped_at = getattr(failure, "time", None)
+    stopped_at = float(series["t"][min(done, periods)]) if stopped_at is None else stopped_at
+    return Result(
+        **{name: array[:done] for name, array in series.items()},
+        completed=False,
+        message=str(failure),
+        stopped_at=stopped_at,
+        info=info,
+    )
+
+
+def _measure(robot, q, dq, noise: MeasurementNoise, rng):
+    """q and dq as a noisy sensor reads them."""
+    q_meas = robot.integrate(q, rng.uniform(-noise.position, noise.position, robot.nv))
+    return q_meas, dq + rng.uniform(-noise.velocity, noise.velocity, robot.nv)
+
+
+def _describe(plant: Plant, controller: AdaptiveController, duration, dt, noise) -> dict:
+    return {
+        "robot": controller.robot.name,
+        "law": controller.law_name,
+        "controller": controller.describe(),
+        "K": gain_to_json(controller.K),
+        "Lambda": gain_to_json(controller.Lambda),
+        "adapt_friction": controller.adapt_friction,
+        "duration": duration,
+        "dt": dt,
+        "substeps": plant.steps_per_period(dt),
+        "joint_names": controller.robot.joint_names,
+        "joint_units": controller.robot.joint_units,
+        "parameter_names": controller.parameter_names,
+        "friction_names": controller.friction_names,
+        "true_friction": plant.friction.parameters.tolist(),
+        "payloads": [asdict(p) for p in plant.payloads],
+        "noise": asdict(noise) if noise is not None else None,
+    }

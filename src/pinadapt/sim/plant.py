@@ -1,0 +1,223 @@
+"""The simulated "true" robot: dynamics, friction, disturbance, payload events, torque limits.
+
+    M(q) ddq + C(q, dq) dq + g(q) + F(dq) + tau_d(t) = sat(tau)            (2.1)
+
+The torque is held over each control period; inside it the state is integrated with
+classical Runge-Kutta 4 in fixed sub-steps, ddq from Pinocchio's ABA. For the 1-DOF joints
+pinadapt supports, RK4 on (q, dq) with ``pinocchio.integrate`` is exact Lie-group RK4.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import InputError, SimulationError
+from ..model.friction import JointFriction
+from ..model.robot import Robot
+from ..validation import vector
+from .perturbations import Payload
+
+#: Speed (sum of |dq_i|) [rad/s or m/s] beyond which the plant is declared diverged.
+DIVERGED_SPEED = 1e4
+
+
+class Plant:
+    """The robot being controlled, integrated over each control period.
+
+    Args:
+        robot: the true robot (may differ from the controller's model).
+        friction: :class:`~pinadapt.model.friction.JointFriction`; None means frictionless.
+        disturbance: callable t -> torque (nv,) or scalar [N m], subtracted from the input.
+        payloads: :class:`~pinadapt.sim.perturbations.Payload` events; each adds its mass
+            from its time on.
+        torque_limit: None, ``"urdf"`` (the URDF effort limits) or (nv,) [N m]: the applied
+            torque is clipped to +-limit.
+        substeps: the least number of RK4 steps per control period. More are taken when the
+            friction makes the dynamics stiff: each step is at most :attr:`max_step`.
+
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        friction: JointFriction | None = None,
+        disturbance: Callable[[float], np.ndarray | float] | None = None,
+        payloads: Sequence[Payload] = (),
+        torque_limit=None,
+        substeps: int = 1,
+    ):
+        self.robot = robot
+        nv = robot.nv
+        self.friction = (
+            friction if friction is not None else JointFriction(np.zeros(nv), np.zeros(nv))
+        )
+        if self.friction.viscous.size != nv:
+            raise InputError(f"friction has {self.friction.viscous.size} joints, the robot {nv}")
+        self.disturbance = disturbance
+        self.payloads = tuple(sorted(payloads, key=lambda p: p.time))
+        self._stages = [(-np.inf, robot)]
+        current = robot
+        for payload in self.payloads:
+            current = current.with_payload(payload.mass, payload.link, payload.offset)
+            self._stages.append((float(payload.time), current))
+        self.torque_limit = self._torque_limit(torque_limit)
+        if not isinstance(substeps, int | np.integer) or substeps < 1:
+            raise InputError(f"substeps must be a positive integer, got {substeps!r}")
+        self.substeps = int(substeps)
+        self._datas = [stage.model.createData() for _, stage in self._stages]
+        self._stage_start, self._stage_end = np.inf, -np.inf
+        self._current = (robot, self._datas[0])  # replaced at the first _stage_at
+        self._ones, self._ones_q = np.ones(nv), np.ones(robot.nq)
+        self._friction_buffer = np.empty(nv)
+        self._stage_velocities, self._stage_accelerations = np.empty((2, 4, nv))
+        self._rk4_weights = np.array([1.0, 2.0, 2.0, 1.0]) / 6.0
+        self.reset(robot.q0, np.zeros(nv))
+        self.max_step = self._stable_step()  # after reset: M(q0) is known to be definite
+
+    def _torque_limit(self, limit) -> np.ndarray | None:
+        if limit is None:
+            return None
+        if isinstance(limit, str):
+            if limit != "urdf":
+                raise InputError(f"torque_limit must be None, 'urdf' or (nv,), got {limit!r}")
+            limit = self.robot.effort_limit
+        limit = vector(limit, self.robot.nv, "torque_limit")
+        if np.any(limit <= 0):
+            raise InputError(f"torque limits must be > 0, got {limit.tolist()}")
+        return limit
+
+    def reset(self, q, dq, t: float = 0.0) -> None:
+        """Put the plant at configuration q (nq,), velocity dq (nv,), time t [s]."""
+        self.q = self.robot.configuration(q, "initial q")
+        self.dq = vector(dq, self.robot.nv, "initial dq")
+        self.t = float(t)
+        self._check_mass_matrix()
+
+    def _check_mass_matrix(self) -> None:
+        M = self.robot.mass_matrix(self.q)
+        if np.linalg.eigvalsh(M)[0] <= 1e-12 * max(1.0, np.abs(M).max()):
+            light = [self.robot.joint_names[i] for i in np.flatnonzero(np.diag(M) <= 1e-12)]
+            raise InputError(
+                f"{self.robot.name}: the mass matrix is singular at the initial configuration"
+                + (f"; joints that move no mass: {light}" if light else "")
+                + ": the plant cannot be simulated"
+            )
+
+    def stage(self, t: float) -> int:
+        """Index of the robot variant in force at time t (0 before the first payload)."""
+        index = 0
+        for i, (start, _) in enumerate(self._stages):
+            if t >= start - 1e-12:
+                index = i
+        return index
+
+    def robot_at(self, t: float) -> Robot:
+        """The true robot at time t [s], payloads included."""
+        return self._stages[self.stage(t)][1]
+
+    def applied_torque(self, tau: np.ndarray) -> np.ndarray:
+        """Tau after the torque limits (nv,)."""
+        if self.torque_limit is None:
+            return tau
+        return np.clip(tau, -self.torque_limit, self.torque_limit)
+
+    def advance(self, tau: np.ndarray, dt: float) -> None:
+        """Hold ``tau`` (nv,) [N m] for ``dt`` [s] and integrate the state.
+
+        Raises:
+            SimulationError: the state became non-finite or faster than ``DIVERGED_SPEED``.
+
+        """
+        if not dt > 0:
+            raise InputError(f"dt must be a positive number, got {dt!r}")
+        robot, data = self._stage_at(self.t)
+        tau = self.applied_torque(tau)
+        steps = self.steps_per_period(dt)
+        h = dt / steps
+        q, v, t = self.q, self.dq, self.t
+        for _ in range(steps):
+            q, v = self._rk4(robot.model, data, q, v, tau, t, h)
+            t += h
+        if not (np.abs(v) @ self._ones < DIVERGED_SPEED and math.isfinite(q @ self._ones_q)):
+            speed = np.abs(v).max() if np.isfinite(v).all() else math.inf
+            raise SimulationError(
+                f"the plant diverged (|dq| up to {speed:.3g}): the gains are too high for the "
+                "control period or the adaptation is unstable; try lower K, Lambda or Gamma",
+                self.t + dt,
+            )
+        self.q, self.dq, self.t = q, v, self.t + dt
+
+    def steps_per_period(self, dt: float) -> int:
+        """RK4 steps in a period of ``dt`` [s]: ``substeps``, or more if the step would
+        exceed :attr:`max_step`.
+        """
+        return max(self.substeps, math.ceil(dt / self.max_step - 1e-9))
+
+    def _stable_step(self) -> float:
+        """The largest RK4 step [s] that the friction's decay rates allow, with margin.
+
+        Viscous friction (and a smooth Coulomb sign, slope Fc / width) damps the joints at
+        rates lambda, the eigenvalues of M(q0)^-1 D with D = diag(Fv + Fc / width). Explicit
+        RK4 is stable for h lambda < 2.78; this keeps h lambda <= 1.
+        """
+        damping = self.friction.viscous.copy()
+        if self.friction.sign_width is not None:
+            damping += self.friction.coulomb / self.friction.sign_width
+        if not np.any(damping > 0):
+            return math.inf
+        fastest = 0.0
+        for _, stage in self._stages:
+            M = stage.mass_matrix(self.robot.q0)
+            root = np.linalg.inv(np.linalg.cholesky(M))
+            rates = np.linalg.eigvalsh(root @ np.diag(damping) @ root.T)
+            fastest = max(fastest, float(rates[-1]))
+        return 1.0 / fastest
+
+    def _stage_at(self, t: float):
+        """(robot, data) in force at t, remembering the stage between calls."""
+        if not self._stage_start <= t < self._stage_end:
+            index = self.stage(t)
+            self._stage_start = self._stages[index][0] - 1e-12
+            following = self._stages[index + 1][0] if index + 1 < len(self._stages) else np.inf
+            self._stage_end = following - 1e-12
+            self._current = (self._stages[index][1], self._datas[index])
+        return self._current
+
+    def _load(self, tau_d: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """tau_d - F(v), with tau_d = tau - tau_dist: the force that accelerates the robot."""
+        return tau_d - self.friction.torque(v, out=self._friction_buffer)
+
+    def _rk4(self, model, data, q, v, tau, t, h):
+        """One classical Runge-Kutta 4 step of (q, v) over h [s] (new arrays)."""
+        half = 0.5 * h
+        if self.disturbance is None:
+            start = middle = end = tau
+        else:
+            disturbance = self.disturbance
+            start, middle, end = (
+                tau - disturbance(t),
+                tau - disturbance(t + half),
+                tau - disturbance(t + h),
+            )
+        V, A = self._stage_velocities, self._stage_accelerations  # rows: the 4 stages
+        V[0] = v
+        A[0] = pin.aba(model, data, q, v, self._load(start, v))
+        np.multiply(A[0], half, out=V[1])
+        V[1] += v
+        A[1] = pin.aba(
+            model, data, pin.integrate(model, q, half * v), V[1], self._load(middle, V[1])
+        )
+        np.multiply(A[1], half, out=V[2])
+        V[2] += v
+        A[2] = pin.aba(
+            model, data, pin.integrate(model, q, half * V[1]), V[2], self._load(middle, V[2])
+        )
+        np.multiply(A[2], h, out=V[3])
+        V[3] += v
+        A[3] = pin.aba(model, data, pin.integrate(model, q, h * V[2]), V[3], self._load(end, V[3]))
+        weights = self._rk4_weights * h  # h/6 (1, 2, 2, 1)
+        return pin.integrate(model, q, weights @ V), v + weights @ A

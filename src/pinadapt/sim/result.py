@@ -1,0 +1,91 @@
+"""Result: the time series of one closed-loop run, and whether it ran to the end."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+#: The arrays of a Result, in the order they are written to .npz.
+SERIES = (
+    "t",
+    "q",
+    "dq",
+    "q_des",
+    "dq_des",
+    "error",
+    "tau",
+    "tau_applied",
+    "parameter_estimate",
+    "friction_estimate",
+)
+
+
+@dataclass
+class Result:
+    """Samples at t = 0, dt, ..., T (N + 1 rows) of one run; fewer when it stopped early.
+
+    Attributes:
+        t: (N+1,) [s]. q, q_des: (N+1, nq). dq, dq_des: (N+1, nv).
+        error: q_des - q in the tangent space (``pinocchio.difference``), (N+1, nv).
+        tau: commanded torque (N+1, nv) [N m]; tau_applied: after torque limits.
+        parameter_estimate: pi_hat used at each sample (N+1, p).
+        friction_estimate: beta_hat used at each sample (N+1, 2 nv).
+        completed: True when the run reached its duration.
+        message: why it stopped early ("" when completed).
+        stopped_at: simulated time [s] of the failure, or None.
+        info: what was run: robot, law, gains, dt, duration, parameter names.
+
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    q_des: np.ndarray
+    dq_des: np.ndarray
+    error: np.ndarray
+    tau: np.ndarray
+    tau_applied: np.ndarray
+    parameter_estimate: np.ndarray
+    friction_estimate: np.ndarray
+    completed: bool = True
+    message: str = ""
+    stopped_at: float | None = None
+    info: dict = field(default_factory=dict)
+
+    @property
+    def status(self) -> str:
+        """``"completed"``, or ``"stopped at t = ... s: <why>"``."""
+        if self.completed:
+            return "completed"
+        return f"stopped at t = {self.stopped_at:.6g} s: {self.message}"
+
+    def metrics(self) -> dict[str, list[float] | float]:
+        """The paper's measures of this run (see :func:`pinadapt.sim.metrics.summary`)."""
+        from .metrics import summary
+
+        return summary(self)
+
+    def to_npz(self, path: str | Path) -> Path:
+        """Write every series plus ``status`` and ``info`` (JSON) to ``path`` (.npz)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        arrays = {name: getattr(self, name) for name in SERIES}
+        meta = {
+            "completed": self.completed,
+            "message": self.message,
+            "stopped_at": self.stopped_at,
+            "info": self.info,
+        }
+        np.savez_compressed(path, **arrays, meta=np.array(json.dumps(meta)))
+        return path
+
+    @classmethod
+    def from_npz(cls, path: str | Path) -> Result:
+        """Read a file written by :meth:`to_npz`."""
+        with np.load(path) as data:
+            arrays = {name: data[name] for name in SERIES}
+            meta = json.loads(str(data["meta"]))
+        return cls(**arrays, **meta)

@@ -1,0 +1,94 @@
+"""Batch studies as data: a grid of cases, each a plain dict of settings, and the row of
+measures one case gives.
+
+A case names a ``robot`` (None: the paper's study on two_link) and a ``law``; every other
+key is a field of the study's settings dataclass, :class:`~pinadapt.studies.scenario.Scenario`
+for a robot, :class:`~pinadapt.studies.paper.PaperProtocol` for the paper, with that
+field's default when absent. Cases cross process boundaries, so they hold only plain values.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import fields
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from .paper import PaperProtocol, simulate_paper_case
+from .scenario import Scenario, simulate_scenario
+from .settings import with_changes
+
+#: The keys of a case that are not settings of the study.
+CASE_KEYS = ("robot", "law")
+
+
+def valid_keys(robot: object = None) -> list[str]:
+    """The keys a case may carry: :data:`CASE_KEYS` and the fields of the study's settings
+    (the paper's protocol when ``robot`` is None, else the robot scenario).
+    """
+    settings = PaperProtocol if robot is None else Scenario
+    return [*CASE_KEYS, *(f.name for f in fields(settings))]
+
+
+def check_case(case: Mapping) -> None:
+    """Raise :class:`~pinadapt.errors.InputError` naming any key ``case`` may not carry."""
+    valid = valid_keys(case.get("robot"))
+    unknown = sorted(set(case) - set(valid))
+    if unknown:
+        study = "the paper's study" if case.get("robot") is None else "a robot scenario"
+        raise InputError(f"unknown sweep settings {unknown} for {study}; valid: {valid}")
+
+
+def grid(**values: Sequence | object) -> list[dict]:
+    """Every combination of the given values (a scalar counts as one value).
+
+    >>> grid(law=["exponential", "slotine-li"], K=[10, 105])  # 4 cases
+    """
+    axes = {
+        k: list(v) if isinstance(v, list | tuple | np.ndarray) else [v] for k, v in values.items()
+    }
+    cases = [dict(zip(axes, combo, strict=True)) for combo in itertools.product(*axes.values())]
+    for case in cases:
+        check_case(case)
+    return cases
+
+
+@lru_cache(maxsize=8)
+def _robot(source: str):
+    from ..model.loading import load_robot
+
+    return load_robot(source)
+
+
+def simulate_case(case: Mapping) -> dict:
+    """Run one case and return its row: the case's settings, status, measures per joint
+    (and their root sum of squares, ``<measure>_total``), wall time.
+    """
+    check_case(case)
+    settings: dict[str, Any] = {k: case.get(k) for k in CASE_KEYS} | dict(case)
+    settings["law"] = settings["law"] or "exponential"
+    start = time.perf_counter()
+    changes = {k: v for k, v in case.items() if k not in CASE_KEYS}
+    if settings["robot"] is None:
+        protocol = with_changes(PaperProtocol(), changes, "sweep setting")
+        result = simulate_paper_case(settings["law"], protocol=protocol)
+    else:
+        scenario = with_changes(Scenario(), changes, "sweep setting")
+        results, _ = simulate_scenario(_robot(str(settings["robot"])), [settings["law"]], scenario)
+        result = next(iter(results.values()))
+    row = dict(settings)
+    row["status"] = "completed" if result.completed else f"stopped at {result.stopped_at:.4g} s"
+    row["message"] = result.message
+    for measure, values in result.metrics().items():
+        if isinstance(values, list):
+            row |= {f"{measure}_{j + 1}": v for j, v in enumerate(values)}
+            row[f"{measure}_total"] = float(np.sqrt(np.sum(np.square(values))))
+        else:
+            row[measure] = values
+    row["wall_time_s"] = time.perf_counter() - start
+    return row

@@ -19,6 +19,7 @@ from .errors import (
     SimulationError,
     UnknownRobotError,
     URDFError,
+    URDFWarning,
 )
 from .laws import EstimationLaw, ExponentialLaw, FixedLaw, SlotineLiLaw, make_law
 from .model import JointFriction, Regressor, Robot, SlotineLiRegressor, load_robot, robot_names
@@ -66,6 +67,7 @@ __all__ = [
     "SlotineLiRegressor",
     "Trajectory",
     "URDFError",
+    "URDFWarning",
     "UnknownRobotError",
     "cubic",
     "load_robot",

@@ -106,5 +106,11 @@ class PinadaptWarning(UserWarning):
     """Root of every warning pinadapt gives: input it accepted, and what it assumed."""
 
 
-class PhysicalConsistencyWarning(PinadaptWarning):
+class URDFWarning(PinadaptWarning):
+    """A robot description pinadapt loads although it is unusual; the message says what it
+    assumed (a massless link with inertia, an undeclared namespace prefix, ...).
+    """
+
+
+class PhysicalConsistencyWarning(URDFWarning):
     """An inertia that Pinocchio can use but that no rigid body can have."""

@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+import errno
+import os
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from ..errors import UnknownRobotError
+from ..errors import InputError, UnknownRobotError, URDFError
+
+#: Largest URDF file read [bytes]; published arm URDFs are below 200 kB.
+MAX_FILE_BYTES = 16 * 1024 * 1024
 
 #: The paper's 2-link arm, shipped with pinadapt (``pinadapt/robots/two_link.urdf``).
 TWO_LINK = "two_link"
@@ -58,10 +63,17 @@ def locate(source: str | Path) -> RobotFiles:
     """Resolve ``source``: an existing path, ``"two_link"``, or an example-robot-data name.
 
     Raises:
+        InputError: ``source`` is not a string or a path.
         UnknownRobotError: a name that is none of these, or a floating-base robot's name.
 
     """
-    text = str(source)
+    if not isinstance(source, (str, os.PathLike)):
+        raise InputError(
+            f"the robot must be a URDF path or a robot name (str), got {type(source).__name__}"
+        )
+    text = os.fspath(source)
+    if not isinstance(text, str):
+        raise InputError(f"the robot path must be text, got {type(text).__name__}")
     if text == TWO_LINK:
         return RobotFiles(TWO_LINK, two_link_urdf(), package_dirs=(str(two_link_urdf().parent),))
     path = Path(text)
@@ -104,3 +116,36 @@ def _package_dirs_for(path: Path) -> tuple[str, ...]:
     """The URDF's folder and its two parents: where ``package://name/...`` usually resolves."""
     folder = path.resolve().parent
     return tuple(str(p) for p in (folder, folder.parent, folder.parent.parent))
+
+
+def read_description(path: Path) -> bytes:
+    """The bytes of a URDF file, at most :data:`MAX_FILE_BYTES`.
+
+    Raises:
+        URDFError: a missing file, a folder, a symlink loop, an unreadable or too large file.
+
+    """
+    try:
+        status = path.stat()
+    except OSError as err:
+        reason = {
+            errno.ENOENT: "file not found",
+            errno.ENOTDIR: "file not found",
+            errno.ELOOP: "symlink loop (too many levels of symbolic links)",
+        }.get(err.errno or 0, f"cannot be read: {err.strerror}")
+        raise URDFError(str(path), reason) from None
+    except ValueError as err:  # a NUL byte in the path
+        raise URDFError(str(path), f"not a usable path: {err}") from None
+    if not path.is_file():
+        raise URDFError(str(path), "not a file")
+    if status.st_size > MAX_FILE_BYTES:
+        raise URDFError(
+            str(path),
+            f"is {status.st_size / 2**20:.1f} MiB; pinadapt reads URDFs of at most "
+            f"{MAX_FILE_BYTES // 2**20} MiB (MAX_FILE_BYTES)",
+        )
+    try:
+        with path.open("rb") as file:
+            return file.read(MAX_FILE_BYTES + 1)
+    except OSError as err:
+        raise URDFError(str(path), f"cannot be read: {err.strerror}") from None

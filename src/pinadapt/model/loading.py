@@ -8,9 +8,10 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import URDFError
+from .building import build_model, captured_output
 from .files import RobotFiles, locate
 from .robot import Robot
-from .urdf import CheckedURDF, read_urdf
+from .urdf import read_urdf
 
 
 def load_robot(source: str | Path) -> Robot:
@@ -21,51 +22,39 @@ def load_robot(source: str | Path) -> Robot:
             robot of example-robot-data (``"ur5"``, ``"panda"``, ...;
             :func:`pinadapt.robot_names` lists them).
 
-    The URDF is parsed and checked with yourdfpy first, then the same XML builds the
-    Pinocchio model. For example-robot-data robots the SRDF adds rotor inertia (armature)
-    and the reference pose used as :attr:`Robot.q0`.
+    The URDF is read and checked (:func:`pinadapt.model.urdf.read_urdf`), Pinocchio builds
+    the model from the checked description, and the model is compared with it
+    (:func:`pinadapt.model.building.build_model`). For example-robot-data robots the SRDF
+    adds rotor inertia (armature) and the reference pose used as :attr:`Robot.q0`.
 
     Raises:
+        InputError: ``source`` is not a string or a path.
         UnknownRobotError: a name that is not known (the message lists the valid ones).
-        URDFError: a missing, malformed or physically invalid description.
+        URDFError: a missing, malformed, too large or physically invalid description.
+
+    Warns:
+        URDFWarning: a description that is unusual but simulable; the message says what was
+            assumed.
 
     """
     files = locate(source)
-    checked = read_urdf(files.urdf)
-    model = _build_model(checked)
+    model = build_model(read_urdf(files.urdf))
     q0 = pin.neutral(model)
     if files.srdf is not None:
         q0 = _apply_srdf(model, files, q0)
     return Robot(files.name, model, files, q0)
 
 
-def _build_model(checked: CheckedURDF) -> pin.Model:
-    try:
-        model = pin.buildModelFromXML(checked.xml)
-    except (ValueError, RuntimeError) as err:
-        raise URDFError(checked.path, f"Pinocchio cannot build a model: {err}") from err
-    if model.nv == 0:
-        raise URDFError(checked.path, "has no moving joint")
-    for j in range(1, model.njoints):
-        joint = model.joints[j]
-        if joint.nv != 1:
-            raise URDFError(
-                checked.path,
-                f"Pinocchio built a {joint.shortname()} joint; only 1-DOF joints are supported",
-                f"joint {model.names[j]!r}",
-            )
-    return model
-
-
 def _apply_srdf(model: pin.Model, files: RobotFiles, q0: np.ndarray) -> np.ndarray:
     srdf = str(files.srdf)
     try:
-        if files.rotor_parameters:
-            pin.loadRotorParameters(model, srdf, False)
-            model.armature = np.multiply(
-                np.asarray(model.rotorInertia), np.square(np.asarray(model.rotorGearRatio))
-            )
-        pin.loadReferenceConfigurations(model, srdf, False)
+        with captured_output():
+            if files.rotor_parameters:
+                pin.loadRotorParameters(model, srdf, False)
+                model.armature = np.multiply(
+                    np.asarray(model.rotorInertia), np.square(np.asarray(model.rotorGearRatio))
+                )
+            pin.loadReferenceConfigurations(model, srdf, False)
     except (ValueError, RuntimeError) as err:
         raise URDFError(srdf, f"Pinocchio cannot read the SRDF: {err}") from err
     poses = model.referenceConfigurations

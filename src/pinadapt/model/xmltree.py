@@ -1,0 +1,94 @@
+"""A small, safe XML reader for robot descriptions: elements with their line numbers.
+
+Namespaces are not processed (as in Pinocchio's own reader), so an attribute with an
+undeclared prefix (``drake:acceleration``) is read as a plain attribute and reported, not a
+parse error. DTD entity declarations are refused: Pinocchio does not expand them, so the
+model it would build is not the one the text means (and they allow "billion laughs" files).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from xml.parsers import expat
+
+#: Deepest element nesting accepted (a URDF needs about 6 levels).
+MAX_XML_DEPTH = 100
+
+
+@dataclass
+class Element:
+    """One XML element: tag, attributes, child elements and the line it starts on."""
+
+    tag: str
+    attrib: dict[str, str]
+    line: int
+    children: list[Element] = field(default_factory=list)
+
+    def findall(self, tag: str) -> list[Element]:
+        """The direct children with this tag."""
+        return [child for child in self.children if child.tag == tag]
+
+
+@dataclass
+class XMLDocument:
+    """The root element and the namespace prefixes used without a declaration."""
+
+    root: Element
+    undeclared_prefixes: dict[str, int]  # prefix -> first line where it is used
+
+
+class XMLRefused(ValueError):
+    """The text is not XML that pinadapt reads; the message says why and where."""
+
+
+def parse_xml(data: bytes) -> XMLDocument:
+    """Parse ``data`` into elements (no text, comments or processing instructions kept).
+
+    Raises:
+        XMLRefused: malformed XML, a DTD entity declaration, or nesting deeper than
+            :data:`MAX_XML_DEPTH`.
+
+    """
+    parser = expat.ParserCreate()  # no namespace_separator: prefixes stay in the names
+    stack: list[Element] = []
+    roots: list[Element] = []
+    declared = {"xml", "xmlns"}
+    used: dict[str, int] = {}
+
+    def note_prefix(name: str, line: int) -> None:
+        if ":" in name:
+            used.setdefault(name.split(":", 1)[0], line)
+
+    def start(tag: str, attrib: dict[str, str]) -> None:
+        line = parser.CurrentLineNumber
+        if len(stack) >= MAX_XML_DEPTH:
+            raise XMLRefused(f"elements nested more than {MAX_XML_DEPTH} deep (line {line})")
+        note_prefix(tag, line)
+        for name in attrib:
+            if name.startswith("xmlns:"):
+                declared.add(name[6:])
+            elif name != "xmlns":
+                note_prefix(name, line)
+        element = Element(tag, attrib, line)
+        (stack[-1].children if stack else roots).append(element)
+        stack.append(element)
+
+    def end(tag: str) -> None:
+        stack.pop()
+
+    def entity(name: str, *args) -> None:
+        raise XMLRefused(
+            f"DTD entity declaration {name!r} (line {parser.CurrentLineNumber}): entities "
+            "are not supported (Pinocchio does not expand them); write the values out"
+        )
+
+    parser.StartElementHandler = start
+    parser.EndElementHandler = end
+    parser.EntityDeclHandler = entity
+    parser.SetParamEntityParsing(expat.XML_PARAM_ENTITY_PARSING_NEVER)
+    try:
+        parser.Parse(data, True)
+    except expat.ExpatError as err:
+        raise XMLRefused(f"malformed XML: {err}") from None
+    undeclared = {p: line for p, line in used.items() if p not in declared}
+    return XMLDocument(roots[0], undeclared)

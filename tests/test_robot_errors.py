@@ -61,10 +61,9 @@ def test_joint_naming_a_missing_link(write_urdf):
 @pytest.mark.parametrize(
     ("mass", "inertia", "match"),
     [
-        (-1.0, (0.1, 0.1, 0.1), "mass must be positive, got -1.0"),
-        (0.0, (0.1, 0.1, 0.1), "mass must be positive, got 0.0"),
+        (-1.0, (0.1, 0.1, 0.1), "mass must be positive or zero, got -1.0"),
         (1.0, (-0.1, 0.1, 0.1), "not positive \\(semi-\\)definite"),
-        ("nan", (0.1, 0.1, 0.1), "finite"),
+        ("nan", (0.1, 0.1, 0.1), "'nan' is not a decimal number"),
     ],
 )
 def test_bad_inertial_names_the_link(write_urdf, mass, inertia, match):
@@ -84,7 +83,7 @@ def test_triangle_inequality_only_warns(write_urdf):
 
 def test_non_numeric_mass_is_a_parse_error(write_urdf):
     text = chain_urdf(["revolute"]).replace('<mass value="2.0"/>', '<mass value="heavy"/>')
-    with pytest.raises(URDFError, match="yourdfpy cannot parse"):
+    with pytest.raises(URDFError, match="<mass value> 'heavy': 'heavy' is not a decimal"):
         load_text(write_urdf, text)
 
 

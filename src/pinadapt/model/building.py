@@ -20,12 +20,12 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 import pinocchio as pin
 
-from ..errors import URDFError
-from .urdf import Joint, Origin, URDFDescription
+from ..errors import PhysicalConsistencyWarning, URDFError
+from .urdf import Joint, Origin, URDFDescription, inertia_tolerance, warn
 
 #: At most this many degrees of freedom: the regressors and full gain matrices grow as nv^2
 #: to nv^3 (a 300-DOF chain needs gigabytes for a fraction of a second of simulation).
-MAX_DOF = 100
+MAX_DOF = 128
 
 # Relative tolerance of the comparison with what Pinocchio built (rounding of rpy and sums).
 _TOLERANCE = 1e-9
@@ -60,7 +60,36 @@ def build_model(description: URDFDescription) -> pin.Model:
         raise URDFError(path, f"Pinocchio cannot build a model: {error} {said}".strip())
     _set_limits(model, moving)
     compare(model, description)
+    _check_bodies(model, description)
     return model
+
+
+def _check_bodies(model: pin.Model, description: URDFDescription) -> None:
+    """A link whose inertia is not positive semi-definite is refused when the moving body it
+    belongs to is not either, and warned about when the body is (or is fixed to the base).
+    """
+    frames = expected_model(description)[2]
+    for link in description.links:
+        inertial = link.inertial
+        if inertial is None or inertial.smallest_moment >= -inertia_tolerance(
+            np.linalg.eigvalsh(inertial.inertia)
+        ):
+            continue
+        where = f"link {link.name!r} <inertial>"
+        problem = ("inertia is not positive (semi-)definite: smallest principal moment "
+                   f"{inertial.smallest_moment:.6g} kg m^2 (line {inertial.line})")
+        j = model.getJointId(frames[link.name][0])
+        moments = np.linalg.eigvalsh(model.inertias[j].inertia)
+        if j == 0:
+            warn(f"{description.path}: {where}: {problem}; the link is fixed to the base, so "
+                 "it does not enter the dynamics", PhysicalConsistencyWarning)
+        elif moments[0] < -inertia_tolerance(moments):
+            raise URDFError(description.path, f"{problem}, and so is the body of joint "
+                            f"{model.names[j]!r} that carries it", where)
+        else:
+            warn(f"{description.path}: {where}: {problem}; the body of joint "
+                 f"{model.names[j]!r} that carries it is (smallest moment {moments[0]:.6g}), "
+                 "so it is used as given", PhysicalConsistencyWarning)
 
 
 def to_pinocchio_xml(description: URDFDescription) -> str:
@@ -145,12 +174,13 @@ def _placement(origin: Origin) -> pin.SE3:
 
 def expected_model(
     description: URDFDescription,
-) -> tuple[dict[str, pin.SE3], dict[str, pin.Inertia], dict[str, tuple[str, pin.SE3]]]:
+) -> tuple[dict[str, pin.SE3], dict[str, np.ndarray], dict[str, tuple[str, pin.SE3]]]:
     """What the description means in Pinocchio's terms.
 
     Returns:
         joint placements (moving joint name -> placement in its parent joint's frame),
-        body inertias (moving joint name, or ``"universe"`` -> inertia in its frame), and
+        body dynamic parameters (moving joint name, or ``"universe"`` -> (10,) in its
+        frame, Pinocchio's order), and
         link frames (link name -> (supporting joint name, placement in that joint's frame)).
 
     """
@@ -161,26 +191,49 @@ def expected_model(
     placements: dict[str, pin.SE3] = {}
     inertias: dict[str, pin.Inertia] = {}
     frames: dict[str, tuple[str, pin.SE3]] = {}
+    inertias["universe"] = np.zeros(10)
     stack = [(description.root, "universe", pin.SE3.Identity())]
     while stack:
         name, support, placement = stack.pop()
         frames[name] = (support, placement)
         inertial = links[name].inertial
-        body = pin.Inertia.Zero()
         if inertial is not None:
             rotation = pin.rpy.rpyToMatrix(*inertial.origin.rpy)
-            body = pin.Inertia(inertial.mass, np.array(inertial.origin.xyz),
+            body = _parameters(inertial.mass, np.array(inertial.origin.xyz),
                                rotation @ inertial.inertia @ rotation.T)
-        inertias[support] = inertias.get(support, pin.Inertia.Zero()) + placement.act(body)
+            inertias[support] = inertias.get(support, np.zeros(10)) + _moved(body, placement)
         for joint in children.get(name, []):
             here = placement * _placement(joint.origin)
             if joint.type == "fixed":
                 stack.append((joint.child, support, here))
             else:
                 placements[joint.name] = here
-                inertias.setdefault(joint.name, pin.Inertia.Zero())
+                inertias.setdefault(joint.name, np.zeros(10))
                 stack.append((joint.child, joint.name, pin.SE3.Identity()))
     return placements, inertias, frames
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def _parameters(mass: float, com: np.ndarray, inertia: np.ndarray) -> np.ndarray:
+    """Dynamic parameters (10,) [m, m c, I about the origin: xx xy yy xz yz zz] of a body of
+    mass [kg], COM (3,) [m] and inertia about the COM (3, 3) [kg m^2]; linear, so they add
+    (pin.Inertia's sum divides by the mass, which may be zero).
+    """
+    about_origin = inertia - mass * _skew(com) @ _skew(com)
+    return np.r_[mass, mass * com, about_origin[[0, 0, 1, 0, 1, 2], [0, 1, 1, 2, 2, 2]]]
+
+
+def _moved(parameters: np.ndarray, placement: pin.SE3) -> np.ndarray:
+    """Dynamic parameters (10,) of a body expressed in a frame, moved by ``placement``."""
+    m, R, p = parameters[0], placement.rotation, placement.translation
+    h = R @ parameters[1:4]
+    xx, xy, yy, xz, yz, zz = parameters[4:]
+    inertia = R @ np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]) @ R.T
+    inertia = inertia - m * _skew(p) @ _skew(p) - _skew(p) @ _skew(h) - _skew(h) @ _skew(p)
+    return np.r_[m, h + m * p, inertia[[0, 0, 1, 0, 1, 2], [0, 1, 1, 2, 2, 2]]]
 
 
 def compare(model: pin.Model, description: URDFDescription) -> None:
@@ -201,7 +254,7 @@ def compare(model: pin.Model, description: URDFDescription) -> None:
     for j in range(model.njoints):
         name = model.names[j]
         body = "universe" if j == 0 else name
-        built, meant = model.inertias[j].toDynamicParameters(), inertias[body].toDynamicParameters()
+        built, meant = model.inertias[j].toDynamicParameters(), inertias[body]
         if not _close(built, meant):
             where = f"the links carried by joint {name!r}"
             raise differ("inertial parameters (m, mc, I)", built, meant, where)

@@ -77,7 +77,7 @@ def locate(source: str | Path) -> RobotFiles:
     if text == TWO_LINK:
         return RobotFiles(TWO_LINK, two_link_urdf(), package_dirs=(str(two_link_urdf().parent),))
     path = Path(text)
-    if path.suffix.lower() == ".urdf" or path.exists() or "/" in text:
+    if path.suffix.lower() == ".urdf" or os.path.lexists(text) or "/" in text:
         return RobotFiles(path.stem, path, package_dirs=_package_dirs_for(path))
     loaders = _example_robot_data_loaders()
     loader = loaders.get(text)
@@ -114,7 +114,7 @@ def _example_robot_data_files(name: str, loader) -> RobotFiles:
 
 def _package_dirs_for(path: Path) -> tuple[str, ...]:
     """The URDF's folder and its two parents: where ``package://name/...`` usually resolves."""
-    folder = path.resolve().parent
+    folder = Path(os.path.abspath(path)).parent  # not resolve(): it raises on symlink loops
     return tuple(str(p) for p in (folder, folder.parent, folder.parent.parent))
 
 

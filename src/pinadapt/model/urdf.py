@@ -50,11 +50,17 @@ class Origin:
 
 @dataclass(frozen=True)
 class Inertial:
-    """Mass [kg], centre-of-mass frame, and inertia (3, 3) [kg m^2] about the COM in it."""
+    """Mass [kg], centre-of-mass frame, and inertia (3, 3) [kg m^2] about the COM in it.
+
+    ``smallest_moment`` [kg m^2] is the smallest principal moment; a negative one is checked
+    on the moving body the link belongs to (:mod:`pinadapt.model.building`).
+    """
 
     mass: float
     origin: Origin
     inertia: np.ndarray
+    smallest_moment: float
+    line: int
 
 
 @dataclass(frozen=True)
@@ -120,7 +126,7 @@ def read_urdf(source: str | Path, data: bytes | str | None = None) -> URDFDescri
     if isinstance(data, str):
         data = data.encode("utf-8")
     try:
-        document = parse_xml(data)
+        document = parse_xml(data, ("link", MAX_LINKS, "MAX_LINKS"))
     except XMLRefused as err:
         raise URDFError(path, str(err)) from None
     root = document.root
@@ -141,10 +147,6 @@ def read_urdf(source: str | Path, data: bytes | str | None = None) -> URDFDescri
             f"<mimic> of joint{'s' * (len(reader.mimics) > 1)} "
             f"{', '.join(map(repr, reader.mimics))} ignored: each is an independent joint "
             "(as in Pinocchio's default model)"
-        )
-    if len(links) > MAX_LINKS:
-        raise URDFError(
-            path, f"has {len(links)} links; pinadapt loads at most {MAX_LINKS} (MAX_LINKS)"
         )
     links = _implicit_world(reader, links, joints)
     description = URDFDescription(
@@ -188,7 +190,7 @@ class _Reader:
         self.mimics: list[str] = []  # joints with a <mimic>, told in one warning
 
     def warn(self, message: str, category: type[Warning] = URDFWarning) -> None:
-        warnings.warn(f"{self.path}: {message}", category, stacklevel=_outside_pinadapt())
+        warn(f"{self.path}: {message}", category)
 
     def refuse(self, where: str, problem: str, line: int) -> URDFError:
         return URDFError(self.path, f"{problem} (line {line})", where)
@@ -282,21 +284,19 @@ class _Reader:
             self.number(inertia_element, n, where) for n in _INERTIA_NAMES
         )
         inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
-        self.check_inertia(where, mass, inertia, inertial_element.line)
-        return Link(name, Inertial(mass, origin, inertia), element.line)
+        line = inertial_element.line
+        moments = self.check_inertia(where, mass, inertia, line)
+        return Link(name, Inertial(mass, origin, inertia, float(moments[0]), line), element.line)
 
-    def check_inertia(self, where: str, mass: float, inertia: np.ndarray, line: int) -> None:
+    def check_inertia(self, where: str, mass: float, inertia: np.ndarray,
+                      line: int) -> np.ndarray:
+        """The principal moments (3,), after warning about what is odd in them."""
         if mass < 0:
             raise self.refuse(where, f"mass must be positive or zero, got {mass!r} kg", line)
         moments = np.linalg.eigvalsh(inertia)
-        tolerance = _INERTIA_TOLERANCE * max(1.0, float(moments[-1]))
+        tolerance = inertia_tolerance(moments)
         if moments[0] < -tolerance:
-            raise self.refuse(
-                where,
-                "inertia is not positive (semi-)definite: smallest principal moment "
-                f"{moments[0]:.6g} kg m^2",
-                line,
-            )
+            return moments  # judged on the moving body it belongs to
         if mass == 0 and np.any(inertia != 0):
             self.warn(
                 f"{where} (line {line}): mass 0 kg with a nonzero inertia "
@@ -309,6 +309,8 @@ class _Reader:
                 "break the triangle inequality (no rigid body has them); used as given",
                 PhysicalConsistencyWarning,
             )
+        return moments
+
 
     # -- joints --------------------------------------------------------------------------
 
@@ -391,13 +393,13 @@ class _Reader:
         return (float(axis[0]), float(axis[1]), float(axis[2]))
 
 
-def _outside_pinadapt() -> int:
-    """The stacklevel of the first caller outside pinadapt, for warnings.warn in our caller."""
+def warn(message: str, category: type[Warning] = URDFWarning) -> None:
+    """warnings.warn, pointing at the first caller outside pinadapt."""
     package = str(Path(__file__).resolve().parents[1])
-    frame, level = sys._getframe(2), 2
+    frame, level = sys._getframe(1), 1
     while frame is not None and frame.f_code.co_filename.startswith(package):
         frame, level = frame.f_back, level + 1
-    return level
+    warnings.warn(message, category, stacklevel=level)
 
 
 def _check_tree(description: URDFDescription) -> URDFDescription:
@@ -412,11 +414,13 @@ def _check_tree(description: URDFDescription) -> URDFDescription:
         where = f"joint {joint.name!r}"
         for role, link in (("parent", joint.parent), ("child", joint.child)):
             if link not in known:
-                raise URDFError(path, f"{role} link {link!r} is not defined", where)
+                raise URDFError(path, f"{role} link {link!r} is not defined (line {joint.line})",
+                                where)
         if joint.child in parent_of:
             raise URDFError(
                 path,
-                f"link {joint.child!r} is already the child of joint {parent_of[joint.child]!r}",
+                f"link {joint.child!r} is already the child of joint {parent_of[joint.child]!r} "
+                f"(line {joint.line})",
                 where,
             )
         parent_of[joint.child] = joint.name
@@ -449,3 +453,8 @@ def _check_unique(path: str, kind: str, names: list[str]) -> None:
         if name in seen:
             raise URDFError(path, f"{kind} name {name!r} is used twice")
         seen.add(name)
+
+
+def inertia_tolerance(moments: np.ndarray) -> float:
+    """How far [kg m^2] principal moments (3,) may miss positivity or the triangle inequality."""
+    return _INERTIA_TOLERANCE * max(1.0, float(np.max(moments)))

@@ -41,12 +41,17 @@ class XMLRefused(ValueError):
     """The text is not XML that pinadapt reads; the message says why and where."""
 
 
-def parse_xml(data: bytes) -> XMLDocument:
+def parse_xml(data: bytes, max_top: tuple[str, int, str] | None = None) -> XMLDocument:
     """Parse ``data`` into elements (no text, comments or processing instructions kept).
 
+    Args:
+        data: the document.
+        max_top: (tag, n, name): stop as soon as the root has more than n children of this
+            tag, so a huge file is refused without being read whole (name names the limit).
+
     Raises:
-        XMLRefused: malformed XML, a DTD entity declaration, or nesting deeper than
-            :data:`MAX_XML_DEPTH`.
+        XMLRefused: malformed XML, a DTD entity declaration, nesting deeper than
+            :data:`MAX_XML_DEPTH`, or more top-level elements than ``max_top`` allows.
 
     """
     parser = expat.ParserCreate()  # no namespace_separator: prefixes stay in the names
@@ -54,6 +59,7 @@ def parse_xml(data: bytes) -> XMLDocument:
     roots: list[Element] = []
     declared = {"xml", "xmlns"}
     used: dict[str, int] = {}
+    count = 0
 
     def note_prefix(name: str, line: int) -> None:
         if ":" in name:
@@ -63,6 +69,14 @@ def parse_xml(data: bytes) -> XMLDocument:
         line = parser.CurrentLineNumber
         if len(stack) >= MAX_XML_DEPTH:
             raise XMLRefused(f"elements nested more than {MAX_XML_DEPTH} deep (line {line})")
+        if max_top is not None and len(stack) == 1 and tag == max_top[0]:
+            nonlocal count
+            count += 1
+            if count > max_top[1]:
+                raise XMLRefused(
+                    f"has more than {max_top[1]} <{tag}> elements (line {line}); pinadapt "
+                    f"loads at most {max_top[1]} ({max_top[2]})"
+                )
         note_prefix(tag, line)
         for name in attrib:
             if name.startswith("xmlns:"):

@@ -1,0 +1,395 @@
+"""The URDF loader: refusals name file, element and value; wild files load with a warning;
+the loaded model is what the file says; limits are enforced fast; nothing reaches stderr.
+"""
+
+import re
+import subprocess
+import sys
+import warnings
+import xml.etree.ElementTree as ElementTree
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import pinadapt
+from helpers import chain_urdf
+from pinadapt import InputError, PinadaptWarning, URDFError
+from pinadapt.model.building import MAX_DOF, captured_output
+from pinadapt.model.files import MAX_FILE_BYTES
+from pinadapt.model.urdf import MAX_LINKS
+
+DATA = Path(__file__).parent / "data" / "urdfs"
+BASE = chain_urdf(["revolute", "revolute"])
+LINK1 = "link 'link1' <inertial>"
+
+
+def sub(old, new, count=1):
+    """A mutation of BASE replacing the first ``count`` occurrences of ``old``."""
+    assert old in BASE, old
+    return lambda text: text.replace(old, new, count)
+
+
+MASS = '<mass value="2.0"/>'
+ORIGIN = '<origin xyz="0 0 0" rpy="0 0 0"/>'  # joint1's origin
+AXIS = '<axis xyz="0 0 1"/>'  # joint1's axis
+LIMIT = '<limit lower="-2" upper="2"'
+DYNAMICS = '<dynamics damping="0.0" friction="0.0"/>'
+IXX = 'ixx="0.02"'
+
+# (id, mutation of BASE, element, pattern the message must contain)
+BROKEN = [
+    ("mass 1_0", sub(MASS, '<mass value="1_0"/>'), LINK1, "'1_0' is not a decimal number"),
+    ("mass arabic digits", sub(MASS, '<mass value="\u0661\u0660"/>'), LINK1, "not a decimal"),
+    ("mass fullwidth", sub(MASS, '<mass value="\uff11\uff10"/>'), LINK1, "not a decimal"),
+    ("mass nan", sub(MASS, '<mass value="nan"/>'), LINK1, "'nan' is not a decimal number"),
+    ("mass empty", sub(MASS, '<mass value=""/>'), LINK1, "needs 1 number, got ''"),
+    ("mass hex", sub(MASS, '<mass value="0x10"/>'), LINK1, "'0x10' is not a decimal"),
+    ("mass negative", sub(MASS, '<mass value="-1"/>'), LINK1, "mass must be positive or zero, got -1.0"),
+    ("mass 1e308", sub(MASS, '<mass value="1e308"/>'), LINK1, "'1e308' exceeds the largest magnitude"),
+    ("mass 1e400", sub(MASS, '<mass value="1e400"/>'), LINK1, "'1e400' overflows double"),
+    ("mass missing", sub(MASS, ""), LINK1, "has no <mass> element"),
+    ("mass no value", sub(MASS, "<mass/>"), LINK1, "<mass> has no value"),
+    ("ixx 1e308", sub(IXX, 'ixx="1e308"'), LINK1, "'1e308' exceeds"),
+    ("ixx missing", sub(IXX, ""), LINK1, "<inertia> lacks ixx"),
+    ("inertia not psd", sub(IXX, 'ixx="-0.5"'), LINK1, "not positive \\(semi-\\)definite"),
+    ("com 1 number", sub('<origin xyz="0.1 0.05 0.2"', '<origin xyz="0.1"'), LINK1,
+     "<origin xyz> needs 3 numbers, got '0.1'"),
+    ("com nan", sub('<origin xyz="0.1 0.05 0.2"', '<origin xyz="nan 0 0"'), LINK1, "'nan'"),
+    ("rpy 1 number", sub(ORIGIN, '<origin xyz="0 0 0" rpy="0"/>'), "joint 'joint1'",
+     "<origin rpy> needs 3 numbers, got '0'"),
+    ("xyz 4 numbers", sub(ORIGIN, '<origin xyz="0 0 0 0"/>'), "joint 'joint1'",
+     "needs 3 numbers, got '0 0 0 0'"),
+    ("xyz 1e308", sub(ORIGIN, '<origin xyz="1e308 0 0"/>'), "joint 'joint1'", "'1e308' exceeds"),
+    ("axis without xyz", sub(AXIS, "<axis/>"), "joint 'joint1'", "<axis> has no xyz"),
+    ("axis zero", sub(AXIS, '<axis xyz="0 0 0"/>'), "joint 'joint1'", "'0 0 0' is the zero vector"),
+    ("axis nan", sub(AXIS, '<axis xyz="nan 0 0"/>'), "joint 'joint1'", "'nan' is not a decimal"),
+    ("axis overflow", sub(AXIS, '<axis xyz="1e400 0 0"/>'), "joint 'joint1'", "overflows"),
+    ("lower > upper", sub(LIMIT, '<limit lower="3" upper="2"'), "joint 'joint1'",
+     "lower 3.0 > upper 2.0"),
+    ("negative damping", sub(DYNAMICS, '<dynamics damping="-1" friction="0"/>'),
+     "joint 'joint1'", "<dynamics damping> must be >= 0, got -1.0"),
+    ("negative friction", sub(DYNAMICS, '<dynamics damping="0" friction="-0.5"/>'),
+     "joint 'joint1'", "<dynamics friction> must be >= 0, got -0.5"),
+    ("negative effort", sub('effort="100"', 'effort="-1"'), "joint 'joint1'",
+     "<limit effort> must be >= 0"),
+    ("no limit", sub('<limit lower="-2" upper="2" effort="100" velocity="5"/>', ""),
+     "joint 'joint1'", "has no <limit> element"),
+    ("two inertials", sub("<inertial>", "<inertial/><inertial>"), "link 'link1'",
+     "2 <inertial> elements"),
+    ("spherical", sub('type="revolute"', 'type="spherical"'), "joint 'joint1'",
+     "unsupported joint type 'spherical'"),
+    ("floating", sub('type="revolute"', 'type="floating"'), "joint 'joint1'",
+     "floating joints are not supported"),
+    ("no parent", sub('<parent link="base"/>', ""), "joint 'joint1'", "has no <parent>"),
+    ("missing link", sub('<parent link="link1"/>', '<parent link="link_7"/>'), "joint 'joint2'",
+     "parent link 'link_7' is not defined"),
+    ("unnamed link", sub('<link name="base"/>', "<link/>"), None, "a <link> has no name"),
+]
+
+
+@pytest.mark.parametrize(("mutate", "element", "pattern"), [c[1:] for c in BROKEN],
+                         ids=[c[0] for c in BROKEN])
+def test_broken_urdf_is_refused_naming_element_and_value(write_urdf, mutate, element, pattern):
+    path = write_urdf(mutate(BASE))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a refusal, not a warning
+        with pytest.raises(URDFError) as info:
+            pinadapt.load_robot(path)
+    message = str(info.value)
+    assert re.search(pattern, message), message
+    assert message.startswith(f"{path}: ") and "\n" not in message
+    assert info.value.element == element
+    if element is not None:
+        assert re.search(r"\(line \d+\)", message)
+
+
+def test_dtd_entities_are_refused(write_urdf):
+    text = BASE.replace('<?xml version="1.0"?>', '<?xml version="1.0"?>\n'
+                        '<!DOCTYPE robot [<!ENTITY m "10">]>').replace(MASS, '<mass value="&m;"/>')
+    with pytest.raises(URDFError, match="DTD entity declaration 'm'"):
+        pinadapt.load_robot(write_urdf(text))
+
+
+def test_xacro_is_refused_with_the_fix(write_urdf):
+    text = BASE.replace("</robot>", '<xacro:macro name="x"/></robot>')
+    with pytest.raises(URDFError, match="is a xacro file .*expand it first"):
+        pinadapt.load_robot(write_urdf(text))
+
+
+def test_joint_loop_is_refused(write_urdf):
+    text = BASE.replace('<parent link="base"/>', '<parent link="link2"/>').replace(
+        '<link name="base"/>', "")
+    with pytest.raises(URDFError, match="exactly one root link, found 0.*loop"):
+        pinadapt.load_robot(write_urdf(text))
+
+
+@pytest.mark.parametrize("source", [3, None, 1.5, ["ur5"], b"ur5"])
+def test_wrong_argument_types(source):
+    with pytest.raises(InputError, match="URDF path or a robot name"):
+        pinadapt.load_robot(source)
+
+
+def test_symlink_loop(tmp_path):
+    (tmp_path / "a.urdf").symlink_to(tmp_path / "b.urdf")
+    (tmp_path / "b.urdf").symlink_to(tmp_path / "a.urdf")
+    with pytest.raises(URDFError, match="symlink loop"):
+        pinadapt.load_robot(tmp_path / "a.urdf")
+
+
+# What Pinocchio alone gets wrong silently, loaded as the file means it.
+@pytest.mark.parametrize(
+    ("mutate", "check"),
+    [
+        (sub(MASS, '<mass value="10 "/>'), lambda m: m.inertias[1].mass == 10.0),
+        (sub(MASS, '<mass value="\n 10\t"/>'), lambda m: m.inertias[1].mass == 10.0),
+        (sub(AXIS, '<axis xyz="0 0 2"/>'), lambda m: m.joints[1].shortname() == "JointModelRZ"),
+        (sub(AXIS, '<axis xyz="0 0 1e-300"/>'), lambda m: m.joints[1].shortname() == "JointModelRZ"),
+        (sub(AXIS, ""), lambda m: m.joints[1].shortname() == "JointModelRX"),  # URDF default
+        (sub("<inertial>", "<visual><geometry/></visual><inertial>"), lambda m: m.nv == 2),
+        (sub("<inertial>", '<collision><geometry><capsule radius="1" length="2"/></geometry>'
+             "</collision><inertial>"), lambda m: m.nv == 2),
+    ],
+    ids=["mass with trailing space", "mass with XML spaces", "axis of norm 2", "tiny axis",
+         "no axis", "empty geometry", "capsule"],
+)
+def test_what_pinocchio_misreads_loads_as_meant(write_urdf, mutate, check):
+    robot = pinadapt.load_robot(write_urdf(mutate(BASE)))
+    assert check(robot.model)
+
+
+# -- wild files: load, warn ---------------------------------------------------------------
+
+WILD = [
+    ("pybullet/kuka_iiwa.urdf", "link 'lbr_iiwa_link_0' <inertial>.*mass 0 kg with a nonzero "
+     "inertia.*used as given"),
+    ("pybullet/franka_panda.urdf", "link 'panda_link8' <inertial>.*mass 0 kg"),
+    ("airo-models/ur5e.urdf", "undeclared XML namespace prefix 'drake:' \\(line 166\\)"),
+    ("drake/Acrobot.urdf", "parent link 'world', which is not defined: assumed to be the fixed"),
+    ("mani-skill/follower_arm_v1.1.urdf", "joint 'joint_1' <limit> .*no effort and no velocity: "
+     "assumed unlimited"),
+]
+
+
+@pytest.mark.parametrize(("file", "pattern"), WILD, ids=[w[0] for w in WILD])
+def test_wild_urdfs_load_with_a_warning(file, pattern):
+    path = DATA / file
+    with pytest.warns(PinadaptWarning, match=pattern):
+        robot = pinadapt.load_robot(path)
+    assert robot.nv > 0
+    assert_model_matches_file(robot.model, path)
+
+
+def test_massless_link_keeps_its_inertia(write_urdf):
+    text = BASE.replace(MASS, '<mass value="0"/>', 2)
+    with pytest.warns(pinadapt.URDFWarning, match="link 'link1' <inertial>"):
+        robot = pinadapt.load_robot(write_urdf(text))
+    assert robot.model.inertias[1].mass == 0
+    np.testing.assert_allclose(np.diag(robot.model.inertias[1].inertia), [0.02, 0.03, 0.04])
+
+
+def test_limit_without_effort_is_unlimited(write_urdf):
+    text = BASE.replace('effort="100" velocity="5"', 'velocity="5"')
+    with pytest.warns(PinadaptWarning, match="has no effort: assumed unlimited"):
+        robot = pinadapt.load_robot(write_urdf(text))
+    assert robot.effort_limit.tolist() == [np.inf, np.inf]
+    assert robot.model.velocityLimit.tolist() == [5.0, 5.0]
+
+
+# -- the loaded model is what the file says -------------------------------------------------
+
+def _numbers(text, count):
+    values = [float(x) for x in text.split()]
+    assert len(values) == count
+    return values
+
+
+def _file_view(path):
+    """An independent reading of the file: per link (mass, first moment, inertia about the link
+    origin) and per joint (type, origin, axis, limits, damping, friction).
+    """
+    text = re.sub(r"(</?|\s)(\w+):(?!//)", r"\1\2_", Path(path).read_text())  # no namespaces
+    root = ElementTree.fromstring(text)
+    links = {}
+    for link in root.findall("link"):
+        inertial = link.find("inertial")
+        if inertial is None:
+            links[link.get("name")] = (0.0, np.zeros(3), np.zeros((3, 3)))
+            continue
+        origin = inertial.find("origin")
+        xyz = _numbers(origin.get("xyz", "0 0 0"), 3) if origin is not None else [0.0] * 3
+        rpy = _numbers(origin.get("rpy", "0 0 0"), 3) if origin is not None else [0.0] * 3
+        e = {k: float(v) for k, v in inertial.find("inertia").attrib.items()}
+        inertia = np.array([[e["ixx"], e["ixy"], e["ixz"]], [e["ixy"], e["iyy"], e["iyz"]],
+                            [e["ixz"], e["iyz"], e["izz"]]])
+        R = pin.rpy.rpyToMatrix(*rpy)
+        links[link.get("name")] = (float(inertial.find("mass").get("value")), np.array(xyz),
+                                   R @ inertia @ R.T)
+    joints = {}
+    for joint in root.findall("joint"):
+        origin = joint.find("origin")
+        xyz = _numbers(origin.get("xyz", "0 0 0"), 3) if origin is not None else [0.0] * 3
+        rpy = _numbers(origin.get("rpy", "0 0 0"), 3) if origin is not None else [0.0] * 3
+        axis = joint.find("axis")
+        limit, dynamics = joint.find("limit"), joint.find("dynamics")
+        joints[joint.get("name")] = {
+            "type": joint.get("type"),
+            "parent": joint.find("parent").get("link"),
+            "child": joint.find("child").get("link"),
+            "origin": pin.SE3(pin.rpy.rpyToMatrix(*rpy), np.array(xyz)),
+            "axis": np.array(_numbers(axis.get("xyz"), 3) if axis is not None else [1, 0, 0]),
+            "limit": {} if limit is None else {k: float(v) for k, v in limit.attrib.items()},
+            "dynamics": {} if dynamics is None else {k: float(v) for k, v in dynamics.attrib.items()},
+        }
+    return links, joints
+
+
+def assert_model_matches_file(model, path):
+    """Every body's inertia, joint type, axis, placement, limits, damping and friction of
+    ``model`` equal what the file says (read independently of pinadapt).
+    """
+    links, joints = _file_view(path)
+    data = model.createData()
+    q = pin.neutral(model)
+    pin.forwardKinematics(model, data, q)
+    pin.updateFramePlacements(model, data)
+    # body inertias: each link's mass, first moment and inertia about its joint's origin,
+    # the link placed by the model's own frame of that link
+    total = np.zeros((model.njoints, 10))
+    for name, (mass, com, inertia) in links.items():
+        frame = model.frames[model.getFrameId(name, pin.FrameType.BODY)]
+        c = frame.placement.act(com)  # COM in the joint frame
+        R = frame.placement.rotation
+        about = R @ inertia @ R.T + mass * (c @ c * np.eye(3) - np.outer(c, c))
+        total[frame.parentJoint] += np.r_[mass, mass * c, about[[0, 0, 1, 0, 1, 2],
+                                                                [0, 1, 1, 2, 2, 2]]]
+    for j in range(model.njoints):
+        np.testing.assert_allclose(model.inertias[j].toDynamicParameters(), total[j],
+                                   rtol=1e-9, atol=1e-9)
+    # link placements: the file's joint origins composed along the tree
+    for name, joint in joints.items():
+        parent = data.oMf[model.getFrameId(joint["parent"], pin.FrameType.BODY)]
+        child = data.oMf[model.getFrameId(joint["child"], pin.FrameType.BODY)]
+        meant = parent * joint["origin"]
+        np.testing.assert_allclose(child.homogeneous, meant.homogeneous, atol=1e-9)
+        if joint["type"] == "fixed":
+            assert not model.existJointName(name)
+            continue
+        j = model.getJointId(name)
+        axis = joint["axis"] / np.linalg.norm(joint["axis"])
+        S = np.asarray(data.joints[j].S).ravel()
+        meant_s = np.r_[axis, 0, 0, 0] if joint["type"] == "prismatic" else np.r_[0, 0, 0, axis]
+        np.testing.assert_allclose(S, meant_s, atol=1e-12)
+        assert (model.nqs[j] == 2) == (joint["type"] == "continuous")
+        v, limit, dynamics = model.idx_vs[j], joint["limit"], joint["dynamics"]
+        assert model.effortLimit[v] == limit.get("effort", np.inf)
+        assert model.velocityLimit[v] == limit.get("velocity", np.inf)
+        assert model.damping[v] == dynamics.get("damping", 0.0)
+        assert model.friction[v] == dynamics.get("friction", 0.0)
+        if joint["type"] in ("revolute", "prismatic"):
+            iq = model.idx_qs[j]
+            assert model.lowerPositionLimit[iq] == limit.get("lower", 0.0)
+            assert model.upperPositionLimit[iq] == limit.get("upper", 0.0)
+
+
+@pytest.mark.parametrize("name", pinadapt.robot_names())
+def test_every_listed_robot_loads_as_its_file_says(name):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PinadaptWarning)
+        robot = pinadapt.load_robot(name)
+    assert_model_matches_file(robot.model, robot.files.urdf)
+
+
+@pytest.mark.parametrize("name", ["two_link", "ur5", "panda", "baxter", "talos_arm"])
+def test_same_model_as_pinocchio_on_clean_files(name):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PinadaptWarning)
+        robot = pinadapt.load_robot(name)
+    with captured_output() as output:
+        direct = pin.buildModelFromUrdf(str(robot.files.urdf))
+    assert "Error" not in output.text
+    model = robot.model
+    assert list(model.names) == list(direct.names)
+    assert [f.name for f in model.frames] == [f.name for f in direct.frames]
+    for j in range(model.njoints):
+        np.testing.assert_allclose(model.inertias[j].toDynamicParameters(),
+                                   direct.inertias[j].toDynamicParameters(), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(model.jointPlacements[j].homogeneous,
+                                   direct.jointPlacements[j].homogeneous, atol=1e-12)
+    for field in ("damping", "friction", "effortLimit", "velocityLimit", "lowerPositionLimit",
+                  "upperPositionLimit"):
+        np.testing.assert_array_equal(getattr(model, field), getattr(direct, field))
+
+
+# -- limits and silence, in subprocesses (a crash must fail the test, not kill pytest) -------
+
+def run_python(code, timeout=60):
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def chain_text(n_links, moving=1):
+    """A chain of ``n_links`` links, the first ``moving`` on revolute joints, the rest fixed."""
+    parts = ['<robot name="c"><link name="l0"/>']
+    body = ('<inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" '
+            'izz="1"/></inertial><axis xyz="0 0 1"/>'
+            '<limit lower="-1" upper="1" effort="1" velocity="1"/>')
+    for i in range(1, n_links + 1):
+        revolute = i <= moving
+        link = body.split("<axis")[0] if revolute else ""
+        parts.append(
+            f'<link name="l{i}">{link}</link><joint name="j{i}" '
+            f'type="{"revolute" if revolute else "fixed"}"><parent link="l{i - 1}"/>'
+            f'<child link="l{i}"/><origin xyz="0 0 0.1"/>'
+            f'{"<axis" + body.split("<axis")[1] if revolute else ""}</joint>'
+        )
+    return "\n".join(parts) + "</robot>"
+
+
+@pytest.mark.parametrize(
+    ("make", "pattern"),
+    [
+        (lambda: chain_text(100_000), f"more than {MAX_LINKS} <link> elements.*MAX_LINKS"),
+        (lambda: chain_text(MAX_DOF + 1, moving=MAX_DOF + 1), f"at most {MAX_DOF} \\(MAX_DOF\\)"),
+        (lambda: chain_text(2) + "<!--" + "x" * MAX_FILE_BYTES + "-->",
+         f"at most {MAX_FILE_BYTES // 2**20} MiB \\(MAX_FILE_BYTES\\)"),
+        (lambda: "<robot>" + "<a>" * 200 + "</a>" * 200 + "</robot>", "nested more than 100"),
+    ],
+    ids=["100k fixed links", "too many joints", "file too large", "deep XML"],
+)
+def test_limits_refuse_fast_in_a_subprocess(tmp_path, make, pattern):
+    path = tmp_path / "big.urdf"
+    path.write_text(make())
+    result = run_python(
+        "import pinadapt\n"
+        f"try:\n    pinadapt.load_robot({str(path)!r})\n"
+        "except pinadapt.URDFError as err:\n    print(err)\n"
+    )
+    assert result.returncode == 0, result.stderr[-500:]
+    assert re.search(pattern, result.stdout), result.stdout
+
+
+def test_parsers_print_nothing(tmp_path):
+    cases = [
+        BASE.replace(MASS, '<mass value="10 "/>'),  # Pinocchio alone prints "Error:" lines
+        BASE.replace("</robot>", ""),
+        BASE.replace(AXIS, "<axis/>"),
+        BASE.replace('<parent link="base"/>', '<parent link="world"/>').replace(
+            '<link name="base"/>', ""),
+        (DATA / "airo-models" / "ur5e.urdf").read_text(),
+        (DATA / "mani-skill" / "follower_arm_v1.1.urdf").read_text(),
+    ]
+    paths = []
+    for i, text in enumerate(cases):
+        paths.append(str(tmp_path / f"case{i}.urdf"))
+        Path(paths[-1]).write_text(text)
+    result = run_python(
+        "import warnings, pinadapt\nwarnings.simplefilter('ignore')\n"
+        f"for path in {paths!r}:\n"
+        "    try:\n        pinadapt.load_robot(path)\n"
+        "    except pinadapt.PinadaptError:\n        pass\n"
+        "pinadapt.load_robot('talos_arm')\n"
+    )
+    assert result.returncode == 0
+    assert result.stdout == "" and result.stderr == ""

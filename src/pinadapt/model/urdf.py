@@ -396,7 +396,7 @@ class _Reader:
 def warn(message: str, category: type[Warning] = URDFWarning) -> None:
     """warnings.warn, pointing at the first caller outside pinadapt."""
     package = str(Path(__file__).resolve().parents[1])
-    frame, level = sys._getframe(1), 1
+    frame, level = sys._getframe(1), 2
     while frame is not None and frame.f_code.co_filename.startswith(package):
         frame, level = frame.f_back, level + 1
     warnings.warn(message, category, stacklevel=level)

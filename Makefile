@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint clean
+.PHONY: demo test lint docs dist-check clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -21,8 +21,20 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest
 
+# ruff (style, imports, docstrings) and mypy (types) over the package, tests and benchmarks.
 lint: $(STAMP)
-	$(BIN)/ruff check src tests
+	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff format --check src tests benchmarks
+	$(BIN)/mypy
+
+# The API reference from the docstrings, warnings as errors: docs/api/_build/index.html.
+docs: $(STAMP)
+	rm -rf docs/api/_build
+	$(BIN)/sphinx-build -W --keep-going -q -b html docs/api docs/api/_build
+
+# Build the sdist and the wheel, install the wheel alone in a clean venv, run the main job.
+dist-check: $(STAMP)
+	bash scripts/dist-check.sh
 
 clean:
-	rm -rf $(VENV) results
+	rm -rf $(VENV) results dist build docs/api/_build

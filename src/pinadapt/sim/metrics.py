@@ -17,7 +17,7 @@ if TYPE_CHECKING:
 
 
 def max_abs_error(error: np.ndarray) -> np.ndarray:
-    """max_k |q~_i(t_k)| per joint (nv,) [rad]."""
+    """max_k ``|q~_i(t_k)|`` per joint (nv,) [rad]."""
     return np.max(np.abs(error), axis=0)
 
 

@@ -21,7 +21,7 @@ from ..model.robot import Robot
 from ..validation import vector
 from .perturbations import Payload
 
-#: Speed (sum of |dq_i|) [rad/s or m/s] beyond which the plant is declared diverged.
+#: Speed (sum of ``|dq_i|``) [rad/s or m/s] beyond which the plant is declared diverged.
 DIVERGED_SPEED = 1e4
 
 

@@ -35,7 +35,9 @@ def module_name(path: Path) -> str:
 def imports(path: Path, module_level_only: bool = False) -> set[str]:
     """pinadapt modules imported by ``path``, outside ``if TYPE_CHECKING:`` blocks."""
     tree = ast.parse(path.read_text())
-    package = module_name(path) if path.name == "__init__.py" else module_name(path).rpartition(".")[0]
+    package = (
+        module_name(path) if path.name == "__init__.py" else module_name(path).rpartition(".")[0]
+    )
     found = set()
 
     def visit(node, top):

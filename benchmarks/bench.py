@@ -342,7 +342,7 @@ def bench_steps(settings: Settings, rng, notes: list[str]) -> list[list[str]]:
         reg_rows = [reg[i % N_STATES] for i in range(calls)]
         blocks = groups[name] = {"floor": floor_block(robot.model, reg_rows)}
         try:
-            regressor = robot.slotine_li
+            regressor = robot.dynamics_regressor
             out = np.empty((robot.nv, regressor.n_parameters))
             reg_seq = chunks_of(reg_rows)
 
@@ -353,7 +353,7 @@ def bench_steps(settings: Settings, rng, notes: list[str]) -> list[list[str]]:
             y_call(0)
             blocks["Y"] = Block(y_call, calls)
         except Exception as err:  # noqa: BLE001
-            notes.append(f"{name}: slotine_li(...) not timed: {err!r}")
+            notes.append(f"{name}: dynamics_regressor(...) not timed: {err!r}")
         for law in LAWS:
             try:
                 ctrl = pinadapt.AdaptiveController(robot, law, K=K_GAIN, Lambda=LAMBDA_GAIN)
@@ -399,7 +399,7 @@ STEP_HEADER = [
     "nv/p",
     "law",
     "floor: 3 cJTR [µs]",
-    "slotine_li(...) [µs]",
+    "dynamics_regressor(...) [µs]",
     "×floor",
     "step [µs]",
     "×floor",

@@ -48,9 +48,8 @@ def test_regressor_is_linear_in_parameters_of_another_model(robot, rng):
     model = robot.model.copy()
     for j in range(1, model.njoints):
         model.inertias[j] = pin.Inertia.Random()
-    model.armature = (
-        np.abs(rng.standard_normal(model.nv)) if robot.slotine_li.with_armature else model.armature
-    )
+    armature = robot.dynamics_regressor.with_armature
+    model.armature = np.abs(rng.standard_normal(model.nv)) if armature else model.armature
     other = pinadapt.Robot(robot.name, model, robot.files, robot.q0)
     q, dq, dq_r, ddq_r = random_state(robot, rng)
     Y = robot.regressor(q, dq, dq_r, ddq_r)
@@ -69,7 +68,7 @@ def test_regressor_with_dq_r_equal_dq_gives_rnea(robot, rng):
 
 def test_armature_enters_the_parameters_and_the_mass_matrix():
     robot = pinadapt.load_robot("talos_arm")
-    assert robot.slotine_li.with_armature
+    assert robot.dynamics_regressor.with_armature
     np.testing.assert_allclose(robot.parameters()[-robot.nv :], robot.model.armature)
     assert robot.parameter_names()[-robot.nv] == f"{robot.joint_names[0]}.armature"
     q = robot.q0

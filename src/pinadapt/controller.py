@@ -34,7 +34,7 @@ class AdaptiveController:
         adapt_friction: estimate viscous + Coulomb friction (else beta_hat stays initial).
         friction_law: law for beta_hat; default a fresh copy of ``law``.
         regressor: the parametrisation, a :class:`~pinadapt.model.regressor.Regressor`:
-            default ``robot.slotine_li`` (Pinocchio, 10 per body), or e.g.
+            default ``robot.dynamics_regressor`` (Pinocchio, 10 per body), or e.g.
             :class:`~pinadapt.studies.paper.TwoLinkPaperRegressor` (the paper's 6 parameters).
         initial_parameters: pi_hat(0) (p,); default ``regressor.parameters()`` (Table 2).
         initial_friction: beta_hat(0) (2 nv,) = [Fv_11..Fv_nn, Fc_11..Fc_nn]; default 0.
@@ -60,7 +60,7 @@ class AdaptiveController:
         self.robot = robot
         self.K = gain_matrix(K, nv, "K")
         self.Lambda = gain_matrix(Lambda, nv, "Lambda")
-        self.regressor: Regressor = robot.slotine_li if regressor is None else regressor
+        self.regressor: Regressor = robot.dynamics_regressor if regressor is None else regressor
         if not isinstance(self.regressor, Regressor):
             raise InputError(
                 f"regressor must be a pinadapt Regressor (nv, n_parameters, parameters(), "

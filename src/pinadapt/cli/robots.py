@@ -30,6 +30,6 @@ def main(args: argparse.Namespace) -> int:
             continue
         print(
             f"{name:28s} nq={robot.nq:<3d} nv={robot.nv:<3d} parameters={robot.n_parameters:<4d}"
-            f" armature={'yes' if robot.slotine_li.with_armature else 'no'}"
+            f" armature={'yes' if robot.dynamics_regressor.with_armature else 'no'}"
         )
     return 0

@@ -22,8 +22,9 @@ class Robot:
         model: the ``pinocchio.Model``.
         files: where the description came from (:class:`~pinadapt.model.files.RobotFiles`).
         q0: home configuration (nq,): the SRDF reference pose when there is one, else neutral.
-        slotine_li: the unchecked regressor (:class:`~pinadapt.model.regressor.SlotineLiRegressor`),
-            for loops whose inputs were checked once.
+        dynamics_regressor: the unchecked Slotine-Li regressor of the rigid-body dynamics
+            (:class:`~pinadapt.model.regressor.SlotineLiRegressor`), for loops whose inputs
+            were checked once.
 
     """
 
@@ -32,7 +33,7 @@ class Robot:
         self.model = model
         self.files = files
         self.q0 = np.array(q0, dtype=float)
-        self.slotine_li = SlotineLiRegressor(model)
+        self.dynamics_regressor = SlotineLiRegressor(model)
         self._data = model.createData()
         self._unbounded_joints = [j for j in range(1, model.njoints) if model.nqs[j] == 2]
 
@@ -52,7 +53,7 @@ class Robot:
     @property
     def n_parameters(self) -> int:
         """Length of :meth:`parameters`."""
-        return self.slotine_li.n_parameters
+        return self.dynamics_regressor.n_parameters
 
     @property
     def joint_names(self) -> list[str]:
@@ -87,11 +88,11 @@ class Robot:
         """Standard inertial parameters, (10 * nbodies [+ nv],); see
         :meth:`~pinadapt.model.regressor.SlotineLiRegressor.parameters`.
         """
-        return self.slotine_li.parameters()
+        return self.dynamics_regressor.parameters()
 
     def parameter_names(self) -> list[str]:
         """Names of :meth:`parameters`, ``"<joint>.<field>"``."""
-        return self.slotine_li.parameter_names()
+        return self.dynamics_regressor.parameter_names()
 
     def regressor(self, q, dq, dq_r, ddq_r) -> np.ndarray:
         """Slotine-Li regressor Y, (nv, n_parameters): Y @ parameters() = M(q) ddq_r +
@@ -106,7 +107,7 @@ class Robot:
         dq, dq_r, ddq_r = (
             vector(x, self.nv, n) for x, n in ((dq, "dq"), (dq_r, "dq_r"), (ddq_r, "ddq_r"))
         )
-        return self.slotine_li(q, dq, dq_r, ddq_r)
+        return self.dynamics_regressor(q, dq, dq_r, ddq_r)
 
     def friction_regressor(self, dq_r, sign_width: float | None = None) -> np.ndarray:
         """Yf(dq_r) = [diag(dq_r), diag(sgn(dq_r))], (nv, 2 nv); a tanh sign of the given

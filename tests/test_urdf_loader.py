@@ -46,51 +46,110 @@ BROKEN = [
     ("mass nan", sub(MASS, '<mass value="nan"/>'), LINK1, "'nan' is not a decimal number"),
     ("mass empty", sub(MASS, '<mass value=""/>'), LINK1, "needs 1 number, got ''"),
     ("mass hex", sub(MASS, '<mass value="0x10"/>'), LINK1, "'0x10' is not a decimal"),
-    ("mass negative", sub(MASS, '<mass value="-1"/>'), LINK1, "mass must be positive or zero, got -1.0"),
-    ("mass 1e308", sub(MASS, '<mass value="1e308"/>'), LINK1, "'1e308' exceeds the largest magnitude"),
+    (
+        "mass negative",
+        sub(MASS, '<mass value="-1"/>'),
+        LINK1,
+        "mass must be positive or zero, got -1.0",
+    ),
+    (
+        "mass 1e308",
+        sub(MASS, '<mass value="1e308"/>'),
+        LINK1,
+        "'1e308' exceeds the largest magnitude",
+    ),
     ("mass 1e400", sub(MASS, '<mass value="1e400"/>'), LINK1, "'1e400' overflows double"),
     ("mass missing", sub(MASS, ""), LINK1, "has no <mass> element"),
     ("mass no value", sub(MASS, "<mass/>"), LINK1, "<mass> has no value"),
     ("ixx 1e308", sub(IXX, 'ixx="1e308"'), LINK1, "'1e308' exceeds"),
     ("ixx missing", sub(IXX, ""), LINK1, "<inertia> lacks ixx"),
     ("inertia not psd", sub(IXX, 'ixx="-0.5"'), LINK1, "not positive \\(semi-\\)definite"),
-    ("com 1 number", sub('<origin xyz="0.1 0.05 0.2"', '<origin xyz="0.1"'), LINK1,
-     "<origin xyz> needs 3 numbers, got '0.1'"),
+    (
+        "com 1 number",
+        sub('<origin xyz="0.1 0.05 0.2"', '<origin xyz="0.1"'),
+        LINK1,
+        "<origin xyz> needs 3 numbers, got '0.1'",
+    ),
     ("com nan", sub('<origin xyz="0.1 0.05 0.2"', '<origin xyz="nan 0 0"'), LINK1, "'nan'"),
-    ("rpy 1 number", sub(ORIGIN, '<origin xyz="0 0 0" rpy="0"/>'), "joint 'joint1'",
-     "<origin rpy> needs 3 numbers, got '0'"),
-    ("xyz 4 numbers", sub(ORIGIN, '<origin xyz="0 0 0 0"/>'), "joint 'joint1'",
-     "needs 3 numbers, got '0 0 0 0'"),
+    (
+        "rpy 1 number",
+        sub(ORIGIN, '<origin xyz="0 0 0" rpy="0"/>'),
+        "joint 'joint1'",
+        "<origin rpy> needs 3 numbers, got '0'",
+    ),
+    (
+        "xyz 4 numbers",
+        sub(ORIGIN, '<origin xyz="0 0 0 0"/>'),
+        "joint 'joint1'",
+        "needs 3 numbers, got '0 0 0 0'",
+    ),
     ("xyz 1e308", sub(ORIGIN, '<origin xyz="1e308 0 0"/>'), "joint 'joint1'", "'1e308' exceeds"),
     ("axis without xyz", sub(AXIS, "<axis/>"), "joint 'joint1'", "<axis> has no xyz"),
     ("axis zero", sub(AXIS, '<axis xyz="0 0 0"/>'), "joint 'joint1'", "'0 0 0' is the zero vector"),
     ("axis nan", sub(AXIS, '<axis xyz="nan 0 0"/>'), "joint 'joint1'", "'nan' is not a decimal"),
     ("axis overflow", sub(AXIS, '<axis xyz="1e400 0 0"/>'), "joint 'joint1'", "overflows"),
-    ("lower > upper", sub(LIMIT, '<limit lower="3" upper="2"'), "joint 'joint1'",
-     "lower 3.0 > upper 2.0"),
-    ("negative damping", sub(DYNAMICS, '<dynamics damping="-1" friction="0"/>'),
-     "joint 'joint1'", "<dynamics damping> must be >= 0, got -1.0"),
-    ("negative friction", sub(DYNAMICS, '<dynamics damping="0" friction="-0.5"/>'),
-     "joint 'joint1'", "<dynamics friction> must be >= 0, got -0.5"),
-    ("negative effort", sub('effort="100"', 'effort="-1"'), "joint 'joint1'",
-     "<limit effort> must be >= 0"),
-    ("no limit", sub('<limit lower="-2" upper="2" effort="100" velocity="5"/>', ""),
-     "joint 'joint1'", "has no <limit> element"),
-    ("two inertials", sub("<inertial>", "<inertial/><inertial>"), "link 'link1'",
-     "2 <inertial> elements"),
-    ("spherical", sub('type="revolute"', 'type="spherical"'), "joint 'joint1'",
-     "unsupported joint type 'spherical'"),
-    ("floating", sub('type="revolute"', 'type="floating"'), "joint 'joint1'",
-     "floating joints are not supported"),
+    (
+        "lower > upper",
+        sub(LIMIT, '<limit lower="3" upper="2"'),
+        "joint 'joint1'",
+        "lower 3.0 > upper 2.0",
+    ),
+    (
+        "negative damping",
+        sub(DYNAMICS, '<dynamics damping="-1" friction="0"/>'),
+        "joint 'joint1'",
+        "<dynamics damping> must be >= 0, got -1.0",
+    ),
+    (
+        "negative friction",
+        sub(DYNAMICS, '<dynamics damping="0" friction="-0.5"/>'),
+        "joint 'joint1'",
+        "<dynamics friction> must be >= 0, got -0.5",
+    ),
+    (
+        "negative effort",
+        sub('effort="100"', 'effort="-1"'),
+        "joint 'joint1'",
+        "<limit effort> must be >= 0",
+    ),
+    (
+        "no limit",
+        sub('<limit lower="-2" upper="2" effort="100" velocity="5"/>', ""),
+        "joint 'joint1'",
+        "has no <limit> element",
+    ),
+    (
+        "two inertials",
+        sub("<inertial>", "<inertial/><inertial>"),
+        "link 'link1'",
+        "2 <inertial> elements",
+    ),
+    (
+        "spherical",
+        sub('type="revolute"', 'type="spherical"'),
+        "joint 'joint1'",
+        "unsupported joint type 'spherical'",
+    ),
+    (
+        "floating",
+        sub('type="revolute"', 'type="floating"'),
+        "joint 'joint1'",
+        "floating joints are not supported",
+    ),
     ("no parent", sub('<parent link="base"/>', ""), "joint 'joint1'", "has no <parent>"),
-    ("missing link", sub('<parent link="link1"/>', '<parent link="link_7"/>'), "joint 'joint2'",
-     "parent link 'link_7' is not defined"),
+    (
+        "missing link",
+        sub('<parent link="link1"/>', '<parent link="link_7"/>'),
+        "joint 'joint2'",
+        "parent link 'link_7' is not defined",
+    ),
     ("unnamed link", sub('<link name="base"/>', "<link/>"), None, "a <link> has no name"),
 ]
 
 
-@pytest.mark.parametrize(("mutate", "element", "pattern"), [c[1:] for c in BROKEN],
-                         ids=[c[0] for c in BROKEN])
+@pytest.mark.parametrize(
+    ("mutate", "element", "pattern"), [c[1:] for c in BROKEN], ids=[c[0] for c in BROKEN]
+)
 def test_broken_urdf_is_refused_naming_element_and_value(write_urdf, mutate, element, pattern):
     path = write_urdf(mutate(BASE))
     with warnings.catch_warnings():
@@ -106,8 +165,9 @@ def test_broken_urdf_is_refused_naming_element_and_value(write_urdf, mutate, ele
 
 
 def test_dtd_entities_are_refused(write_urdf):
-    text = BASE.replace('<?xml version="1.0"?>', '<?xml version="1.0"?>\n'
-                        '<!DOCTYPE robot [<!ENTITY m "10">]>').replace(MASS, '<mass value="&m;"/>')
+    text = BASE.replace(
+        '<?xml version="1.0"?>', '<?xml version="1.0"?>\n<!DOCTYPE robot [<!ENTITY m "10">]>'
+    ).replace(MASS, '<mass value="&m;"/>')
     with pytest.raises(URDFError, match="DTD entity declaration 'm'"):
         pinadapt.load_robot(write_urdf(text))
 
@@ -120,7 +180,8 @@ def test_xacro_is_refused_with_the_fix(write_urdf):
 
 def test_joint_loop_is_refused(write_urdf):
     text = BASE.replace('<parent link="base"/>', '<parent link="link2"/>').replace(
-        '<link name="base"/>', "")
+        '<link name="base"/>', ""
+    )
     with pytest.raises(URDFError, match="exactly one root link, found 0.*loop"):
         pinadapt.load_robot(write_urdf(text))
 
@@ -145,14 +206,30 @@ def test_symlink_loop(tmp_path):
         (sub(MASS, '<mass value="10 "/>'), lambda m: m.inertias[1].mass == 10.0),
         (sub(MASS, '<mass value="\n 10\t"/>'), lambda m: m.inertias[1].mass == 10.0),
         (sub(AXIS, '<axis xyz="0 0 2"/>'), lambda m: m.joints[1].shortname() == "JointModelRZ"),
-        (sub(AXIS, '<axis xyz="0 0 1e-300"/>'), lambda m: m.joints[1].shortname() == "JointModelRZ"),
+        (
+            sub(AXIS, '<axis xyz="0 0 1e-300"/>'),
+            lambda m: m.joints[1].shortname() == "JointModelRZ",
+        ),
         (sub(AXIS, ""), lambda m: m.joints[1].shortname() == "JointModelRX"),  # URDF default
         (sub("<inertial>", "<visual><geometry/></visual><inertial>"), lambda m: m.nv == 2),
-        (sub("<inertial>", '<collision><geometry><capsule radius="1" length="2"/></geometry>'
-             "</collision><inertial>"), lambda m: m.nv == 2),
+        (
+            sub(
+                "<inertial>",
+                '<collision><geometry><capsule radius="1" length="2"/></geometry>'
+                "</collision><inertial>",
+            ),
+            lambda m: m.nv == 2,
+        ),
     ],
-    ids=["mass with trailing space", "mass with XML spaces", "axis of norm 2", "tiny axis",
-         "no axis", "empty geometry", "capsule"],
+    ids=[
+        "mass with trailing space",
+        "mass with XML spaces",
+        "axis of norm 2",
+        "tiny axis",
+        "no axis",
+        "empty geometry",
+        "capsule",
+    ],
 )
 def test_what_pinocchio_misreads_loads_as_meant(write_urdf, mutate, check):
     robot = pinadapt.load_robot(write_urdf(mutate(BASE)))
@@ -162,13 +239,17 @@ def test_what_pinocchio_misreads_loads_as_meant(write_urdf, mutate, check):
 # -- wild files: load, warn ---------------------------------------------------------------
 
 WILD = [
-    ("pybullet/kuka_iiwa.urdf", "link 'lbr_iiwa_link_0' <inertial>.*mass 0 kg with a nonzero "
-     "inertia.*used as given"),
+    (
+        "pybullet/kuka_iiwa.urdf",
+        "link 'lbr_iiwa_link_0' <inertial>.*mass 0 kg with a nonzero inertia.*used as given",
+    ),
     ("pybullet/franka_panda.urdf", "link 'panda_link8' <inertial>.*mass 0 kg"),
     ("airo-models/ur5e.urdf", "undeclared XML namespace prefix 'drake:' \\(line 166\\)"),
     ("drake/Acrobot.urdf", "parent link 'world', which is not defined: assumed to be the fixed"),
-    ("mani-skill/follower_arm_v1.1.urdf", "joint 'joint_1' <limit> .*no effort and no velocity: "
-     "assumed unlimited"),
+    (
+        "mani-skill/follower_arm_v1.1.urdf",
+        "joint 'joint_1' <limit> .*no effort and no velocity: assumed unlimited",
+    ),
 ]
 
 
@@ -199,6 +280,7 @@ def test_limit_without_effort_is_unlimited(write_urdf):
 
 # -- the loaded model is what the file says -------------------------------------------------
 
+
 def _numbers(text, count):
     values = [float(x) for x in text.split()]
     assert len(values) == count
@@ -221,11 +303,19 @@ def _file_view(path):
         xyz = _numbers(origin.get("xyz", "0 0 0"), 3) if origin is not None else [0.0] * 3
         rpy = _numbers(origin.get("rpy", "0 0 0"), 3) if origin is not None else [0.0] * 3
         e = {k: float(v) for k, v in inertial.find("inertia").attrib.items()}
-        inertia = np.array([[e["ixx"], e["ixy"], e["ixz"]], [e["ixy"], e["iyy"], e["iyz"]],
-                            [e["ixz"], e["iyz"], e["izz"]]])
+        inertia = np.array(
+            [
+                [e["ixx"], e["ixy"], e["ixz"]],
+                [e["ixy"], e["iyy"], e["iyz"]],
+                [e["ixz"], e["iyz"], e["izz"]],
+            ]
+        )
         R = pin.rpy.rpyToMatrix(*rpy)
-        links[link.get("name")] = (float(inertial.find("mass").get("value")), np.array(xyz),
-                                   R @ inertia @ R.T)
+        links[link.get("name")] = (
+            float(inertial.find("mass").get("value")),
+            np.array(xyz),
+            R @ inertia @ R.T,
+        )
     joints = {}
     for joint in root.findall("joint"):
         origin = joint.find("origin")
@@ -240,7 +330,9 @@ def _file_view(path):
             "origin": pin.SE3(pin.rpy.rpyToMatrix(*rpy), np.array(xyz)),
             "axis": np.array(_numbers(axis.get("xyz"), 3) if axis is not None else [1, 0, 0]),
             "limit": {} if limit is None else {k: float(v) for k, v in limit.attrib.items()},
-            "dynamics": {} if dynamics is None else {k: float(v) for k, v in dynamics.attrib.items()},
+            "dynamics": {}
+            if dynamics is None
+            else {k: float(v) for k, v in dynamics.attrib.items()},
         }
     return links, joints
 
@@ -262,11 +354,13 @@ def assert_model_matches_file(model, path):
         c = frame.placement.act(com)  # COM in the joint frame
         R = frame.placement.rotation
         about = R @ inertia @ R.T + mass * (c @ c * np.eye(3) - np.outer(c, c))
-        total[frame.parentJoint] += np.r_[mass, mass * c, about[[0, 0, 1, 0, 1, 2],
-                                                                [0, 1, 1, 2, 2, 2]]]
+        total[frame.parentJoint] += np.r_[
+            mass, mass * c, about[[0, 0, 1, 0, 1, 2], [0, 1, 1, 2, 2, 2]]
+        ]
     for j in range(model.njoints):
-        np.testing.assert_allclose(model.inertias[j].toDynamicParameters(), total[j],
-                                   rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(
+            model.inertias[j].toDynamicParameters(), total[j], rtol=1e-9, atol=1e-9
+        )
     # link placements: the file's joint origins composed along the tree
     for name, joint in joints.items():
         parent = data.oMf[model.getFrameId(joint["parent"], pin.FrameType.BODY)]
@@ -313,28 +407,43 @@ def test_same_model_as_pinocchio_on_clean_files(name):
     assert list(model.names) == list(direct.names)
     assert [f.name for f in model.frames] == [f.name for f in direct.frames]
     for j in range(model.njoints):
-        np.testing.assert_allclose(model.inertias[j].toDynamicParameters(),
-                                   direct.inertias[j].toDynamicParameters(), rtol=0, atol=1e-12)
-        np.testing.assert_allclose(model.jointPlacements[j].homogeneous,
-                                   direct.jointPlacements[j].homogeneous, atol=1e-12)
-    for field in ("damping", "friction", "effortLimit", "velocityLimit", "lowerPositionLimit",
-                  "upperPositionLimit"):
+        np.testing.assert_allclose(
+            model.inertias[j].toDynamicParameters(),
+            direct.inertias[j].toDynamicParameters(),
+            rtol=0,
+            atol=1e-12,
+        )
+        np.testing.assert_allclose(
+            model.jointPlacements[j].homogeneous, direct.jointPlacements[j].homogeneous, atol=1e-12
+        )
+    for field in (
+        "damping",
+        "friction",
+        "effortLimit",
+        "velocityLimit",
+        "lowerPositionLimit",
+        "upperPositionLimit",
+    ):
         np.testing.assert_array_equal(getattr(model, field), getattr(direct, field))
 
 
 # -- limits and silence, in subprocesses (a crash must fail the test, not kill pytest) -------
 
+
 def run_python(code, timeout=60):
-    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout
+    )
 
 
 def chain_text(n_links, moving=1):
     """A chain of ``n_links`` links, the first ``moving`` on revolute joints, the rest fixed."""
     parts = ['<robot name="c"><link name="l0"/>']
-    body = ('<inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" '
-            'izz="1"/></inertial><axis xyz="0 0 1"/>'
-            '<limit lower="-1" upper="1" effort="1" velocity="1"/>')
+    body = (
+        '<inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" '
+        'izz="1"/></inertial><axis xyz="0 0 1"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/>'
+    )
     for i in range(1, n_links + 1):
         revolute = i <= moving
         link = body.split("<axis")[0] if revolute else ""
@@ -342,7 +451,7 @@ def chain_text(n_links, moving=1):
             f'<link name="l{i}">{link}</link><joint name="j{i}" '
             f'type="{"revolute" if revolute else "fixed"}"><parent link="l{i - 1}"/>'
             f'<child link="l{i}"/><origin xyz="0 0 0.1"/>'
-            f'{"<axis" + body.split("<axis")[1] if revolute else ""}</joint>'
+            f"{'<axis' + body.split('<axis')[1] if revolute else ''}</joint>"
         )
     return "\n".join(parts) + "</robot>"
 
@@ -352,8 +461,10 @@ def chain_text(n_links, moving=1):
     [
         (lambda: chain_text(100_000), f"more than {MAX_LINKS} <link> elements.*MAX_LINKS"),
         (lambda: chain_text(MAX_DOF + 1, moving=MAX_DOF + 1), f"at most {MAX_DOF} \\(MAX_DOF\\)"),
-        (lambda: chain_text(2) + "<!--" + "x" * MAX_FILE_BYTES + "-->",
-         f"at most {MAX_FILE_BYTES // 2**20} MiB \\(MAX_FILE_BYTES\\)"),
+        (
+            lambda: chain_text(2) + "<!--" + "x" * MAX_FILE_BYTES + "-->",
+            f"at most {MAX_FILE_BYTES // 2**20} MiB \\(MAX_FILE_BYTES\\)",
+        ),
         (lambda: "<robot>" + "<a>" * 200 + "</a>" * 200 + "</robot>", "nested more than 100"),
     ],
     ids=["100k fixed links", "too many joints", "file too large", "deep XML"],
@@ -376,7 +487,8 @@ def test_parsers_print_nothing(tmp_path):
         BASE.replace("</robot>", ""),
         BASE.replace(AXIS, "<axis/>"),
         BASE.replace('<parent link="base"/>', '<parent link="world"/>').replace(
-            '<link name="base"/>', ""),
+            '<link name="base"/>', ""
+        ),
         (DATA / "airo-models" / "ur5e.urdf").read_text(),
         (DATA / "mani-skill" / "follower_arm_v1.1.urdf").read_text(),
     ]

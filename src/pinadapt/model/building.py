@@ -48,13 +48,12 @@ def build_model(description: URDFDescription) -> pin.Model:
             path, f"has {len(moving)} moving joints; pinadapt handles at most {MAX_DOF} (MAX_DOF)"
         )
     xml = to_pinocchio_xml(description)
+    error: Exception | None = None
     with captured_output() as output:
         try:
             model = pin.buildModelFromXML(xml)
         except (ValueError, RuntimeError) as err:
             error = err
-        else:
-            error = None
     if error is not None:
         said = " ".join(output.text.split())[:300]
         raise URDFError(path, f"Pinocchio cannot build a model: {error} {said}".strip())
@@ -76,20 +75,31 @@ def _check_bodies(model: pin.Model, description: URDFDescription) -> None:
         ):
             continue
         where = f"link {link.name!r} <inertial>"
-        problem = ("inertia is not positive (semi-)definite: smallest principal moment "
-                   f"{inertial.smallest_moment:.6g} kg m^2 (line {inertial.line})")
+        problem = (
+            "inertia is not positive (semi-)definite: smallest principal moment "
+            f"{inertial.smallest_moment:.6g} kg m^2 (line {inertial.line})"
+        )
         j = model.getJointId(frames[link.name][0])
         moments = np.linalg.eigvalsh(model.inertias[j].inertia)
         if j == 0:
-            warn(f"{description.path}: {where}: {problem}; the link is fixed to the base, so "
-                 "it does not enter the dynamics", PhysicalConsistencyWarning)
+            warn(
+                f"{description.path}: {where}: {problem}; the link is fixed to the base, so "
+                "it does not enter the dynamics",
+                PhysicalConsistencyWarning,
+            )
         elif moments[0] < -inertia_tolerance(moments):
-            raise URDFError(description.path, f"{problem}, and so is the body of joint "
-                            f"{model.names[j]!r} that carries it", where)
+            raise URDFError(
+                description.path,
+                f"{problem}, and so is the body of joint {model.names[j]!r} that carries it",
+                where,
+            )
         else:
-            warn(f"{description.path}: {where}: {problem}; the body of joint "
-                 f"{model.names[j]!r} that carries it is (smallest moment {moments[0]:.6g}), "
-                 "so it is used as given", PhysicalConsistencyWarning)
+            warn(
+                f"{description.path}: {where}: {problem}; the body of joint "
+                f"{model.names[j]!r} that carries it is (smallest moment {moments[0]:.6g}), "
+                "so it is used as given",
+                PhysicalConsistencyWarning,
+            )
 
 
 def to_pinocchio_xml(description: URDFDescription) -> str:
@@ -101,34 +111,31 @@ def to_pinocchio_xml(description: URDFDescription) -> str:
         if inertial is not None:
             i = [float(x) for x in inertial.inertia[np.triu_indices(3)]]  # xx xy xz yy yz zz
             parts.append(
-                f"<inertial>{_origin(inertial.origin)}<mass value=\"{float(inertial.mass)!r}\"/>"
-                f"<inertia ixx=\"{i[0]!r}\" ixy=\"{i[1]!r}\" ixz=\"{i[2]!r}\" "
-                f"iyy=\"{i[3]!r}\" iyz=\"{i[4]!r}\" izz=\"{i[5]!r}\"/></inertial>"
+                f'<inertial>{_origin(inertial.origin)}<mass value="{float(inertial.mass)!r}"/>'
+                f'<inertia ixx="{i[0]!r}" ixy="{i[1]!r}" ixz="{i[2]!r}" '
+                f'iyy="{i[3]!r}" iyz="{i[4]!r}" izz="{i[5]!r}"/></inertial>'
             )
         parts.append("</link>")
     for joint in description.joints:
         parts.append(
-            f"<joint name={quoteattr(joint.name)} type=\"{joint.type}\">{_origin(joint.origin)}"
+            f'<joint name={quoteattr(joint.name)} type="{joint.type}">{_origin(joint.origin)}'
             f"<parent link={quoteattr(joint.parent)}/><child link={quoteattr(joint.child)}/>"
         )
         if joint.type != "fixed":
             x, y, z = joint.axis
-            parts.append(f"<axis xyz=\"{x!r} {y!r} {z!r}\"/>")
+            parts.append(f'<axis xyz="{x!r} {y!r} {z!r}"/>')
             lower = 0.0 if joint.lower is None else joint.lower
             upper = 0.0 if joint.upper is None else joint.upper
             # effort and velocity limits are set after the build (they may be infinite)
-            parts.append(f"<limit lower=\"{lower!r}\" upper=\"{upper!r}\" effort=\"0\" "
-                         "velocity=\"0\"/>")
-            parts.append(f"<dynamics damping=\"{joint.damping!r}\" "
-                         f"friction=\"{joint.friction!r}\"/>")
+            parts.append(f'<limit lower="{lower!r}" upper="{upper!r}" effort="0" velocity="0"/>')
+            parts.append(f'<dynamics damping="{joint.damping!r}" friction="{joint.friction!r}"/>')
         parts.append("</joint>")
     parts.append("</robot>")
     return "\n".join(parts)
 
 
 def _origin(origin: Origin) -> str:
-    return ("<origin xyz=\"{!r} {!r} {!r}\" rpy=\"{!r} {!r} {!r}\"/>"
-            .format(*origin.xyz, *origin.rpy))
+    return '<origin xyz="{!r} {!r} {!r}" rpy="{!r} {!r} {!r}"/>'.format(*origin.xyz, *origin.rpy)
 
 
 class _Output:
@@ -162,10 +169,10 @@ def _set_limits(model: pin.Model, moving: list[Joint]) -> None:
     for joint in moving:
         index = model.idx_vs[model.getJointId(joint.name)]
         effort[index], velocity[index] = joint.effort, joint.velocity
-    model.upperEffortLimit = effort
-    model.lowerEffortLimit = -effort
-    model.upperVelocityLimit = velocity
-    model.lowerVelocityLimit = -velocity
+    model.effortLimit, model.velocityLimit = effort, velocity
+    if hasattr(model, "lowerEffortLimit"):  # Pinocchio 4: signed lower and upper limits
+        model.upperEffortLimit, model.lowerEffortLimit = effort, -effort
+        model.upperVelocityLimit, model.lowerVelocityLimit = velocity, -velocity
 
 
 def _placement(origin: Origin) -> pin.SE3:
@@ -199,8 +206,11 @@ def expected_model(
         inertial = links[name].inertial
         if inertial is not None:
             rotation = pin.rpy.rpyToMatrix(*inertial.origin.rpy)
-            body = _parameters(inertial.mass, np.array(inertial.origin.xyz),
-                               rotation @ inertial.inertia @ rotation.T)
+            body = _parameters(
+                inertial.mass,
+                np.array(inertial.origin.xyz),
+                rotation @ inertial.inertia @ rotation.T,
+            )
             inertias[support] = inertias.get(support, np.zeros(10)) + _moved(body, placement)
         for joint in children.get(name, []):
             here = placement * _placement(joint.origin)
@@ -245,12 +255,19 @@ def compare(model: pin.Model, description: URDFDescription) -> None:
     pin.forwardKinematics(model, data, pin.neutral(model))
 
     def differ(what: str, built, meant, where: str) -> URDFError:
-        return URDFError(path, f"Pinocchio built {what} {np.round(built, 12).tolist()}, the "
-                         f"file says {np.round(meant, 12).tolist()}", where)
+        return URDFError(
+            path,
+            f"Pinocchio built {what} {np.round(built, 12).tolist()}, the "
+            f"file says {np.round(meant, 12).tolist()}",
+            where,
+        )
 
     if sorted(model.names[1:]) != sorted(placements):
-        raise URDFError(path, f"Pinocchio built joints {list(model.names[1:])}, the file has "
-                        f"moving joints {sorted(placements)}")
+        raise URDFError(
+            path,
+            f"Pinocchio built joints {list(model.names[1:])}, the file has "
+            f"moving joints {sorted(placements)}",
+        )
     for j in range(model.njoints):
         name = model.names[j]
         body = "universe" if j == 0 else name
@@ -262,32 +279,44 @@ def compare(model: pin.Model, description: URDFDescription) -> None:
             continue
         joint, where = joints[name], f"joint {name!r}"
         if not _close_placement(model.jointPlacements[j], placements[name]):
-            raise differ("placement", model.jointPlacements[j].homogeneous,
-                         placements[name].homogeneous, where)
+            raise differ(
+                "placement",
+                model.jointPlacements[j].homogeneous,
+                placements[name].homogeneous,
+                where,
+            )
         subspace = np.asarray(data.joints[j].S).ravel()
         axis = np.array(joint.axis)
         meant = np.r_[axis, 0, 0, 0] if joint.type == "prismatic" else np.r_[0, 0, 0, axis]
         if not _close(subspace, meant) or (model.nqs[j] == 2) != (joint.type == "continuous"):
             raise differ(f"a {model.joints[j].shortname()} joint of motion", subspace, meant, where)
         v = model.idx_vs[j]
-        built = [model.damping[v], model.friction[v], model.effortLimit[v], model.velocityLimit[v]]
-        meant = [joint.damping, joint.friction, joint.effort, joint.velocity]
+        values = [model.damping[v], model.friction[v], model.effortLimit[v], model.velocityLimit[v]]
+        meant_values = [joint.damping, joint.friction, joint.effort, joint.velocity]
         if joint.lower is not None:
             q = model.idx_qs[j]
-            built += [model.lowerPositionLimit[q], model.upperPositionLimit[q]]
-            meant += [joint.lower, joint.upper]
-        if not _close(np.array(built), np.array(meant)):
-            raise differ("damping, friction, effort, velocity (and position) limits",
-                         built, meant, where)
+            values += [model.lowerPositionLimit[q], model.upperPositionLimit[q]]
+            meant_values += [joint.lower, float(joint.upper or 0.0)]
+        if not _close(values, meant_values):
+            raise differ(
+                "damping, friction, effort, velocity (and position) limits",
+                values,
+                meant_values,
+                where,
+            )
     for frame in model.frames:
         if frame.type != pin.FrameType.BODY:
             continue
         support, placement = frames[frame.name]
-        if (model.names[frame.parentJoint] != support
-                or not _close_placement(frame.placement, placement)):
-            raise URDFError(path, f"Pinocchio placed it on joint "
-                            f"{model.names[frame.parentJoint]!r} differently from the file",
-                            f"link {frame.name!r}")
+        if model.names[frame.parentJoint] != support or not _close_placement(
+            frame.placement, placement
+        ):
+            raise URDFError(
+                path,
+                f"Pinocchio placed it on joint "
+                f"{model.names[frame.parentJoint]!r} differently from the file",
+                f"link {frame.name!r}",
+            )
 
 
 def _close(built, meant) -> bool:
@@ -300,6 +329,4 @@ def _close(built, meant) -> bool:
 
 
 def _close_placement(built: pin.SE3, meant: pin.SE3) -> bool:
-    return _close(built.rotation, meant.rotation) and _close(built.translation,
-                                                             meant.translation)
-
+    return _close(built.rotation, meant.rotation) and _close(built.translation, meant.translation)

@@ -17,6 +17,7 @@ import sys
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from types import FrameType
 
 import numpy as np
 
@@ -197,8 +198,14 @@ class _Reader:
 
     # -- numbers -------------------------------------------------------------------------
 
-    def numbers(self, element: Element, attr: str, count: int, where: str,
-                bound: float | None = MAX_MAGNITUDE) -> tuple[float, ...]:
+    def numbers(
+        self,
+        element: Element,
+        attr: str,
+        count: int,
+        where: str,
+        bound: float | None = MAX_MAGNITUDE,
+    ) -> tuple[float, ...]:
         """``count`` numbers from attribute ``attr`` of ``element``."""
         text = element.attrib[attr]
         stripped = text.strip(_XML_SPACE)
@@ -206,33 +213,44 @@ class _Reader:
         label = f"<{element.tag} {attr}>"
         if len(words) != count:
             raise self.refuse(
-                where, f"{label} needs {count} number{'s' * (count > 1)}, got {text!r}",
+                where,
+                f"{label} needs {count} number{'s' * (count > 1)}, got {text!r}",
                 element.line,
             )
         values = []
         for word in words:
             if not _NUMBER.fullmatch(word):
-                raise self.refuse(where, f"{label} {text!r}: {word!r} is not a decimal number",
-                                  element.line)
+                raise self.refuse(
+                    where, f"{label} {text!r}: {word!r} is not a decimal number", element.line
+                )
             value = float(word)
             if not math.isfinite(value):
-                raise self.refuse(where, f"{label} {text!r}: {word!r} overflows double precision",
-                                  element.line)
+                raise self.refuse(
+                    where, f"{label} {text!r}: {word!r} overflows double precision", element.line
+                )
             if bound is not None and abs(value) > bound:
                 raise self.refuse(
-                    where, f"{label} {text!r}: {word!r} exceeds the largest magnitude "
+                    where,
+                    f"{label} {text!r}: {word!r} exceeds the largest magnitude "
                     f"pinadapt accepts, {bound:g} (larger values overflow the regressors)",
                     element.line,
                 )
             values.append(value)
         return tuple(values)
 
-    def number(self, element: Element, attr: str, where: str,
-               bound: float | None = MAX_MAGNITUDE) -> float:
+    def number(
+        self, element: Element, attr: str, where: str, bound: float | None = MAX_MAGNITUDE
+    ) -> float:
         return self.numbers(element, attr, 1, where, bound)[0]
 
-    def optional_number(self, element: Element | None, attr: str, where: str, default: float,
-                        bound: float | None = MAX_MAGNITUDE) -> float:
+    def optional_number(
+        self,
+        element: Element | None,
+        attr: str,
+        where: str,
+        default: float,
+        bound: float | None = MAX_MAGNITUDE,
+    ) -> float:
         if element is None or attr not in element.attrib:
             return default
         return self.number(element, attr, where, bound)
@@ -240,8 +258,9 @@ class _Reader:
     def one(self, parent: Element, tag: str, where: str, required: bool = False) -> Element | None:
         found = parent.findall(tag)
         if len(found) > 1:
-            raise self.refuse(where, f"has {len(found)} <{tag}> elements, at most one is allowed",
-                              found[1].line)
+            raise self.refuse(
+                where, f"has {len(found)} <{tag}> elements, at most one is allowed", found[1].line
+            )
         if required and not found:
             raise self.refuse(where, f"has no <{tag}> element", parent.line)
         return found[0] if found else None
@@ -278,8 +297,7 @@ class _Reader:
         assert inertia_element is not None
         missing = [n for n in _INERTIA_NAMES if n not in inertia_element.attrib]
         if missing:
-            raise self.refuse(where, f"<inertia> lacks {', '.join(missing)}",
-                              inertia_element.line)
+            raise self.refuse(where, f"<inertia> lacks {', '.join(missing)}", inertia_element.line)
         ixx, ixy, ixz, iyy, iyz, izz = (
             self.number(inertia_element, n, where) for n in _INERTIA_NAMES
         )
@@ -288,8 +306,7 @@ class _Reader:
         moments = self.check_inertia(where, mass, inertia, line)
         return Link(name, Inertial(mass, origin, inertia, float(moments[0]), line), element.line)
 
-    def check_inertia(self, where: str, mass: float, inertia: np.ndarray,
-                      line: int) -> np.ndarray:
+    def check_inertia(self, where: str, mass: float, inertia: np.ndarray, line: int) -> np.ndarray:
         """The principal moments (3,), after warning about what is odd in them."""
         if mass < 0:
             raise self.refuse(where, f"mass must be positive or zero, got {mass!r} kg", line)
@@ -310,7 +327,6 @@ class _Reader:
                 PhysicalConsistencyWarning,
             )
         return moments
-
 
     # -- joints --------------------------------------------------------------------------
 
@@ -354,8 +370,11 @@ class _Reader:
         )
         for attr, value in (("effort", effort), ("velocity", velocity)):
             if value < 0:
-                raise self.refuse(where, f"<limit {attr}> must be >= 0, got {value!r}",
-                                  limit.line if limit is not None else element.line)
+                raise self.refuse(
+                    where,
+                    f"<limit {attr}> must be >= 0, got {value!r}",
+                    limit.line if limit is not None else element.line,
+                )
         missing = [a for a in ("effort", "velocity") if limit is not None and a not in limit.attrib]
         if missing:
             assert limit is not None
@@ -370,12 +389,26 @@ class _Reader:
         for attr, value in (("damping", damping), ("friction", friction)):
             if value < 0:
                 assert dynamics is not None
-                raise self.refuse(where, f"<dynamics {attr}> must be >= 0, got {value!r}",
-                                  dynamics.line)
+                raise self.refuse(
+                    where, f"<dynamics {attr}> must be >= 0, got {value!r}", dynamics.line
+                )
         if self.one(element, "mimic", where) is not None:
             self.mimics.append(name)
-        return Joint(name, kind, links[0], links[1], origin, axis, lower, upper, effort,
-                     velocity, damping, friction, element.line)
+        return Joint(
+            name,
+            kind,
+            links[0],
+            links[1],
+            origin,
+            axis,
+            lower,
+            upper,
+            effort,
+            velocity,
+            damping,
+            friction,
+            element.line,
+        )
 
     def axis(self, element: Element, where: str) -> tuple[float, float, float]:
         axis_element = self.one(element, "axis", where)
@@ -386,8 +419,12 @@ class _Reader:
         axis = np.array(self.numbers(axis_element, "xyz", 3, where, bound=None))
         largest = np.max(np.abs(axis))
         if largest == 0:
-            raise self.refuse(where, f"<axis xyz> {axis_element.attrib['xyz']!r} is the zero "
-                              "vector: the joint would move nothing", axis_element.line)
+            raise self.refuse(
+                where,
+                f"<axis xyz> {axis_element.attrib['xyz']!r} is the zero "
+                "vector: the joint would move nothing",
+                axis_element.line,
+            )
         axis = axis / largest
         axis = axis / np.linalg.norm(axis)
         return (float(axis[0]), float(axis[1]), float(axis[2]))
@@ -396,7 +433,8 @@ class _Reader:
 def warn(message: str, category: type[Warning] = URDFWarning) -> None:
     """warnings.warn, pointing at the first caller outside pinadapt."""
     package = str(Path(__file__).resolve().parents[1])
-    frame, level = sys._getframe(1), 2
+    frame: FrameType | None = sys._getframe(1)
+    level = 2
     while frame is not None and frame.f_code.co_filename.startswith(package):
         frame, level = frame.f_back, level + 1
     warnings.warn(message, category, stacklevel=level)
@@ -414,8 +452,9 @@ def _check_tree(description: URDFDescription) -> URDFDescription:
         where = f"joint {joint.name!r}"
         for role, link in (("parent", joint.parent), ("child", joint.child)):
             if link not in known:
-                raise URDFError(path, f"{role} link {link!r} is not defined (line {joint.line})",
-                                where)
+                raise URDFError(
+                    path, f"{role} link {link!r} is not defined (line {joint.line})", where
+                )
         if joint.child in parent_of:
             raise URDFError(
                 path,
@@ -443,8 +482,7 @@ def _check_tree(description: URDFDescription) -> URDFDescription:
     if len(reached) != len(links):
         unreached = sorted(known - reached)[:5]
         raise URDFError(path, f"links not connected to the root {roots[0]!r}: {unreached}")
-    return URDFDescription(path, description.name, description.links, description.joints,
-                           roots[0])
+    return URDFDescription(path, description.name, description.links, description.joints, roots[0])
 
 
 def _check_unique(path: str, kind: str, names: list[str]) -> None:

@@ -231,9 +231,14 @@ def test_symlink_loop(tmp_path):
         "capsule",
     ],
 )
-def test_what_pinocchio_misreads_loads_as_meant(write_urdf, mutate, check):
-    robot = pinadapt.load_robot(write_urdf(mutate(BASE)))
+def test_what_pinocchio_misreads_loads_as_meant(write_urdf, mutate, check, request):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        robot = pinadapt.load_robot(write_urdf(mutate(BASE)))
     assert check(robot.model)
+    padded = "spaces around it, read without the spaces: link 'link1' <inertial> <mass value>"
+    told = any(padded in str(w.message) for w in caught)
+    assert told == request.node.callspec.id.startswith("mass with")
 
 
 # -- wild files: load, warn ---------------------------------------------------------------

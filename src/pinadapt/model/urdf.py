@@ -22,6 +22,7 @@ from types import FrameType
 import numpy as np
 
 from ..errors import PhysicalConsistencyWarning, URDFError, URDFWarning
+from .files import read_description
 from .xmltree import Element, XMLRefused, parse_xml
 
 #: URDF joint types pinadapt supports (a fixed-base tree of 1-DOF joints).
@@ -121,8 +122,6 @@ def read_urdf(source: str | Path, data: bytes | str | None = None) -> URDFDescri
     """
     path = str(source)
     if data is None:
-        from .files import read_description
-
         data = read_description(Path(source))
     if isinstance(data, str):
         data = data.encode("utf-8")
@@ -149,11 +148,21 @@ def read_urdf(source: str | Path, data: bytes | str | None = None) -> URDFDescri
             f"{', '.join(map(repr, reader.mimics))} ignored: each is an independent joint "
             "(as in Pinocchio's default model)"
         )
+    if reader.padded:
+        reader.warn(
+            f"{len(reader.padded)} number{'s' * (len(reader.padded) > 1)} with spaces around "
+            f"{'them' if len(reader.padded) > 1 else 'it'}, read without the spaces: "
+            f"{'; '.join(reader.padded[:3])}{'; ...' if len(reader.padded) > 3 else ''} "
+            "(Pinocchio's own URDF reader drops such values)"
+        )
     links = _implicit_world(reader, links, joints)
     description = URDFDescription(
         path, root.attrib.get("name", "robot"), tuple(links), tuple(joints), ""
     )
-    return _check_tree(description)
+    description = _check_tree(description)
+    for message, category in reader.warnings:
+        warn(message, category)
+    return description
 
 
 def _refuse_xacro(path: str, root: Element) -> None:
@@ -189,9 +198,12 @@ class _Reader:
     def __init__(self, path: str):
         self.path = path
         self.mimics: list[str] = []  # joints with a <mimic>, told in one warning
+        self.padded: list[str] = []  # numbers with spaces around them, told in one warning
+        self.warnings: list[tuple[str, type[Warning]]] = []
 
     def warn(self, message: str, category: type[Warning] = URDFWarning) -> None:
-        warn(f"{self.path}: {message}", category)
+        """Keep a warning, given once the whole file is accepted (none before a refusal)."""
+        self.warnings.append((f"{self.path}: {message}", category))
 
     def refuse(self, where: str, problem: str, line: int) -> URDFError:
         return URDFError(self.path, f"{problem} (line {line})", where)
@@ -209,6 +221,8 @@ class _Reader:
         """``count`` numbers from attribute ``attr`` of ``element``."""
         text = element.attrib[attr]
         stripped = text.strip(_XML_SPACE)
+        if count == 1 and stripped != text and stripped:
+            self.padded.append(f"{where} <{element.tag} {attr}> {text!r} (line {element.line})")
         words = _XML_SPACES.split(stripped) if stripped else []
         label = f"<{element.tag} {attr}>"
         if len(words) != count:
@@ -355,7 +369,23 @@ class _Reader:
                 raise self.refuse(where, f"<{role}> has no link attribute", link.line)
             links.append(link.attrib["link"])
         origin = self.origin(element, where)
-        axis = self.axis(element, where) if kind != "fixed" else (1.0, 0.0, 0.0)
+        if kind == "fixed":  # its axis, limits and dynamics mean nothing: not read
+            return Joint(
+                name,
+                kind,
+                links[0],
+                links[1],
+                origin,
+                (1.0, 0.0, 0.0),
+                None,
+                None,
+                math.inf,
+                math.inf,
+                0.0,
+                0.0,
+                element.line,
+            )
+        axis = self.axis(element, where)
         limit = self.one(element, "limit", where, required=kind in ("revolute", "prismatic"))
         lower = upper = None
         if kind in ("revolute", "prismatic"):

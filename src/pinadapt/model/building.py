@@ -27,6 +27,8 @@ from .urdf import Joint, Origin, URDFDescription, inertia_tolerance, warn
 #: to nv^3 (a 300-DOF chain needs gigabytes for a fraction of a second of simulation).
 MAX_DOF = 128
 
+# Indices of xx xy yy xz yz zz in a (3, 3) inertia: Pinocchio's order of dynamic parameters.
+_UPPER = (np.array([0, 0, 1, 0, 1, 2]), np.array([0, 1, 1, 2, 2, 2]))
 # Relative tolerance of the comparison with what Pinocchio built (rounding of rpy and sums).
 _TOLERANCE = 1e-9
 
@@ -67,13 +69,17 @@ def _check_bodies(model: pin.Model, description: URDFDescription) -> None:
     """A link whose inertia is not positive semi-definite is refused when the moving body it
     belongs to is not either, and warned about when the body is (or is fixed to the base).
     """
-    frames = expected_model(description)[2]
-    for link in description.links:
+    odd = [
+        link
+        for link in description.links
+        if link.inertial is not None
+        and link.inertial.smallest_moment
+        < -inertia_tolerance(np.linalg.eigvalsh(link.inertial.inertia))
+    ]
+    frames = expected_model(description)[2] if odd else {}
+    for link in odd:
         inertial = link.inertial
-        if inertial is None or inertial.smallest_moment >= -inertia_tolerance(
-            np.linalg.eigvalsh(inertial.inertia)
-        ):
-            continue
+        assert inertial is not None
         where = f"link {link.name!r} <inertial>"
         problem = (
             "inertia is not positive (semi-)definite: smallest principal moment "
@@ -233,7 +239,7 @@ def _parameters(mass: float, com: np.ndarray, inertia: np.ndarray) -> np.ndarray
     (pin.Inertia's sum divides by the mass, which may be zero).
     """
     about_origin = inertia - mass * _skew(com) @ _skew(com)
-    return np.r_[mass, mass * com, about_origin[[0, 0, 1, 0, 1, 2], [0, 1, 1, 2, 2, 2]]]
+    return np.concatenate(([mass], mass * com, about_origin[_UPPER]))
 
 
 def _moved(parameters: np.ndarray, placement: pin.SE3) -> np.ndarray:
@@ -243,7 +249,7 @@ def _moved(parameters: np.ndarray, placement: pin.SE3) -> np.ndarray:
     xx, xy, yy, xz, yz, zz = parameters[4:]
     inertia = R @ np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]) @ R.T
     inertia = inertia - m * _skew(p) @ _skew(p) - _skew(p) @ _skew(h) - _skew(h) @ _skew(p)
-    return np.r_[m, h + m * p, inertia[[0, 0, 1, 0, 1, 2], [0, 1, 1, 2, 2, 2]]]
+    return np.concatenate(([m], h + m * p, inertia[_UPPER]))
 
 
 def compare(model: pin.Model, description: URDFDescription) -> None:
@@ -287,7 +293,8 @@ def compare(model: pin.Model, description: URDFDescription) -> None:
             )
         subspace = np.asarray(data.joints[j].S).ravel()
         axis = np.array(joint.axis)
-        meant = np.r_[axis, 0, 0, 0] if joint.type == "prismatic" else np.r_[0, 0, 0, axis]
+        zero = np.zeros(3)
+        meant = np.concatenate((axis, zero) if joint.type == "prismatic" else (zero, axis))
         if not _close(subspace, meant) or (model.nqs[j] == 2) != (joint.type == "continuous"):
             raise differ(f"a {model.joints[j].shortname()} joint of motion", subspace, meant, where)
         v = model.idx_vs[j]

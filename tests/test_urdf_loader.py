@@ -510,3 +510,9 @@ def test_parsers_print_nothing(tmp_path):
     )
     assert result.returncode == 0
     assert result.stdout == "" and result.stderr == ""
+
+
+def test_robot_without_name_warns(write_urdf):
+    with pytest.warns(PinadaptWarning, match="<robot> has no name: called 'robot'"):
+        robot = pinadapt.load_robot(write_urdf(BASE.replace(' name="test_arm"', "")))
+    assert robot.model.name == "robot"

@@ -156,9 +156,10 @@ def read_urdf(source: str | Path, data: bytes | str | None = None) -> URDFDescri
             "(Pinocchio's own URDF reader drops such values)"
         )
     links = _implicit_world(reader, links, joints)
-    description = URDFDescription(
-        path, root.attrib.get("name", "robot"), tuple(links), tuple(joints), ""
-    )
+    name = root.attrib.get("name", "").strip()
+    if not name:
+        reader.warn("<robot> has no name: called 'robot'")
+    description = URDFDescription(path, name or "robot", tuple(links), tuple(joints), "")
     description = _check_tree(description)
     for message, category in reader.warnings:
         warn(message, category)

@@ -143,6 +143,12 @@ BROKEN = [
         "joint 'joint2'",
         "parent link 'link_7' is not defined",
     ),
+    (  # no warning about the padded mass before the refusal
+        "padded mass, indefinite inertia",
+        lambda t: t.replace(MASS, '<mass value="10 "/>', 1).replace(IXX, 'ixx="-0.5"', 1),
+        LINK1,
+        "not positive \\(semi-\\)definite",
+    ),
     ("unnamed link", sub('<link name="base"/>', "<link/>"), None, "a <link> has no name"),
 ]
 

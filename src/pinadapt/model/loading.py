@@ -38,7 +38,9 @@ def load_robot(source: str | Path) -> Robot:
 
     """
     files = locate(source)
-    model = build_model(read_urdf(files.urdf))
+    description = read_urdf(files.urdf, warn_now=False)
+    model = build_model(description)
+    description.give_warnings()  # only for a file that was accepted
     q0 = pin.neutral(model)
     if files.srdf is not None:
         q0 = _apply_srdf(model, files, q0)

@@ -15,7 +15,7 @@ import math
 import re
 import sys
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from types import FrameType
 
@@ -111,10 +111,21 @@ class URDFDescription:
     links: tuple[Link, ...]
     joints: tuple[Joint, ...]
     root: str
+    warnings: tuple[tuple[str, type[Warning]], ...] = ()
+
+    def give_warnings(self) -> None:
+        """Give the warnings about this file (what was unusual, what was assumed)."""
+        for message, category in self.warnings:
+            warn(message, category)
 
 
-def read_urdf(source: str | Path, data: bytes | str | None = None) -> URDFDescription:
+def read_urdf(
+    source: str | Path, data: bytes | str | None = None, warn_now: bool = True
+) -> URDFDescription:
     """Read and check a URDF file (or the text ``data``; ``source`` then only names it).
+
+    The warnings are given when ``warn_now``; else kept in the description's ``warnings``
+    (for :meth:`URDFDescription.give_warnings` once the model is built).
 
     Raises:
         URDFError: naming the file and, where there is one, the element at fault.
@@ -160,9 +171,9 @@ def read_urdf(source: str | Path, data: bytes | str | None = None) -> URDFDescri
     if not name:
         reader.warn("<robot> has no name: called 'robot'")
     description = URDFDescription(path, name or "robot", tuple(links), tuple(joints), "")
-    description = _check_tree(description)
-    for message, category in reader.warnings:
-        warn(message, category)
+    description = replace(_check_tree(description), warnings=tuple(reader.warnings))
+    if warn_now:
+        description.give_warnings()
     return description
 
 

@@ -132,4 +132,5 @@ def test_the_law_of_the_contributing_guide_works_as_written():
         "results, _ = simulate_scenario(robot, ['leaky'], Scenario(duration=0.2))\n"
         "assert results['leaky'].completed\n"
     )
-    subprocess.run([sys.executable, "-c", check], check=True, capture_output=True, text=True)
+    run = subprocess.run([sys.executable, "-c", check], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr

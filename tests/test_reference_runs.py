@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import pinadapt
+from pinadapt.laws import PrintedExponentialLaw, SlotineLiLaw
 from pinadapt.studies.paper import simulate_paper_case
 from pinadapt.studies.scenario import Scenario, simulate_scenario
 
@@ -94,7 +95,9 @@ def test_ur5_noisy_scenario():
     # the URDF friction when the URDF has some.
     K = 100 * np.diag(ur5.mass_matrix(ur5.q0))
     scenario = Scenario(duration=0.5, K=K, noise_position=1e-4, noise_velocity=1e-3, seed=3)
-    results, _ = simulate_scenario(ur5, list(UR5), scenario)
+    # The laws as they were then: the printed exponential law, Slotine-Li with Gamma = 1 (SI).
+    laws = {"exponential": PrintedExponentialLaw(), "slotine-li": SlotineLiLaw(1.0, units="si")}
+    results, _ = simulate_scenario(ur5, laws, scenario)
     for law, (tau_end, estimate_sum) in UR5.items():
         np.testing.assert_allclose(results[law].tau[-1], tau_end, rtol=1e-7, atol=1e-9)
         assert results[law].parameter_estimate[-1].sum() == pytest.approx(estimate_sum, rel=RTOL)
@@ -104,7 +107,7 @@ def test_continuous_joints_scenario():
     robot = pinadapt.load_robot("double_pendulum_continuous")
     K = 100 * np.diag(robot.mass_matrix(robot.q0))
     scenario = Scenario(duration=1.0, trajectory="quintic", amplitude=4.0, K=K, friction="urdf")
-    results, _ = simulate_scenario(robot, ["exponential"], scenario)
+    results, _ = simulate_scenario(robot, {"exponential": PrintedExponentialLaw()}, scenario)
     result = results["exponential"]
     np.testing.assert_allclose(
         result.q[-1],

@@ -12,6 +12,7 @@ from .controller import AdaptiveController
 from .errors import (
     EstimatorOverflowError,
     InputError,
+    MarginWarning,
     MissingExtraError,
     PhysicalConsistencyWarning,
     PinadaptError,
@@ -47,6 +48,7 @@ __all__ = [
     "FixedLaw",
     "InputError",
     "JointFriction",
+    "MarginWarning",
     "MeasurementNoise",
     "MissingExtraError",
     "Payload",

@@ -4,20 +4,44 @@
     sigma = dq_r - dq
     tau = Y(q, dq, dq_r, ddq_r) pi_hat + Yf(dq_r) beta_hat + K sigma
 
-then pi_hat advances with u = Y' sigma and beta_hat with Yf' sigma.
+then pi_hat advances with u = Y' sigma and beta_hat with Yf' sigma. K is a constant
+positive definite matrix or, with :class:`InertiaScaledGain`, K(q) = k M(q) from the
+controller's own model (the same bandwidth k in every configuration).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
 from .errors import EstimatorOverflowError, InputError, SimulationError
-from .laws import EstimationLaw, make_law, stack
+from .laws import AdaptationScaling, EstimationLaw, make_law, stack
 from .model.friction import sign
 from .model.regressor import Regressor
 from .model.robot import Robot
 from .validation import diagonal_of, gain_matrix, positive_scalar, vector
+
+
+@dataclass(frozen=True)
+class InertiaScaledGain:
+    """The gain K(q) = bandwidth * M(q), M the controller's model's mass matrix.
+
+    Then M^-1 K = bandwidth [1/s] at every configuration, so the sampled velocity loop has
+    the same margin along any path (a constant K = k M(q0) does not: M(q) changes, on some
+    arms by 7x along an ordinary move). Positive definite wherever M is, so the Slotine-Li
+    Lyapunov argument (dV/dt = -sigma' K sigma) holds unchanged.
+    """
+
+    bandwidth: float
+
+    def __post_init__(self):
+        positive_scalar(self.bandwidth, "K bandwidth")
+
+    def describe(self) -> str:
+        """``"100 M(q)"``."""
+        return f"{self.bandwidth:g} M(q)"
 
 
 class AdaptiveController:
@@ -29,7 +53,8 @@ class AdaptiveController:
             :class:`~pinadapt.laws.EstimationLaw` (copied, never shared with the caller).
             ``pinadapt laws`` lists the registered names.
             The running law is :attr:`estimator`, over [pi_hat; beta_hat].
-        K: gain on sigma [N m s/rad], positive definite: scalar, (nv,) or (nv, nv).
+        K: gain on sigma [N m s/rad], positive definite: scalar, (nv,) or (nv, nv), or an
+            :class:`InertiaScaledGain` (K(q) = k M(q), recomputed every period).
         Lambda: sliding-surface gain [1/s], same forms.
         adapt_friction: estimate viscous + Coulomb friction (else beta_hat stays initial).
         friction_law: law for beta_hat; default a fresh copy of ``law``.
@@ -39,6 +64,9 @@ class AdaptiveController:
         initial_parameters: pi_hat(0) (p,); default ``regressor.parameters()`` (Table 2).
         initial_friction: beta_hat(0) (2 nv,) = [Fv_11..Fv_nn, Fc_11..Fc_nn]; default 0.
         sign_width: None for the exact sgn in Yf, else a tanh width [rad/s].
+        scaling: each parameter's own unit for laws with ``units="own"``
+            (:func:`pinadapt.sim.margins.design_scaling` makes one for a planned motion);
+            None: the laws' gains are in SI units.
 
     """
 
@@ -55,10 +83,14 @@ class AdaptiveController:
         initial_parameters=None,
         initial_friction=None,
         sign_width: float | None = None,
+        scaling: AdaptationScaling | None = None,
     ):
         nv = robot.nv
         self.robot = robot
-        self.K = gain_matrix(K, nv, "K")
+        self.K_schedule = K if isinstance(K, InertiaScaledGain) else None
+        self._data = robot.model.createData()
+        #: K, or K(q0) when it is scheduled.
+        self.K = self.gain_at(robot.q0) if self.K_schedule else gain_matrix(K, nv, "K")
         self.Lambda = gain_matrix(Lambda, nv, "Lambda")
         self.regressor: Regressor = robot.dynamics_regressor if regressor is None else regressor
         if not isinstance(self.regressor, Regressor):
@@ -100,12 +132,39 @@ class AdaptiveController:
         self._Lambda_diagonal = diagonal_of(self.Lambda)
         self._K_diagonal = diagonal_of(self.K)
         self._de, self._dq_r, self._ddq_r, self._sigma, self._scratch = np.empty((5, nv))
+        if scaling is not None and scaling.scales.shape != (p + 2 * nv,):
+            raise InputError(
+                f"scaling has {scaling.scales.shape} scales, the controller {p + 2 * nv} "
+                "parameters (the regressor's, then 2 nv friction)"
+            )
+        self.scaling = scaling
         self.reset()
 
     def reset(self) -> None:
         """Back to the initial estimates and time 0."""
-        self.estimator.reset(np.concatenate((self._initial_parameters, self._initial_friction)))
+        initial = np.concatenate((self._initial_parameters, self._initial_friction))
+        self.estimator.reset(initial, self.scaling)
         self.time = 0.0
+
+    def parameter_scales(self) -> np.ndarray:
+        """Each estimated parameter's own magnitude, (p + 2 nv,): the regressor's, then
+        the robot's friction scales (see :meth:`~pinadapt.model.robot.Robot.friction_scales`).
+        """
+        return np.concatenate((self.regressor.parameter_scales(), self.robot.friction_scales()))
+
+    def parameter_extents(self) -> np.ndarray:
+        """How far each estimated parameter may plausibly move, (p + 2 nv,): the
+        regressor's extents, then the robot's total viscous and total Coulomb scale.
+        """
+        friction = self.robot.friction_scales().reshape(2, -1)
+        totals = np.repeat(friction.sum(axis=1), self.robot.nv)
+        return np.concatenate((self.regressor.parameter_extents(), totals))
+
+    def gain_at(self, q: np.ndarray) -> np.ndarray:
+        """K at configuration q (nq,), (nv, nv)."""
+        if self.K_schedule is None:
+            return self.K
+        return self.K_schedule.bandwidth * np.array(pin.crba(self.robot.model, self._data, q))
 
     @property
     def parameter_estimate(self) -> np.ndarray:
@@ -122,7 +181,8 @@ class AdaptiveController:
         friction = self._laws[1].describe() if self.adapt_friction else "not adapted"
         return (
             f"law {self._laws[0].describe()}, friction {friction}, "
-            f"K = {_gain_text(self.K)}, Lambda = {_gain_text(self.Lambda)}"
+            f"K = {self.K_schedule.describe() if self.K_schedule else _gain_text(self.K)}, "
+            f"Lambda = {_gain_text(self.Lambda)}"
         )
 
     def step(self, q, dq, q_des, dq_des, ddq_des, dt: float) -> np.ndarray:
@@ -169,7 +229,12 @@ class AdaptiveController:
         np.copyto(self._Yx_dq_r, dq_r)
         sign(dq_r, self.sign_width, out=self._Yx_sign)
         tau = self._Yx @ self.estimator.estimate
-        if self._K_diagonal is not None:
+        if self.K_schedule is not None:
+            M = pin.crba(self._model, self._data, q)
+            np.dot(M, sigma, out=self._scratch)
+            self._scratch *= self.K_schedule.bandwidth
+            tau += self._scratch
+        elif self._K_diagonal is not None:
             tau += np.multiply(self._K_diagonal, sigma, out=self._scratch)
         else:
             tau += np.dot(self.K, sigma, out=self._scratch)

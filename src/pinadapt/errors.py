@@ -108,3 +108,7 @@ class PinadaptWarning(UserWarning):
 
 class PhysicalConsistencyWarning(PinadaptWarning):
     """An inertia that Pinocchio can use but that no rigid body can have."""
+
+
+class MarginWarning(PinadaptWarning):
+    """A sampled-loop margin of the chosen gains is exceeded along the planned motion."""

@@ -10,18 +10,20 @@ from __future__ import annotations
 from typing import Any
 
 from ..errors import InputError
-from .exponential import ExponentialLaw
+from .exponential import ExponentialLaw, PrintedExponentialLaw
 from .fixed import FixedLaw
-from .law import REGISTRY, EstimationLaw, LawOption, register
+from .law import REGISTRY, AdaptationScaling, EstimationLaw, LawOption, register
 from .slotine_li import SlotineLiLaw
 from .stacked import StackedLaw, stack
 
 __all__ = [
     "REGISTRY",
+    "AdaptationScaling",
     "EstimationLaw",
     "ExponentialLaw",
     "FixedLaw",
     "LawOption",
+    "PrintedExponentialLaw",
     "SlotineLiLaw",
     "StackedLaw",
     "describe_laws",

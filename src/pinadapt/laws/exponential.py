@@ -1,97 +1,208 @@
-"""The exponential estimation law of Ohri & Dewan (2009), (3.23)/(3.24), as printed."""
+"""The exponential estimation law of Ohri & Dewan (2009), (3.23)/(3.24), as printed and in
+each parameter's own unit.
+"""
 
 from __future__ import annotations
 
 import math
+from typing import ClassVar
 
 import numpy as np
 
-from ..errors import EstimatorOverflowError
+from ..errors import EstimatorOverflowError, InputError
 from ..validation import positive_scalar
-from .law import EstimationLaw, LawOption, register
+from .law import AdaptationScaling, EstimationLaw, LawOption, register
+
+#: The ways a law's gains can be read: in each parameter's own unit, or in SI units.
+UNITS = ("own", "si")
+
+
+def positive_gain(value, name: str) -> float | np.ndarray:
+    """A positive scalar, or an array whose every entry is finite and > 0 (its shape is
+    checked against n at reset).
+    """
+    if np.ndim(value) == 0:
+        return positive_scalar(value, name)
+    array = np.array(value, dtype=float)
+    if not (np.all(np.isfinite(array)) and np.all(array > 0)):
+        raise InputError(f"{name} must be finite and > 0 everywhere, got {array.tolist()}")
+    return array
+
+
+def check_units(units: str) -> str:
+    """``units`` if it is one of :data:`UNITS`."""
+    if units not in UNITS:
+        raise InputError(f"units must be one of {UNITS}, got {units!r}")
+    return units
+
+
+def per_parameter(value: float | np.ndarray, size: int, name: str) -> np.ndarray:
+    """A scalar or (size,) gain as a (size,) array."""
+    array = (
+        np.broadcast_to(np.asarray(value, dtype=float), (size,)) if np.ndim(value) == 0 else value
+    )
+    if np.shape(array) != (size,):
+        raise InputError(f"{name} has shape {np.shape(value)}, the law has {size} parameters")
+    return np.array(array, dtype=float)
 
 
 @register
 class ExponentialLaw(EstimationLaw):
     """The exponential estimation law of Ohri & Dewan (2009), equations (3.23)/(3.24).
 
-    Elementwise::
+    Elementwise, with s the running integral of u (forward Euler over each period)::
 
-        s(t) = integral_0^t u dt,   estimate = initial + 2c (exp(-s / (2c)) - exp(-s / c))
+        estimate = initial + 2c (exp(-g s / (2c)) - exp(-g s / c))
 
-    with c = ``scale`` = 1 in the paper. Its rate is gamma(s) u with
-    gamma(s) = 2 exp(-s/c) - exp(-s/(2c)) (gamma(0) = 1, the Slotine-Li law with gain 1 for
-    small s); the estimate never exceeds initial + c / 2. ``scale`` != 1 is an extension.
+    The paper's law is c = g = 1 in SI units: :class:`PrintedExponentialLaw`. Its rate is
+    g gamma(s') u with s' = g s / c and gamma(s') = 2 exp(-s') - exp(-s'/2) (gamma(0) = 1: for
+    small s the Slotine-Li law with gain g); the estimate never exceeds initial + c / 2.
+
+    In each parameter's own unit (``units="own"`` with an
+    :class:`~pinadapt.laws.law.AdaptationScaling` l, gamma_ref at reset), (3.23) is applied
+    to theta' = theta / l with gain ``gamma`` gamma_ref: back in SI units
+    g_i = ``gamma`` gamma_ref l_i^2 (small-signal gain as Slotine-Li's in the same units) and
+    c_i = ``scale`` L_i with L the scaling's extents (the robot's total of that kind of
+    parameter: bound + L_i / 2; with a bound of l_i / 2 a 5 kg payload on a 0.2 kg wrist
+    link saturates the law, whose gain then turns negative). Without a scaling,
+    c = ``scale`` and g = ``gamma``.
+
+    Args:
+        scale: c, > 0: scalar or (n,).
+        gamma: g, > 0: scalar or (n,).
+        units: ``"own"`` or ``"si"`` (the scaling at reset is ignored).
 
     Raises (from :meth:`update`):
         EstimatorOverflowError: when the estimate would leave double precision: for c = 1
             at s < -708.4 (exp(-s) itself overflows at -709.78); the state is left at the
             last finite step.
+
     """
 
     name = "exponential"
-    summary = "Ohri & Dewan (2009) (3.23)/(3.24): initial + 2c(exp(-s/2c) - exp(-s/c))"
-    options = (
-        LawOption("scale", 1.0, "parameter's unit", "c: bound c/2 above the start; 1 is the paper"),
+    summary = "Ohri & Dewan (2009) (3.23)/(3.24), in each parameter's own unit"
+    options: ClassVar[tuple[LawOption, ...]] = (
+        LawOption("scale", 1.0, "1", "c: the estimate rises at most c/2 (x l in own units)"),
+        LawOption("gamma", 1.0, "1", "small-signal gain g (x gamma_ref l^2 in own units)"),
+        LawOption("units", "own", "", "'own': gains in each parameter's unit; 'si': absolute"),
     )
 
-    def __init__(self, scale: float = 1.0):
-        self.scale = positive_scalar(scale, "exponential law scale")
-        # The state is z = -s / (2c), so that exp(-s / (2c)) = exp(z).
-        self._z_per_u = -0.5 / self.scale
-        # Largest exp(z) for which exp(2z) and 2c exp(2z) stay below half the largest double.
-        log_max = math.log(np.finfo(float).max)
-        self._half_limit = math.exp(0.5 * (log_max - math.log(4.0 * max(1.0, self.scale))))
-        self._z_cap = math.log(self._half_limit) + 1.0
+    def __init__(
+        self,
+        scale: float | np.ndarray = 1.0,
+        gamma: float | np.ndarray = 1.0,
+        units: str = "own",
+    ):
+        self.gamma = positive_gain(gamma, "exponential law gamma")
+        self.scale = positive_gain(scale, "exponential law scale")
+        self.units = check_units(units)
         self._initial = np.zeros(0)
         self._z = np.zeros(0)
         self._ones = np.zeros(0)
 
-    def reset(self, initial: np.ndarray) -> None:
-        """Start from ``initial`` (n,) with s = 0."""
+    def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
+        """Start from ``initial`` (n,) with s = 0, gains in the units of ``scaling``."""
         self._initial = np.array(initial, dtype=float)
-        self._z = np.zeros_like(self._initial)
-        self._ones = np.ones_like(self._initial)
+        n = self._initial.size
+        gain = per_parameter(self.gamma, n, "exponential law gamma")
+        scale = per_parameter(self.scale, n, "exponential law scale")
+        if scaling is not None and self.units == "own":
+            scales = per_parameter(scaling.scales, n, "scaling")
+            gain = gain * scaling.reference * scales**2
+            extents = scales if scaling.extents is None else scaling.extents
+            scale = scale * per_parameter(extents, n, "scaling extents")
+        self._c = scale
+        # The state is z = -g s / (2c), so that exp(-g s / (2c)) = exp(z).
+        self._z_per_u = -0.5 * gain / scale
+        # Largest exp(z) for which exp(2z) and 2c exp(2z) stay below half the largest double.
+        log_max = math.log(np.finfo(float).max)
+        self._half_limit = math.exp(0.5 * (log_max - math.log(4.0 * max(1.0, scale.max()))))
+        self._z_cap = math.log(self._half_limit) + 1.0
+        self._z = np.zeros(n)
+        self._ones = np.ones(n)
         self._publish(self._initial.copy())
 
     @property
     def integral(self) -> np.ndarray:
         """The running integral s (n,) of u."""
-        return self._z * (-2.0 * self.scale)
+        return self._z / self._z_per_u
 
     def update(self, u: np.ndarray, dt: float) -> None:
         """Add u dt to s (forward Euler over the period), then apply the closed form (3.23)."""
-        z = self._z + u * (dt * self._z_per_u)
+        z = self._z + (u * dt) * self._z_per_u
         half = np.minimum(z, self._z_cap)  # keeps exp finite; past the limit anyway
-        np.exp(half, out=half)  # exp(-s / (2c))
+        np.exp(half, out=half)  # exp(-g s / (2c))
         if not self._ones @ half <= self._half_limit:  # a sum: cheap; also true for NaN
             bad = ~(half <= self._half_limit)
             if bad.any():
                 index = int(np.flatnonzero(bad)[0])
-                raise EstimatorOverflowError(index, -2.0 * self.scale * z[index])
+                raise EstimatorOverflowError(index, z[index] / self._z_per_u[index])
         estimate = half * half
         np.subtract(half, estimate, out=estimate)
-        estimate *= 2.0 * self.scale
+        estimate *= 2.0 * self._c
         estimate += self._initial
         self._z = z
         self._publish(estimate)
 
+    def small_signal_gain(self) -> np.ndarray:
+        """g_i gamma(s'_i) at the current s (n,): g at s = 0."""
+        half = np.exp(np.minimum(self._z, self._z_cap))
+        return -2.0 * self._c * self._z_per_u * (2.0 * half * half - half)
+
     @staticmethod
-    def closed_form_increment(s: np.ndarray, scale: float = 1.0) -> np.ndarray:
-        """2c (exp(-s/(2c)) - exp(-s/c)): the estimate minus its initial value."""
-        half = np.exp(-0.5 * np.asarray(s) / scale)
+    def closed_form_increment(s: np.ndarray, scale: float = 1.0, gain: float = 1.0) -> np.ndarray:
+        """2c (exp(-g s/(2c)) - exp(-g s/c)): the estimate minus its initial value."""
+        half = np.exp(-0.5 * gain * np.asarray(s) / scale)
         return 2.0 * scale * (half - half * half)
 
     @staticmethod
-    def gain(s: np.ndarray, scale: float = 1.0) -> np.ndarray:
-        """gamma(s) = 2 exp(-s/c) - exp(-s/(2c)): d estimate / dt = gamma(s) u."""
-        half = np.exp(-0.5 * np.asarray(s) / scale)
-        return 2.0 * half * half - half
+    def gain(s: np.ndarray, scale: float = 1.0, gain: float = 1.0) -> np.ndarray:
+        """The rate per unit input, (d estimate / dt) / u = g (2 e^(-g s/c) - e^(-g s/2c))."""
+        half = np.exp(-0.5 * gain * np.asarray(s) / scale)
+        return gain * (2.0 * half * half - half)
 
     def describe(self) -> str:
-        """``"exponential"`` or ``"exponential (scale c)"``."""
-        return self.name if self.scale == 1.0 else f"{self.name} (scale {self.scale:g})"
+        """The law, its gains and their units."""
+        text = (
+            [] if np.ndim(self.gamma) == 0 and self.gamma == 1.0 else [f"gamma {_text(self.gamma)}"]
+        )
+        text += (
+            [] if np.ndim(self.scale) == 0 and self.scale == 1.0 else [f"scale {_text(self.scale)}"]
+        )
+        text.append("own units" if self.units == "own" else "SI units")
+        return f"{self.name} ({', '.join(text)})"
 
     def can_share(self, other: EstimationLaw) -> bool:
-        """Same law, same scale."""
-        return type(other) is ExponentialLaw and other.scale == self.scale
+        """Same law, same scalar gains and units."""
+        return (
+            type(other) is type(self)
+            and isinstance(other, ExponentialLaw)
+            and np.ndim(self.gamma) == np.ndim(self.scale) == 0
+            and np.ndim(other.gamma) == np.ndim(other.scale) == 0
+            and (other.gamma, other.scale, other.units) == (self.gamma, self.scale, self.units)
+        )
+
+
+@register
+class PrintedExponentialLaw(ExponentialLaw):
+    """(3.23)/(3.24) exactly as printed: c = g = 1 in SI units, whatever the robot.
+
+    What ``pinadapt reproduce`` runs. In SI units its gain is 1 and its bound +1/2 for a
+    wrist inertia of 1e-4 kg m^2 as for a 10 kg link: see :class:`ExponentialLaw` for the
+    same law in each parameter's own unit.
+    """
+
+    name = "exponential-printed"
+    summary = "(3.23)/(3.24) exactly as printed: unit gain and bound 1/2 in SI units"
+    options = ()
+
+    def __init__(self):
+        super().__init__(scale=1.0, gamma=1.0, units="si")
+
+    def describe(self) -> str:
+        """``"exponential-printed"``."""
+        return self.name
+
+
+def _text(value) -> str:
+    return f"{float(value):g}" if np.ndim(value) == 0 else f"shape {np.shape(value)}"

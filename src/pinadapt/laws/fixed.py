@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .law import EstimationLaw, register
+from .law import AdaptationScaling, EstimationLaw, register
 
 
 @register
@@ -15,9 +15,13 @@ class FixedLaw(EstimationLaw):
     summary = "no adaptation: the estimate stays at its initial value"
     bounded = True
 
-    def reset(self, initial: np.ndarray) -> None:
-        """Hold ``initial`` (n,)."""
+    def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
+        """Hold ``initial`` (n,) (a scaling changes nothing)."""
         self._publish(np.array(initial, dtype=float))
+
+    def small_signal_gain(self) -> np.ndarray:
+        """Zero (n,)."""
+        return np.zeros_like(self._estimate)
 
     def update(self, u: np.ndarray, dt: float) -> None:
         """Nothing moves."""

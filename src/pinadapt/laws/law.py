@@ -34,6 +34,35 @@ class LawOption:
     help: str
 
 
+@dataclass(frozen=True)
+class AdaptationScaling:
+    """Each parameter's own unit, in which a law with ``units="own"`` sets its gains.
+
+    With theta_i = scales_i theta'_i, a law run on theta' with gain ``gamma`` (dimensionless)
+    times ``reference`` is, back in SI units, the law with per-parameter gain
+    gamma * reference * scales_i^2. :func:`pinadapt.sim.margins.design_scaling` chooses
+    ``reference`` from the sampled-loop margin of a planned motion. Bounded laws bound each
+    parameter's change by its ``extents`` (the exponential law: + extents_i / 2).
+
+    Attributes:
+        scales: l (n,) > 0, each parameter's magnitude in its own body or joint (kg, kg m,
+            kg m^2, N m s/rad, N m): how fast it may move.
+        reference: gamma_ref > 0 [SI], the gain of a parameter whose magnitude is 1.
+        extents: (n,) > 0, how far it may move: the robot's total of that kind of
+            parameter (a payload can land on any link); None: the scales.
+
+    """
+
+    scales: np.ndarray
+    reference: float = 1.0
+    extents: np.ndarray | None = None
+
+    def part(self, piece: slice) -> AdaptationScaling:
+        """The scaling of a slice of the parameters."""
+        extents = None if self.extents is None else self.extents[piece]
+        return AdaptationScaling(self.scales[piece], self.reference, extents)
+
+
 #: Every registered law class by name, in the order they registered.
 REGISTRY: dict[str, type[EstimationLaw]] = {}
 
@@ -67,8 +96,12 @@ class EstimationLaw(ABC):
     _estimate: np.ndarray = np.zeros(0)
 
     @abstractmethod
-    def reset(self, initial: np.ndarray) -> None:
-        """Start again from ``initial`` (n,); checks the law's gains against n."""
+    def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
+        """Start again from ``initial`` (n,); checks the law's gains against n.
+
+        ``scaling`` gives each parameter's own unit; laws with ``units="own"`` set their
+        gains in it, others ignore it. None: every scale 1 (plain SI units).
+        """
 
     @abstractmethod
     def update(self, u: np.ndarray, dt: float) -> None:
@@ -82,6 +115,14 @@ class EstimationLaw(ABC):
     def _publish(self, estimate: np.ndarray) -> None:
         estimate.flags.writeable = False
         self._estimate = estimate
+
+    def small_signal_gain(self) -> np.ndarray:
+        """The gain G of the law linearised at its current state, d estimate = G u dt:
+        (n, n), or (n,) for a diagonal one. The sampled-loop margins
+        (:mod:`pinadapt.sim.margins`) use it; a law that cannot say raises
+        NotImplementedError.
+        """
+        raise NotImplementedError(f"{type(self).__name__} has no small-signal gain")
 
     def describe(self) -> str:
         """The law and its gains, for reports."""

@@ -1,39 +1,57 @@
-"""The Slotine & Li (1987) gradient law, the paper's baseline."""
+"""The Slotine & Li (1987) gradient law, the paper's baseline, in SI or each parameter's
+own unit.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
 from ..validation import diagonal_of, gain_matrix, positive_scalar
-from .law import EstimationLaw, LawOption, register
+from .exponential import check_units, per_parameter
+from .law import AdaptationScaling, EstimationLaw, LawOption, register
 
 
 @register
 class SlotineLiLaw(EstimationLaw):
     """Slotine & Li (1987) gradient law: d estimate / dt = Gamma u.
 
+    In each parameter's own unit (``units="own"`` with an
+    :class:`~pinadapt.laws.law.AdaptationScaling` l, gamma_ref at reset) the law runs on
+    theta' = theta / l with gain ``gamma`` gamma_ref, which is, in SI units,
+    Gamma = gamma_ref L gamma L with L = diag(l) (for a scalar gamma: gamma gamma_ref l_i^2
+    per parameter). Without a scaling, or with ``units="si"``, Gamma = ``gamma``.
+
     Args:
-        gamma: Gamma, positive definite: a scalar, an (n,) diagonal or an (n, n) matrix.
-            The default 1 has the same small-signal gain as the exponential law.
+        gamma: positive definite: a scalar, an (n,) diagonal or an (n, n) matrix. The default
+            1 has the same small-signal gain as the exponential law with the same units.
+        units: ``"own"`` or ``"si"``.
 
     """
 
     name = "slotine-li"
     summary = "Slotine & Li (1987) gradient law: d estimate/dt = Gamma Y' sigma"
-    options = (LawOption("gamma", 1.0, "SI", "Gamma: scalar, (n,) diagonal or (n, n) matrix"),)
+    options = (
+        LawOption("gamma", 1.0, "1", "Gamma: scalar, (n,) or (n, n) (x gamma_ref l l' own units)"),
+        LawOption("units", "own", "", "'own': gains in each parameter's unit; 'si': absolute"),
+    )
 
-    def __init__(self, gamma=1.0):
+    def __init__(self, gamma=1.0, units: str = "own"):
         self.gamma = gamma
         if np.ndim(gamma) == 0:
             positive_scalar(gamma, "Gamma")
+        self.units = check_units(units)
         self._gain = np.zeros((0, 0))
-        self._diagonal = None
+        self._diagonal: np.ndarray | None = None
 
-    def reset(self, initial: np.ndarray) -> None:
+    def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
         """Start from ``initial`` (n,); Gamma is checked against n here."""
         estimate = np.array(initial, dtype=float)
-        self._gain = gain_matrix(self.gamma, estimate.size, "Gamma")
-        self._diagonal = diagonal_of(self._gain)
+        gain = gain_matrix(self.gamma, estimate.size, "Gamma")
+        if scaling is not None and self.units == "own":
+            scales = per_parameter(scaling.scales, estimate.size, "scaling")
+            gain = scaling.reference * (scales[:, None] * gain * scales[None, :])
+        self._gain = gain
+        self._diagonal = diagonal_of(gain)
         self._publish(estimate)
 
     def update(self, u: np.ndarray, dt: float) -> None:
@@ -43,17 +61,23 @@ class SlotineLiLaw(EstimationLaw):
         step += self._estimate
         self._publish(step)
 
+    def small_signal_gain(self) -> np.ndarray:
+        """Gamma, (n,) when diagonal, else (n, n)."""
+        return self._diagonal.copy() if self._diagonal is not None else self._gain.copy()
+
     def describe(self) -> str:
-        """``"slotine-li (Gamma ...)"``."""
+        """``"slotine-li (Gamma ..., own units)"``."""
         gain = np.asarray(self.gamma)
         text = f"{float(gain):g}" if gain.ndim == 0 else f"shape {gain.shape}"
-        return f"{self.name} (Gamma {text})"
+        return f"{self.name} (Gamma {text}, {'own' if self.units == 'own' else 'SI'} units)"
 
     def can_share(self, other: EstimationLaw) -> bool:
-        """Same law with the same scalar Gamma."""
+        """Same law with the same scalar Gamma and units."""
         return (
-            type(other) is SlotineLiLaw
+            isinstance(other, SlotineLiLaw)
+            and type(other) is type(self)
             and np.ndim(self.gamma) == 0
             and np.ndim(other.gamma) == 0
             and float(self.gamma) == float(other.gamma)
+            and self.units == other.units
         )

@@ -8,7 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..errors import EstimatorOverflowError, InputError
-from .law import EstimationLaw
+from .law import AdaptationScaling, EstimationLaw
 
 
 class StackedLaw(EstimationLaw):
@@ -28,15 +28,15 @@ class StackedLaw(EstimationLaw):
         self.slices = [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
         self.name = " + ".join(law.name for law in self.laws)
 
-    def reset(self, initial: np.ndarray) -> None:
-        """Reset each law on its slice of ``initial``."""
+    def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
+        """Reset each law on its slice of ``initial`` (and of ``scaling``)."""
         initial = np.asarray(initial, dtype=float)
         if initial.size != self.slices[-1].stop:
             raise InputError(
                 f"initial has {initial.size} entries, the slices {self.slices[-1].stop}"
             )
         for law, part in zip(self.laws, self.slices, strict=True):
-            law.reset(initial[part])
+            law.reset(initial[part], None if scaling is None else scaling.part(part))
         self._publish(np.concatenate([law.estimate for law in self.laws]))
 
     def update(self, u: np.ndarray, dt: float) -> None:
@@ -52,6 +52,15 @@ class StackedLaw(EstimationLaw):
                     part.start + int(err.parameter), err.integral
                 ) from None
         self._publish(np.concatenate([law.estimate for law in self.laws]))
+
+    def small_signal_gain(self) -> np.ndarray:
+        """The laws' gains as one block-diagonal (n, n) matrix."""
+        n = self.slices[-1].stop
+        gain = np.zeros((n, n))
+        for law, part in zip(self.laws, self.slices, strict=True):
+            own = law.small_signal_gain()
+            gain[part, part] = np.diag(own) if own.ndim == 1 else own
+        return gain
 
     def describe(self) -> str:
         """Each law's description, in order."""

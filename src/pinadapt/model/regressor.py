@@ -21,6 +21,11 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 import pinocchio as pin
 
+#: Least mass scale of a body, relative to the mean body mass (massless frames).
+MASS_FLOOR = 1e-3
+#: Least radius of gyration [m] of a body's parameter scales (point masses at the origin).
+RADIUS_FLOOR = 0.01
+
 #: The 10 standard inertial parameters of one body, in Pinocchio's order.
 INERTIAL_FIELDS = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
 
@@ -53,6 +58,14 @@ class Regressor(Protocol):
 
     def parameter_names(self) -> list[str]:
         """One name per parameter."""
+        ...
+
+    def parameter_scales(self) -> np.ndarray:
+        """The magnitude of each parameter in its own unit (n_parameters,), all > 0."""
+        ...
+
+    def parameter_extents(self) -> np.ndarray:
+        """How far each parameter may plausibly move (n_parameters,), all > 0."""
         ...
 
     def __call__(
@@ -108,6 +121,48 @@ class SlotineLiRegressor:
         if self.with_armature:
             names += [f"{joint}.armature" for joint in dof_names(self.model)]
         return names
+
+    def parameter_scales(self) -> np.ndarray:
+        """The magnitude l of each parameter in its own body, (n_parameters,), all > 0.
+
+        For a body of mass m and inertia I_o about its joint frame's origin, with its
+        radius of gyration r = sqrt(tr(I_o) / (2 m)) (so r^2 = tr(I_c) / (2 m) + |c|^2):
+        l = m [kg] for the mass, m r [kg m] for the first moments, m r^2 [kg m^2] for the
+        second moments. These are the units in which the adaptation gains are set
+        (:class:`~pinadapt.laws.law.AdaptationScaling`): a gain of 1 in them means the same
+        on a 50 g wrist link as on a 20 kg shoulder. Floors keep massless frames and point
+        masses at the origin adaptable: m >= 1e-3 times the mean body mass, r >= 1 cm.
+        Armature: its own value (the smallest nonzero one where a joint has none).
+        """
+        bodies = [self.model.inertias[j] for j in range(1, self.model.njoints)]
+        masses = np.array([body.mass for body in bodies])
+        mass = np.maximum(masses, MASS_FLOOR * max(masses.mean(), np.finfo(float).tiny))
+        traces = np.array(
+            [np.trace(body.inertia) + body.mass * body.lever @ body.lever for body in bodies]
+        )
+        radius = np.maximum(np.sqrt(np.divide(traces, 2 * mass)), RADIUS_FLOOR)
+        per_body = np.column_stack(
+            (mass, *(3 * [mass * radius]), *(6 * [mass * radius**2]))
+        ).reshape(-1)
+        if not self.with_armature:
+            return per_body
+        armature = np.asarray(self.model.armature, dtype=float)
+        floor = armature[armature > 0].min()
+        return np.concatenate((per_body, np.where(armature > 0, armature, floor)))
+
+    def parameter_extents(self) -> np.ndarray:
+        """The robot's total of each kind of parameter, (n_parameters,): the sum over bodies
+        of the :meth:`parameter_scales` of the same field (mass, first moment, second
+        moment), and of the armature. How far an estimate may plausibly move: a payload,
+        up to the robot's own mass, can join any link.
+        """
+        scales = self.parameter_scales()
+        bodies = scales[: self.n_inertial].reshape(-1, 10)
+        totals = np.broadcast_to(bodies.sum(axis=0), bodies.shape).reshape(-1)
+        if not self.with_armature:
+            return totals
+        armature = scales[self.n_inertial :]
+        return np.concatenate((totals, np.full(armature.size, armature.sum())))
 
     def __call__(
         self,

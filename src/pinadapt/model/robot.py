@@ -173,6 +173,41 @@ class Robot:
             )
         return Robot(self.name, model, self.files, self.q0)
 
+    def position_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) position limit of each degree of freedom, (nv,) each [rad or m];
+        -inf, inf for continuous joints and where the URDF declares none (lower == upper).
+        """
+        model = self.model
+        lower, upper = np.full(self.nv, -np.inf), np.full(self.nv, np.inf)
+        for j in range(1, model.njoints):
+            if model.nqs[j] == model.nvs[j] == 1:
+                low, high = (
+                    model.lowerPositionLimit[model.idx_qs[j]],
+                    model.upperPositionLimit[model.idx_qs[j]],
+                )
+                if np.isfinite(low) and np.isfinite(high) and high > low:
+                    lower[model.idx_vs[j]], upper[model.idx_vs[j]] = low, high
+        return lower, upper
+
+    @property
+    def velocity_limit(self) -> np.ndarray:
+        """Speed limit of each degree of freedom from the URDF, (nv,) [rad/s or m/s]; inf
+        where none is declared (0).
+        """
+        limit = np.array(self.model.velocityLimit, dtype=float)
+        return np.where(limit > 0, limit, np.inf)
+
+    def friction_scales(self) -> np.ndarray:
+        """The magnitude of each friction coefficient, (2 nv,) [Fv (N m s/rad) then Fc (N m)]:
+        max(M_jj(q0) x 1 s^-1, URDF damping) and max(M_jj(q0) x 1 rad/s^2, URDF friction), the
+        friction a joint of that inertia has when it is felt (the default scenario's true
+        friction is 0.5 and 1.0 times these). All > 0.
+        """
+        inertia = np.diag(self.mass_matrix(self.q0))
+        return np.concatenate(
+            (np.maximum(inertia, self.damping), np.maximum(inertia, self.coulomb_friction))
+        )
+
     def total_mass(self) -> float:
         """Sum of the body masses [kg]."""
         return float(sum(self.model.inertias[j].mass for j in range(1, self.model.njoints)))

@@ -116,7 +116,8 @@ class SineExcitation(Trajectory):
 
     Args:
         start: configuration (nq,) around which the robot moves.
-        amplitude: peak of each joint's excursion [rad or m]: scalar or (nv,).
+        amplitude: peak of each joint's excursion [rad or m]: scalar or (nv,); a negative
+            one moves that joint the other way (between start + amplitude and start).
         frequency: base frequency [Hz]; joint i uses (1 + 0.13 i) times it, harmonics 1, 2, 3.
         robot: the robot (for nq != nv and for joint count).
 
@@ -132,6 +133,10 @@ class SineExcitation(Trajectory):
         self._omega = 2 * np.pi * np.outer(base, self.harmonics)  # (nv, 3)
         # (1 - cos) peaks at 2: halve so each joint's excursion stays within its amplitude.
         self._a = 0.5 * np.outer(self.amplitude, self.weights)
+
+    def speed_per_amplitude(self) -> np.ndarray:
+        """An upper bound of each joint's speed per unit of amplitude, (nv,) [1/s]."""
+        return 0.5 * self._omega @ np.array(self.weights)
 
     def tangent(self, times: np.ndarray):
         """Sum of the harmonics."""

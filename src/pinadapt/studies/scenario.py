@@ -9,17 +9,20 @@ same defaults suit a 2-link arm and a 7-DOF one.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..controller import AdaptiveController
-from ..errors import InputError
-from ..laws import EstimationLaw
+from ..controller import AdaptiveController, InertiaScaledGain
+from ..errors import InputError, MarginWarning
+from ..laws import AdaptationScaling, EstimationLaw
 from ..model.friction import JointFriction
 from ..model.robot import Robot
 from ..sim.closed_loop import MeasurementNoise, simulate
+from ..sim.limits import Excursion, fit_excursion
+from ..sim.margins import design_scaling, sampled_margins
 from ..sim.perturbations import Payload
 from ..sim.plant import Plant
 from ..sim.result import Result
@@ -47,9 +50,16 @@ class Scenario:
         0.5, "excursion per joint (excitation peak, quintic move)", "rad or m"
     )
     frequency: float = setting(0.25, "excitation base frequency", "Hz")
-    K_bandwidth: float = setting(100.0, "K = K_bandwidth * M(q0) when K is not given", "1/s")
+    K_bandwidth: float = setting(100.0, "K(q) = K_bandwidth * M(q) when K is not given", "1/s")
     K: object = setting(
-        None, "gain K on sigma (default K_bandwidth M(q0))", "N m s/rad", vector=True
+        None,
+        "constant gain K on sigma (default K_bandwidth M(q), scheduled)",
+        "N m s/rad",
+        vector=True,
+    )
+    adaptation_margin: float = setting(
+        0.05,
+        "worst sampled adaptation margin rho_K that unit gains in own units are designed for",
     )
     Lambda: object = setting(20.0, "sliding-surface gain Lambda", "1/s", vector=True)
     payload_mass: float | None = setting(None, "payload (default 20 % of the robot's mass)", "kg")
@@ -74,23 +84,31 @@ class Scenario:
 class ScenarioParts:
     """A scenario made concrete for one robot: the parts :func:`pinadapt.simulate` needs,
     plus what every default became (``settings``, JSON-ready).
+
+    Attributes:
+        K: a constant (nv, nv) gain, or the scheduled :class:`InertiaScaledGain`.
+        scaling: each parameter's own unit and the designed reference gain, for the laws
+            whose gains are in own units.
+
     """
 
     plant: Plant
     trajectory: Trajectory
-    K: np.ndarray
+    K: np.ndarray | InertiaScaledGain
     Lambda: np.ndarray
     noise: MeasurementNoise | None
+    scaling: AdaptationScaling
     settings: dict
 
 
 def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
     """Derive every default of ``scenario`` for ``robot`` and build plant and trajectory."""
     nv = robot.nv
-    mass_matrix = robot.mass_matrix(robot.q0)
-    inertia = np.diag(mass_matrix)
-    K = gain_matrix(
-        scenario.K_bandwidth * mass_matrix if scenario.K is None else scenario.K, nv, "K"
+    inertia = np.diag(robot.mass_matrix(robot.q0))
+    K: np.ndarray | InertiaScaledGain = (
+        InertiaScaledGain(scenario.K_bandwidth)
+        if scenario.K is None
+        else gain_matrix(scenario.K, nv, "K")
     )
     Lambda = gain_matrix(scenario.Lambda, nv, "Lambda")
     if scenario.friction not in ("scaled", "urdf"):
@@ -113,12 +131,20 @@ def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
     plant = Plant(
         true_robot, friction=friction, payloads=payloads, torque_limit=scenario.torque_limit
     )
-    trajectory = _trajectory(robot, scenario)
+    trajectory, excursion = _trajectory(robot, scenario)
+    designer = AdaptiveController(robot, "none", K=K, Lambda=Lambda)
+    scaling = design_scaling(
+        designer, trajectory, scenario.duration, scenario.dt, scenario.adaptation_margin
+    )
     noise = None
     if scenario.noise_position > 0 or scenario.noise_velocity > 0:
         noise = MeasurementNoise(scenario.noise_position, scenario.noise_velocity, scenario.seed)
     settings = asdict(scenario) | {
-        "K": gain_to_json(K),
+        "K": K.describe() if isinstance(K, InertiaScaledGain) else gain_to_json(K),
+        "start": trajectory.start.tolist(),
+        "excursion": excursion.amplitude.tolist(),
+        "limits": list(excursion.notes) or "every joint moves as asked, inside its limits",
+        "gain_reference": scaling.reference,
         "Lambda": gain_to_json(Lambda),
         "payload_mass": mass,
         "payload_time": payload_time,
@@ -128,15 +154,20 @@ def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
         "friction": scenario.friction,
         "robot": robot.name,
     }
-    return ScenarioParts(plant, trajectory, K, Lambda, noise, settings)
+    return ScenarioParts(plant, trajectory, K, Lambda, noise, scaling, settings)
 
 
-def _trajectory(robot: Robot, scenario: Scenario) -> Trajectory:
+def _trajectory(robot: Robot, scenario: Scenario) -> tuple[Trajectory, Excursion]:
+    """The scenario's motion, inside the joint position and velocity limits."""
     if scenario.trajectory == "excitation":
-        return SineExcitation(robot.q0, robot, scenario.amplitude, scenario.frequency)
+        unit = SineExcitation(robot.q0, robot, 1.0, scenario.frequency)
+        fit = fit_excursion(robot, robot.q0, scenario.amplitude, unit.speed_per_amplitude())
+        return SineExcitation(fit.start, robot, fit.amplitude, scenario.frequency), fit
     if scenario.trajectory == "quintic":
-        goal = robot.integrate(robot.q0, np.full(robot.nv, scenario.amplitude))
-        return quintic(robot.q0, goal, scenario.duration, robot=robot)
+        peak = np.full(robot.nv, 1.875 / scenario.duration)  # quintic: max speed 15/8 D/T
+        fit = fit_excursion(robot, robot.q0, scenario.amplitude, peak)
+        goal = robot.integrate(fit.start, fit.amplitude)
+        return quintic(fit.start, goal, scenario.duration, robot=robot), fit
     raise InputError(f"trajectory must be 'excitation' or 'quintic', got {scenario.trajectory!r}")
 
 
@@ -159,6 +190,7 @@ def simulate_scenario(
     """
     scenario = scenario or Scenario()
     setup = build_scenario(robot, scenario)
+    controller_options.setdefault("scaling", setup.scaling)
     controllers = {}
     for label, law in laws.items() if isinstance(laws, Mapping) else ((None, law) for law in laws):
         controller = AdaptiveController(
@@ -168,6 +200,13 @@ def simulate_scenario(
         if label in controllers:
             raise InputError(f"the laws of a run must differ in name, {label!r} is given twice")
         controllers[label] = controller
+    margins = {}
+    for label, controller in controllers.items():
+        margin = sampled_margins(controller, setup.trajectory, scenario.duration, scenario.dt)
+        margins[label] = margin.to_dict()
+        for line in margin.advice():
+            warnings.warn(f"{robot.name}, law {label}: {line}", MarginWarning, stacklevel=2)
+    setup.settings["margins"] = margins
     results = {
         label: simulate(
             setup.plant, controller, setup.trajectory, scenario.duration, scenario.dt, setup.noise

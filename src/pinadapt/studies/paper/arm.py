@@ -55,6 +55,14 @@ class TwoLinkPaperRegressor:
         """``["pi1", ..., "pi6"]``."""
         return list(PARAMETER_NAMES)
 
+    def parameter_scales(self) -> np.ndarray:
+        """Each parameter's own magnitude (6,): the nominal |pi_i| (all nonzero here)."""
+        return np.abs(self._nominal)
+
+    def parameter_extents(self) -> np.ndarray:
+        """How far each may move (6,): the largest nominal |pi_i|."""
+        return np.full(6, np.abs(self._nominal).max())
+
     def __call__(self, q, dq, dq_r, ddq_r, out: np.ndarray | None = None) -> np.ndarray:
         """Y(q, dq, dq_r, ddq_r), (2, 6): Y pi = M ddq_r + C(q, dq) dq_r + g."""
         c1, c2, s2 = math.cos(q[0]), math.cos(q[1]), math.sin(q[1])

@@ -1,0 +1,196 @@
+"""The robot matrix: the default scenario of ``pinadapt run`` on every fixed-base arm of
+example-robot-data and on third-party URDFs loaded as shipped.
+
+    python benchmarks/robot_matrix.py [--urdfs DIR ...] [--duration 3] [--jobs 2]
+        [--json FILE] [--readme README.md]
+
+For each robot: whether it loads; per law (exponential, slotine-li, none) whether the run
+completes and the sum over joints of the sampled error norm; the same with a 50 % inertia
+mismatch and measurement noise (``--mass-scale 1.5 --noise-position 1e-4
+--noise-velocity 1e-3``); the sampled-loop margins rho_K and mu of the default gains.
+A robot passes when both adaptive laws complete in both variants and each law's error is
+at most 0.7 times no adaptation's (nominal) and no worse than it (mismatch and noise).
+Third-party URDFs: every ``*.urdf`` under the ``--urdfs`` folders (default
+``tests/data/urdfs``); ``benchmarks/fetch_urdfs.sh`` downloads more.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+import time
+import warnings
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+LAWS = ("exponential", "slotine-li", "none")
+VARIANTS = {
+    "nominal": {},
+    "mismatch+noise": {"mass_scale": 1.5, "noise_position": 1e-4, "noise_velocity": 1e-3},
+}
+#: Largest ratio of an adaptive law's error to no adaptation's, nominal variant.
+NOMINAL_RATIO = 0.7
+
+
+def sources(folders: list[Path]) -> list[tuple[str, str]]:
+    """(label, source) of every example-robot-data fixed-base arm and third-party URDF."""
+    from pinadapt import robot_names
+
+    found = [(name, name) for name in robot_names()]
+    for folder in folders:
+        for path in sorted(folder.rglob("*.urdf")):
+            label = "/".join(path.relative_to(folder).parts)
+            found.append((label, str(path)))
+    return found
+
+
+def measure(item: tuple[str, str], duration: float) -> dict:
+    """One robot's row."""
+    import pinadapt
+    from pinadapt.studies.scenario import Scenario, simulate_scenario
+
+    label, source = item
+    row: dict = {"robot": label, "source": source}
+    start = time.perf_counter()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            robot = pinadapt.load_robot(source)
+        except pinadapt.PinadaptError as err:
+            row["load"] = f"refused: {err}"
+            return row
+        row["load"] = "ok"
+        row["load_warnings"] = sorted({str(w.message) for w in caught})
+    row["nq/nv"] = f"{robot.nq}/{robot.nv}"
+    for variant, changes in VARIANTS.items():
+        try:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                results, settings = simulate_scenario(
+                    robot, list(LAWS), Scenario(duration=duration, **changes)
+                )
+        except pinadapt.PinadaptError as err:
+            row[variant] = {"error": str(err)}
+            continue
+        cells = {}
+        for law, result in results.items():
+            cells[law] = {
+                "completed": result.completed,
+                "stopped_at": result.stopped_at,
+                "message": result.message,
+                "error": float(np.sum(result.metrics()["error_norm_sampled"]))
+                if result.t.size
+                else None,
+            }
+        cells["margins"] = {
+            law: {"rho_K": m["rho_K"], "mu": m["mu"]} for law, m in settings["margins"].items()
+        }
+        cells["limits"] = settings["limits"]
+        cells["warnings"] = sorted({str(w.message) for w in caught})
+        row[variant] = cells
+    row["passes"] = passes(row)
+    row["seconds"] = round(time.perf_counter() - start, 1)
+    return row
+
+
+def passes(row: dict) -> bool:
+    """Both adaptive laws complete in both variants, with the error ratios of the docstring."""
+    for variant in VARIANTS:
+        cells = row.get(variant, {})
+        if "error" in cells or not all(cells[law]["completed"] for law in LAWS):
+            return False
+        limit = NOMINAL_RATIO if variant == "nominal" else 1.0
+        if any(cells[law]["error"] > limit * cells["none"]["error"] for law in LAWS[:2]):
+            return False
+    return True
+
+
+def cell(cells: dict, law: str) -> str:
+    entry = cells[law]
+    if not entry["completed"]:
+        return f"stops at {entry['stopped_at']:.3g} s"
+    if law == "none":
+        return f"{entry['error']:.3g}"
+    return f"{entry['error']:.3g} ({entry['error'] / cells['none']['error']:.2f})"
+
+
+def markdown(rows: list[dict]) -> str:
+    """The table for the README."""
+    lines = [
+        "| robot | nq/nv | exponential | slotine-li | none | mismatch+noise: exp / s-l / none "
+        "| rho_K | mu | passes |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for row in rows:
+        if row["load"] != "ok":
+            reason = re.sub(r"\s+", " ", row["load"])[:110].replace("|", "/")
+            lines.append(f"| {row['robot']} | - | {reason} | | | | | | no |")
+            continue
+        nominal, noisy = row["nominal"], row["mismatch+noise"]
+        if "error" in nominal or "error" in noisy:
+            reason = (nominal.get("error") or noisy.get("error"))[:110].replace("|", "/")
+            lines.append(f"| {row['robot']} | {row['nq/nv']} | {reason} | | | | | | no |")
+            continue
+        margins = nominal["margins"]
+        rho = max(margins[law]["rho_K"] for law in LAWS)
+        mu = max(margins[law]["mu"] for law in LAWS)
+        variant = " / ".join(cell(noisy, law).split(" (")[0] for law in LAWS)
+        lines.append(
+            f"| {row['robot']} | {row['nq/nv']} | {cell(nominal, 'exponential')} | "
+            f"{cell(nominal, 'slotine-li')} | {cell(nominal, 'none')} | {variant} | "
+            f"{rho:.2g} | {mu:.2g} | {'yes' if row['passes'] else 'no'} |"
+        )
+    loaded = [r for r in rows if r["load"] == "ok"]
+    passed = [r for r in rows if r.get("passes")]
+    lines.append("")
+    lines.append(
+        f"{len(passed)} of {len(rows)} robots pass ({len(loaded)} load); cells: sum over "
+        "joints of the sampled error norm, (ratio to no adaptation)."
+    )
+    return "\n".join(lines)
+
+
+def write_readme(path: Path, table: str) -> None:
+    text = path.read_text()
+    start, end = "<!-- robot-matrix:start -->", "<!-- robot-matrix:end -->"
+    if start not in text:
+        raise SystemExit(f"{path} has no {start} marker")
+    before, rest = text.split(start)
+    after = rest.split(end)[1]
+    path.write_text(f"{before}{start}\n{table}\n{end}{after}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--urdfs", type=Path, action="append", help="folders of *.urdf")
+    parser.add_argument("--only", help="comma-separated robot labels (substring match)")
+    parser.add_argument("--duration", type=float, default=3.0)
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--json", type=Path, help="write every row here")
+    parser.add_argument("--readme", type=Path, help="write the table into this README")
+    args = parser.parse_args(argv)
+    folders = args.urdfs or [ROOT / "tests" / "data" / "urdfs"]
+    items = sources([f for f in folders if f.is_dir()])
+    if args.only:
+        keys = args.only.split(",")
+        items = [i for i in items if any(k in i[0] for k in keys)]
+    start = time.perf_counter()
+    with ProcessPoolExecutor(args.jobs) as pool:
+        rows = list(pool.map(measure, items, [args.duration] * len(items)))
+    table = markdown(rows)
+    print(table)
+    print(f"\n{len(rows)} robots in {time.perf_counter() - start:.0f} s", file=sys.stderr)
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=1) + "\n")
+    if args.readme:
+        write_readme(args.readme, table)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

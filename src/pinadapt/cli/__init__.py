@@ -1,4 +1,4 @@
-"""The ``pinadapt`` command: ``reproduce``, ``run``, ``sweep``, ``robots``, ``laws``.
+"""The ``pinadapt`` command: ``reproduce``, ``run``, ``check``, ``sweep``, ``robots``, ``laws``.
 
 One module per command, each with ``add_parser(commands)`` and ``main(args) -> int``;
 options come from the registries and settings dataclasses (:mod:`.options`).
@@ -10,9 +10,9 @@ import argparse
 import sys
 
 from ..errors import PinadaptError
-from . import laws, reproduce, robots, run, sweep
+from . import check, laws, reproduce, robots, run, sweep
 
-COMMANDS = (reproduce, run, sweep, robots, laws)
+COMMANDS = (reproduce, run, check, sweep, robots, laws)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -121,7 +121,7 @@ def add_law_arguments(parser: argparse.ArgumentParser, default: str) -> None:
         parser.add_argument(
             option_name(name),
             dest=f"law_{name}",
-            type=numbers,
+            type=str if isinstance(first.default, str) else numbers,
             default=None,
             help=f"{first.help}{unit}, for every law of the run that takes it "
             f"({', '.join(laws)}; default {first.default})",
@@ -149,8 +149,11 @@ def laws_from(args: argparse.Namespace, default: str) -> dict[str, EstimationLaw
             key, sep, value = pair.partition("=")
             if not sep:
                 raise InputError(f"law option {pair!r} of {spec!r} must be OPTION=VALUE")
+            textual = any(
+                o.name == key and isinstance(o.default, str) for o in REGISTRY[name].options
+            )
             try:
-                options[key] = numbers(value)
+                options[key] = value if textual else numbers(value)
             except argparse.ArgumentTypeError as err:
                 raise InputError(f"law option {key} of {spec!r}: {err}") from None
         laws[spec] = make_law(name, **options)

@@ -22,7 +22,7 @@ from ..model.friction import JointFriction
 from ..model.robot import Robot
 from ..sim.closed_loop import MeasurementNoise, simulate
 from ..sim.limits import Excursion, fit_excursion
-from ..sim.margins import design_scaling, sampled_margins
+from ..sim.margins import Margins, design_scaling, sampled_margins
 from ..sim.perturbations import Payload
 from ..sim.plant import Plant
 from ..sim.result import Result
@@ -171,46 +171,74 @@ def _trajectory(robot: Robot, scenario: Scenario) -> tuple[Trajectory, Excursion
     raise InputError(f"trajectory must be 'excitation' or 'quintic', got {scenario.trajectory!r}")
 
 
-def simulate_scenario(
+def build_controllers(
     robot: Robot,
     laws: Sequence[str | EstimationLaw] | Mapping[str, str | EstimationLaw],
-    scenario: Scenario | None = None,
+    parts: ScenarioParts,
     **controller_options,
-) -> tuple[dict[str, Result], dict]:
-    """Simulate ``scenario`` once per law on the same plant.
+) -> dict[str, AdaptiveController]:
+    """One controller per law with the scenario's gains and scaling, by label.
 
     Args:
         laws: law names or objects (labelled by their names, which must differ), or a
             mapping {label: law}.
         controller_options: passed on to :class:`~pinadapt.controller.AdaptiveController`.
 
-    Returns:
-        ({label: Result}, settings) where settings says what every default became.
-
     """
-    scenario = scenario or Scenario()
-    setup = build_scenario(robot, scenario)
-    controller_options.setdefault("scaling", setup.scaling)
+    controller_options.setdefault("scaling", parts.scaling)
     controllers = {}
     for label, law in laws.items() if isinstance(laws, Mapping) else ((None, law) for law in laws):
         controller = AdaptiveController(
-            robot, law, K=setup.K, Lambda=setup.Lambda, **controller_options
+            robot, law, K=parts.K, Lambda=parts.Lambda, **controller_options
         )
         label = controller.law_name if label is None else label
         if label in controllers:
             raise InputError(f"the laws of a run must differ in name, {label!r} is given twice")
         controllers[label] = controller
-    margins = {}
-    for label, controller in controllers.items():
-        margin = sampled_margins(controller, setup.trajectory, scenario.duration, scenario.dt)
-        margins[label] = margin.to_dict()
+    return controllers
+
+
+def scenario_margins(
+    controllers: Mapping[str, AdaptiveController], parts: ScenarioParts, scenario: Scenario
+) -> dict[str, Margins]:
+    """The sampled-loop margins of each controller along the scenario's planned motion."""
+    return {
+        label: sampled_margins(controller, parts.trajectory, scenario.duration, scenario.dt)
+        for label, controller in controllers.items()
+    }
+
+
+def simulate_scenario(
+    robot: Robot,
+    laws: Sequence[str | EstimationLaw] | Mapping[str, str | EstimationLaw],
+    scenario: Scenario | None = None,
+    **controller_options,
+) -> tuple[dict[str, Result], dict]:
+    """Simulate ``scenario`` once per law on the same plant; warn
+    (:class:`~pinadapt.errors.MarginWarning`) before it starts when a sampled-loop margin is
+    exceeded.
+
+    Args:
+        laws: see :func:`build_controllers`.
+        controller_options: passed on to :class:`~pinadapt.controller.AdaptiveController`.
+
+    Returns:
+        ({label: Result}, settings) where settings says what every default became, and the
+        margins of each law (``settings["margins"]``).
+
+    """
+    scenario = scenario or Scenario()
+    parts = build_scenario(robot, scenario)
+    controllers = build_controllers(robot, laws, parts, **controller_options)
+    margins = scenario_margins(controllers, parts, scenario)
+    for label, margin in margins.items():
         for line in margin.advice():
             warnings.warn(f"{robot.name}, law {label}: {line}", MarginWarning, stacklevel=2)
-    setup.settings["margins"] = margins
+    parts.settings["margins"] = {label: margin.to_dict() for label, margin in margins.items()}
     results = {
         label: simulate(
-            setup.plant, controller, setup.trajectory, scenario.duration, scenario.dt, setup.noise
+            parts.plant, controller, parts.trajectory, scenario.duration, scenario.dt, parts.noise
         )
         for label, controller in controllers.items()
     }
-    return results, setup.settings
+    return results, parts.settings

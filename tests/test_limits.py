@@ -1,0 +1,49 @@
+"""Default motions stay inside the joint position and velocity limits."""
+
+import numpy as np
+import pytest
+
+import pinadapt
+from helpers import chain_urdf
+from pinadapt.studies.scenario import Scenario, build_scenario
+
+
+def check_inside(robot, trajectory, duration):
+    t = np.linspace(0, duration, 2001)
+    q, dq, _ = trajectory.sample(t)
+    lower, upper = robot.position_limits()
+    model = robot.model
+    for j in range(1, model.njoints):
+        if model.nqs[j] != 1:
+            continue
+        v, i = model.idx_vs[j], model.idx_qs[j]
+        assert np.all(q[:, i] >= lower[v] - 1e-12) and np.all(q[:, i] <= upper[v] + 1e-12), (
+            model.names[j]
+        )
+    assert np.all(np.abs(dq) <= robot.velocity_limit + 1e-12)
+
+
+@pytest.mark.parametrize("name", ["panda", "kinova", "z1", "baxter"])
+@pytest.mark.parametrize("kind", ["excitation", "quintic"])
+def test_the_default_motions_of_real_arms_stay_inside_their_limits(name, kind):
+    robot = pinadapt.load_robot(name)
+    scenario = Scenario(duration=3.0, trajectory=kind, amplitude=0.8)
+    parts = build_scenario(robot, scenario)
+    check_inside(robot, parts.trajectory, 3.0)
+
+
+def test_tight_limits_start_outside_and_no_limits(write_urdf):
+    """A prismatic joint with 4 cm of travel, a revolute joint whose home (0) is outside its
+    range, and a continuous joint (no limits: it keeps the asked excursion)."""
+    text = chain_urdf(["prismatic", "revolute", "continuous"])
+    text = text.replace('lower="-2" upper="2"', 'lower="0" upper="0.04"', 1)
+    text = text.replace('lower="-2" upper="2"', 'lower="0.5" upper="2.5"', 1)
+    robot = pinadapt.load_robot(write_urdf(text))
+    parts = build_scenario(robot, Scenario(duration=2.0, amplitude=0.5))
+    check_inside(robot, parts.trajectory, 2.0)
+    excursion = np.array(parts.settings["excursion"])
+    assert excursion[0] == pytest.approx(0.9 * 0.04)  # its range, 5 % kept free at each end
+    assert parts.trajectory.start[1] == pytest.approx(0.6)  # moved inside
+    assert excursion[2] == pytest.approx(0.5)  # continuous: as asked
+    notes = " ".join(parts.settings["limits"])
+    assert "joint1: moves" in notes and "joint2: starts at 0.6" in notes and "joint3" not in notes

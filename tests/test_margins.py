@@ -1,0 +1,104 @@
+"""Sampled-loop margins: rho_K and mu against independent computations, the gain design,
+and that the margins mean what they say in a closed loop."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import pinadapt
+from pinadapt.controller import InertiaScaledGain
+from pinadapt.laws import SlotineLiLaw
+from pinadapt.sim.margins import design_scaling, sampled_margins
+from pinadapt.studies.scenario import Scenario, simulate_scenario
+
+
+def excitation(robot):
+    return pinadapt.SineExcitation(robot.q0, robot, 0.3, 0.4)
+
+
+def rho_by_hand(controller, trajectory, duration, dt, samples=200):
+    """dt max_t max |eig(K^-1 Yx G Yx')| with numpy's general eigensolver."""
+    gain = controller.estimator.small_signal_gain()
+    gain = np.diag(gain) if gain.ndim == 1 else gain
+    worst = 0.0
+    for t in np.linspace(0, duration, samples):
+        q, dq, ddq = trajectory(t)
+        Y = controller.robot.regressor(q, dq, dq, ddq)
+        Yx = np.hstack((Y, np.diag(dq), np.diag(np.sign(dq))))
+        K = controller.gain_at(q)
+        worst = max(worst, np.abs(np.linalg.eigvals(np.linalg.solve(K, Yx @ gain @ Yx.T))).max())
+    return dt * worst
+
+
+@pytest.mark.parametrize("name", ["two_link", "ur5"])
+def test_rho_is_the_largest_eigenvalue_along_the_path(name):
+    robot = pinadapt.load_robot(name)
+    controller = pinadapt.AdaptiveController(
+        robot, SlotineLiLaw(0.02, units="si"), K=InertiaScaledGain(50.0), Lambda=10.0
+    )
+    trajectory = excitation(robot)
+    margins = sampled_margins(controller, trajectory, 2.0, 1e-3)
+    assert margins.rho_K == pytest.approx(rho_by_hand(controller, trajectory, 2.0, 1e-3), rel=1e-9)
+    assert margins.rho_joint in robot.joint_names
+    assert margins.rho_parameter in controller.parameter_names + controller.friction_names
+
+
+def test_mu_of_the_scheduled_gain_is_dt_times_lambda_plus_k(ur5):
+    controller = pinadapt.AdaptiveController(ur5, "none", K=InertiaScaledGain(80.0), Lambda=15.0)
+    margins = sampled_margins(controller, excitation(ur5), 2.0, 2e-3)
+    assert margins.mu == pytest.approx(2e-3 * (15.0 + 80.0), rel=1e-9)
+    assert margins.rho_K == 0.0
+
+
+def test_mu_of_a_constant_gain_changes_along_the_path(ur5):
+    K = 100 * ur5.mass_matrix(ur5.q0)
+    controller = pinadapt.AdaptiveController(ur5, "none", K=K, Lambda=20.0)
+    margins = sampled_margins(controller, excitation(ur5), 4.0, 1e-3)
+    at_start = (
+        1e-3
+        * np.abs(
+            np.linalg.eigvals(
+                np.linalg.solve(ur5.mass_matrix(ur5.q0), 20 * ur5.mass_matrix(ur5.q0) + K)
+            )
+        ).max()
+    )
+    assert at_start == pytest.approx(0.12)
+    assert margins.mu > at_start * 1.05
+
+
+def test_the_design_puts_the_worst_margin_where_asked(ur5):
+    designer = pinadapt.AdaptiveController(ur5, "none", K=InertiaScaledGain(100.0), Lambda=20.0)
+    trajectory = excitation(ur5)
+    scaling = design_scaling(designer, trajectory, 2.0, 1e-3, margin=0.2)
+    for gamma in (1.0, 0.5):
+        for law in (SlotineLiLaw(gamma), pinadapt.ExponentialLaw(gamma=gamma)):
+            controller = pinadapt.AdaptiveController(
+                ur5, law, K=InertiaScaledGain(100.0), Lambda=20.0, scaling=scaling
+            )
+            margins = sampled_margins(controller, trajectory, 2.0, 1e-3)
+            assert margins.rho_K == pytest.approx(0.2 * gamma, rel=1e-9)
+
+
+def test_far_past_the_margin_the_loop_diverges_and_below_it_holds(two_link):
+    """The same Slotine-Li law at the design gain (rho_K = 0.1) completes, at 160x it
+    (rho_K = 16) diverges. The frozen analysis is conservative: measured, two_link and UR5
+    still complete at rho_K = 8, z1 at 4 (the peak of rho_K lasts a moment of the path)."""
+    scenario = Scenario(duration=1.5, payload_mass=0.0, adaptation_margin=0.1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", pinadapt.MarginWarning)
+        results, settings = simulate_scenario(
+            two_link, {"design": SlotineLiLaw(1.0), "160x": SlotineLiLaw(160.0)}, scenario
+        )
+    assert settings["margins"]["160x"]["rho_K"] == pytest.approx(16.0, rel=1e-6)
+    assert results["design"].completed
+    assert not results["160x"].completed
+    assert "diverged" in results["160x"].message
+
+
+def test_a_run_warns_before_it_starts_when_a_margin_is_exceeded(two_link):
+    with pytest.warns(pinadapt.MarginWarning, match="lower the adaptation gain"):
+        results, _ = simulate_scenario(
+            two_link, [SlotineLiLaw(30.0)], Scenario(duration=0.05, adaptation_margin=0.1)
+        )
+    assert len(results) == 1

@@ -113,3 +113,22 @@ def test_a_stacked_law_passes_each_slice_its_scaling(rng):
     first = run(SlotineLiLaw(2.0), initial[:4], inputs[:, :4], 1e-3, scaling.part(slice(0, 4)))
     second = run(ExponentialLaw(), initial[4:], inputs[:, 4:], 1e-3, scaling.part(slice(4, 6)))
     np.testing.assert_allclose(stacked, np.hstack((first, second)))
+
+
+def test_one_gain_vector_covers_parameters_and_friction(two_link):
+    """A Gamma sized for [pi; beta] (p + 2 nv) runs as one law: no splitting by hand."""
+    import pinadapt
+
+    n = two_link.n_parameters + 2 * two_link.nv
+    gains = np.linspace(0.5, 2.0, n)
+    ctrl = pinadapt.AdaptiveController(two_link, SlotineLiLaw(gains), K=10, Lambda=5)
+    np.testing.assert_array_equal(ctrl.estimator.small_signal_gain(), gains)
+    q, dq = np.array([0.3, -0.2]), np.array([0.1, 0.4])
+    ctrl.step(q, dq, q + 0.1, dq, np.zeros(2), 1e-3)
+    Y = two_link.regressor(q, dq, ctrl._dq_r, ctrl._ddq_r)
+    Yx = np.hstack((Y, np.diag(ctrl._dq_r), np.diag(np.sign(ctrl._dq_r))))
+    start = np.concatenate((two_link.parameters(), np.zeros(4)))
+    expected = start + 1e-3 * gains * (Yx.T @ ctrl._sigma)
+    np.testing.assert_allclose(
+        np.concatenate((ctrl.parameter_estimate, ctrl.friction_estimate)), expected
+    )

@@ -11,6 +11,7 @@ controller's own model (the same bandwidth k in every configuration).
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 
 import numpy as np
@@ -112,8 +113,10 @@ class AdaptiveController:
         self._laws = (make_law(law), make_law(chosen if adapt_friction else "none"))
         self.law_name = self._laws[0].name
         # One estimator over theta = [pi_hat; beta_hat] (its own copies of the laws): a single
-        # law when the friction law is the same as the parameter law, as in (3.23)/(3.24).
-        self.estimator = stack(self._laws, (p, 2 * nv))
+        # law when the friction law is the same as the parameter law, as in (3.23)/(3.24), or
+        # when the law's gains are sized for all of theta (p + 2 nv).
+        whole = friction_law is None and adapt_friction and self._laws[0].gain_size() == p + 2 * nv
+        self.estimator = copy.deepcopy(self._laws[0]) if whole else stack(self._laws, (p, 2 * nv))
         self.friction_names = [f"{j}.Fv" for j in robot.joint_names] + [
             f"{j}.Fc" for j in robot.joint_names
         ]

@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 
-from ..errors import PinadaptError
+from ..errors import PinadaptError, PinadaptWarning
 from . import check, laws, reproduce, robots, run, sweep
 
 COMMANDS = (reproduce, run, check, sweep, robots, laws)
@@ -26,11 +27,26 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """pinadapt's own warnings as ``pinadapt: warning: ...``, others as Python shows them."""
+    if issubclass(category, PinadaptWarning):
+        print(f"pinadapt: warning: {message}", file=file or sys.stderr)
+    else:
+        _show_warning(message, category, filename, lineno, file, line)
+
+
+_show_warning = warnings.showwarning
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line; returns the exit status (errors print one line, status 2)."""
+    """Run the command line; returns the exit status (errors print one line, status 2;
+    pinadapt's warnings print one line each).
+    """
     args = build_parser().parse_args(argv)
-    try:
-        return args.main(args)
-    except PinadaptError as err:
-        print(f"pinadapt: error: {err}", file=sys.stderr)
-        return 2
+    with warnings.catch_warnings():
+        warnings.showwarning = _one_line_warning
+        try:
+            return args.main(args)
+        except PinadaptError as err:
+            print(f"pinadapt: error: {err}", file=sys.stderr)
+            return 2

@@ -21,6 +21,7 @@ SHOWN = (
     "coulomb",
     "friction",
     "mass_scale",
+    "limits",
 )
 
 
@@ -59,12 +60,15 @@ def main(args: argparse.Namespace) -> int:
     )
     metrics = {name: result.metrics() for name, result in results.items()}
     shown = {k: settings[k] for k in SHOWN}
-    if scenario.K is None:
-        shown["K"] = f"{scenario.K_bandwidth:g} M(q0)"
     print(f"{robot!r}: {json.dumps(shown)}")
     print(format_comparison(metrics, None, f"{robot.name}, {scenario.duration:g} s"))
     for name, result in results.items():
-        print(f"{name}: {result.info['controller']}; {result.status}")
+        margins = settings["margins"][name]
+        rho = "n/a" if margins["rho_K"] is None else f"{margins['rho_K']:.3g}"
+        print(
+            f"{name}: {result.info['controller']}; margins rho_K {rho}, mu {margins['mu']:.3g}; "
+            f"{result.status}"
+        )
     if args.out is not None:
         document = {
             "cases": metrics,

@@ -144,6 +144,11 @@ class ExponentialLaw(EstimationLaw):
         self._z = z
         self._publish(estimate)
 
+    def gain_size(self) -> int | None:
+        """n when ``gamma`` or ``scale`` is an (n,) vector, None when both are scalars."""
+        sizes = [np.size(x) for x in (self.gamma, self.scale) if np.ndim(x) > 0]
+        return sizes[0] if sizes else None
+
     def small_signal_gain(self) -> np.ndarray:
         """g_i gamma(s'_i) at the current s (n,): g at s = 0."""
         half = np.exp(np.minimum(self._z, self._z_cap))

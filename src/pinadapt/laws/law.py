@@ -116,6 +116,12 @@ class EstimationLaw(ABC):
         estimate.flags.writeable = False
         self._estimate = estimate
 
+    def gain_size(self) -> int | None:
+        """The number of parameters the law's gains are sized for, or None when they fit
+        any number (scalar gains).
+        """
+        return None
+
     def small_signal_gain(self) -> np.ndarray:
         """The gain G of the law linearised at its current state, d estimate = G u dt:
         (n, n), or (n,) for a diagonal one. The sampled-loop margins

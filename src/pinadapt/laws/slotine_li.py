@@ -61,6 +61,10 @@ class SlotineLiLaw(EstimationLaw):
         step += self._estimate
         self._publish(step)
 
+    def gain_size(self) -> int | None:
+        """n for an (n,) or (n, n) Gamma, None for a scalar."""
+        return None if np.ndim(self.gamma) == 0 else int(np.shape(self.gamma)[0])
+
     def small_signal_gain(self) -> np.ndarray:
         """Gamma, (n,) when diagonal, else (n, n)."""
         return self._diagonal.copy() if self._diagonal is not None else self._gain.copy()

@@ -44,10 +44,12 @@ def label_of(result: Result) -> str:
     return f"{info.get('law', 'run')}{gains}"
 
 
-def _diagonal_text(values: Sequence) -> str:
+def _diagonal_text(values: Sequence | str) -> str:
     """One number when all are equal, the values up to three joints, else their range; a
-    full matrix (rows) is named so.
+    full matrix (rows) is named so; a scheduled gain ("100 M(q)") is shown as it is.
     """
+    if isinstance(values, str):
+        return values
     if isinstance(values[0], list):
         return "full matrix"
     if len(set(values)) == 1:

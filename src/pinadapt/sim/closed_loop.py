@@ -145,7 +145,9 @@ def _describe(plant: Plant, controller: AdaptiveController, duration, dt, noise)
         "robot": controller.robot.name,
         "law": controller.law_name,
         "controller": controller.describe(),
-        "K": gain_to_json(controller.K),
+        "K": controller.K_schedule.describe()
+        if controller.K_schedule is not None
+        else gain_to_json(controller.K),
         "Lambda": gain_to_json(controller.Lambda),
         "adapt_friction": controller.adapt_friction,
         "duration": duration,

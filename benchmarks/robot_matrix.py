@@ -180,8 +180,16 @@ def main(argv: list[str] | None = None) -> int:
         keys = args.only.split(",")
         items = [i for i in items if any(k in i[0] for k in keys)]
     start = time.perf_counter()
+    rows = []
     with ProcessPoolExecutor(args.jobs) as pool:
-        rows = list(pool.map(measure, items, [args.duration] * len(items)))
+        for row in pool.map(measure, items, [args.duration] * len(items)):
+            rows.append(row)
+            print(
+                f"{row['robot']}: {'passes' if row.get('passes') else 'fails'} "
+                f"({row.get('seconds', 0)} s)",
+                file=sys.stderr,
+                flush=True,
+            )
     table = markdown(rows)
     print(table)
     print(f"\n{len(rows)} robots in {time.perf_counter() - start:.0f} s", file=sys.stderr)

@@ -49,7 +49,7 @@ def sources(folders: list[Path]) -> list[tuple[str, str]]:
     return found
 
 
-def measure(item: tuple[str, str], duration: float) -> dict:
+def measure(item: tuple[str, str], duration: float, margin: float | None = None) -> dict:
     """One robot's row."""
     import pinadapt
     from pinadapt.studies.scenario import Scenario, simulate_scenario
@@ -61,8 +61,9 @@ def measure(item: tuple[str, str], duration: float) -> dict:
         warnings.simplefilter("always")
         try:
             robot = pinadapt.load_robot(source)
-        except pinadapt.PinadaptError as err:
-            row["load"] = f"refused: {err}"
+        except Exception as err:  # noqa: BLE001 - a raw exception is a finding, not a stop
+            kind = "refused" if isinstance(err, pinadapt.PinadaptError) else type(err).__name__
+            row["load"] = f"{kind}: {err}"
             return row
         row["load"] = "ok"
         row["load_warnings"] = sorted({str(w.message) for w in caught})
@@ -71,11 +72,14 @@ def measure(item: tuple[str, str], duration: float) -> dict:
         try:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
+                if margin is not None:
+                    changes = changes | {"adaptation_margin": margin}
                 results, settings = simulate_scenario(
                     robot, list(LAWS), Scenario(duration=duration, **changes)
                 )
-        except pinadapt.PinadaptError as err:
-            row[variant] = {"error": str(err)}
+        except Exception as err:  # noqa: BLE001 - a matrix reports every robot, whatever fails
+            name = "" if isinstance(err, pinadapt.PinadaptError) else f"{type(err).__name__}: "
+            row[variant] = {"error": f"{name}{err}"}
             continue
         cells = {}
         for law, result in results.items():
@@ -170,6 +174,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--urdfs", type=Path, action="append", help="folders of *.urdf")
     parser.add_argument("--only", help="comma-separated robot labels (substring match)")
     parser.add_argument("--duration", type=float, default=3.0)
+    parser.add_argument("--margin", type=float, help="adaptation_margin (default: Scenario's)")
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--json", type=Path, help="write every row here")
     parser.add_argument("--readme", type=Path, help="write the table into this README")
@@ -182,7 +187,9 @@ def main(argv: list[str] | None = None) -> int:
     start = time.perf_counter()
     rows = []
     with ProcessPoolExecutor(args.jobs) as pool:
-        for row in pool.map(measure, items, [args.duration] * len(items)):
+        for row in pool.map(
+            measure, items, [args.duration] * len(items), [args.margin] * len(items)
+        ):
             rows.append(row)
             print(
                 f"{row['robot']}: {'passes' if row.get('passes') else 'fails'} "

@@ -148,10 +148,7 @@ class Robot:
         """
         mass = positive_scalar(mass, "payload mass")
         offset = vector(offset, 3, "payload offset")
-        if not self.model.existFrame(link):
-            frames = [f.name for f in self.model.frames if f.type == pin.FrameType.BODY]
-            raise InputError(f"no link or frame {link!r} in {self.name}; links: {frames}")
-        frame = self.model.frames[self.model.getFrameId(link)]
+        frame = self._frame(link)
         if frame.parentJoint == 0:
             raise InputError(f"{link!r} is fixed to the base: a payload there does not move")
         model = self.model.copy()
@@ -159,6 +156,19 @@ class Robot:
         point = pin.Inertia(mass, lever, np.zeros((3, 3)))
         model.inertias[frame.parentJoint] = model.inertias[frame.parentJoint] + point
         return Robot(self.name, model, self.files, self.q0)
+
+    def _frame(self, link: str) -> pin.Frame:
+        """The frame named ``link``: its link (body frame) when a joint or sensor frame has
+        the same name.
+        """
+        if not isinstance(link, str):
+            raise InputError(f"a link name must be a string, got {link!r}")
+        frames = [f for f in self.model.frames if f.name == link]
+        if not frames:
+            links = [f.name for f in self.model.frames if f.type == pin.FrameType.BODY]
+            raise InputError(f"no link or frame {link!r} in {self.name}; links: {links}")
+        bodies = [f for f in frames if f.type == pin.FrameType.BODY]
+        return (bodies or frames)[0]
 
     def with_scaled_inertia(self, factor: float) -> Robot:
         """A copy whose every body's mass, first and second moments are multiplied by

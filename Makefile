@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint docs dist-check clean
+.PHONY: demo test fuzz lint docs dist-check clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -20,6 +20,11 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
+
+# The fuzz suite's long profile: 100 drawn examples per property, every Ctrl-C case, every
+# listed robot loaded (each case in its own subprocess with a timeout; tens of minutes).
+fuzz: $(STAMP)
+	PINADAPT_FUZZ_PROFILE=long $(BIN)/python -m pytest tests/test_fuzz.py -x -q
 
 # ruff (style, imports, docstrings) and mypy (types) over the package, tests and benchmarks.
 lint: $(STAMP)

@@ -12,6 +12,7 @@ from .controller import AdaptiveController
 from .errors import (
     EstimatorOverflowError,
     InputError,
+    Interrupted,
     MarginWarning,
     MissingExtraError,
     PhysicalConsistencyWarning,
@@ -48,6 +49,7 @@ __all__ = [
     "ExponentialLaw",
     "FixedLaw",
     "InputError",
+    "Interrupted",
     "JointFriction",
     "MarginWarning",
     "MeasurementNoise",

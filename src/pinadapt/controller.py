@@ -231,7 +231,8 @@ class AdaptiveController:
         self.regressor(q, dq, dq_r, ddq_r, out=self._Y)
         np.copyto(self._Yx_dq_r, dq_r)
         sign(dq_r, self.sign_width, out=self._Yx_sign)
-        tau = self._Yx @ self.estimator.estimate
+        with np.errstate(over="ignore", invalid="ignore"):  # a non-finite tau is refused below
+            tau = self._Yx @ self.estimator.estimate
         if self.K_schedule is not None:
             M = pin.crba(self._model, self._data, q)
             np.dot(M, sigma, out=self._scratch)
@@ -246,9 +247,17 @@ class AdaptiveController:
                 "the torque is not finite (estimates or state too large)", self.time
             )
         try:
-            self.estimator.update(sigma @ self._Yx, dt)
+            with np.errstate(over="ignore", invalid="ignore"):  # checked just below
+                self.estimator.update(sigma @ self._Yx, dt)
         except EstimatorOverflowError as err:
             raise err.at(self.time + dt, self._names[int(err.parameter)]) from None
+        if not np.isfinite(self.estimator.estimate).all():
+            bad = int(np.flatnonzero(~np.isfinite(self.estimator.estimate))[0])
+            raise SimulationError(
+                f"the estimate of {self._names[bad]!r} left double precision (the adaptation "
+                "gain is too large)",
+                self.time + dt,
+            )
         self.time += dt
         return tau
 

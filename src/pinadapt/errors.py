@@ -63,7 +63,24 @@ class SimulationError(PinadaptError, RuntimeError):
 
     def __init__(self, message: str, time: float | None = None):
         self.time = time
+        self.reason = message
         super().__init__(message if time is None else f"t = {time:.6g} s: {message}")
+
+
+class Interrupted(SimulationError):
+    """The user pressed Ctrl-C: the run (or the command) stopped, what was finished is kept.
+
+    Attributes:
+        partial: what was finished when it stopped (rows of a sweep, results of a run), or
+            None.
+
+    """
+
+    def __init__(
+        self, message: str = "interrupted (Ctrl-C)", time: float | None = None, partial=None
+    ):
+        self.partial = partial
+        super().__init__(message, time)
 
 
 class EstimatorOverflowError(SimulationError):

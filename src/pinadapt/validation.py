@@ -1,6 +1,11 @@
-"""Checks at the public boundary: shapes, finiteness, positive definite gains."""
+"""Checks at the public boundary: shapes, finiteness, positive definite gains, counts, the
+size of a run and output folders; the API and the command line use the same ones.
+"""
 
 from __future__ import annotations
+
+import os
+from pathlib import Path
 
 import numpy as np
 
@@ -85,3 +90,106 @@ def gain_to_json(matrix: np.ndarray) -> list:
     """A gain matrix as JSON: its diagonal (nv,) when it is diagonal, else its rows."""
     diagonal = diagonal_of(matrix)
     return (matrix if diagonal is None else diagonal).tolist()
+
+
+def number(value, name: str, minimum: float | None = None, strict: bool = False) -> float:
+    """``value`` as a finite float, ``>= minimum`` (``> minimum`` when ``strict``).
+
+    Raises:
+        InputError: naming ``name`` and the value (not a number, NaN, infinite, too small).
+
+    """
+    bound = "" if minimum is None else f" {'>' if strict else '>='} {minimum:g}"
+    if isinstance(value, bool) or isinstance(value, str):
+        raise InputError(f"{name} must be a finite number{bound}, got {value!r}")
+    try:
+        result = float(value)
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(f"{name} must be a finite number{bound}, got {value!r}") from None
+    if not np.isfinite(result):
+        raise InputError(f"{name} must be a finite number{bound}, got {value!r}")
+    if minimum is not None and (result <= minimum if strict else result < minimum):
+        raise InputError(f"{name} must be a finite number{bound}, got {value!r}")
+    return result
+
+
+def count(value, name: str, minimum: int = 1) -> int:
+    """``value`` as an int ``>= minimum`` (a float must be whole)."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise InputError(f"{name} must be a whole number >= {minimum}, got {value!r}")
+    if not np.isfinite(value) or value != int(value) or value < minimum:
+        raise InputError(f"{name} must be a whole number >= {minimum}, got {value!r}")
+    return int(value)
+
+
+#: The most samples (rows) one run may hold: the series of a run are kept in memory.
+MAX_SAMPLES = 10_000_000
+
+
+def periods(duration, dt) -> int:
+    """The number of control periods in ``duration`` [s] at ``dt`` [s], checked.
+
+    Raises:
+        InputError: duration or dt not positive and finite, duration not a whole number of
+            periods, or more than :data:`MAX_SAMPLES` samples.
+
+    """
+    duration = positive_scalar(duration, "duration")
+    dt = positive_scalar(dt, "dt")
+    ratio = duration / dt
+    if ratio >= MAX_SAMPLES:
+        raise InputError(
+            f"duration {duration:g} s at dt = {dt:g} s is {ratio:.3g} periods, more than the "
+            f"{MAX_SAMPLES:.3g} samples a run may hold: shorten the duration or raise dt"
+        )
+    count = int(round(ratio))
+    if count < 1 or abs(count * dt - duration) > 1e-9 * duration:
+        raise InputError(f"duration {duration} s must be a whole number of periods dt = {dt} s")
+    return count
+
+
+def output_folder(path) -> Path:
+    """``path`` as a folder that exists (created when missing) and can be written, checked
+    before any work so that a run never ends unable to save its results.
+
+    Raises:
+        InputError: naming the path: it is a file, lies under a file, or cannot be created
+            or written.
+
+    """
+    folder = Path(path)
+    for part in (folder, *folder.parents):
+        if part.exists() and not part.is_dir():
+            what = "is" if part == folder else f"lies under {str(part)!r}, which is"
+            raise InputError(f"output folder {str(folder)!r} {what} not a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise InputError(f"output folder {str(folder)!r} cannot be created: {err.strerror}")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise InputError(f"output folder {str(folder)!r} cannot be written")
+    return folder
+
+
+def check_numbers(
+    settings,
+    positive: tuple[str, ...] = (),
+    nonnegative: tuple[str, ...] = (),
+    finite: tuple[str, ...] = (),
+    optional_nonnegative: tuple[str, ...] = (),
+) -> None:
+    """Check the named numeric fields of a settings object (a dataclass's ``__post_init__``).
+
+    Raises:
+        InputError: naming the first field that is not a finite number of its kind.
+
+    """
+    for name in positive:
+        number(getattr(settings, name), name, minimum=0.0, strict=True)
+    for name in nonnegative:
+        number(getattr(settings, name), name, minimum=0.0)
+    for name in finite:
+        number(getattr(settings, name), name)
+    for name in optional_nonnegative:
+        if getattr(settings, name) is not None:
+            number(getattr(settings, name), name, minimum=0.0)

@@ -10,10 +10,13 @@ import argparse
 import sys
 import warnings
 
-from ..errors import PinadaptError, PinadaptWarning
+from ..errors import Interrupted, PinadaptError, PinadaptWarning
 from . import check, laws, reproduce, robots, run, sweep
 
 COMMANDS = (reproduce, run, check, sweep, robots, laws)
+
+#: Exit status after Ctrl-C (128 + SIGINT, as a shell reports it).
+INTERRUPTED = 130
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -40,13 +43,20 @@ _show_warning = warnings.showwarning
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status (errors print one line, status 2;
-    pinadapt's warnings print one line each).
+    pinadapt's warnings print one line each; Ctrl-C prints one line, status 130, after the
+    command has written what it finished).
     """
     args = build_parser().parse_args(argv)
     with warnings.catch_warnings():
         warnings.showwarning = _one_line_warning
         try:
             return args.main(args)
+        except Interrupted as err:
+            print(f"pinadapt: {err}", file=sys.stderr)
+            return INTERRUPTED
+        except KeyboardInterrupt:
+            print("pinadapt: interrupted (Ctrl-C)", file=sys.stderr)
+            return INTERRUPTED
         except PinadaptError as err:
             print(f"pinadapt: error: {err}", file=sys.stderr)
             return 2

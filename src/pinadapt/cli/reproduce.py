@@ -6,6 +6,9 @@ import argparse
 import time
 from pathlib import Path
 
+from ..errors import Interrupted
+from ..validation import output_folder
+
 
 def add_parser(commands) -> argparse.ArgumentParser:
     """The ``reproduce`` sub-command's parser."""
@@ -23,8 +26,21 @@ def main(args: argparse.Namespace) -> int:
     from ..output.paper_report import format_table5, save_paper_figures
     from ..studies.paper import CASES, reproduce
 
+    if args.out is not None:
+        output_folder(args.out)  # before the work: a run never ends unable to save
     start = time.perf_counter()
-    document, results = reproduce()
+    try:
+        document, results = reproduce()
+    except Interrupted as err:
+        if args.out is not None and err.partial:
+            finished = {
+                "cases": {name: result.metrics() for name, result in err.partial.items()},
+                "status": {name: result.status for name, result in err.partial.items()},
+                "interrupted": str(err),
+            }
+            write_outputs(args.out, finished, err.partial)
+            err = Interrupted(f"{err}; kept {len(err.partial)} run(s) in {args.out}")
+        raise err from None
     print(format_table5(document))
     for name, result in results.items():
         if not result.completed:

@@ -6,7 +6,9 @@ import argparse
 import json
 from pathlib import Path
 
+from ..errors import Interrupted
 from ..studies.scenario import Scenario
+from ..validation import output_folder
 from .options import add_law_arguments, add_settings, given_settings, laws_from
 
 #: Settings printed before the table.
@@ -52,9 +54,12 @@ def main(args: argparse.Namespace) -> int:
     from ..studies.scenario import simulate_scenario
     from ..studies.settings import with_changes
 
-    robot = load_robot(args.robot)
+    for path in (args.out, args.html and args.html.parent):
+        if path is not None:
+            output_folder(path)  # before the work: a run never ends unable to save
     scenario = with_changes(Scenario(), given_settings(args, Scenario))
     laws = laws_from(args, default="exponential")
+    robot = load_robot(args.robot)
     results, settings = simulate_scenario(
         robot, laws, scenario, adapt_friction=not args.no_friction_adaptation
     )
@@ -69,6 +74,7 @@ def main(args: argparse.Namespace) -> int:
             f"{name}: {result.info['controller']}; margins rho_K {rho}, mu {margins['mu']:.3g}; "
             f"{result.status}"
         )
+    interrupted = next((n for n, r in results.items() if r.interrupted), None)
     if args.out is not None:
         document = {
             "cases": metrics,
@@ -77,11 +83,17 @@ def main(args: argparse.Namespace) -> int:
         }
         write_outputs(args.out, document, results)
         print(f"wrote metrics.json and time series to {args.out}")
-        if not args.no_figures:
+        if not args.no_figures and interrupted is None:
             from ..output.figures import save_figures
 
             save_figures(results, args.out)
             print(f"wrote figures to {args.out}")
+    if interrupted is not None:
+        kept = f"; kept {len(results)} run(s) in {args.out}" if args.out is not None else ""
+        raise Interrupted(
+            f"interrupted (Ctrl-C) in law {interrupted} at t = "
+            f"{results[interrupted].stopped_at:.6g} s{kept}"
+        )
     if args.html is not None:
         from ..output.viz import export_html
 

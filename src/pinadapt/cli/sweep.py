@@ -6,9 +6,11 @@ import argparse
 import time
 from pathlib import Path
 
+from ..errors import Interrupted
 from ..laws import REGISTRY
 from ..studies.paper import PaperProtocol
 from ..studies.scenario import Scenario
+from ..validation import count, output_folder
 from .options import add_grid_settings
 
 
@@ -45,15 +47,25 @@ def main(args: argparse.Namespace) -> int:
     from ..studies.executors import run_sweep
     from ..studies.sweep import CASE_KEYS, grid
 
+    seeds = count(args.seeds, "--seeds")
+    if args.workers is not None:
+        count(args.workers, "--workers")
+    output_folder(args.out)  # before the work: a sweep never ends unable to save
     skip = {*CASE_KEYS, "seeds", "workers", "no_progress", "out", "main", "command"}
     values = {k: v for k, v in vars(args).items() if k not in skip and v is not None}
     values |= {
         "robot": args.robot or [None],
         "law": args.law or ["exponential", "slotine-li"],
-        "seed": list(range(args.seeds)),
+        "seed": list(range(seeds)),
     }
     start = time.perf_counter()
-    rows = run_sweep(grid(**values), workers=args.workers, progress=not args.no_progress)
+    try:
+        rows = run_sweep(grid(**values), workers=args.workers, progress=not args.no_progress)
+    except Interrupted as err:
+        if err.partial:
+            table = write_csv(err.partial, args.out / "sweep.csv")
+            err = Interrupted(f"{err}; wrote the finished ones to {table}")
+        raise err from None
     elapsed = time.perf_counter() - start
     table = write_csv(rows, args.out / "sweep.csv")
     figure = args.out / "sweep.png"

@@ -111,13 +111,19 @@ class ExponentialLaw(EstimationLaw):
             gain = gain * scaling.reference * scales**2
             extents = scales if scaling.extents is None else scaling.extents
             scale = scale * per_parameter(extents, n, "scaling extents")
+        if not (np.isfinite(scale).all() and np.isfinite(gain).all()):
+            raise InputError(
+                "exponential law scale or gamma, in the parameters' own units, exceeds double "
+                f"precision (scale {_text(self.scale)}, gamma {_text(self.gamma)})"
+            )
         self._c = scale
         # The state is z = -g s / (2c), so that exp(-g s / (2c)) = exp(z).
         self._z_per_u = -0.5 * gain / scale
         # Largest exp(z) for which exp(2z) and 2c exp(2z) stay below half the largest double.
         log_max = math.log(np.finfo(float).max)
-        self._half_limit = math.exp(0.5 * (log_max - math.log(4.0 * max(1.0, scale.max()))))
-        self._z_cap = math.log(self._half_limit) + 1.0
+        log_half = 0.5 * (log_max - math.log(4.0) - math.log(max(1.0, scale.max())))
+        self._half_limit = math.exp(log_half)
+        self._z_cap = log_half + 1.0
         self._z = np.zeros(n)
         self._ones = np.ones(n)
         self._publish(self._initial.copy())

@@ -17,10 +17,13 @@ def file_stem(label: str) -> str:
 
 
 def write_outputs(out: Path, document: dict, results: dict) -> list[Path]:
-    """Write ``metrics.json`` (``document``) and ``timeseries-<name>.npz`` for each result."""
+    """Write ``metrics.json`` (``document``, strict JSON: a NaN or infinity in it is a bug
+    and raises ValueError) and ``timeseries-<name>.npz`` for each result.
+    """
     out.mkdir(parents=True, exist_ok=True)
     written = [out / "metrics.json"]
-    written[0].write_text(json.dumps(document, indent=2) + "\n")
+    text = json.dumps(document, indent=2, allow_nan=False) + "\n"
+    written[0].write_text(text)
     for name, result in results.items():
         written.append(result.to_npz(out / f"timeseries-{file_stem(name)}.npz"))
     return written

@@ -9,8 +9,9 @@ import numpy as np
 import pinocchio as pin
 
 from ..controller import AdaptiveController
-from ..errors import InputError, PinadaptError, SimulationError
-from ..validation import gain_to_json, positive_scalar
+from ..errors import InputError, Interrupted, PinadaptError
+from ..validation import gain_to_json, number
+from ..validation import periods as count_periods
 from .plant import Plant
 from .result import SERIES, Result
 from .trajectory import Trajectory
@@ -27,8 +28,13 @@ class MeasurementNoise:
     seed: int = 0
 
     def __post_init__(self):
-        if not (self.position >= 0 and self.velocity >= 0):
-            raise InputError(f"noise amplitudes must be >= 0, got {self.position}, {self.velocity}")
+        for name in ("position", "velocity"):
+            value = number(getattr(self, name), f"noise {name} amplitude", minimum=0.0)
+            object.__setattr__(self, name, value)
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int | np.integer):
+            raise InputError(f"noise seed must be a whole number, got {self.seed!r}")
+        if self.seed < 0:
+            raise InputError(f"noise seed must be >= 0, got {self.seed!r}")
 
 
 def simulate(
@@ -45,13 +51,16 @@ def simulate(
     The plant starts at rest on the trajectory (or at ``initial_state`` = (q, dq)); the
     controller restarts from its initial estimates. Samples are taken at t = 0, dt, ..., T.
     If a step fails (estimator overflow, plant divergence, Ctrl-C), the Result keeps the
-    samples computed so far and says when and why it stopped.
+    samples computed so far and says when and why it stopped (``interrupted`` for Ctrl-C).
+
+    Raises:
+        InputError: before any work, for a duration or dt that is not positive, a run of
+            more than :data:`~pinadapt.validation.MAX_SAMPLES` samples, or a period the plant
+            cannot integrate in :data:`~pinadapt.sim.plant.MAX_SUBSTEPS` sub-steps.
     """
-    duration = positive_scalar(duration, "duration")
-    dt = positive_scalar(dt, "dt")
-    periods = int(round(duration / dt))
-    if periods < 1 or abs(periods * dt - duration) > 1e-9 * duration:
-        raise InputError(f"duration {duration} s must be a whole number of periods dt = {dt} s")
+    periods = count_periods(duration, dt)
+    duration, dt = float(duration), float(dt)
+    plant.steps_per_period(dt)  # refuses, before any work, a period it cannot integrate
     robot = controller.robot
     for name, part in (("plant", plant.robot), ("trajectory", trajectory)):
         if (part.nq, part.nv) != (robot.nq, robot.nv):
@@ -100,7 +109,7 @@ def simulate(
             done, failure = k, err
             break
         except KeyboardInterrupt:
-            done, failure = k, SimulationError("interrupted", t)
+            done, failure = k, Interrupted(time=t)
             break
         q_out[k], dq_out[k] = q, dq
         error_out[k] = pin.difference(model, q, q_des)
@@ -115,7 +124,7 @@ def simulate(
             done, failure = k + 1, err
             break
         except KeyboardInterrupt:
-            done, failure = k + 1, SimulationError("interrupted", t + dt)
+            done, failure = k + 1, Interrupted(time=t + dt)
             break
 
     if not limited:
@@ -128,7 +137,8 @@ def simulate(
     return Result(
         **{name: array[:done] for name, array in series.items()},
         completed=False,
-        message=str(failure),
+        message=getattr(failure, "reason", str(failure)),
+        interrupted=isinstance(failure, Interrupted),
         stopped_at=stopped_at,
         info=info,
     )

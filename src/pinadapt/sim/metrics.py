@@ -52,15 +52,28 @@ def effort_integral_series(t: np.ndarray, tau: np.ndarray) -> np.ndarray:
 MEASURES = ("max_abs_error", "error_norm_sampled", "error_rms", "effort_norm_sampled")
 
 
-def summary(result: Result) -> dict[str, list[float] | float]:
+def summary(result: Result) -> dict[str, list[float | None] | float | None]:
     """The measures of a run as lists per joint (:data:`MEASURES`, the paper's Table 5 and
     the RMS), plus the scalar ``effort_integral``.
+
+    A measure that is undefined is None (JSON null), never NaN: every one for a run with no
+    sample, the RMS for a single sample (no time elapsed), any value that overflows.
     """
     t, error, tau = result.t, result.error, result.tau
-    return {
-        "max_abs_error": max_abs_error(error).tolist(),
-        "error_norm_sampled": error_norm_sampled(error).tolist(),
-        "error_rms": error_rms(t, error).tolist(),
-        "effort_norm_sampled": effort_norm_sampled(tau).tolist(),
-        "effort_integral": effort_integral(t, tau),
-    }
+    nv = error.shape[1] if error.ndim == 2 else 0
+    if t.size == 0:
+        return {**{name: [None] * nv for name in MEASURES}, "effort_integral": None}
+    with np.errstate(over="ignore", invalid="ignore"):
+        measures = {
+            "max_abs_error": _finite(max_abs_error(error)),
+            "error_norm_sampled": _finite(error_norm_sampled(error)),
+            "error_rms": _finite(error_rms(t, error)) if t.size > 1 else [None] * nv,
+            "effort_norm_sampled": _finite(effort_norm_sampled(tau)),
+        }
+        integral = effort_integral(t, tau)
+    return {**measures, "effort_integral": integral if np.isfinite(integral) else None}
+
+
+def _finite(values: np.ndarray) -> list[float | None]:
+    """``values`` as a list, None where not finite."""
+    return [float(v) if np.isfinite(v) else None for v in values]

@@ -24,6 +24,10 @@ from .perturbations import Payload
 #: Speed (sum of ``|dq_i|``) [rad/s or m/s] beyond which the plant is declared diverged.
 DIVERGED_SPEED = 1e4
 
+#: The most RK4 sub-steps per control period. Stiffer friction than that (a decay rate above
+#: MAX_SUBSTEPS / dt) is refused before the run: the work of a period stays bounded.
+MAX_SUBSTEPS = 1000
+
 
 class Plant:
     """The robot being controlled, integrated over each control period.
@@ -99,6 +103,11 @@ class Plant:
 
     def _check_mass_matrix(self) -> None:
         M = self.robot.mass_matrix(self.q)
+        if not np.isfinite(M).all():
+            raise InputError(
+                f"{self.robot.name}: the mass matrix at the initial configuration is not finite "
+                "(inertias beyond double precision): the plant cannot be simulated"
+            )
         if np.linalg.eigvalsh(M)[0] <= 1e-12 * max(1.0, np.abs(M).max()):
             light = [self.robot.joint_names[i] for i in np.flatnonzero(np.diag(M) <= 1e-12)]
             raise InputError(
@@ -155,7 +164,17 @@ class Plant:
         """RK4 steps in a period of ``dt`` [s]: ``substeps``, or more if the step would
         exceed :attr:`max_step`.
         """
-        return max(self.substeps, math.ceil(dt / self.max_step - 1e-9))
+        needed = dt / self.max_step if self.max_step > 0 else math.inf
+        if needed > MAX_SUBSTEPS:
+            joint, damping = self._stiffest
+            raise InputError(
+                f"{self.robot.name}: the friction of joint {joint!r} (damping {damping:.3g} "
+                f"N m s/rad or N s/m at the initial configuration) decays faster than the plant "
+                f"can integrate: a period dt = {dt:g} s would need {needed:.3g} RK4 sub-steps, "
+                f"more than the cap of {MAX_SUBSTEPS}; lower the viscous (or Coulomb) friction "
+                "or dt"
+            )
+        return max(self.substeps, math.ceil(needed - 1e-9))
 
     def _stable_step(self) -> float:
         """The largest RK4 step [s] that the friction's decay rates allow, with margin.
@@ -167,15 +186,24 @@ class Plant:
         damping = self.friction.viscous.copy()
         if self.friction.sign_width is not None:
             damping += self.friction.coulomb / self.friction.sign_width
+        self._stiffest = (self.robot.joint_names[int(np.argmax(damping))], float(damping.max()))
         if not np.any(damping > 0):
             return math.inf
         fastest = 0.0
-        for _, stage in self._stages:
-            M = stage.mass_matrix(self.robot.q0)
-            root = np.linalg.inv(np.linalg.cholesky(M))
-            rates = np.linalg.eigvalsh(root @ np.diag(damping) @ root.T)
-            fastest = max(fastest, float(rates[-1]))
-        return 1.0 / fastest
+        with np.errstate(over="ignore", invalid="ignore"):
+            for _, stage in self._stages:
+                M = stage.mass_matrix(self.robot.q0)
+                root = np.linalg.inv(np.linalg.cholesky(M))
+                weighted = root @ np.diag(damping) @ root.T
+                if not np.isfinite(weighted).all():
+                    return 0.0  # a decay too fast for double precision: steps_per_period refuses
+                rates = np.linalg.eigvalsh(weighted)
+                fastest = max(fastest, float(rates[-1]))
+                # the joint whose own decay rate (D_ii (M^-1)_ii) is fastest, for the message
+                own = damping * np.diag(root.T @ root)
+                stiffest = int(np.argmax(own))
+                self._stiffest = (self.robot.joint_names[stiffest], float(damping[stiffest]))
+        return math.inf if fastest <= 0 else 1.0 / fastest
 
     def _stage_at(self, t: float):
         """(robot, data) in force at t, remembering the stage between calls."""

@@ -36,6 +36,7 @@ class Result:
         completed: True when the run reached its duration.
         message: why it stopped early ("" when completed).
         stopped_at: simulated time [s] of the failure, or None.
+        interrupted: True when it stopped because the user pressed Ctrl-C.
         info: what was run: robot, law, gains, dt, duration, parameter names.
 
     """
@@ -53,6 +54,7 @@ class Result:
     completed: bool = True
     message: str = ""
     stopped_at: float | None = None
+    interrupted: bool = False
     info: dict = field(default_factory=dict)
 
     @property
@@ -62,8 +64,10 @@ class Result:
             return "completed"
         return f"stopped at t = {self.stopped_at:.6g} s: {self.message}"
 
-    def metrics(self) -> dict[str, list[float] | float]:
-        """The paper's measures of this run (see :func:`pinadapt.sim.metrics.summary`)."""
+    def metrics(self) -> dict[str, list[float | None] | float | None]:
+        """The paper's measures of this run (see :func:`pinadapt.sim.metrics.summary`); None
+        where a measure is undefined (no sample, a single one) or overflows.
+        """
         from .metrics import summary
 
         return summary(self)
@@ -77,9 +81,10 @@ class Result:
             "completed": self.completed,
             "message": self.message,
             "stopped_at": self.stopped_at,
+            "interrupted": self.interrupted,
             "info": self.info,
         }
-        np.savez_compressed(path, **arrays, meta=np.array(json.dumps(meta)))
+        np.savez_compressed(path, **arrays, meta=np.array(json.dumps(meta, allow_nan=False)))
         return path
 
     @classmethod

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import multiprocessing
 import os
-from collections.abc import Iterable, Mapping
-from concurrent.futures import ProcessPoolExecutor
+import signal
+from collections.abc import Iterable, Iterator, Mapping
 
-from ..errors import MissingExtraError
+from ..errors import Interrupted, MissingExtraError
+from ..validation import count
 from .sweep import check_case, simulate_case
 
 
@@ -23,11 +25,14 @@ def run_sweep(
     Returns:
         One row per case, in the order of ``cases``.
 
+    Raises:
+        Interrupted: on Ctrl-C; its ``partial`` holds the rows finished so far (in order).
+
     """
     cases = [dict(c) for c in cases]
     for case in cases:
         check_case(case)
-    workers = workers or os.cpu_count() or 1
+    workers = (os.cpu_count() or 1) if workers is None else count(workers, "workers")
     bar = _progress_bar(len(cases)) if progress else None
     rows: list[dict] = []
     try:
@@ -37,15 +42,35 @@ def run_sweep(
                 if bar is not None:
                     bar.update()
         else:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
-                for row in pool.map(simulate_case, cases):
-                    rows.append(row)
-                    if bar is not None:
-                        bar.update()
+            for row in _local_pool(cases, workers):
+                rows.append(row)
+                if bar is not None:
+                    bar.update()
+    except (KeyboardInterrupt, Interrupted):
+        raise Interrupted(
+            f"interrupted (Ctrl-C) after {len(rows)} of {len(cases)} runs", partial=rows
+        ) from None
     finally:
         if bar is not None:
             bar.close()
     return rows
+
+
+def _ignore_interrupts() -> None:
+    """Pool workers leave Ctrl-C to the parent, which stops them (no traceback per worker)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _local_pool(cases: list[dict], workers: int) -> Iterator[dict]:
+    """The rows of ``cases`` from ``workers`` local processes, in order; on Ctrl-C (or any
+    error) the workers are stopped at once.
+    """
+    pool = multiprocessing.Pool(workers, initializer=_ignore_interrupts)
+    try:
+        yield from pool.imap(simulate_case, cases)
+    finally:
+        pool.terminate()
+        pool.join()
 
 
 def _progress_bar(total: int):

@@ -27,7 +27,7 @@ from ..sim.perturbations import Payload
 from ..sim.plant import Plant
 from ..sim.result import Result
 from ..sim.trajectory import SineExcitation, Trajectory, quintic
-from ..validation import gain_matrix, gain_to_json, per_joint
+from ..validation import check_numbers, count, gain_matrix, gain_to_json, per_joint, positive_scalar
 from .settings import setting
 
 
@@ -78,6 +78,17 @@ class Scenario:
     noise_velocity: float = setting(0.0, "uniform measurement noise on dq", "rad/s or m/s")
     seed: int = setting(0, "noise seed")
     torque_limit: str | None = setting(None, "clip torques to the URDF efforts", choices=("urdf",))
+
+    def __post_init__(self):
+        check_numbers(
+            self,
+            positive=("duration", "dt", "frequency", "K_bandwidth", "adaptation_margin"),
+            nonnegative=("friction_scale", "noise_position", "noise_velocity"),
+            finite=("amplitude",),
+            optional_nonnegative=("payload_mass", "payload_time"),
+        )
+        count(self.seed, "seed", minimum=0)
+        positive_scalar(self.mass_scale, "mass_scale")
 
 
 @dataclass
@@ -224,7 +235,8 @@ def simulate_scenario(
 
     Returns:
         ({label: Result}, settings) where settings says what every default became, and the
-        margins of each law (``settings["margins"]``).
+        margins of each law (``settings["margins"]``). After Ctrl-C the last Result is
+        ``interrupted`` and the laws after it are not run.
 
     """
     scenario = scenario or Scenario()
@@ -235,10 +247,11 @@ def simulate_scenario(
         for line in margin.advice():
             warnings.warn(f"{robot.name}, law {label}: {line}", MarginWarning, stacklevel=2)
     parts.settings["margins"] = {label: margin.to_dict() for label, margin in margins.items()}
-    results = {
-        label: simulate(
+    results = {}
+    for label, controller in controllers.items():
+        results[label] = simulate(
             parts.plant, controller, parts.trajectory, scenario.duration, scenario.dt, parts.noise
         )
-        for label, controller in controllers.items()
-    }
+        if results[label].interrupted:  # Ctrl-C stops every law, not only this one
+            break
     return results, parts.settings

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, Interrupted
 from .paper import PaperProtocol, simulate_paper_case
 from .scenario import Scenario, simulate_scenario
 from .settings import with_changes
@@ -36,12 +36,16 @@ def valid_keys(robot: object = None) -> list[str]:
 
 
 def check_case(case: Mapping) -> None:
-    """Raise :class:`~pinadapt.errors.InputError` naming any key ``case`` may not carry."""
+    """Raise :class:`~pinadapt.errors.InputError` naming any key ``case`` may not carry, or
+    a value its study refuses (the settings' own checks), before any run starts.
+    """
     valid = valid_keys(case.get("robot"))
     unknown = sorted(set(case) - set(valid))
     if unknown:
         study = "the paper's study" if case.get("robot") is None else "a robot scenario"
         raise InputError(f"unknown sweep settings {unknown} for {study}; valid: {valid}")
+    settings = PaperProtocol() if case.get("robot") is None else Scenario()
+    with_changes(settings, {k: v for k, v in case.items() if k not in CASE_KEYS})  # values
 
 
 def grid(**values: Sequence | object) -> list[dict]:
@@ -81,13 +85,16 @@ def simulate_case(case: Mapping) -> dict:
         scenario = with_changes(Scenario(), changes, "sweep setting")
         results, _ = simulate_scenario(_robot(str(settings["robot"])), [settings["law"]], scenario)
         result = next(iter(results.values()))
+    if result.interrupted:
+        raise Interrupted(time=result.stopped_at)
     row = dict(settings)
     row["status"] = "completed" if result.completed else f"stopped at {result.stopped_at:.4g} s"
     row["message"] = result.message
     for measure, values in result.metrics().items():
         if isinstance(values, list):
             row |= {f"{measure}_{j + 1}": v for j, v in enumerate(values)}
-            row[f"{measure}_total"] = float(np.sqrt(np.sum(np.square(values))))
+            defined = None not in values
+            row[f"{measure}_total"] = float(np.linalg.norm(values)) if defined else None
         else:
             row[measure] = values
     row["wall_time_s"] = time.perf_counter() - start

@@ -23,6 +23,7 @@ from ...sim.perturbations import Payload, SineDisturbance
 from ...sim.plant import Plant
 from ...sim.result import Result
 from ...sim.trajectory import cubic
+from ...validation import check_numbers, count
 from ..settings import setting
 from . import tables
 from .arm import TwoLinkPaperRegressor
@@ -55,6 +56,22 @@ class PaperProtocol:
     noise_velocity: float = setting(0.0, "uniform measurement noise on dq", "rad/s")
     seed: int = setting(0, "noise seed")
     substeps: int = setting(1, "least RK4 steps per control period")
+
+    def __post_init__(self):
+        check_numbers(
+            self,
+            positive=("duration", "dt"),
+            nonnegative=(
+                "friction_scale",
+                "noise_position",
+                "noise_velocity",
+                "payload_mass",
+                "payload_time",
+            ),
+            finite=("disturbance_amplitude", "disturbance_frequency"),
+        )
+        count(self.seed, "seed", minimum=0)
+        count(self.substeps, "substeps", minimum=1)
 
     def noise(self) -> MeasurementNoise | None:
         """The measurement noise of the protocol, or None without any."""

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from dataclasses import asdict
 
+from ...errors import Interrupted
 from ...sim.result import Result
 from . import tables
 from .protocol import CASES, PaperProtocol, simulate_paper_case
@@ -22,13 +23,21 @@ def reproduce(protocol: PaperProtocol | None = None) -> tuple[dict, dict[str, Re
         (document, results): ``document`` is what ``metrics.json`` holds; ``results`` maps
         ``"<law>"`` (paper regressor) and ``"<law>/pinocchio"`` to each Result.
 
+    Raises:
+        Interrupted: on Ctrl-C; its ``partial`` holds the Results run so far.
+
     """
     protocol = protocol or PaperProtocol()
     results: dict[str, Result] = {}
-    for law in (*CASES, "none"):
-        results[law] = simulate_paper_case(law, "paper", protocol)
-    for law in CASES:
-        results[f"{law}/pinocchio"] = simulate_paper_case(law, "pinocchio", protocol)
+    runs = [(law, law, "paper") for law in (*CASES, "none")]
+    runs += [(f"{law}/pinocchio", law, "pinocchio") for law in CASES]
+    for name, law, regressor in runs:
+        results[name] = simulate_paper_case(law, regressor, protocol)
+        if results[name].interrupted:
+            raise Interrupted(
+                f"interrupted (Ctrl-C) in {name} at t = {results[name].stopped_at:.6g} s",
+                partial=results,
+            )
     document = {
         "cases": {law: results[law].metrics() for law in CASES},
         "paper": {law: dict(tables.TABLE5[law]) for law in CASES},

@@ -463,7 +463,8 @@ for j in range(1, m.njoints):
     jm.calc(jd, np.asarray(robot.q0)[iq:iq + m.nqs[j]])
     I = m.inertias[j]
     joints[m.names[j]] = dict(
-        S=np.asarray(jd.S).ravel().tolist(), T=np.asarray(m.jointPlacements[j].homogeneous).tolist(),
+        S=np.asarray(jd.S).ravel().tolist(),
+        T=np.asarray(m.jointPlacements[j].homogeneous).tolist(),
         parent=m.names[m.parents[j]], lower=float(m.lowerPositionLimit[iq]),
         upper=float(m.upperPositionLimit[iq]), effort=float(m.effortLimit[iv]),
         velocity=float(m.velocityLimit[iv]), damping=float(m.damping[iv]),

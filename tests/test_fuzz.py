@@ -16,6 +16,9 @@ import math
 import xml.etree.ElementTree as ET
 
 import pytest
+from hypothesis import HealthCheck, Phase, example, given, settings
+from hypothesis import strategies as st
+
 from fuzzing import (
     GOOD,
     PROFILE,
@@ -27,8 +30,6 @@ from fuzzing import (
     run_api,
     strict_json,
 )
-from hypothesis import HealthCheck, Phase, example, given, settings
-from hypothesis import strategies as st
 
 settings.register_profile(
     "fuzz-fast",

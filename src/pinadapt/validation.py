@@ -165,7 +165,9 @@ def output_folder(path) -> Path:
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as err:
-        raise InputError(f"output folder {str(folder)!r} cannot be created: {err.strerror}")
+        raise InputError(
+            f"output folder {str(folder)!r} cannot be created: {err.strerror}"
+        ) from None
     if not os.access(folder, os.W_OK | os.X_OK):
         raise InputError(f"output folder {str(folder)!r} cannot be written")
     return folder

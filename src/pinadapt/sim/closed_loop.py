@@ -57,6 +57,7 @@ def simulate(
         InputError: before any work, for a duration or dt that is not positive, a run of
             more than :data:`~pinadapt.validation.MAX_SAMPLES` samples, or a period the plant
             cannot integrate in :data:`~pinadapt.sim.plant.MAX_SUBSTEPS` sub-steps.
+
     """
     periods = count_periods(duration, dt)
     duration, dt = float(duration), float(dt)

@@ -61,13 +61,14 @@ def summary(result: Result) -> dict[str, list[float | None] | float | None]:
     """
     t, error, tau = result.t, result.error, result.tau
     nv = error.shape[1] if error.ndim == 2 else 0
+    undefined: list[float | None] = [None] * nv
     if t.size == 0:
-        return {**{name: [None] * nv for name in MEASURES}, "effort_integral": None}
+        return {**{name: undefined for name in MEASURES}, "effort_integral": None}
     with np.errstate(over="ignore", invalid="ignore"):
-        measures = {
+        measures: dict[str, list[float | None] | float | None] = {
             "max_abs_error": _finite(max_abs_error(error)),
             "error_norm_sampled": _finite(error_norm_sampled(error)),
-            "error_rms": _finite(error_rms(t, error)) if t.size > 1 else [None] * nv,
+            "error_rms": _finite(error_rms(t, error)) if t.size > 1 else undefined,
             "effort_norm_sampled": _finite(effort_norm_sampled(tau)),
         }
         integral = effort_integral(t, tau)

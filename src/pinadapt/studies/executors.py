@@ -61,7 +61,7 @@ def _ignore_interrupts() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _local_pool(cases: list[dict], workers: int) -> Iterator[dict]:
+def _local_pool(cases: list[Mapping], workers: int) -> Iterator[dict]:
     """The rows of ``cases`` from ``workers`` local processes, in order; on Ctrl-C (or any
     error) the workers are stopped at once.
     """

@@ -93,8 +93,11 @@ def simulate_case(case: Mapping) -> dict:
     for measure, values in result.metrics().items():
         if isinstance(values, list):
             row |= {f"{measure}_{j + 1}": v for j, v in enumerate(values)}
-            defined = None not in values
-            row[f"{measure}_total"] = float(np.linalg.norm(values)) if defined else None
+            defined = [v for v in values if v is not None]
+            total = (
+                float(np.sqrt(np.sum(np.square(defined)))) if len(defined) == len(values) else None
+            )
+            row[f"{measure}_total"] = total
         else:
             row[measure] = values
     row["wall_time_s"] = time.perf_counter() - start

@@ -1,0 +1,168 @@
+"""What pinadapt guarantees for inputs at the edge (issue 10), in process: the sub-step cap,
+the run size cap, output folders, settings checks, undefined metrics, Ctrl-C.
+"""
+
+import json
+import math
+import time
+
+import numpy as np
+import pytest
+
+import pinadapt
+from pinadapt import InputError, Interrupted
+from pinadapt.model.friction import JointFriction
+from pinadapt.sim import Plant
+from pinadapt.sim.plant import MAX_SUBSTEPS
+from pinadapt.studies import executors
+from pinadapt.studies.paper import PaperProtocol, build_paper_case
+from pinadapt.validation import MAX_SAMPLES, count, number, output_folder, periods
+
+
+def _decay_rate(robot, viscous):
+    """The fastest friction decay rate [1/s] of M(q0)^-1 D, computed independently."""
+    M = robot.mass_matrix(robot.q0)
+    return float(np.max(np.linalg.eigvals(np.linalg.solve(M, np.diag(viscous))).real))
+
+
+def test_substeps_follow_the_decay_rate_up_to_the_cap_then_a_clear_error(two_link):
+    dt = 1e-3
+    # just under the cap: the plant takes ceil(dt * rate) steps; just over: refused
+    unit = _decay_rate(two_link, [0.0, 1.0])
+    for factor, allowed in ((0.9, True), (1.1, False)):
+        viscous = [0.0, factor * MAX_SUBSTEPS / (dt * unit)]
+        plant = Plant(two_link, friction=JointFriction(viscous, [0.0, 0.0]))
+        if allowed:
+            assert plant.steps_per_period(dt) == math.ceil(dt * _decay_rate(two_link, viscous))
+        else:
+            with pytest.raises(InputError, match=r"joint 'joint2' \(damping .*cap of 1000"):
+                plant.steps_per_period(dt)
+
+
+def test_stiff_friction_is_refused_before_any_work(two_link):
+    plant, controller, trajectory = build_paper_case("exponential")
+    plant.friction = JointFriction([1e9, 1.0], [0.0, 0.0])
+    plant.max_step = plant._stable_step()
+    start = time.perf_counter()
+    with pytest.raises(InputError, match="joint1.*sub-steps"):
+        pinadapt.simulate(plant, controller, trajectory, duration=3.0)
+    assert time.perf_counter() - start < 0.5
+
+
+@pytest.mark.parametrize("duration, dt", [(1e9, 1e-3), (0.05, 1e-12)])
+def test_a_run_too_large_to_hold_is_refused_before_any_allocation(duration, dt):
+    with pytest.raises(InputError, match="samples a run may hold"):
+        periods(duration, dt)
+    assert periods(MAX_SAMPLES * 1e-3 - 1.0, 1e-3) == MAX_SAMPLES - 1000
+
+
+def test_output_folder(tmp_path):
+    (tmp_path / "f").write_text("x")
+    with pytest.raises(InputError, match="'.*f' is not a folder"):
+        output_folder(tmp_path / "f")
+    with pytest.raises(InputError, match="lies under '.*f'"):
+        output_folder(tmp_path / "f" / "sub" / "deeper")
+    with pytest.raises(InputError, match="/dev/null"):
+        output_folder("/dev/null")
+    assert output_folder(tmp_path / "new" / "sub").is_dir()
+
+
+@pytest.mark.parametrize(
+    "changes, named",
+    [
+        ({"payload_mass": -1.0}, "payload_mass"),
+        ({"payload_mass": float("nan")}, "payload_mass"),
+        ({"payload_time": float("nan")}, "payload_time"),
+        ({"noise_position": -0.1}, "noise_position"),
+        ({"noise_velocity": float("inf")}, "noise_velocity"),
+        ({"mass_scale": 0.0}, "mass_scale"),
+        ({"seed": -1}, "seed"),
+        ({"duration": 0.0}, "duration"),
+    ],
+)
+def test_settings_refuse_invalid_values_naming_the_field(changes, named):
+    with pytest.raises(InputError, match=named):
+        pinadapt.Scenario(**changes)
+    paper = {k: v for k, v in changes.items() if k != "mass_scale"}
+    if paper:
+        with pytest.raises(InputError, match=named):
+            PaperProtocol(**paper)
+
+
+def test_number_and_count():
+    assert number(np.float32(2.5), "x", minimum=0.0) == 2.5
+    for bad in (float("nan"), float("inf"), "1", None, True, -1.0):
+        with pytest.raises(InputError, match="x must be a finite number >= 0"):
+            number(bad, "x", minimum=0.0)
+    assert count(3.0, "n") == 3
+    for bad in (0, 2.5, -1, "3", None, float("inf")):
+        with pytest.raises(InputError, match="n must be a whole number >= 1"):
+            count(bad, "n")
+
+
+def _stopped_run(initial_parameters):
+    plant, controller, trajectory = build_paper_case(
+        "exponential", initial_parameters=initial_parameters
+    )
+    return pinadapt.simulate(plant, controller, trajectory, duration=0.05)
+
+
+def test_metrics_of_a_run_with_no_sample_are_null_and_strict_json():
+    result = _stopped_run([1e308] * 6)
+    assert not result.completed and result.t.size == 0
+    metrics = result.metrics()
+    assert metrics["max_abs_error"] == [None, None] and metrics["effort_integral"] is None
+    json.dumps(metrics, allow_nan=False)
+    assert result.status.count("t = ") == 1, result.status
+
+
+def test_metrics_of_one_sample():
+    plant, controller, trajectory = build_paper_case("exponential")
+    full = pinadapt.simulate(plant, controller, trajectory, duration=0.05)
+    one = pinadapt.Result(**{name: getattr(full, name)[:1] for name in pinadapt.sim.result.SERIES})
+    metrics = one.metrics()
+    assert metrics["error_rms"] == [None, None]
+    assert metrics["max_abs_error"] == np.abs(full.error[0]).tolist()
+    assert metrics["effort_integral"] == 0.0
+
+
+def test_a_huge_adaptation_gain_stops_the_run_naming_why():
+    plant, controller, trajectory = build_paper_case(pinadapt.SlotineLiLaw(1e308))
+    result = pinadapt.simulate(plant, controller, trajectory, duration=0.05)
+    assert not result.completed
+    assert np.isfinite(result.parameter_estimate).all() and np.isfinite(result.tau).all()
+    json.dumps(result.metrics(), allow_nan=False)
+
+
+def test_ctrl_c_in_a_run_keeps_its_samples_and_says_interrupted():
+    protocol = PaperProtocol(duration=0.2)
+    plant, controller, trajectory = build_paper_case("exponential", protocol=protocol)
+
+    def disturbance(t):
+        if t > 0.05:
+            raise KeyboardInterrupt
+        return 0.0
+
+    plant.disturbance = disturbance
+    result = pinadapt.simulate(plant, controller, trajectory, duration=0.2)
+    assert result.interrupted and not result.completed
+    assert 40 <= result.t.size <= 52 and result.stopped_at == pytest.approx(result.t[-1] + 1e-3)
+    assert result.status.count("t = ") == 1
+
+
+def test_ctrl_c_in_a_sweep_keeps_the_finished_rows(monkeypatch):
+    calls = []
+
+    def fake(case):
+        calls.append(case)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return {"seed": case["seed"], "status": "completed"}
+
+    monkeypatch.setattr(executors, "simulate_case", fake)
+    cases = [{"robot": None, "law": "exponential", "seed": s} for s in range(5)]
+    with pytest.raises(Interrupted, match="after 2 of 5 runs") as caught:
+        executors.run_sweep(cases, workers=1, progress=False)
+    assert [row["seed"] for row in caught.value.partial] == [0, 1]
+    with pytest.raises(InputError, match="workers"):
+        executors.run_sweep(cases, workers=-1, progress=False)

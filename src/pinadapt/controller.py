@@ -213,6 +213,22 @@ class AdaptiveController:
             positive_scalar(dt, "dt"),
         )
 
+    def _why_not_finite(self, tau: np.ndarray) -> str:
+        """Which term of the torque left double precision, for the error message."""
+        joint = self.robot.joint_names[int(np.flatnonzero(~np.isfinite(tau))[0])]
+        with np.errstate(over="ignore", invalid="ignore"):
+            model_term = self._Yx @ self.estimator.estimate
+        if not np.isfinite(model_term).all():
+            return (
+                f"the torque of joint {joint!r} is not finite: the model term Y pi_hat "
+                f"overflows (estimates up to {_largest(self.estimator.estimate)}, "
+                f"sigma up to {_largest(self._sigma)})"
+            )
+        return (
+            f"the torque of joint {joint!r} is not finite: the feedback K sigma overflows "
+            f"(K up to {_largest(self.K)}, sigma up to {_largest(self._sigma)})"
+        )
+
     def step_unchecked(self, q, dq, q_des, dq_des, ddq_des, dt: float) -> np.ndarray:
         """:meth:`step` without the input checks, for loops whose inputs are known good."""
         de, dq_r, ddq_r, sigma = self._de, self._dq_r, self._ddq_r, self._sigma
@@ -233,19 +249,17 @@ class AdaptiveController:
         sign(dq_r, self.sign_width, out=self._Yx_sign)
         with np.errstate(over="ignore", invalid="ignore"):  # a non-finite tau is refused below
             tau = self._Yx @ self.estimator.estimate
-        if self.K_schedule is not None:
-            M = pin.crba(self._model, self._data, q)
-            np.dot(M, sigma, out=self._scratch)
-            self._scratch *= self.K_schedule.bandwidth
-            tau += self._scratch
-        elif self._K_diagonal is not None:
-            tau += np.multiply(self._K_diagonal, sigma, out=self._scratch)
-        else:
-            tau += np.dot(self.K, sigma, out=self._scratch)
+            if self.K_schedule is not None:
+                M = pin.crba(self._model, self._data, q)
+                np.dot(M, sigma, out=self._scratch)
+                self._scratch *= self.K_schedule.bandwidth
+                tau += self._scratch
+            elif self._K_diagonal is not None:
+                tau += np.multiply(self._K_diagonal, sigma, out=self._scratch)
+            else:
+                tau += np.dot(self.K, sigma, out=self._scratch)
         if not np.isfinite(tau).all():
-            raise SimulationError(
-                "the torque is not finite (estimates or state too large)", self.time
-            )
+            raise SimulationError(self._why_not_finite(tau), self.time)
         try:
             with np.errstate(over="ignore", invalid="ignore"):  # checked just below
                 self.estimator.update(sigma @ self._Yx, dt)
@@ -260,6 +274,10 @@ class AdaptiveController:
             )
         self.time += dt
         return tau
+
+
+def _largest(x: np.ndarray) -> str:
+    return f"{np.abs(x).max():.3g}" if np.isfinite(x).all() else "inf"
 
 
 def _gain_text(matrix: np.ndarray) -> str:

@@ -21,8 +21,8 @@ def vector(value, size: int, name: str) -> np.ndarray:
     """
     try:
         array = np.array(value, dtype=float)
-    except (TypeError, ValueError) as err:
-        raise InputError(f"{name} must be numbers of shape ({size},): {err}") from err
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(f"{name} must be numbers of shape ({size},), got {value!r}") from None
     if array.shape != (size,):
         raise InputError(f"{name} must have shape ({size},), got {array.shape}")
     if not np.isfinite(array).all():
@@ -58,8 +58,12 @@ def gain_matrix(value, size: int, name: str) -> np.ndarray:
     """
     try:
         array = np.array(value, dtype=float)
-    except (TypeError, ValueError) as err:
-        raise InputError(f"{name} must be a number, ({size},) or ({size}, {size}): {err}") from err
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(
+            f"{name} must be a number, ({size},) or ({size}, {size}), got {value!r}"
+        ) from None
+    if not np.all(np.isfinite(array)):
+        raise InputError(f"{name} has non-finite entries: {value!r}")
     if array.ndim == 0:
         array = array * np.eye(size)
     elif array.shape == (size,):

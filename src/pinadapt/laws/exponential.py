@@ -111,14 +111,16 @@ class ExponentialLaw(EstimationLaw):
             gain = gain * scaling.reference * scales**2
             extents = scales if scaling.extents is None else scaling.extents
             scale = scale * per_parameter(extents, n, "scaling extents")
-        if not (np.isfinite(scale).all() and np.isfinite(gain).all()):
+        with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+            # The state is z = -g s / (2c), so that exp(-g s / (2c)) = exp(z).
+            z_per_u = -0.5 * gain / scale
+        if not (np.isfinite(scale).all() and np.isfinite(z_per_u).all() and scale.min() > 0):
             raise InputError(
-                "exponential law scale or gamma, in the parameters' own units, exceeds double "
+                "exponential law scale or gamma, in the parameters' own units, leaves double "
                 f"precision (scale {_text(self.scale)}, gamma {_text(self.gamma)})"
             )
         self._c = scale
-        # The state is z = -g s / (2c), so that exp(-g s / (2c)) = exp(z).
-        self._z_per_u = -0.5 * gain / scale
+        self._z_per_u = z_per_u
         # Largest exp(z) for which exp(2z) and 2c exp(2z) stay below half the largest double.
         log_max = math.log(np.finfo(float).max)
         log_half = 0.5 * (log_max - math.log(4.0) - math.log(max(1.0, scale.max())))

@@ -107,7 +107,15 @@ class Robot:
         dq, dq_r, ddq_r = (
             vector(x, self.nv, n) for x, n in ((dq, "dq"), (dq_r, "dq_r"), (ddq_r, "ddq_r"))
         )
-        return self.dynamics_regressor(q, dq, dq_r, ddq_r)
+        with np.errstate(over="ignore", invalid="ignore"):
+            Y = self.dynamics_regressor(q, dq, dq_r, ddq_r)
+        if not np.isfinite(Y).all():
+            raise InputError(
+                f"{self.name}: the regressor at these q, dq, dq_r, ddq_r leaves double precision "
+                f"(|dq| up to {np.abs(dq).max():.3g}, |dq_r| {np.abs(dq_r).max():.3g}, "
+                f"|ddq_r| {np.abs(ddq_r).max():.3g})"
+            )
+        return Y
 
     def friction_regressor(self, dq_r, sign_width: float | None = None) -> np.ndarray:
         """Yf(dq_r) = [diag(dq_r), diag(sgn(dq_r))], (nv, 2 nv); a tanh sign of the given
@@ -155,6 +163,7 @@ class Robot:
         lever = frame.placement.act(offset)
         point = pin.Inertia(mass, lever, np.zeros((3, 3)))
         model.inertias[frame.parentJoint] = model.inertias[frame.parentJoint] + point
+        _check_finite_inertias(model, f"a payload of {mass:g} kg at {offset.tolist()} m")
         return Robot(self.name, model, self.files, self.q0)
 
     def _frame(self, link: str) -> pin.Frame:
@@ -181,6 +190,7 @@ class Robot:
             model.inertias[j] = pin.Inertia(
                 factor * inertia.mass, inertia.lever, factor * inertia.inertia
             )
+        _check_finite_inertias(model, f"inertias scaled by {factor:g}")
         return Robot(self.name, model, self.files, self.q0)
 
     def position_limits(self) -> tuple[np.ndarray, np.ndarray]:
@@ -235,3 +245,16 @@ class Robot:
             if frame.type == pin.FrameType.BODY and frame.parentJoint == joint:
                 return frame.name
         raise InputError(f"{self.name}: no link is attached to joint {model.names[joint]!r}")
+
+
+def _check_finite_inertias(model: pin.Model, what: str) -> None:
+    """Raise InputError when a body's inertia of ``model`` (made with ``what``) is not
+    finite: mass, first or second moment beyond double precision.
+    """
+    for j in range(1, model.njoints):
+        inertia = model.inertias[j]
+        if not np.isfinite(inertia.toDynamicParameters()).all():
+            raise InputError(
+                f"{what} makes the inertia of the body of joint {model.names[j]!r} leave "
+                "double precision"
+            )

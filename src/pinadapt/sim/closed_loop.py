@@ -30,6 +30,8 @@ class MeasurementNoise:
     def __post_init__(self):
         for name in ("position", "velocity"):
             value = number(getattr(self, name), f"noise {name} amplitude", minimum=0.0)
+            if not np.isfinite(2.0 * value):
+                raise InputError(f"noise {name} amplitude {value:g} is beyond double precision")
             object.__setattr__(self, name, value)
         if isinstance(self.seed, bool) or not isinstance(self.seed, int | np.integer):
             raise InputError(f"noise seed must be a whole number, got {self.seed!r}")
@@ -72,6 +74,8 @@ def simulate(
     desired = trajectory.sample(dt * np.arange(periods + 1))
     if initial_state is None:
         plant.reset(desired[0][0], desired[1][0])
+    elif not isinstance(initial_state, tuple | list) or len(initial_state) != 2:
+        raise InputError(f"initial_state must be a pair (q, dq), got {initial_state!r}")
     else:
         plant.reset(*initial_state)
     controller.reset()

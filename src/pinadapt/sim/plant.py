@@ -80,6 +80,12 @@ class Plant:
         self._stage_velocities, self._stage_accelerations = np.empty((2, 4, nv))
         self._rk4_weights = np.array([1.0, 2.0, 2.0, 1.0]) / 6.0
         self.reset(robot.q0, np.zeros(nv))
+        for start, stage in self._stages[1:]:
+            if not np.isfinite(stage.mass_matrix(robot.q0)).all():
+                raise InputError(
+                    f"{robot.name}: with the payload from t = {start:g} s the mass matrix is not "
+                    "finite (payload mass beyond double precision)"
+                )
         self.max_step = self._stable_step()  # after reset: M(q0) is known to be definite
 
     def _torque_limit(self, limit) -> np.ndarray | None:

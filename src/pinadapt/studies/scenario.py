@@ -27,7 +27,15 @@ from ..sim.perturbations import Payload
 from ..sim.plant import Plant
 from ..sim.result import Result
 from ..sim.trajectory import SineExcitation, Trajectory, quintic
-from ..validation import check_numbers, count, gain_matrix, gain_to_json, per_joint, positive_scalar
+from ..validation import (
+    check_numbers,
+    count,
+    gain_matrix,
+    gain_to_json,
+    per_joint,
+    periods,
+    positive_scalar,
+)
 from .settings import setting
 
 
@@ -88,6 +96,7 @@ class Scenario:
             optional_nonnegative=("payload_mass", "payload_time"),
         )
         count(self.seed, "seed", minimum=0)
+        periods(self.duration, self.dt)
         positive_scalar(self.mass_scale, "mass_scale")
 
 

@@ -23,7 +23,7 @@ from ...sim.perturbations import Payload, SineDisturbance
 from ...sim.plant import Plant
 from ...sim.result import Result
 from ...sim.trajectory import cubic
-from ...validation import check_numbers, count
+from ...validation import check_numbers, count, periods
 from ..settings import setting
 from . import tables
 from .arm import TwoLinkPaperRegressor
@@ -71,6 +71,7 @@ class PaperProtocol:
             finite=("disturbance_amplitude", "disturbance_frequency"),
         )
         count(self.seed, "seed", minimum=0)
+        periods(self.duration, self.dt)
         count(self.substeps, "substeps", minimum=1)
 
     def noise(self) -> MeasurementNoise | None:

@@ -4,6 +4,7 @@ size of a run and output folders; the API and the command line use the same ones
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 
@@ -121,7 +122,9 @@ def count(value, name: str, minimum: int = 1) -> int:
     """``value`` as an int ``>= minimum`` (a float must be whole)."""
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         raise InputError(f"{name} must be a whole number >= {minimum}, got {value!r}")
-    if not np.isfinite(value) or value != int(value) or value < minimum:
+    if isinstance(value, float | np.floating) and not (math.isfinite(value) and value.is_integer()):
+        raise InputError(f"{name} must be a whole number >= {minimum}, got {value!r}")
+    if value < minimum:
         raise InputError(f"{name} must be a whole number >= {minimum}, got {value!r}")
     return int(value)
 
@@ -162,11 +165,11 @@ def output_folder(path) -> Path:
 
     """
     folder = Path(path)
-    for part in (folder, *folder.parents):
-        if part.exists() and not part.is_dir():
-            what = "is" if part == folder else f"lies under {str(part)!r}, which is"
-            raise InputError(f"output folder {str(folder)!r} {what} not a folder")
     try:
+        for part in (folder, *folder.parents):
+            if part.exists() and not part.is_dir():
+                what = "is" if part == folder else f"lies under {str(part)!r}, which is"
+                raise InputError(f"output folder {str(folder)!r} {what} not a folder")
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as err:
         raise InputError(

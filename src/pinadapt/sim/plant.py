@@ -158,9 +158,9 @@ class Plant:
             q, v = self._rk4(robot.model, data, q, v, tau, t, h)
             t += h
         if not (np.abs(v) @ self._ones < DIVERGED_SPEED and math.isfinite(q @ self._ones_q)):
-            speed = np.abs(v).max() if np.isfinite(v).all() else math.inf
+            speed = f"{np.abs(v).max():.3g}" if np.isfinite(v).all() else "a non-finite value"
             raise SimulationError(
-                f"the plant diverged (|dq| up to {speed:.3g}): the gains are too high for the "
+                f"the plant diverged (|dq| up to {speed}): the gains are too high for the "
                 "control period or the adaptation is unstable; try lower K, Lambda or Gamma",
                 self.t + dt,
             )

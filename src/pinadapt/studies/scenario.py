@@ -145,12 +145,17 @@ def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
     payload_time = scenario.duration / 3 if scenario.payload_time is None else scenario.payload_time
     link = scenario.payload_link or robot.last_revolute_link()
     payloads = [Payload(payload_time, mass, link)] if mass > 0 else []
-    true_robot = (
-        robot if scenario.mass_scale == 1.0 else robot.with_scaled_inertia(scenario.mass_scale)
-    )
-    plant = Plant(
-        true_robot, friction=friction, payloads=payloads, torque_limit=scenario.torque_limit
-    )
+    try:
+        true_robot = (
+            robot if scenario.mass_scale == 1.0 else robot.with_scaled_inertia(scenario.mass_scale)
+        )
+        plant = Plant(
+            true_robot, friction=friction, payloads=payloads, torque_limit=scenario.torque_limit
+        )
+    except InputError as err:  # say which settings made the plant (they are not in the API's)
+        given = [f"mass_scale = {scenario.mass_scale:g}"] if scenario.mass_scale != 1.0 else []
+        given += [f"payload_mass = {mass:g} kg"] if scenario.payload_mass is not None else []
+        raise InputError(f"{err} (with {', '.join(given)})" if given else str(err)) from None
     trajectory, excursion = _trajectory(robot, scenario)
     designer = AdaptiveController(robot, "none", K=K, Lambda=Lambda)
     scaling = design_scaling(

@@ -17,7 +17,7 @@ def excitation(robot):
     return pinadapt.SineExcitation(robot.q0, robot, 0.3, 0.4)
 
 
-def rho_by_hand(controller, trajectory, duration, dt, samples=200):
+def rho_by_hand(controller, trajectory, duration, dt, samples=100):
     """dt max_t max |eig(K^-1 Yx G Yx')| with numpy's general eigensolver."""
     gain = controller.estimator.small_signal_gain()
     gain = np.diag(gain) if gain.ndim == 1 else gain

@@ -85,3 +85,26 @@ def gain_to_json(matrix: np.ndarray) -> list:
     """A gain matrix as JSON: its diagonal (nv,) when it is diagonal, else its rows."""
     diagonal = diagonal_of(matrix)
     return (matrix if diagonal is None else diagonal).tolist()
+
+
+def gain_diagonal(value, size: int, name: str) -> np.ndarray | None:
+    """The (size,) diagonal of a gain given as a scalar or a (size,) vector, each entry
+    finite and > 0; None when ``value`` is a matrix (check it with :func:`gain_matrix`).
+    """
+    if np.ndim(value) == 2:
+        return None
+    diagonal = (
+        np.broadcast_to(np.asarray(value, dtype=float), (size,))
+        if np.ndim(value) == 0
+        else np.asarray(value, dtype=float)
+    )
+    if diagonal.shape != (size,):
+        raise InputError(
+            f"{name} must be a scalar, shape ({size},) or ({size}, {size}), got {diagonal.shape}"
+        )
+    if not (np.all(np.isfinite(diagonal)) and np.all(diagonal > 0)):
+        bad = diagonal[~(np.isfinite(diagonal) & (diagonal > 0))]
+        raise InputError(
+            f"{name} must be positive definite: finite diagonal entries > 0, got {bad[:5].tolist()}"
+        )
+    return diagonal.copy()

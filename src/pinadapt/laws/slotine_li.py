@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..validation import diagonal_of, gain_matrix, positive_scalar
+from ..validation import diagonal_of, gain_diagonal, gain_matrix, positive_scalar
 from .exponential import check_units, per_parameter
 from .law import AdaptationScaling, EstimationLaw, LawOption, register
 
@@ -46,12 +46,18 @@ class SlotineLiLaw(EstimationLaw):
     def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
         """Start from ``initial`` (n,); Gamma is checked against n here."""
         estimate = np.array(initial, dtype=float)
-        gain = gain_matrix(self.gamma, estimate.size, "Gamma")
+        n = estimate.size
+        scales = None
         if scaling is not None and self.units == "own":
-            scales = per_parameter(scaling.scales, estimate.size, "scaling")
-            gain = scaling.reference * (scales[:, None] * gain * scales[None, :])
-        self._gain = gain
-        self._diagonal = diagonal_of(gain)
+            scales = per_parameter(scaling.scales, n, "scaling") * np.sqrt(scaling.reference)
+        diagonal = gain_diagonal(self.gamma, n, "Gamma")
+        if diagonal is None:  # a full matrix: L Gamma L in own units
+            gain = gain_matrix(self.gamma, n, "Gamma")
+            self._gain = gain if scales is None else scales[:, None] * gain * scales[None, :]
+            diagonal = diagonal_of(self._gain)
+        elif scales is not None:
+            diagonal = diagonal * scales**2
+        self._diagonal = diagonal
         self._publish(estimate)
 
     def update(self, u: np.ndarray, dt: float) -> None:
@@ -67,7 +73,7 @@ class SlotineLiLaw(EstimationLaw):
 
     def small_signal_gain(self) -> np.ndarray:
         """Gamma, (n,) when diagonal, else (n, n)."""
-        return self._diagonal.copy() if self._diagonal is not None else self._gain.copy()
+        return (self._diagonal if self._diagonal is not None else self._gain).copy()
 
     def describe(self) -> str:
         """``"slotine-li (Gamma ..., own units)"``."""

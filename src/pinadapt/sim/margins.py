@@ -91,22 +91,53 @@ class Margins:
         return asdict(self)
 
 
-def planned_states(trajectory: Trajectory, duration: float, samples: int = 200):
-    """(times (N,), q (N, nq), dq (N, nv), ddq (N, nv)) on the planned motion."""
-    times = np.linspace(0.0, duration, samples)
-    q, dq, ddq = trajectory.sample(times)
-    return times, q, dq, ddq
+@dataclass(frozen=True)
+class PlannedPath:
+    """What the margins need at each sampled instant of a planned motion, computed once
+    for a regressor and gains K, Lambda and shared by every law that uses them.
+
+    Attributes:
+        times: (N,) [s].
+        factors: per instant, (L, A): L the Cholesky factor of K(q) (L L' = K), A = L^-1 Yx
+            with Yx the extended regressor (nv, n) on the path.
+        mu: per instant, (|lambda|_max of M^-1 (Lambda M + K), index of its joint).
+
+    """
+
+    times: np.ndarray
+    factors: list[tuple[np.ndarray, np.ndarray]]
+    mu: list[tuple[float, int]]
+
+    @classmethod
+    def of(
+        cls,
+        controller: AdaptiveController,
+        trajectory: Trajectory,
+        duration: float,
+        samples: int = 100,
+    ) -> PlannedPath:
+        """The path of ``trajectory`` over ``duration`` [s] at ``samples`` instants, for the
+        regressor and gains of ``controller``.
+        """
+        times = np.linspace(0.0, duration, samples)
+        factors, mu = [], []
+        for q, dq, ddq in zip(*trajectory.sample(times), strict=True):
+            Y = controller.regressor(q, dq, dq, ddq)
+            Yx = np.hstack((Y, np.diag(dq), np.diag(sign(dq, controller.sign_width))))
+            K = controller.gain_at(q)
+            root = np.linalg.cholesky(K)
+            factors.append((root, np.linalg.solve(root, Yx)))
+            M = controller.robot.mass_matrix(q)
+            values, vectors = np.linalg.eig(np.linalg.solve(M, controller.Lambda @ M + K))
+            k = int(np.argmax(np.abs(values)))
+            mu.append((float(np.abs(values[k])), int(np.argmax(np.abs(vectors[:, k])))))
+        return cls(times, factors, mu)
 
 
-def _extended_regressor(controller: AdaptiveController, q, dq, ddq) -> np.ndarray:
-    Y = controller.regressor(q, dq, dq, ddq)
-    return np.hstack((Y, np.diag(dq), np.diag(sign(dq, controller.sign_width))))
-
-
-def _adaptation(K: np.ndarray, Yx: np.ndarray, gain: np.ndarray):
-    """lambda_max(K^-1 Yx G Yx'), its joint direction (nv,) and each column's share (n,)."""
-    root = np.linalg.cholesky(K)
-    A = np.linalg.solve(root, Yx)  # L^-1 Yx, with L L' = K
+def _adaptation(root: np.ndarray, A: np.ndarray, gain: np.ndarray):
+    """lambda_max(K^-1 Yx G Yx'), its joint direction (nv,) and each column's share (n,),
+    from L (L L' = K) and A = L^-1 Yx.
+    """
     if gain.ndim == 1:
         S = (A * gain) @ A.T
         share = gain * np.sum(A * A, axis=0)
@@ -118,25 +149,19 @@ def _adaptation(K: np.ndarray, Yx: np.ndarray, gain: np.ndarray):
     return float(values[-1]), direction, share
 
 
-def _velocity_loop(controller: AdaptiveController, q) -> tuple[float, np.ndarray]:
-    M = controller.robot.mass_matrix(q)
-    values, vectors = np.linalg.eig(
-        np.linalg.solve(M, controller.Lambda @ M + controller.gain_at(q))
-    )
-    k = int(np.argmax(np.abs(values)))
-    return float(np.abs(values[k])), np.abs(vectors[:, k])
-
-
 def sampled_margins(
     controller: AdaptiveController,
     trajectory: Trajectory,
     duration: float,
     dt: float,
-    samples: int = 200,
+    samples: int = 100,
+    path: PlannedPath | None = None,
 ) -> Margins:
     """rho_K and mu of ``controller`` (its law's current small-signal gain) at ``samples``
-    instants of ``trajectory`` over ``duration`` [s], for the control period ``dt`` [s].
+    instants of ``trajectory`` over ``duration`` [s], for the control period ``dt`` [s];
+    ``path`` reuses what another law with the same regressor and gains computed.
     """
+    path = path or PlannedPath.of(controller, trajectory, duration, samples)
     names = controller.robot.joint_names
     parameters = controller.parameter_names + controller.friction_names
     try:
@@ -145,17 +170,15 @@ def sampled_margins(
         gain = None
     worst_rho: tuple[float | None, float, str, str] = (None if gain is None else 0.0, 0.0, "-", "-")
     worst_mu: tuple[float, float, str] = (0.0, 0.0, "-")
-    for t, q, dq, ddq in zip(*planned_states(trajectory, duration, samples), strict=True):
-        if gain is not None and np.any(gain):
-            value, direction, share = _adaptation(
-                controller.gain_at(q), _extended_regressor(controller, q, dq, ddq), gain
-            )
-            if dt * value > (worst_rho[0] or 0.0):
-                joint = names[int(np.argmax(np.abs(direction)))]
-                worst_rho = (dt * value, float(t), joint, parameters[int(np.argmax(share))])
-        value, mode = _velocity_loop(controller, q)
+    for t, (root, A), (value, joint) in zip(path.times, path.factors, path.mu, strict=True):
         if dt * value > worst_mu[0]:
-            worst_mu = (dt * value, float(t), names[int(np.argmax(mode))])
+            worst_mu = (dt * value, float(t), names[joint])
+        if gain is None or not np.any(gain):
+            continue
+        value, direction, share = _adaptation(root, A, gain)
+        if dt * value > (worst_rho[0] or 0.0):
+            limiting = names[int(np.argmax(np.abs(direction)))]
+            worst_rho = (dt * value, float(t), limiting, parameters[int(np.argmax(share))])
     rho, rho_time, rho_joint, rho_parameter = worst_rho
     mu, mu_time, mu_joint = worst_mu
     return Margins(rho, rho_time, rho_joint, rho_parameter, mu, mu_time, mu_joint, dt)
@@ -167,7 +190,8 @@ def design_scaling(
     duration: float,
     dt: float,
     margin: float,
-    samples: int = 200,
+    samples: int = 100,
+    path: PlannedPath | None = None,
 ) -> AdaptationScaling:
     """Each parameter's own unit (:meth:`AdaptiveController.parameter_scales`) and the
     reference gain that puts the worst adaptation margin of a unit-gain law in those units
@@ -178,13 +202,9 @@ def design_scaling(
     """
     if not 0 < margin < RHO_LIMIT:
         raise InputError(f"the design margin must be in (0, {RHO_LIMIT:g}), got {margin!r}")
+    path = path or PlannedPath.of(controller, trajectory, duration, samples)
     scales = controller.parameter_scales()
-    worst = 0.0
-    for _, q, dq, ddq in zip(*planned_states(trajectory, duration, samples), strict=True):
-        value, _, _ = _adaptation(
-            controller.gain_at(q), _extended_regressor(controller, q, dq, ddq), scales**2
-        )
-        worst = max(worst, dt * value)
+    worst = max(dt * _adaptation(root, A, scales**2)[0] for root, A in path.factors)
     if not worst > 0:
         raise InputError("the planned motion does not excite any parameter: no gain to design")
     return AdaptationScaling(scales, margin / worst, controller.parameter_extents())

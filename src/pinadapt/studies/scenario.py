@@ -22,7 +22,7 @@ from ..model.friction import JointFriction
 from ..model.robot import Robot
 from ..sim.closed_loop import MeasurementNoise, simulate
 from ..sim.limits import Excursion, fit_excursion
-from ..sim.margins import Margins, design_scaling, sampled_margins
+from ..sim.margins import Margins, PlannedPath, design_scaling, sampled_margins
 from ..sim.perturbations import Payload
 from ..sim.plant import Plant
 from ..sim.result import Result
@@ -89,6 +89,7 @@ class ScenarioParts:
         K: a constant (nv, nv) gain, or the scheduled :class:`InertiaScaledGain`.
         scaling: each parameter's own unit and the designed reference gain, for the laws
             whose gains are in own units.
+        path: the planned motion as the margins see it (the scenario's regressor and gains).
 
     """
 
@@ -98,6 +99,7 @@ class ScenarioParts:
     Lambda: np.ndarray
     noise: MeasurementNoise | None
     scaling: AdaptationScaling
+    path: PlannedPath
     settings: dict
 
 
@@ -133,8 +135,9 @@ def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
     )
     trajectory, excursion = _trajectory(robot, scenario)
     designer = AdaptiveController(robot, "none", K=K, Lambda=Lambda)
+    path = PlannedPath.of(designer, trajectory, scenario.duration)
     scaling = design_scaling(
-        designer, trajectory, scenario.duration, scenario.dt, scenario.adaptation_margin
+        designer, trajectory, scenario.duration, scenario.dt, scenario.adaptation_margin, path=path
     )
     noise = None
     if scenario.noise_position > 0 or scenario.noise_velocity > 0:
@@ -154,7 +157,7 @@ def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
         "friction": scenario.friction,
         "robot": robot.name,
     }
-    return ScenarioParts(plant, trajectory, K, Lambda, noise, scaling, settings)
+    return ScenarioParts(plant, trajectory, K, Lambda, noise, scaling, path, settings)
 
 
 def _trajectory(robot: Robot, scenario: Scenario) -> tuple[Trajectory, Excursion]:
@@ -201,11 +204,31 @@ def build_controllers(
 def scenario_margins(
     controllers: Mapping[str, AdaptiveController], parts: ScenarioParts, scenario: Scenario
 ) -> dict[str, Margins]:
-    """The sampled-loop margins of each controller along the scenario's planned motion."""
+    """The sampled-loop margins of each controller along the scenario's planned motion
+    (the scenario's path where a controller has the scenario's regressor and sign).
+    """
+    designed = parts.path
     return {
-        label: sampled_margins(controller, parts.trajectory, scenario.duration, scenario.dt)
+        label: sampled_margins(
+            controller,
+            parts.trajectory,
+            scenario.duration,
+            scenario.dt,
+            path=designed if _same_path(controller, parts) else None,
+        )
         for label, controller in controllers.items()
     }
+
+
+def _same_path(controller: AdaptiveController, parts: ScenarioParts) -> bool:
+    """Whether the scenario's planned path holds for ``controller`` (built by
+    :func:`build_controllers`, so with the scenario's gains): the robot's own regressor and
+    the exact sign, as the path was computed with.
+    """
+    return (
+        controller.regressor is controller.robot.dynamics_regressor
+        and controller.sign_width is None
+    )
 
 
 def simulate_scenario(

@@ -4,7 +4,10 @@
     sigma = dq_r - dq
     tau = Y(q, dq, dq_r, ddq_r) pi_hat + Yf(dq_r) beta_hat + K sigma
 
-then pi_hat advances with u = Y' sigma and beta_hat with Yf' sigma.
+then pi_hat advances with u = Y' sigma and beta_hat with Yf' sigma. A law that learns from
+the prediction error (``prediction_bandwidth`` set, e.g. ``"composite"``) first gets the
+filtered regressor and torque of the measured q, dq and the torque of the previous period
+(the commanded one: with torque limits, what the plant applied may differ).
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ import pinocchio as pin
 
 from .errors import EstimatorOverflowError, InputError, SimulationError
 from .laws import EstimationLaw, make_law, stack
+from .model.filtered import FilteredRegressor
 from .model.friction import sign
 from .model.regressor import Regressor
 from .model.robot import Robot
@@ -82,6 +86,13 @@ class AdaptiveController:
         # One estimator over theta = [pi_hat; beta_hat] (its own copies of the laws): a single
         # law when the friction law is the same as the parameter law, as in (3.23)/(3.24).
         self.estimator = stack(self._laws, (p, 2 * nv))
+        bandwidth = self.estimator.prediction_bandwidth
+        #: The filtered torque and regressor, for laws that learn from the prediction error.
+        self.prediction: FilteredRegressor | None = None
+        if bandwidth is not None:
+            self.prediction = FilteredRegressor(
+                robot.model, self.regressor, bandwidth, self.sign_width
+            )
         self.friction_names = [f"{j}.Fv" for j in robot.joint_names] + [
             f"{j}.Fc" for j in robot.joint_names
         ]
@@ -106,6 +117,9 @@ class AdaptiveController:
         """Back to the initial estimates and time 0."""
         self.estimator.reset(np.concatenate((self._initial_parameters, self._initial_friction)))
         self.time = 0.0
+        if self.prediction is not None:
+            self.prediction.reset()
+            self._torque = np.zeros(self.robot.nv)
 
     @property
     def parameter_estimate(self) -> np.ndarray:
@@ -177,6 +191,9 @@ class AdaptiveController:
             raise SimulationError(
                 "the torque is not finite (estimates or state too large)", self.time
             )
+        if self.prediction is not None:  # the torque of the period that just ended
+            self.estimator.observe(*self.prediction.update(q, dq, self._torque, dt))
+            self._torque = tau
         try:
             self.estimator.update(sigma @ self._Yx, dt)
         except EstimatorOverflowError as err:

@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 from ..errors import InputError
+from .composite import CompositeLaw
 from .exponential import ExponentialLaw
 from .fixed import FixedLaw
 from .law import REGISTRY, EstimationLaw, LawOption, register
@@ -18,6 +19,7 @@ from .stacked import StackedLaw, stack
 
 __all__ = [
     "REGISTRY",
+    "CompositeLaw",
     "EstimationLaw",
     "ExponentialLaw",
     "FixedLaw",

@@ -2,6 +2,8 @@
 
 A law is reset with the initial estimate, then advanced once per control period with
 ``update(u, dt)``, u = Y' sigma; :attr:`EstimationLaw.estimate` is the current value.
+A law that also learns from the prediction error (a filtered torque against a filtered
+regressor) sets ``prediction_bandwidth`` and receives them in ``observe`` first.
 A law class says what it is in class attributes (``name``, ``summary``, ``options``,
 ``bounded``, ``physically_consistent``) and joins the registry with :func:`register`;
 the command line, ``pinadapt laws`` and :func:`pinadapt.laws.make_law` read it from there.
@@ -64,6 +66,9 @@ class EstimationLaw(ABC):
     bounded: ClassVar[bool] = False
     #: Whether every body's estimate stays physically consistent by construction.
     physically_consistent: ClassVar[bool] = False
+    #: Bandwidth a [1/s] of the filters a / (s + a) a law that learns from the prediction
+    #: error needs, else None. When set, the controller calls :meth:`observe` every period.
+    prediction_bandwidth: float | None = None
     _estimate: np.ndarray = np.zeros(0)
 
     @abstractmethod
@@ -73,6 +78,12 @@ class EstimationLaw(ABC):
     @abstractmethod
     def update(self, u: np.ndarray, dt: float) -> None:
         """Advance by one period: u (n,) is Y' sigma, dt [s] the period."""
+
+    def observe(self, regressor: np.ndarray, torque: np.ndarray) -> None:  # noqa: B027
+        """The filtered regressor W (m, n) and torque tau_f (m,) [N m] of this period, with
+        W theta ~= tau_f for the true theta; called before :meth:`update`, only when
+        :attr:`prediction_bandwidth` is set (see :mod:`pinadapt.model.filtered`).
+        """
 
     @property
     def estimate(self) -> np.ndarray:

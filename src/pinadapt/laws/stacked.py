@@ -27,6 +27,10 @@ class StackedLaw(EstimationLaw):
         bounds = np.cumsum([0, *sizes])
         self.slices = [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
         self.name = " + ".join(law.name for law in self.laws)
+        bandwidths = {law.prediction_bandwidth for law in self.laws} - {None}
+        if len(bandwidths) > 1:
+            raise InputError(f"stacked laws need one prediction bandwidth, got {sorted(bandwidths)}")
+        self.prediction_bandwidth = bandwidths.pop() if bandwidths else None
 
     def reset(self, initial: np.ndarray) -> None:
         """Reset each law on its slice of ``initial``."""
@@ -38,6 +42,16 @@ class StackedLaw(EstimationLaw):
         for law, part in zip(self.laws, self.slices, strict=True):
             law.reset(initial[part])
         self._publish(np.concatenate([law.estimate for law in self.laws]))
+
+    def observe(self, regressor: np.ndarray, torque: np.ndarray) -> None:
+        """Each law that uses the prediction error gets its columns of W and the torque
+        less the other slices' share (at their current estimates).
+        """
+        rest = torque - regressor @ self._estimate
+        for law, part in zip(self.laws, self.slices, strict=True):
+            if law.prediction_bandwidth is not None:
+                own = regressor[:, part]
+                law.observe(own, rest + own @ self._estimate[part])
 
     def update(self, u: np.ndarray, dt: float) -> None:
         """Update each law on its slice; if one overflows, the others are put back."""

@@ -2,6 +2,7 @@
 parameters, the Slotine-Li and friction regressors. Knows nothing of laws or simulation.
 """
 
+from .base_parameters import BaseParameters, BaseRegressor
 from .files import RobotFiles, robot_names
 from .friction import JointFriction, friction_regressor, sign
 from .loading import load_robot
@@ -9,6 +10,8 @@ from .regressor import Regressor, SlotineLiRegressor
 from .robot import Robot
 
 __all__ = [
+    "BaseParameters",
+    "BaseRegressor",
     "JointFriction",
     "Regressor",
     "Robot",

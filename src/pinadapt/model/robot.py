@@ -7,6 +7,7 @@ import pinocchio as pin
 
 from ..errors import InputError
 from ..validation import positive_scalar, vector
+from .base_parameters import RANK_TOLERANCE, BaseParameters
 from .files import RobotFiles
 from .friction import friction_regressor
 from .regressor import SlotineLiRegressor, dof_names
@@ -34,6 +35,7 @@ class Robot:
         self.q0 = np.array(q0, dtype=float)
         self.slotine_li = SlotineLiRegressor(model)
         self._data = model.createData()
+        self._base_parameters: dict[tuple, BaseParameters] = {}
         self._unbounded_joints = [j for j in range(1, model.njoints) if model.nqs[j] == 2]
 
     def __repr__(self) -> str:
@@ -92,6 +94,20 @@ class Robot:
     def parameter_names(self) -> list[str]:
         """Names of :meth:`parameters`, ``"<joint>.<field>"``."""
         return self.slotine_li.parameter_names()
+
+    def base_parameters(
+        self, samples: int = 200, seed: int = 0, tolerance: float = RANK_TOLERANCE
+    ) -> BaseParameters:
+        """The base parameters of :meth:`parameters` (:class:`~pinadapt.model.base_parameters.
+        BaseParameters`): pivoted QR of the regressor stacked at ``samples`` random states
+        drawn with ``seed``; computed once per argument set.
+        """
+        key = (samples, seed, tolerance)
+        if key not in self._base_parameters:
+            self._base_parameters[key] = BaseParameters(
+                self.slotine_li, self.model, samples, seed, tolerance
+            )
+        return self._base_parameters[key]
 
     def regressor(self, q, dq, dq_r, ddq_r) -> np.ndarray:
         """Slotine-Li regressor Y, (nv, n_parameters): Y @ parameters() = M(q) ddq_r +

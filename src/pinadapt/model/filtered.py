@@ -1,0 +1,114 @@
+"""The filtered torque and the filtered regressor of Slotine & Li (1989), without ddq.
+
+With the momentum-like A(q, dq) = M(q) dq + g(q) (regressor Y(q, 0, 0, dq)), the
+dynamics plus friction read, with no acceleration,
+
+    tau = d/dt A - D + C(q, dq) dq + g + Fv dq + Fc sgn(dq),
+
+where D = (d/ds) A(q + s dq, dq) at s = 0 = Mdot dq + dg/dt (a central difference along
+dq) and C dq + g = Y(q, dq, dq, 0). Every term is linear in theta = [pi; Fv; Fc]. Over one
+control period, where the torque is held (zero-order hold), its mean is exactly
+(A_{k+1} - A_k) / dt plus the mean of the other terms (trapezoidal rule, O(dt^2)); the
+same first-order filter f_{k+1} = alpha f_k + (1 - alpha) m_k, alpha = exp(-a dt), applied
+to both sides gives tau_f and W with W theta = tau_f: the filters a / (s + a) of Slotine
+& Li, in discrete time.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from .friction import sign
+from .regressor import Regressor
+
+#: Step [rad or m] of the central difference along dq (relative error ~1e-10).
+DIFFERENCE_STEP = 1e-5
+
+
+class FilteredRegressor:
+    """tau_f (nv,) and W (nv, p + 2 nv) from measured q, dq and the torque of each period.
+
+    Args:
+        model: the Pinocchio model (for q + s dq on the configuration space).
+        regressor: the parametrisation of the rigid-body part (p parameters).
+        bandwidth: a [1/s] of the filters a / (s + a).
+        sign_width: None for the exact sgn in the Coulomb columns, else a tanh width [rad/s].
+
+    Columns of W: the regressor's p parameters, then Fv (nv) and Fc (nv), as in the
+    controller's [pi_hat; beta_hat].
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        regressor: Regressor,
+        bandwidth: float,
+        sign_width: float | None = None,
+    ):
+        self.model = model
+        self.regressor = regressor
+        self.bandwidth = float(bandwidth)
+        self.sign_width = sign_width
+        nv, p = regressor.nv, regressor.n_parameters
+        self.nv, self.p = nv, p
+        self._zero = np.zeros(nv)
+        self._diagonal = np.arange(nv)
+        self._alpha = (0.0, 0.0)  # (dt, alpha) of the last period
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the past: filters at zero, no previous sample."""
+        nv, p = self.nv, self.p
+        self.W = np.zeros((nv, p + 2 * nv))
+        self.torque = np.zeros(nv)
+        self._previous: tuple[np.ndarray, np.ndarray] | None = None
+
+    def terms(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """A (nv, p), the regressor of M dq + g, and B (nv, p + 2 nv), the regressor of
+        C dq + g - D plus the friction columns [diag(dq), diag(sgn dq)].
+        """
+        Y, zero = self.regressor, self._zero
+        A = Y(q, zero, zero, dq)
+        B = np.empty((self.nv, self.p + 2 * self.nv))
+        Y(q, dq, dq, zero, out=B[:, : self.p])
+        speed = float(np.max(np.abs(dq)))
+        if speed > 0:
+            h = DIFFERENCE_STEP / speed
+            forward = Y(pin.integrate(self.model, q, h * dq), zero, zero, dq)
+            backward = Y(pin.integrate(self.model, q, -h * dq), zero, zero, dq)
+            B[:, : self.p] -= (forward - backward) / (2 * h)
+        friction = B[:, self.p :]
+        friction[:] = 0.0
+        friction[self._diagonal, self._diagonal] = dq
+        friction[self._diagonal, self.nv + self._diagonal] = sign(dq, self.sign_width)
+        return A, B
+
+    def update(
+        self, q: np.ndarray, dq: np.ndarray, torque: np.ndarray, dt: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Advance the filters to this sample: q (nq,), dq (nv,) measured now, ``torque``
+        (nv,) [N m] the torque held over the period that just ended, dt [s] its length.
+
+        Returns:
+            (W, tau_f): the filtered regressor (nv, p + 2 nv) and torque (nv,); both stay
+            zero at the first sample (the filters start at rest).
+
+        """
+        A, B = self.terms(q, dq)
+        if self._previous is not None:
+            A_before, B_before = self._previous
+            if self._alpha[0] != dt:
+                self._alpha = (dt, math.exp(-self.bandwidth * dt))
+            alpha = self._alpha[1]
+            mean = B + B_before
+            mean *= 0.5
+            mean[:, : self.p] += (A - A_before) / dt
+            self.W *= alpha
+            self.W += (1 - alpha) * mean
+            self.torque *= alpha
+            self.torque += (1 - alpha) * np.asarray(torque, dtype=float)
+        self._previous = (A, B)
+        return self.W, self.torque

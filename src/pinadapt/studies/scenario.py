@@ -42,7 +42,9 @@ class Scenario:
 
     duration: float = setting(5.0, "simulated time", "s")
     dt: float = setting(1e-3, "control period", "s")
-    trajectory: str = setting("excitation", "desired motion", choices=("excitation", "quintic"))
+    trajectory: str = setting(
+        "excitation", "desired motion", choices=("excitation", "quintic", "fourier")
+    )
     amplitude: float = setting(
         0.5, "excursion per joint (excitation peak, quintic move)", "rad or m"
     )
@@ -137,7 +139,13 @@ def _trajectory(robot: Robot, scenario: Scenario) -> Trajectory:
     if scenario.trajectory == "quintic":
         goal = robot.integrate(robot.q0, np.full(robot.nv, scenario.amplitude))
         return quintic(robot.q0, goal, scenario.duration, robot=robot)
-    raise InputError(f"trajectory must be 'excitation' or 'quintic', got {scenario.trajectory!r}")
+    if scenario.trajectory == "fourier":  # optimised for identification (Swevers et al.)
+        from .excitation import optimise_excitation
+
+        return optimise_excitation(robot, amplitude=scenario.amplitude).trajectory
+    raise InputError(
+        f"trajectory must be 'excitation', 'quintic' or 'fourier', got {scenario.trajectory!r}"
+    )
 
 
 def simulate_scenario(

@@ -1,0 +1,166 @@
+"""Optimal excitation (Swevers et al., 1997): Fourier coefficients that make the stacked
+base regressor well conditioned, within joint position and velocity limits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+import scipy.optimize
+
+from ..model.base_parameters import BaseParameters
+from ..model.robot import Robot
+from ..sim.fourier import FourierTrajectory
+
+
+@dataclass
+class Excitation:
+    """An optimised excitation.
+
+    Attributes:
+        trajectory: the :class:`~pinadapt.sim.fourier.FourierTrajectory`.
+        condition_number: of the stacked regressor [Y_b, Yf] over one period, columns scaled
+            to unit norm (so that it does not depend on units).
+        initial_condition_number: the same for the best of the random starts.
+        iterations: of the optimiser.
+
+    """
+
+    trajectory: FourierTrajectory
+    condition_number: float
+    initial_condition_number: float
+    iterations: int
+
+
+class IdentificationMatrix:
+    """[Y_b(q, dq, dq, ddq), diag(dq), diag(sgn dq)] stacked over samples, (N nv, r + 2 nv):
+    tau = Y_b pi_b + Fv dq + Fc sgn(dq) at each sample (rigid body in base coordinates).
+    """
+
+    def __init__(self, robot: Robot, base: BaseParameters):
+        self.model, self.data = robot.model, robot.model.createData()
+        self.nv, self.rank = robot.nv, base.rank
+        self.with_armature = robot.slotine_li.with_armature
+        self.columns = base.independent
+        self._diagonal = np.arange(self.nv)
+
+    def __call__(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+        """The matrix for q (N, nq), dq (N, nv), ddq (N, nv)."""
+        nv, r, d = self.nv, self.rank, self._diagonal
+        W = np.zeros((len(q) * nv, r + 2 * nv))
+        for k, (qk, vk, ak) in enumerate(zip(q, dq, ddq, strict=True)):
+            block = W[k * nv : (k + 1) * nv]
+            Y = pin.computeJointTorqueRegressor(self.model, self.data, qk, vk, ak)
+            if self.with_armature:
+                Y = np.hstack([Y, np.diag(ak)])
+            block[:, :r] = Y[:, self.columns]
+            block[d, r + d] = vk
+            block[d, r + nv + d] = np.sign(vk)
+        return W
+
+
+def scaled_condition_number(W: np.ndarray) -> float:
+    """cond(W D^-1), D the column norms (from the eigenvalues of the Gram matrix: an SVD
+    of the tall matrix costs far more, and cond below ~1e7 loses nothing).
+    """
+    norms = np.linalg.norm(W, axis=0)
+    scaled = W / np.where(norms > 0, norms, 1.0)
+    eigenvalues = np.linalg.eigvalsh(scaled.T @ scaled)
+    return float(np.sqrt(eigenvalues[-1] / eigenvalues[0])) if eigenvalues[0] > 0 else float("inf")
+
+
+def joint_bounds(robot: Robot, amplitude: float, speed: float, margin: float = 0.05):
+    """Allowed excursion x from the home pose and speed per joint, each (nv,):
+    (low, high, speed_limit). Position limits shrunk by ``margin`` of their range and
+    intersected with +-``amplitude`` around the home pose (around the middle of the range
+    when the home pose is outside the shrunk range); velocity limits times 0.8, capped at
+    ``speed``.
+    """
+    model = robot.model
+    low, high = np.full(robot.nv, -amplitude), np.full(robot.nv, amplitude)
+    for j in range(1, model.njoints):
+        if model.nqs[j] != 1:
+            continue
+        iq, iv = model.idx_qs[j], model.idx_vs[j]
+        lo, hi = model.lowerPositionLimit[iq], model.upperPositionLimit[iq]
+        if np.isfinite(lo) and np.isfinite(hi) and hi > lo:
+            pad = margin * (hi - lo)
+            lo, hi = lo + pad - robot.q0[iq], hi - pad - robot.q0[iq]
+            centre = 0.0 if lo < 0 < hi else 0.5 * (lo + hi)
+            low[iv], high[iv] = max(lo, centre - amplitude), min(hi, centre + amplitude)
+    limit = np.asarray(model.velocityLimit, dtype=float)
+    speeds = np.where(np.isfinite(limit) & (limit > 0), np.minimum(0.8 * limit, speed), speed)
+    return low, high, speeds
+
+
+def optimise_excitation(
+    robot: Robot,
+    base: BaseParameters | None = None,
+    harmonics: int = 4,
+    frequency: float = 0.1,
+    amplitude: float = 1.0,
+    speed: float = 2.0,
+    samples: int = 40,
+    iterations: int = 30,
+    starts: int = 8,
+    seed: int = 0,
+) -> Excitation:
+    """Fourier coefficients minimising :func:`scaled_condition_number` of the
+    :class:`IdentificationMatrix` over one period (L-BFGS-B), within the position (low <= x
+    <= high) and speed (|dx| <= limit) bounds of :func:`joint_bounds` at the samples: each
+    joint's coefficients are scaled until one of its bounds is reached (a 16-norm over the samples, smooth and >=
+    the maximum); the offset is the
+    middle of each joint's allowed range.
+
+    Args:
+        robot: the controller's model (its kinematics; the inertias do not matter).
+        base: its base parameters (default ``robot.base_parameters()``).
+        harmonics: H; frequency: base frequency f [Hz] (period 1 / f).
+        amplitude: cap on each joint's excursion [rad or m]; speed: cap on its speed.
+        samples: points per period where the regressor and the bounds are evaluated.
+        iterations: L-BFGS-B iterations at most.
+        starts: random coefficient sets drawn (with ``seed``); the best is optimised.
+
+    """
+    base = base or robot.base_parameters()
+    nv = robot.nv
+    low, high, speeds = joint_bounds(robot, amplitude, speed)
+    offset, half = 0.5 * (low + high), 0.5 * (high - low)
+    times = np.arange(samples) / (samples * frequency)
+    matrix = IdentificationMatrix(robot, base)
+    rng = np.random.default_rng(seed)
+
+    # Any y is feasible: each joint's coefficients are scaled so that its excursion or its
+    # speed (whichever binds first, at the samples) just reaches its bound. So the search is
+    # unconstrained and every joint moves as much as its limits allow.
+    def trajectory(y: np.ndarray) -> FourierTrajectory:
+        raw = FourierTrajectory(robot.q0, robot, *y.reshape(2, nv, harmonics), frequency)
+        x, dx, _ = raw.tangent(times)
+        scale = np.minimum(half / _soft_max(x), speeds / _soft_max(dx))[None, :, None]
+        a, b = y.reshape(2, nv, harmonics) * scale
+        return FourierTrajectory(robot.q0, robot, a, b, frequency, offset)
+
+    def objective(y: np.ndarray) -> float:
+        q, dq, ddq = trajectory(y).sample(times)
+        return float(np.log(scaled_condition_number(matrix(q, dq, ddq))))
+
+    # The landscape is rough (sgn(dq) columns, many local minima): start from the best of
+    # ``starts`` seeded random draws.
+    draws = [rng.standard_normal(2 * nv * harmonics) for _ in range(starts)]
+    values = [objective(y) for y in draws]
+    y0 = draws[int(np.argmin(values))]
+    initial = float(np.exp(min(values)))
+    solution = scipy.optimize.minimize(
+        objective, y0, method="L-BFGS-B", options={"maxiter": iterations}
+    )
+    y = solution.x if solution.fun < objective(y0) else y0
+    return Excitation(trajectory(y), float(np.exp(objective(y))), initial, int(solution.nit))
+
+
+def _soft_max(values: np.ndarray) -> np.ndarray:
+    """The 16-norm over the rows of each column of ``values`` (N, nv): >= max |values|,
+    and smooth."""
+    peak = np.maximum(np.abs(values).max(axis=0), 1e-300)
+    return peak * np.sum((values / peak) ** 16, axis=0) ** (1 / 16)

@@ -1,4 +1,5 @@
-"""The ``pinadapt`` command: ``reproduce``, ``run``, ``sweep``, ``robots``, ``laws``.
+"""The ``pinadapt`` command: ``reproduce``, ``run``, ``sweep``, ``identify``, ``robots``,
+``laws``.
 
 One module per command, each with ``add_parser(commands)`` and ``main(args) -> int``;
 options come from the registries and settings dataclasses (:mod:`.options`).
@@ -10,9 +11,9 @@ import argparse
 import sys
 
 from ..errors import PinadaptError
-from . import laws, reproduce, robots, run, sweep
+from . import identify, laws, reproduce, robots, run, sweep
 
-COMMANDS = (reproduce, run, sweep, robots, laws)
+COMMANDS = (reproduce, run, sweep, identify, robots, laws)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -145,7 +145,9 @@ def identify(robot: Robot, settings: IdentificationSettings | None = None) -> Id
         )
         W, tau_f = filtered_data(robot, base, recorded, settings.bandwidth)
         estimates_t = np.hstack([res.parameter_estimate, res.friction_estimate])
-        diagnostics[method] = convergence(W, tau_f, res.t, estimates_t, truth)
+        diagnostics[method] = convergence(
+            W, tau_f, res.t, estimates_t, truth, window=settings.duration / 10
+        )
         if method == "composite":  # offline, on the composite run's data
             skip = int(round(5.0 / (settings.bandwidth * scenario.dt)))  # 5 time constants
             estimates["least-squares"] = least_squares(W, tau_f, skip=skip)[0]

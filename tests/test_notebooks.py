@@ -10,8 +10,8 @@ nbclient = pytest.importorskip("nbclient", reason="the notebooks extra is not in
 NOTEBOOKS = sorted((Path(__file__).parents[1] / "notebooks").glob("*.ipynb"))
 
 
-def test_there_are_four_notebooks():
-    assert [p.name[0] for p in NOTEBOOKS] == ["1", "2", "3", "4"]
+def test_there_are_five_notebooks():
+    assert [p.name[0] for p in NOTEBOOKS] == ["1", "2", "3", "4", "5"]
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])

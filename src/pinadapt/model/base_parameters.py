@@ -24,6 +24,8 @@ from .regressor import Regressor
 #: is a dependent column. Independent pivots of the example-robot-data arms lie above 1e-7,
 #: dependent ones below 1e-12.
 RANK_TOLERANCE = 1e-10
+#: A column whose norm is below this fraction of the largest column's is zero.
+ZERO_COLUMN = 1e-12
 
 
 class BaseParameters:
@@ -62,7 +64,11 @@ class BaseParameters:
         W = stacked_regressor(regressor, model, samples, np.random.default_rng(seed))
         p = W.shape[1]
         norms = np.linalg.norm(W, axis=0)
-        scale = np.where(norms > 0, norms, 1.0)
+        # Columns at round-off level (a parameter with no effect, computed as 1e-16 instead
+        # of 0) are zero: scaled to unit norm they would look independent.
+        zero = norms <= ZERO_COLUMN * norms.max()
+        scale = np.where(zero, 1.0, norms)
+        W = np.where(zero, 0.0, W)
         R, order = scipy.linalg.qr(W / scale, mode="r", pivoting=True)
         diagonal = np.abs(np.diag(R))
         self.pivots = diagonal / diagonal[0] if diagonal[0] > 0 else diagonal

@@ -46,6 +46,7 @@ class IdentificationSettings:
     frequency: float = setting(0.1, "base frequency of the Fourier excitation", "Hz")
     harmonics: int = setting(4, "harmonics of the Fourier excitation")
     amplitude: float = setting(1.0, "cap on each joint's excursion", "rad or m")
+    iterations: int = setting(30, "iterations of the excitation optimiser (L-BFGS-B)")
 
 
 @dataclass
@@ -104,6 +105,7 @@ def identify(robot: Robot, settings: IdentificationSettings | None = None) -> Id
         harmonics=settings.harmonics,
         frequency=settings.frequency,
         amplitude=settings.amplitude,
+        iterations=settings.iterations,
     )
     scenario = Scenario(
         duration=settings.duration,

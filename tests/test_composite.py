@@ -74,7 +74,9 @@ def test_gradient_composite_decays_as_backward_euler_of_its_rate(rng):
     eigenvalues, vectors = np.linalg.eigh(H)
     assert dt * eigenvalues.max() < 0.02
     continuous = vectors @ (np.exp(-eigenvalues * dt * steps) * (vectors.T @ -truth))
-    np.testing.assert_allclose(law.estimate - truth, continuous, rtol=0.01, atol=1e-3 * abs(truth).max())
+    np.testing.assert_allclose(
+        law.estimate - truth, continuous, rtol=0.01, atol=1e-3 * abs(truth).max()
+    )
 
 
 def test_least_squares_composite_is_the_regularised_least_squares_solution(rng):

@@ -84,13 +84,15 @@ class CompositeLaw(EstimationLaw):
         self.gain = gain_matrix(self.gamma, n, "Gamma")
         self._bound = float(np.trace(self.gain)) if self.gain_bound is None else self.gain_bound
         if self.least_squares and np.trace(self.gain) > self._bound:
-            raise InputError(f"gain_bound {self._bound:g} is below tr Gamma {np.trace(self.gain):g}")
+            raise InputError(
+                f"gain_bound {self._bound:g} is below tr Gamma {np.trace(self.gain):g}"
+            )
         self._W = np.zeros((0, n))
         self._error = np.zeros(0)
         self._publish(estimate)
 
     def observe(self, regressor: np.ndarray, torque: np.ndarray) -> None:
-        """This period's filtered regressor W (m, n) and filtered torque tau_f (m,)."""
+        """The period's filtered regressor W (m, n) and filtered torque tau_f (m,)."""
         self._W = regressor
         self._error = torque - regressor @ self._estimate
 

@@ -27,9 +27,13 @@ class StackedLaw(EstimationLaw):
         bounds = np.cumsum([0, *sizes])
         self.slices = [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
         self.name = " + ".join(law.name for law in self.laws)
-        bandwidths = {law.prediction_bandwidth for law in self.laws} - {None}
+        bandwidths = {
+            law.prediction_bandwidth for law in self.laws if law.prediction_bandwidth is not None
+        }
         if len(bandwidths) > 1:
-            raise InputError(f"stacked laws need one prediction bandwidth, got {sorted(bandwidths)}")
+            raise InputError(
+                f"stacked laws need one prediction bandwidth, got {sorted(bandwidths)}"
+            )
         self.prediction_bandwidth = bandwidths.pop() if bandwidths else None
 
     def reset(self, initial: np.ndarray) -> None:
@@ -62,7 +66,8 @@ class StackedLaw(EstimationLaw):
             except EstimatorOverflowError as err:
                 for other, state in zip(self.laws, states, strict=True):
                     vars(other).update(state)
-                raise EstimatorOverflowError(part.start + int(err.parameter), err.integral) from None
+                where = part.start + int(err.parameter)
+                raise EstimatorOverflowError(where, err.integral) from None
         self._publish(np.concatenate([law.estimate for law in self.laws]))
 
     def describe(self) -> str:

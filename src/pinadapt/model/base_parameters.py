@@ -57,7 +57,9 @@ class BaseParameters:
         tolerance: float = RANK_TOLERANCE,
     ):
         if samples < 1 or not 0 < tolerance < 1:
-            raise InputError(f"samples must be >= 1 and 0 < tolerance < 1, got {samples}, {tolerance}")
+            raise InputError(
+                f"samples must be >= 1 and 0 < tolerance < 1, got {samples}, {tolerance}"
+            )
         self.regressor = regressor
         self.standard_names = list(regressor.parameter_names())
         self.samples, self.seed, self.tolerance = samples, seed, tolerance
@@ -97,7 +99,9 @@ class BaseParameters:
         """pi_b = to_base @ pi, (r,), from standard parameters (p,)."""
         standard = np.asarray(standard, dtype=float)
         if standard.shape != (self.n_standard,):
-            raise InputError(f"standard parameters must have shape ({self.n_standard},), got {standard.shape}")
+            raise InputError(
+                f"standard parameters must have shape ({self.n_standard},), got {standard.shape}"
+            )
         return self.to_base @ standard
 
     def standard(self, base: np.ndarray, reference: np.ndarray) -> np.ndarray:
@@ -172,7 +176,12 @@ def random_states(model: pin.Model, count: int, rng: np.random.Generator):
     bounded = np.zeros(model.nq, dtype=bool)  # 1-DOF joints with finite limits
     for j in range(1, model.njoints):
         i = model.idx_qs[j]
-        if model.nqs[j] == 1 and np.isfinite(low[i]) and np.isfinite(high[i]) and high[i] - low[i] < 1e6:
+        if (
+            model.nqs[j] == 1
+            and np.isfinite(low[i])
+            and np.isfinite(high[i])
+            and high[i] - low[i] < 1e6
+        ):
             bounded[i] = True
     for _ in range(count):
         q = pin.integrate(model, neutral, rng.uniform(-np.pi, np.pi, model.nv))

@@ -39,6 +39,7 @@ class FilteredRegressor:
 
     Columns of W: the regressor's p parameters, then Fv (nv) and Fc (nv), as in the
     controller's [pi_hat; beta_hat].
+
     """
 
     def __init__(

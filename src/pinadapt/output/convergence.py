@@ -26,8 +26,11 @@ def convergence_figure(study: Identification) -> Figure:
         t = study.results[method].t
         error_ax.semilogy(t, diagnostics["relative_error_base"], label=method)
         excitation_ax.semilogy(
-            diagnostics["excitation_time"], np.maximum(diagnostics["excitation"], 1e-12), "o-",
-            label=method, markersize=3,
+            diagnostics["excitation_time"],
+            np.maximum(diagnostics["excitation"], 1e-12),
+            "o-",
+            label=method,
+            markersize=3,
         )
         prediction_ax.semilogy(t, np.maximum(diagnostics["prediction_error"], 1e-12), label=method)
     offline = summary["least-squares"]["relative_error_base"]
@@ -71,7 +74,10 @@ def save_identification_figures(study: Identification, out: Path) -> list[Path]:
     """convergence.png and friction.png in ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     paths = []
-    for stem, fig in (("convergence", convergence_figure(study)), ("friction", friction_figure(study))):
+    for stem, fig in (
+        ("convergence", convergence_figure(study)),
+        ("friction", friction_figure(study)),
+    ):
         path = out / f"{stem}.png"
         fig.savefig(path, dpi=110)
         paths.append(path)

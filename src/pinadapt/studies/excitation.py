@@ -110,9 +110,9 @@ def optimise_excitation(
     """Fourier coefficients minimising :func:`scaled_condition_number` of the
     :class:`IdentificationMatrix` over one period (L-BFGS-B), within the position (low <= x
     <= high) and speed (|dx| <= limit) bounds of :func:`joint_bounds` at the samples: each
-    joint's coefficients are scaled until one of its bounds is reached (a 16-norm over the samples, smooth and >=
-    the maximum); the offset is the
-    middle of each joint's allowed range.
+    joint's coefficients are scaled until one of its bounds is reached (a 16-norm over the
+    samples, smooth and >= the maximum); the offset is the middle of each joint's allowed
+    range.
 
     Args:
         robot: the controller's model (its kinematics; the inertias do not matter).
@@ -136,7 +136,8 @@ def optimise_excitation(
     # speed (whichever binds first, at the samples) just reaches its bound. So the search is
     # unconstrained and every joint moves as much as its limits allow.
     def trajectory(y: np.ndarray) -> FourierTrajectory:
-        raw = FourierTrajectory(robot.q0, robot, *y.reshape(2, nv, harmonics), frequency)
+        a, b = y.reshape(2, nv, harmonics)
+        raw = FourierTrajectory(robot.q0, robot, a, b, frequency)
         x, dx, _ = raw.tangent(times)
         scale = np.minimum(half / _soft_max(x), speeds / _soft_max(dx))[None, :, None]
         a, b = y.reshape(2, nv, harmonics) * scale
@@ -161,6 +162,7 @@ def optimise_excitation(
 
 def _soft_max(values: np.ndarray) -> np.ndarray:
     """The 16-norm over the rows of each column of ``values`` (N, nv): >= max |values|,
-    and smooth."""
+    and smooth.
+    """
     peak = np.maximum(np.abs(values).max(axis=0), 1e-300)
     return peak * np.sum((values / peak) ** 16, axis=0) ** (1 / 16)

@@ -38,20 +38,25 @@ class Recording:
     @classmethod
     def of(cls, source: Result | str | Path) -> Recording:
         """From a :class:`~pinadapt.sim.result.Result` (its applied torque) or an .npz with
-        arrays q, dq, tau and t (or dt)."""
+        arrays q, dq, tau and t (or dt).
+        """
         if isinstance(source, Result):
             return cls(source.q, source.dq, source.tau_applied, float(source.t[1] - source.t[0]))
         with np.load(source) as data:
             missing = sorted({"q", "dq", "tau"} - set(data.files))
             if missing or not ({"t", "dt"} & set(data.files)):
-                raise InputError(f"{source}: needs arrays q, dq, tau and t or dt; missing {missing}")
+                raise InputError(
+                    f"{source}: needs arrays q, dq, tau and t or dt; missing {missing}"
+                )
             dt = float(data["dt"]) if "dt" in data.files else float(data["t"][1] - data["t"][0])
             return cls(data["q"], data["dq"], data["tau"], dt)
 
     def with_noise(self, robot: Robot, position: float, velocity: float, seed: int) -> Recording:
         """A copy with uniform noise of the given amplitudes on q [rad or m] and dq."""
         rng = np.random.default_rng(seed)
-        q = np.array([robot.integrate(qk, rng.uniform(-position, position, robot.nv)) for qk in self.q])
+        q = np.array(
+            [robot.integrate(qk, rng.uniform(-position, position, robot.nv)) for qk in self.q]
+        )
         dq = self.dq + rng.uniform(-velocity, velocity, self.dq.shape)
         return Recording(q, dq, self.tau, self.dt)
 
@@ -62,8 +67,10 @@ def filtered_data(
     """W (N, nv, r + 2 nv) and tau_f (N, nv) at every sample of ``recording``."""
     n = len(recording.q)
     if not (len(recording.dq) == len(recording.tau) == n) or n < 2:
-        raise InputError(f"q, dq, tau must have the same number (>= 2) of rows, got "
-                         f"{len(recording.q)}, {len(recording.dq)}, {len(recording.tau)}")
+        raise InputError(
+            f"q, dq, tau must have the same number (>= 2) of rows, got "
+            f"{len(recording.q)}, {len(recording.dq)}, {len(recording.tau)}"
+        )
     filters = FilteredRegressor(robot.model, base.regressor_of(), bandwidth)
     W = np.empty((n, robot.nv, base.rank + 2 * robot.nv))
     tau_f = np.empty((n, robot.nv))
@@ -75,9 +82,7 @@ def filtered_data(
     return W, tau_f
 
 
-def least_squares(
-    W: np.ndarray, tau_f: np.ndarray, skip: int = 0
-) -> tuple[np.ndarray, np.ndarray]:
+def least_squares(W: np.ndarray, tau_f: np.ndarray, skip: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Weighted least squares theta (r + 2 nv,) from W (N, nv, n), tau_f (N, nv), leaving out
     the first ``skip`` samples (the filters' start); returns (theta, residual std per joint).
     """
@@ -107,8 +112,9 @@ def convergence(
     truth: np.ndarray,
     window: float = 2.0,
 ) -> dict[str, np.ndarray]:
-    """Diagnostics of online estimates theta_hat(t) (N, r + 2 nv) against the truth
-    (r + 2 nv,) (base parameters then friction):
+    """Diagnostics of online estimates theta_hat(t) (N, r + 2 nv) against the truth.
+
+    The truth (r + 2 nv,) is base parameters then friction. Returned:
 
     - ``relative_error_base`` (N,): ||pi_b_hat - pi_b|| / ||pi_b||;
     - ``prediction_error`` (N,) [N m]: ||tau_f - W theta_hat||;

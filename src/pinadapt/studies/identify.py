@@ -1,4 +1,4 @@
-"""The identification study of ``pinadapt identify``: does what the laws learn converge?
+"""The identification study of ``pinadapt identify``: do the laws' estimates converge.
 
 An optimised Fourier excitation (:mod:`.excitation`) is tracked by the composite law
 (least-squares gain) and by the gradient law, both in base coordinates, on a plant whose
@@ -153,4 +153,6 @@ def identify(robot: Robot, settings: IdentificationSettings | None = None) -> Id
         if method == "composite":  # offline, on the composite run's data
             skip = int(round(5.0 / (settings.bandwidth * scenario.dt)))  # 5 time constants
             estimates["least-squares"] = least_squares(W, tau_f, skip=skip)[0]
-    return Identification(robot, settings, excitation, names, truth, results, estimates, diagnostics)
+    return Identification(
+        robot, settings, excitation, names, truth, results, estimates, diagnostics
+    )

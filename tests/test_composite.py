@@ -16,7 +16,7 @@ def test_filter_terms_against_pinocchio(name, rng):
     """A = M dq + g and B = C dq + g - Mdot dq - dg/dt, Mdot = C + C' (computeCoriolisMatrix)."""
     robot = pinadapt.load_robot(name)
     model, data = robot.model, robot.model.createData()
-    filters = FilteredRegressor(model, robot.slotine_li, 20.0)
+    filters = FilteredRegressor(model, robot.dynamics_regressor, 20.0)
     pi = robot.parameters()
     q, dq, _, _ = random_state(robot, rng)
     A, B = filters.terms(q, dq)
@@ -37,7 +37,7 @@ def test_filtered_regressor_reproduces_the_filtered_torque(name):
     friction = JointFriction(0.5 * np.ones(nv), np.zeros(nv))
     plant = pinadapt.Plant(robot, friction=friction)
     plant.reset(robot.q0, 0.5 * np.ones(nv))
-    filters = FilteredRegressor(robot.model, robot.slotine_li, 20.0)
+    filters = FilteredRegressor(robot.model, robot.dynamics_regressor, 20.0)
     theta = np.concatenate([robot.parameters(), friction.viscous, friction.coulomb])
     dt, torque, errors = 1e-3, np.zeros(nv), []
     zero = np.zeros(nv)

@@ -12,6 +12,7 @@ from .controller import AdaptiveController
 from .errors import (
     EstimatorOverflowError,
     InputError,
+    MarginWarning,
     MissingExtraError,
     PhysicalConsistencyWarning,
     PinadaptError,
@@ -19,6 +20,7 @@ from .errors import (
     SimulationError,
     UnknownRobotError,
     URDFError,
+    URDFWarning,
 )
 from .laws import EstimationLaw, ExponentialLaw, FixedLaw, SlotineLiLaw, make_law
 from .model import JointFriction, Regressor, Robot, SlotineLiRegressor, load_robot, robot_names
@@ -47,6 +49,7 @@ __all__ = [
     "FixedLaw",
     "InputError",
     "JointFriction",
+    "MarginWarning",
     "MeasurementNoise",
     "MissingExtraError",
     "Payload",
@@ -66,6 +69,7 @@ __all__ = [
     "SlotineLiRegressor",
     "Trajectory",
     "URDFError",
+    "URDFWarning",
     "UnknownRobotError",
     "cubic",
     "load_robot",

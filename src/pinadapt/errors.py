@@ -106,5 +106,15 @@ class PinadaptWarning(UserWarning):
     """Root of every warning pinadapt gives: input it accepted, and what it assumed."""
 
 
-class PhysicalConsistencyWarning(PinadaptWarning):
+class URDFWarning(PinadaptWarning):
+    """A robot description pinadapt loads although it is unusual; the message says what it
+    assumed (a massless link with inertia, an undeclared namespace prefix, ...).
+    """
+
+
+class PhysicalConsistencyWarning(URDFWarning):
     """An inertia that Pinocchio can use but that no rigid body can have."""
+
+
+class MarginWarning(PinadaptWarning):
+    """A sampled-loop margin of the chosen gains is exceeded along the planned motion."""

@@ -23,7 +23,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..validation import gain_matrix, positive_scalar
-from .law import EstimationLaw, LawOption, register
+from .exponential import check_units, per_parameter
+from .law import AdaptationScaling, EstimationLaw, LawOption, register
 
 
 @register
@@ -39,6 +40,9 @@ class CompositeLaw(EstimationLaw):
         least_squares: use the least-squares gain P(t) instead of the constant Gamma.
         forgetting: lambda_0 [1/s] >= 0 of the bounded-gain forgetting.
         gain_bound: k_0, the bound on tr P; default tr Gamma.
+        units: ``"own"``: with an :class:`~pinadapt.laws.law.AdaptationScaling` l, gamma_ref
+            at reset, Gamma = gamma_ref L gamma L (L = diag(l)), as for the gradient law;
+            ``"si"`` or no scaling: Gamma = ``gamma``.
 
     """
 
@@ -54,6 +58,7 @@ class CompositeLaw(EstimationLaw):
         LawOption("least_squares", 0, "1", "1: least-squares gain P(t), 0: constant Gamma"),
         LawOption("forgetting", 0.0, "1/s", "lambda_0 of the bounded-gain forgetting"),
         LawOption("gain_bound", None, "SI", "k_0: tr P stays below it (default tr Gamma)"),
+        LawOption("units", "own", "", "'own': gains in each parameter's unit; 'si': absolute"),
     )
 
     def __init__(
@@ -64,6 +69,7 @@ class CompositeLaw(EstimationLaw):
         least_squares: bool = False,
         forgetting: float = 0.0,
         gain_bound: float | None = None,
+        units: str = "own",
     ):
         self.gamma = gamma
         if np.ndim(gamma) == 0:
@@ -73,15 +79,20 @@ class CompositeLaw(EstimationLaw):
         self.least_squares = bool(least_squares)
         self.forgetting = _non_negative(forgetting, "forgetting")
         self.gain_bound = None if gain_bound is None else positive_scalar(gain_bound, "gain_bound")
+        self.units = check_units(units)
         self.gain = np.zeros((0, 0))
         self._W = np.zeros((0, 0))
         self._error = np.zeros(0)
 
-    def reset(self, initial: np.ndarray) -> None:
+    def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
         """Start from ``initial`` (n,), P = Gamma, no prediction data yet."""
         estimate = np.array(initial, dtype=float)
         n = estimate.size
-        self.gain = gain_matrix(self.gamma, n, "Gamma")
+        gain = gain_matrix(self.gamma, n, "Gamma")
+        if scaling is not None and self.units == "own":
+            scales = per_parameter(scaling.scales, n, "scaling")
+            gain = scaling.reference * (scales[:, None] * gain * scales[None, :])
+        self.gain = gain
         self._bound = float(np.trace(self.gain)) if self.gain_bound is None else self.gain_bound
         if self.least_squares and np.trace(self.gain) > self._bound:
             raise InputError(
@@ -131,6 +142,14 @@ class CompositeLaw(EstimationLaw):
         step += self._estimate
         self._publish(step)
 
+    def gain_size(self) -> int | None:
+        """n for an (n,) or (n, n) Gamma, None for a scalar."""
+        return None if np.ndim(self.gamma) == 0 else int(np.shape(self.gamma)[0])
+
+    def small_signal_gain(self) -> np.ndarray:
+        """P now (Gamma at the start), (n, n): the gain on the tracking term Y' sigma."""
+        return self.gain.copy()
+
     def describe(self) -> str:
         """``"composite (Gamma ..., kappa ..., a ... 1/s, least squares ...)"``."""
         gain = np.asarray(self.gamma)
@@ -140,7 +159,8 @@ class CompositeLaw(EstimationLaw):
         )
         return (
             f"{self.name} (Gamma {text}, kappa {self.prediction_gain:g}, "
-            f"a {self.prediction_bandwidth:g} 1/s, {gain_kind})"
+            f"a {self.prediction_bandwidth:g} 1/s, {gain_kind}, "
+            f"{'own' if self.units == 'own' else 'SI'} units)"
         )
 
     def can_share(self, other: EstimationLaw) -> bool:
@@ -153,6 +173,7 @@ class CompositeLaw(EstimationLaw):
             and (self.prediction_gain, self.prediction_bandwidth, self.least_squares)
             == (other.prediction_gain, other.prediction_bandwidth, other.least_squares)
             and (self.forgetting, self.gain_bound) == (other.forgetting, other.gain_bound)
+            and self.units == other.units
         )
 
 

@@ -32,7 +32,7 @@ class BaseParameters:
     """The base parameters of a :class:`~pinadapt.model.regressor.Regressor`.
 
     Args:
-        regressor: the standard parametrisation (e.g. ``robot.slotine_li``), p parameters.
+        regressor: the standard parametrisation (e.g. ``robot.dynamics_regressor``), p parameters.
         model: the Pinocchio model whose configurations are sampled.
         samples: number of random states stacked (N).
         seed: seed of the random states.
@@ -157,6 +157,20 @@ class BaseRegressor:
     def parameter_names(self) -> list[str]:
         """The base parameters' readable names (:meth:`BaseParameters.names`)."""
         return self.base_parameters.names()
+
+    def parameter_scales(self) -> np.ndarray:
+        """Each base parameter's magnitude (r,): l_1 + |beta| l_2 from the standard
+        regressor's scales (its own parameter plus the ones it absorbs).
+        """
+        return self._combined(self._standard.parameter_scales())
+
+    def parameter_extents(self) -> np.ndarray:
+        """How far each base parameter may move (r,), combined as the scales."""
+        return self._combined(self._standard.parameter_extents())
+
+    def _combined(self, standard: np.ndarray) -> np.ndarray:
+        base = self.base_parameters
+        return standard[base.independent] + np.abs(base.beta) @ standard[base.dependent]
 
     def __call__(self, q, dq, dq_r, ddq_r, out: np.ndarray | None = None) -> np.ndarray:
         """Y_b (nv, r), written into ``out`` when given."""

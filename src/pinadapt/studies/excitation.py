@@ -42,7 +42,7 @@ class IdentificationMatrix:
     def __init__(self, robot: Robot, base: BaseParameters):
         self.model, self.data = robot.model, robot.model.createData()
         self.nv, self.rank = robot.nv, base.rank
-        self.with_armature = robot.slotine_li.with_armature
+        self.with_armature = robot.dynamics_regressor.with_armature
         self.columns = base.independent
         self._diagonal = np.arange(self.nv)
 

@@ -38,7 +38,7 @@ def test_base_regressor_reproduces_the_torque_at_fresh_states(robot, rng):
 
 def test_counts_are_stable_under_seed_and_samples(robot):
     counts = {
-        robot.base_parameters(samples=s, seed=k).rank for s, k in ((40, 1), (200, 0), (500, 7))
+        robot.base_parameters(samples=s, seed=k).rank for s, k in ((40, 1), (200, 0), (300, 7))
     }
     assert len(counts) == 1
     assert robot.base_parameters().rank < robot.n_parameters

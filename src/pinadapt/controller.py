@@ -7,6 +7,10 @@
 then pi_hat advances with u = Y' sigma and beta_hat with Yf' sigma. K is a constant
 positive definite matrix or, with :class:`InertiaScaledGain`, K(q) = k M(q) from the
 controller's own model (the same bandwidth k in every configuration).
+A law that learns from the prediction error (``prediction_bandwidth`` set, e.g.
+``"composite"``) first gets the filtered regressor and torque of the measured q, dq and the
+torque of the previous period (the commanded one: with torque limits, what the plant
+applied may differ).
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ import pinocchio as pin
 
 from .errors import EstimatorOverflowError, InputError, SimulationError
 from .laws import AdaptationScaling, EstimationLaw, make_law, stack
+from .model.filtered import FilteredRegressor
 from .model.friction import sign
 from .model.regressor import Regressor
 from .model.robot import Robot
@@ -117,6 +122,13 @@ class AdaptiveController:
         # when the law's gains are sized for all of theta (p + 2 nv).
         whole = friction_law is None and adapt_friction and self._laws[0].gain_size() == p + 2 * nv
         self.estimator = copy.deepcopy(self._laws[0]) if whole else stack(self._laws, (p, 2 * nv))
+        bandwidth = self.estimator.prediction_bandwidth
+        #: The filtered torque and regressor, for laws that learn from the prediction error.
+        self.prediction: FilteredRegressor | None = None
+        if bandwidth is not None:
+            self.prediction = FilteredRegressor(
+                robot.model, self.regressor, bandwidth, self.sign_width
+            )
         self.friction_names = [f"{j}.Fv" for j in robot.joint_names] + [
             f"{j}.Fc" for j in robot.joint_names
         ]
@@ -148,6 +160,9 @@ class AdaptiveController:
         initial = np.concatenate((self._initial_parameters, self._initial_friction))
         self.estimator.reset(initial, self.scaling)
         self.time = 0.0
+        if self.prediction is not None:
+            self.prediction.reset()
+            self._torque = np.zeros(self.robot.nv)
 
     def parameter_scales(self) -> np.ndarray:
         """Each estimated parameter's own magnitude, (p + 2 nv,): the regressor's, then
@@ -245,6 +260,9 @@ class AdaptiveController:
             raise SimulationError(
                 "the torque is not finite (estimates or state too large)", self.time
             )
+        if self.prediction is not None:  # the torque of the period that just ended
+            self.estimator.observe(*self.prediction.update(q, dq, self._torque, dt))
+            self._torque = tau
         try:
             self.estimator.update(sigma @ self._Yx, dt)
         except EstimatorOverflowError as err:

@@ -45,7 +45,9 @@ class Scenario:
 
     duration: float = setting(5.0, "simulated time", "s")
     dt: float = setting(1e-3, "control period", "s")
-    trajectory: str = setting("excitation", "desired motion", choices=("excitation", "quintic"))
+    trajectory: str = setting(
+        "excitation", "desired motion", choices=("excitation", "quintic", "fourier")
+    )
     amplitude: float = setting(
         0.5, "excursion per joint (excitation peak, quintic move)", "rad or m"
     )
@@ -171,7 +173,16 @@ def _trajectory(robot: Robot, scenario: Scenario) -> tuple[Trajectory, Excursion
         fit = fit_excursion(robot, robot.q0, scenario.amplitude, peak)
         goal = robot.integrate(fit.start, fit.amplitude)
         return quintic(fit.start, goal, scenario.duration, robot=robot), fit
-    raise InputError(f"trajectory must be 'excitation' or 'quintic', got {scenario.trajectory!r}")
+    if scenario.trajectory == "fourier":  # optimised for identification (Swevers et al.)
+        from .excitation import optimise_excitation
+
+        fourier = optimise_excitation(robot, amplitude=scenario.amplitude).trajectory
+        start = fourier.sample([0.0])[0][0]
+        note = ("fourier: optimised inside +-amplitude and the limits",)
+        return fourier, Excursion(start, fourier.offset, note)
+    raise InputError(
+        f"trajectory must be 'excitation', 'quintic' or 'fourier', got {scenario.trajectory!r}"
+    )
 
 
 def build_controllers(

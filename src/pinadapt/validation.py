@@ -202,3 +202,26 @@ def check_numbers(
     for name in optional_nonnegative:
         if getattr(settings, name) is not None:
             number(getattr(settings, name), name, minimum=0.0)
+
+
+def gain_diagonal(value, size: int, name: str) -> np.ndarray | None:
+    """The (size,) diagonal of a gain given as a scalar or a (size,) vector, each entry
+    finite and > 0; None when ``value`` is a matrix (check it with :func:`gain_matrix`).
+    """
+    if np.ndim(value) == 2:
+        return None
+    diagonal = (
+        np.broadcast_to(np.asarray(value, dtype=float), (size,))
+        if np.ndim(value) == 0
+        else np.asarray(value, dtype=float)
+    )
+    if diagonal.shape != (size,):
+        raise InputError(
+            f"{name} must be a scalar, shape ({size},) or ({size}, {size}), got {diagonal.shape}"
+        )
+    if not (np.all(np.isfinite(diagonal)) and np.all(diagonal > 0)):
+        bad = diagonal[~(np.isfinite(diagonal) & (diagonal > 0))]
+        raise InputError(
+            f"{name} must be positive definite: finite diagonal entries > 0, got {bad[:5].tolist()}"
+        )
+    return diagonal.copy()

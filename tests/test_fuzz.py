@@ -310,6 +310,9 @@ CLI_EDGES = [
 if LONG:
     CLI_EDGES += [
         (["reproduce", "--out", "f"], ["'f'"]),
+        (["run", "--robot", "two_link", "--duration", "0.05", "--html", "."], ["html"]),
+        ([*SWEEP, "--seeds", "1000000000000", "--out", "s"], ["seeds"]),
+        (["run", "--robot", "two_link", "--duration", "0.05", "--out", "n" * 300], ["cannot"]),
         ([*SWEEP, "--out", "f/sub"], ["f/sub"]),
         ([*SWEEP, "--payload-mass", "-1", "--workers", "1", "--out", "s"], ["payload_mass"]),
         (["run", "--robot", "two_link", "--duration", "1e9"], ["duration"]),

@@ -118,15 +118,21 @@ def number(value, name: str, minimum: float | None = None, strict: bool = False)
     return result
 
 
-def count(value, name: str, minimum: int = 1) -> int:
-    """``value`` as an int ``>= minimum`` (a float must be whole)."""
+def count(value, name: str, minimum: int = 1, maximum: int | None = None) -> int:
+    """``value`` as an int ``>= minimum`` (a float must be whole), at most ``maximum``."""
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         raise InputError(f"{name} must be a whole number >= {minimum}, got {value!r}")
     if isinstance(value, float | np.floating) and not (math.isfinite(value) and value.is_integer()):
         raise InputError(f"{name} must be a whole number >= {minimum}, got {value!r}")
     if value < minimum:
         raise InputError(f"{name} must be a whole number >= {minimum}, got {value!r}")
+    if maximum is not None and value > maximum:
+        raise InputError(f"{name} must be at most {maximum:,}, got {value!r}")
     return int(value)
+
+
+#: The most runs one sweep may hold (its rows are kept in memory).
+MAX_RUNS = 1_000_000
 
 
 #: The most samples (rows) one run may hold: the series of a run are kept in memory.

@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from ..errors import Interrupted
+from ..errors import InputError, Interrupted
 from ..studies.scenario import Scenario
 from ..validation import output_folder
 from .options import add_law_arguments, add_settings, given_settings, laws_from
@@ -54,9 +54,15 @@ def main(args: argparse.Namespace) -> int:
     from ..studies.scenario import simulate_scenario
     from ..studies.settings import with_changes
 
-    for path in (args.out, args.html and args.html.parent):
-        if path is not None:
-            output_folder(path)  # before the work: a run never ends unable to save
+    if args.out is not None:
+        output_folder(args.out)  # before the work: a run never ends unable to save
+    if args.html is not None:
+        if args.html.is_dir():
+            raise InputError(f"--html {str(args.html)!r} is a folder: give a file name")
+        try:
+            output_folder(args.html.parent)
+        except InputError as err:
+            raise InputError(f"--html {str(args.html)!r}: {err}") from None
     scenario = with_changes(Scenario(), given_settings(args, Scenario))
     laws = laws_from(args, default="exponential")
     robot = load_robot(args.robot)

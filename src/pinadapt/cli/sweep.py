@@ -10,7 +10,7 @@ from ..errors import Interrupted
 from ..laws import REGISTRY
 from ..studies.paper import PaperProtocol
 from ..studies.scenario import Scenario
-from ..validation import count, output_folder
+from ..validation import MAX_RUNS, count, output_folder
 from .options import add_grid_settings
 
 
@@ -47,7 +47,7 @@ def main(args: argparse.Namespace) -> int:
     from ..studies.executors import run_sweep
     from ..studies.sweep import CASE_KEYS, grid
 
-    seeds = count(args.seeds, "--seeds")
+    seeds = count(args.seeds, "--seeds", maximum=MAX_RUNS)
     if args.workers is not None:
         count(args.workers, "--workers")
     output_folder(args.out)  # before the work: a sweep never ends unable to save

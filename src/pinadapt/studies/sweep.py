@@ -10,6 +10,7 @@ field's default when absent. Cases cross process boundaries, so they hold only p
 from __future__ import annotations
 
 import itertools
+import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import fields
@@ -19,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError, Interrupted
+from ..validation import MAX_RUNS
 from .paper import PaperProtocol, simulate_paper_case
 from .scenario import Scenario, simulate_scenario
 from .settings import with_changes
@@ -56,6 +58,9 @@ def grid(**values: Sequence | object) -> list[dict]:
     axes = {
         k: list(v) if isinstance(v, list | tuple | np.ndarray) else [v] for k, v in values.items()
     }
+    size = math.prod(len(axis) for axis in axes.values())
+    if size > MAX_RUNS:
+        raise InputError(f"the sweep grid has {size:,} runs, more than the {MAX_RUNS:,} allowed")
     cases = [dict(zip(axes, combo, strict=True)) for combo in itertools.product(*axes.values())]
     for case in cases:
         check_case(case)

@@ -228,41 +228,44 @@ class AdaptiveController:
             positive_scalar(dt, "dt"),
         )
 
-    def _why_not_finite(self, tau: np.ndarray) -> str:
-        """Which term of the torque left double precision, for the error message."""
+    def _why_not_finite(self, tau: np.ndarray, dq: np.ndarray) -> str:
+        """Which term of the torque left double precision, and how large its inputs are."""
         joint = self.robot.joint_names[int(np.flatnonzero(~np.isfinite(tau))[0])]
         with np.errstate(over="ignore", invalid="ignore"):
             model_term = self._Yx @ self.estimator.estimate
         if not np.isfinite(model_term).all():
             return (
-                f"the torque of joint {joint!r} is not finite: the model term Y pi_hat "
-                f"overflows (estimates up to {_largest(self.estimator.estimate)}, "
-                f"sigma up to {_largest(self._sigma)})"
+                f"the torque of joint {joint!r} is not finite: the model term "
+                f"Y(q, dq, dq_r, ddq_r) pi_hat overflows (dq up to {_largest(dq)}, "
+                f"dq_r = dq_des + Lambda e up to {_largest(self._dq_r)}, "
+                f"ddq_r = ddq_des + Lambda de up to {_largest(self._ddq_r)}, "
+                f"estimates pi_hat (from initial_parameters) up to "
+                f"{_largest(self.estimator.estimate)})"
             )
         return (
             f"the torque of joint {joint!r} is not finite: the feedback K sigma overflows "
-            f"(K up to {_largest(self.K)}, sigma up to {_largest(self._sigma)})"
+            f"(K up to {_largest(self.K)}, sigma = dq_r - dq up to {_largest(self._sigma)})"
         )
 
     def step_unchecked(self, q, dq, q_des, dq_des, ddq_des, dt: float) -> np.ndarray:
         """:meth:`step` without the input checks, for loops whose inputs are known good."""
         de, dq_r, ddq_r, sigma = self._de, self._dq_r, self._ddq_r, self._sigma
-        error = pin.difference(self._model, q, q_des)
-        np.subtract(dq_des, dq, out=de)
-        if self._Lambda_diagonal is not None:
-            np.multiply(self._Lambda_diagonal, error, out=dq_r)
-            np.multiply(self._Lambda_diagonal, de, out=ddq_r)
-        else:
-            np.dot(self.Lambda, error, out=dq_r)
-            np.dot(self.Lambda, de, out=ddq_r)
-        dq_r += dq_des
-        ddq_r += ddq_des
-        np.subtract(dq_r, dq, out=sigma)
-
-        self.regressor(q, dq, dq_r, ddq_r, out=self._Y)
-        np.copyto(self._Yx_dq_r, dq_r)
-        sign(dq_r, self.sign_width, out=self._Yx_sign)
         with np.errstate(over="ignore", invalid="ignore"):  # a non-finite tau is refused below
+            error = pin.difference(self._model, q, q_des)
+            np.subtract(dq_des, dq, out=de)
+            if self._Lambda_diagonal is not None:
+                np.multiply(self._Lambda_diagonal, error, out=dq_r)
+                np.multiply(self._Lambda_diagonal, de, out=ddq_r)
+            else:
+                np.dot(self.Lambda, error, out=dq_r)
+                np.dot(self.Lambda, de, out=ddq_r)
+            dq_r += dq_des
+            ddq_r += ddq_des
+            np.subtract(dq_r, dq, out=sigma)
+
+            self.regressor(q, dq, dq_r, ddq_r, out=self._Y)
+            np.copyto(self._Yx_dq_r, dq_r)
+            sign(dq_r, self.sign_width, out=self._Yx_sign)
             tau = self._Yx @ self.estimator.estimate
             if self.K_schedule is not None:
                 M = pin.crba(self._model, self._data, q)
@@ -274,7 +277,7 @@ class AdaptiveController:
             else:
                 tau += np.dot(self.K, sigma, out=self._scratch)
         if not np.isfinite(tau).all():
-            raise SimulationError(self._why_not_finite(tau), self.time)
+            raise SimulationError(self._why_not_finite(tau, dq), self.time)
         if self.prediction is not None:  # the torque of the period that just ended
             self.estimator.observe(*self.prediction.update(q, dq, self._torque, dt))
             self._torque = tau

@@ -179,7 +179,7 @@ class Robot:
         lever = frame.placement.act(offset)
         point = pin.Inertia(mass, lever, np.zeros((3, 3)))
         model.inertias[frame.parentJoint] = model.inertias[frame.parentJoint] + point
-        _check_finite_inertias(model, f"a payload of {mass:g} kg at {offset.tolist()} m")
+        _check_finite_inertias(model, f"payload mass {mass:g} kg at offset {offset.tolist()} m")
         return Robot(self.name, model, self.files, self.q0)
 
     def _frame(self, link: str) -> pin.Frame:

@@ -31,7 +31,10 @@ def main(args: argparse.Namespace) -> int:
     from ..output.files import write_outputs
     from ..studies.identify import identify
     from ..studies.settings import with_changes
+    from ..validation import output_folder
 
+    if args.out is not None:
+        output_folder(args.out)  # before the work: a study never ends unable to save
     start = time.perf_counter()
     robot = load_robot(args.robot)
     settings = with_changes(IdentificationSettings(), given_settings(args, IdentificationSettings))

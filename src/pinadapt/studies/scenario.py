@@ -162,10 +162,23 @@ def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
         raise InputError(f"{err} (with {', '.join(given)})" if given else str(err)) from None
     trajectory, excursion = _trajectory(robot, scenario)
     designer = AdaptiveController(robot, "none", K=K, Lambda=Lambda)
-    path = PlannedPath.of(designer, trajectory, scenario.duration)
-    scaling = design_scaling(
-        designer, trajectory, scenario.duration, scenario.dt, scenario.adaptation_margin, path=path
-    )
+    try:  # gains near the largest double overflow the margins' products: say so, no traceback
+        with np.errstate(over="ignore", invalid="ignore"):
+            path = PlannedPath.of(designer, trajectory, scenario.duration)
+            scaling = design_scaling(
+                designer,
+                trajectory,
+                scenario.duration,
+                scenario.dt,
+                scenario.adaptation_margin,
+                path=path,
+            )
+    except np.linalg.LinAlgError:
+        raise InputError(
+            f"the sampled-loop margins of K = {scenario.K!r} (None: K_bandwidth M(q)), "
+            f"Lambda = {scenario.Lambda!r} cannot be computed: the gains overflow double "
+            "precision"
+        ) from None
     noise = None
     if scenario.noise_position > 0 or scenario.noise_velocity > 0:
         noise = MeasurementNoise(scenario.noise_position, scenario.noise_velocity, scenario.seed)

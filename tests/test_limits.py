@@ -47,3 +47,27 @@ def test_tight_limits_start_outside_and_no_limits(write_urdf):
     assert excursion[2] == pytest.approx(0.5)  # continuous: as asked
     notes = " ".join(parts.settings["limits"])
     assert "joint1: moves" in notes and "joint2: starts at 0.6" in notes and "joint3" not in notes
+
+
+def test_joints_that_move_no_mass_are_held_for_the_run(write_urdf):
+    """A finger without <inertial> makes M(q) singular: the scenario holds it at q0 (a
+    warning says so), the others run."""
+    import warnings
+
+    from pinadapt.studies.scenario import simulate_scenario
+
+    text = chain_urdf(["revolute", "revolute", "prismatic"])
+    start = text.index('<link name="link3">')
+    end = text.index("</link>", start) + len("</link>")
+    text = text[:start] + '<link name="link3"/>' + text[end:]
+    robot = pinadapt.load_robot(write_urdf(text))
+    assert robot.massless_joints() == ["joint3"]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        results, settings = simulate_scenario(robot, ["slotine-li"], Scenario(duration=0.3))
+    assert any(
+        "joint3" in str(w.message) and issubclass(w.category, pinadapt.SimulationWarning)
+        for w in caught
+    )
+    assert settings["locked_joints"] == ["joint3"]
+    assert results["slotine-li"].completed and results["slotine-li"].q.shape[1] == 2

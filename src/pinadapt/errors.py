@@ -118,3 +118,7 @@ class PhysicalConsistencyWarning(URDFWarning):
 
 class MarginWarning(PinadaptWarning):
     """A sampled-loop margin of the chosen gains is exceeded along the planned motion."""
+
+
+class SimulationWarning(PinadaptWarning):
+    """A run goes ahead on an assumption it states (e.g. a joint that moves no mass is held)."""

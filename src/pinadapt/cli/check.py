@@ -38,7 +38,7 @@ def main(args: argparse.Namespace) -> int:
         args.law = ["exponential", "slotine-li"]
     laws = laws_from(args, default="exponential")
     parts = build_scenario(robot, scenario)
-    controllers = build_controllers(robot, laws, parts)
+    controllers = build_controllers(laws, parts)
     margins = scenario_margins(controllers, parts, scenario)
     print(f"{robot!r}, dt = {scenario.dt:g} s, {scenario.trajectory} for {scenario.duration:g} s")
     print(f"K = {parts.settings['K']}, gain reference {parts.scaling.reference:.4g} (own units)")

@@ -85,6 +85,11 @@ def main(args: argparse.Namespace) -> int:
     if args.html is not None:
         from ..output.viz import export_html
 
-        export_html(robot, next(iter(results.values())), args.html)
+        shown_robot = (
+            robot.with_locked_joints(settings["locked_joints"])
+            if settings["locked_joints"]
+            else robot
+        )
+        export_html(shown_robot, next(iter(results.values())), args.html)
         print(f"wrote {args.html}")
     return 0 if all(r.completed for r in results.values()) else 1

@@ -186,6 +186,33 @@ class Robot:
         bodies = [f for f in frames if f.type == pin.FrameType.BODY]
         return (bodies or frames)[0]
 
+    def massless_joints(self) -> list[str]:
+        """Joints that move no mass at q0 (a zero diagonal of M(q0)): M is singular there,
+        so their motion is not determined by any torque.
+        """
+        inertia = np.diag(self.mass_matrix(self.q0))
+        tiny = 1e-12 * max(1.0, float(inertia.max()))
+        names = self.joint_names
+        return sorted({names[v] for v in np.flatnonzero(inertia <= tiny)})
+
+    def with_locked_joints(self, names: list[str]) -> Robot:
+        """A copy with the joints ``names`` fixed at their q0 (``pinocchio.buildReducedModel``);
+        the others keep their limits, damping, friction and armature.
+        """
+        model = self.model
+        unknown = [n for n in names if not model.existJointName(n)]
+        if unknown:
+            raise InputError(f"{self.name} has no joints {unknown}; joints: {self.joint_names}")
+        ids = [model.getJointId(n) for n in names]
+        reduced = pin.buildReducedModel(model, ids, self.q0)
+        kept = [
+            i
+            for j in range(1, model.njoints)
+            if j not in ids
+            for i in range(model.idx_qs[j], model.idx_qs[j] + model.nqs[j])
+        ]
+        return Robot(self.name, reduced, self.files, self.q0[kept])
+
     def with_scaled_inertia(self, factor: float) -> Robot:
         """A copy whose every body's mass, first and second moments are multiplied by
         ``factor`` > 0 (a uniformly heavier or lighter robot).

@@ -16,7 +16,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..controller import AdaptiveController, InertiaScaledGain
-from ..errors import InputError, MarginWarning
+from ..errors import InputError, MarginWarning, SimulationWarning
 from ..laws import AdaptationScaling, EstimationLaw
 from ..model.friction import JointFriction
 from ..model.robot import Robot
@@ -88,6 +88,7 @@ class ScenarioParts:
     plus what every default became (``settings``, JSON-ready).
 
     Attributes:
+        robot: the controller's robot (the one given, less any joint locked for the run).
         K: a constant (nv, nv) gain, or the scheduled :class:`InertiaScaledGain`.
         scaling: each parameter's own unit and the designed reference gain, for the laws
             whose gains are in own units.
@@ -95,6 +96,7 @@ class ScenarioParts:
 
     """
 
+    robot: Robot
     plant: Plant
     trajectory: Trajectory
     K: np.ndarray | InertiaScaledGain
@@ -106,7 +108,22 @@ class ScenarioParts:
 
 
 def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
-    """Derive every default of ``scenario`` for ``robot`` and build plant and trajectory."""
+    """Derive every default of ``scenario`` for ``robot`` and build plant and trajectory.
+
+    Joints that move no mass (a URDF finger without ``<inertial>``) make M(q) singular: they
+    are locked at q0 for the run, with a :class:`~pinadapt.errors.SimulationWarning`, and
+    ``parts.robot`` is the robot without them.
+    """
+    massless = robot.massless_joints()
+    locked = massless if len(massless) < robot.model.njoints - 1 else []
+    if locked:
+        warnings.warn(
+            f"{robot.name}: joints {massless} move no mass (M(q0) is singular there): they are "
+            "held at q0 for this run",
+            SimulationWarning,
+            stacklevel=2,
+        )
+        robot = robot.with_locked_joints(locked)
     nv = robot.nv
     inertia = np.diag(robot.mass_matrix(robot.q0))
     K: np.ndarray | InertiaScaledGain = (
@@ -158,8 +175,9 @@ def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
         "coulomb": friction.coulomb.tolist(),
         "friction": scenario.friction,
         "robot": robot.name,
+        "locked_joints": locked,
     }
-    return ScenarioParts(plant, trajectory, K, Lambda, noise, scaling, path, settings)
+    return ScenarioParts(robot, plant, trajectory, K, Lambda, noise, scaling, path, settings)
 
 
 def _trajectory(robot: Robot, scenario: Scenario) -> tuple[Trajectory, Excursion]:
@@ -186,7 +204,6 @@ def _trajectory(robot: Robot, scenario: Scenario) -> tuple[Trajectory, Excursion
 
 
 def build_controllers(
-    robot: Robot,
     laws: Sequence[str | EstimationLaw] | Mapping[str, str | EstimationLaw],
     parts: ScenarioParts,
     **controller_options,
@@ -203,7 +220,7 @@ def build_controllers(
     controllers = {}
     for label, law in laws.items() if isinstance(laws, Mapping) else ((None, law) for law in laws):
         controller = AdaptiveController(
-            robot, law, K=parts.K, Lambda=parts.Lambda, **controller_options
+            parts.robot, law, K=parts.K, Lambda=parts.Lambda, **controller_options
         )
         label = controller.law_name if label is None else label
         if label in controllers:
@@ -263,11 +280,11 @@ def simulate_scenario(
     """
     scenario = scenario or Scenario()
     parts = build_scenario(robot, scenario)
-    controllers = build_controllers(robot, laws, parts, **controller_options)
+    controllers = build_controllers(laws, parts, **controller_options)
     margins = scenario_margins(controllers, parts, scenario)
     for label, margin in margins.items():
         for line in margin.advice():
-            warnings.warn(f"{robot.name}, law {label}: {line}", MarginWarning, stacklevel=2)
+            warnings.warn(f"{parts.robot.name}, law {label}: {line}", MarginWarning, stacklevel=2)
     parts.settings["margins"] = {label: margin.to_dict() for label, margin in margins.items()}
     results = {
         label: simulate(

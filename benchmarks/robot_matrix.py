@@ -201,6 +201,7 @@ def main(argv: list[str] | None = None) -> int:
     print(table)
     print(f"\n{len(rows)} robots in {time.perf_counter() - start:.0f} s", file=sys.stderr)
     if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(rows, indent=1) + "\n")
     if args.readme:
         write_readme(args.readme, table)

@@ -180,7 +180,7 @@ def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
     trajectory, excursion = _trajectory(robot, scenario)
     designer = AdaptiveController(robot, "none", K=K, Lambda=Lambda)
     try:  # gains near the largest double overflow the margins' products: say so, no traceback
-        with np.errstate(over="ignore", invalid="ignore"):
+        with np.errstate(over="raise", invalid="raise", divide="raise"):
             path = PlannedPath.of(designer, trajectory, scenario.duration)
             scaling = design_scaling(
                 designer,
@@ -190,7 +190,7 @@ def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
                 scenario.adaptation_margin,
                 path=path,
             )
-    except np.linalg.LinAlgError:
+    except (np.linalg.LinAlgError, FloatingPointError):
         raise InputError(
             f"the sampled-loop margins of K = {scenario.K!r} (None: K_bandwidth M(q)), "
             f"Lambda = {scenario.Lambda!r} cannot be computed: the gains overflow double "

@@ -193,8 +193,8 @@ def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
     except (np.linalg.LinAlgError, FloatingPointError):
         raise InputError(
             f"the sampled-loop margins of K = {scenario.K!r} (None: K_bandwidth M(q)), "
-            f"Lambda = {scenario.Lambda!r} cannot be computed: the gains overflow double "
-            "precision"
+            f"Lambda = {scenario.Lambda!r} cannot be computed: a gain this large or this small "
+            "leaves double precision"
         ) from None
     noise = None
     if scenario.noise_position > 0 or scenario.noise_velocity > 0:

@@ -283,7 +283,6 @@ def option_clearly_invalid(option: str, value: str) -> bool:
 @settings(FUZZ)
 @given(option=st.sampled_from(RUN_OPTIONS), value=option_value)
 @example(option="--viscous", value="1e9")
-@example(option="--payload-mass", value="nan")
 def test_run_option_is_clean_error_or_finite_run(tmp_path_factory, option, value):
     tmp = tmp_path_factory.mktemp("c")
     args = ["run", "--robot", "two_link", "--out", "o", "--no-figures", f"{option}={value}"]

@@ -48,7 +48,8 @@ class StackedLaw(EstimationLaw):
             except EstimatorOverflowError as err:
                 for other, state in zip(self.laws, states, strict=True):
                     vars(other).update(state)
-                raise EstimatorOverflowError(part.start + int(err.parameter), err.integral) from None
+                index = part.start + int(err.parameter)
+                raise EstimatorOverflowError(index, err.integral) from None
         self._publish(np.concatenate([law.estimate for law in self.laws]))
 
     def describe(self) -> str:

@@ -5,10 +5,22 @@ The Slotine-Li (passivity) regressor Y(q, dq, dq_r, ddq_r) satisfies
     Y @ pi == M(q) ddq_r + C(q, dq) dq_r + g(q)
 
 with C the Christoffel-form Coriolis matrix (Mdot - 2C skew). Pinocchio's
-``computeJointTorqueRegressor(q, v, a)`` gives Yt with Yt pi = M a + C(q, v) v + g; because
-C(q, v) w is a symmetric bilinear form in (v, w), polarisation needs three calls:
+``computeJointTorqueRegressor(q, v, a)`` gives Yt with Yt pi = M a + B(v, v) + g, where
+B(v, w) = C(q, v) w is a symmetric bilinear form in (v, w) (Christoffel symbols). Polarisation
+of B gives the Slotine-Li term from two calls (PAPER-NOTES section 7 has the three-call form
+Yt(q, 0, ddq_r) + (Yt(q, dq + dq_r, 0) - Yt(q, dq - dq_r, 0)) / 4). With
+u = (dq + dq_r) / (2 sqrt 2) and w = (dq - dq_r) / 2,
 
-    Y = Yt(q, 0, ddq_r) + (Yt(q, dq + dq_r, 0) - Yt(q, dq - dq_r, 0)) / 4
+    2 B(u, u) - B(w, w) = (B(dq, dq) + 2 B(dq, dq_r) + B(dq_r, dq_r)) / 4
+                          - (B(dq, dq) - 2 B(dq, dq_r) + B(dq_r, dq_r)) / 4 = B(dq, dq_r),
+
+and the M a + g parts count 2 - 1 = once, so
+
+    Y = 2 Yt(q, u, ddq_r) - Yt(q, w, ddq_r).
+
+It rounds differently from the three-call form (M a + g is the difference of two calls): the
+two agree to within 2e-15 of max |Y| (measured on six robots, ``tests/test_regressor.py``);
+``calls=3`` keeps the three-call form.
 
 ``computeJointTorqueRegressor`` leaves out the rotor inertia (``model.armature``) that the
 mass matrix includes; it enters as nv extra parameters with regressor columns diag(ddq_r).
@@ -20,6 +32,11 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 import pinocchio as pin
+
+from ..errors import InputError
+
+#: 1 / (2 sqrt 2): the scale of dq + dq_r in the two-call form.
+_TWO_CALL_PLUS = 0.5 / np.sqrt(2.0)
 
 #: The 10 standard inertial parameters of one body, in Pinocchio's order.
 INERTIAL_FIELDS = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
@@ -74,10 +91,14 @@ class SlotineLiRegressor:
         model: the Pinocchio model. Calls read only its kinematics, so Y stays valid for any
             parameter vector; :meth:`parameters` reads its inertias and armature. The rotor
             inertia columns are there when ``model.armature`` has a nonzero entry.
+        calls: 2 (default) or 3 calls of ``computeJointTorqueRegressor`` (see the module).
 
     """
 
-    def __init__(self, model: pin.Model):
+    def __init__(self, model: pin.Model, calls: int = 2):
+        if calls not in (2, 3):
+            raise InputError(f"calls must be 2 or 3, got {calls!r}")
+        self.calls = calls
         self.model = model
         self.data = model.createData()
         self.nv = model.nv
@@ -125,14 +146,22 @@ class SlotineLiRegressor:
 
         """
         Y = np.empty((self.nv, self.n_parameters)) if out is None else out
-        m, d, zero = self.model, self.data, self._zero
-        np.add(dq, dq_r, out=self._v_plus)
-        np.subtract(dq, dq_r, out=self._v_minus)
-        inertia = pin.computeJointTorqueRegressor(m, d, q, zero, ddq_r)
-        coriolis = pin.computeJointTorqueRegressor(m, d, q, self._v_plus, zero)
-        coriolis -= pin.computeJointTorqueRegressor(m, d, q, self._v_minus, zero)
-        coriolis *= 0.25
-        np.add(inertia, coriolis, out=Y[:, : self.n_inertial])
+        m, d, plus, minus = self.model, self.data, self._v_plus, self._v_minus
+        np.add(dq, dq_r, out=plus)
+        np.subtract(dq, dq_r, out=minus)
+        if self.calls == 2:
+            plus *= _TWO_CALL_PLUS
+            minus *= 0.5
+            first = pin.computeJointTorqueRegressor(m, d, q, plus, ddq_r)
+            first *= 2.0
+            second = pin.computeJointTorqueRegressor(m, d, q, minus, ddq_r)
+            np.subtract(first, second, out=Y[:, : self.n_inertial])
+        else:
+            inertia = pin.computeJointTorqueRegressor(m, d, q, self._zero, ddq_r)
+            coriolis = pin.computeJointTorqueRegressor(m, d, q, plus, self._zero)
+            coriolis -= pin.computeJointTorqueRegressor(m, d, q, minus, self._zero)
+            coriolis *= 0.25
+            np.add(inertia, coriolis, out=Y[:, : self.n_inertial])
         if self.with_armature:
             armature = Y[:, self.n_inertial :]
             armature[:] = 0.0

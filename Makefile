@@ -1,11 +1,16 @@
 # The two set-up commands of the README: `make demo` and `make test`.
-# Each creates .venv when missing and (re)installs the project when pyproject.toml changed.
+# Each creates .venv when missing, (re)installs the project when pyproject.toml changed, and
+# builds the optional compiled control period (ext/) when its sources or the install changed.
+# A failed build of ext/ (no compiler, no network) is reported and the Python period is used.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+COMPILED := $(VENV)/.compiled
+EXT_SOURCES := ext/CMakeLists.txt ext/pyproject.toml ext/pinadapt_compiled/__init__.py \
+	$(wildcard ext/src/*.cpp ext/src/*.hpp)
 
-.PHONY: demo test lint clean
+.PHONY: demo test lint compiled clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -15,14 +20,32 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e ".[dev]"
 	touch $(STAMP)
 
-demo: $(STAMP)
+# Built against the venv's own pin (no build isolation): the extension works only with the
+# exact pin it was built against, so a reinstall of the project rebuilds it.
+$(COMPILED): $(STAMP) $(EXT_SOURCES)
+	@echo "building the compiled control period (ext/, about a minute)"
+	@if $(BIN)/python -m pip install --quiet scikit-build-core cmeel-eigen cmeel-urdfdom-headers \
+		&& $(BIN)/python -m pip install --quiet --no-build-isolation ./ext; then \
+		echo "compiled control period installed"; \
+	else \
+		$(BIN)/python -m pip uninstall --quiet --yes pinadapt-compiled >/dev/null 2>&1; \
+		echo "pinadapt: the compiled control period was not built (see above);" \
+			"the Python period is used" >&2; \
+	fi
+	touch $(COMPILED)
+
+compiled: $(STAMP)
+	rm -f $(COMPILED)
+	$(MAKE) $(COMPILED)
+
+demo: $(COMPILED)
 	$(BIN)/pinadapt reproduce --out results
 
-test: $(STAMP)
+test: $(COMPILED)
 	$(BIN)/python -m pytest
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests
 
 clean:
-	rm -rf $(VENV) results
+	rm -rf $(VENV) results ext/build

@@ -5,10 +5,23 @@ import numpy as np
 import pytest
 
 import pinadapt
+from pinadapt import compiled
 from pinadapt.studies.paper import simulate_paper_case
 from pinadapt.studies.scenario import Scenario, simulate_scenario
 
 RTOL, ATOL = 1e-9, 1e-12
+
+
+@pytest.fixture(autouse=True, params=["python", "compiled"])
+def period(request, monkeypatch):
+    """Every reference run with the Python period and with the compiled one (where the
+    controller can have it: the Pinocchio regressor; the paper's 6-parameter model is Python).
+    """
+    if request.param == "compiled" and compiled.unavailable_reason() is not None:
+        pytest.skip(f"no compiled period: {compiled.unavailable_reason()}")
+    monkeypatch.setattr(compiled, "default", None if request.param == "compiled" else False)
+    return request.param
+
 
 PAPER = {
     "exponential": {

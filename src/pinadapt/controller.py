@@ -4,7 +4,8 @@
     sigma = dq_r - dq
     tau = Y(q, dq, dq_r, ddq_r) pi_hat + Yf(dq_r) beta_hat + K sigma
 
-then pi_hat advances with u = Y' sigma and beta_hat with Yf' sigma.
+then pi_hat advances with u = Y' sigma and beta_hat with Yf' sigma. The same period runs as
+one C++ call when the optional compiled extension is there (:mod:`pinadapt.compiled`).
 """
 
 from __future__ import annotations
@@ -12,7 +13,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .errors import EstimatorOverflowError, InputError, SimulationError
+from . import compiled as _compiled
+from .errors import CompiledUnavailableError, EstimatorOverflowError, InputError, SimulationError
 from .laws import EstimationLaw, make_law, stack
 from .model.friction import sign
 from .model.regressor import Regressor
@@ -39,6 +41,11 @@ class AdaptiveController:
         initial_parameters: pi_hat(0) (p,); default ``regressor.parameters()`` (Table 2).
         initial_friction: beta_hat(0) (2 nv,) = [Fv_11..Fv_nn, Fc_11..Fc_nn]; default 0.
         sign_width: None for the exact sgn in Yf, else a tanh width [rad/s].
+        compiled: run each period as one C++ call (:mod:`pinadapt.compiled`): None (default)
+            when the extension is installed and supports the regressor and the laws, True to
+            require it (:class:`~pinadapt.errors.CompiledUnavailableError` otherwise), False
+            for the Python period; None defers to ``pinadapt.compiled.default`` (environment
+            variable PINADAPT_COMPILED=0/1). :attr:`compiled` tells which one runs.
 
     """
 
@@ -55,6 +62,7 @@ class AdaptiveController:
         initial_parameters=None,
         initial_friction=None,
         sign_width: float | None = None,
+        compiled: bool | None = None,
     ):
         nv = robot.nv
         self.robot = robot
@@ -81,7 +89,7 @@ class AdaptiveController:
         self.law_name = self._laws[0].name
         # One estimator over theta = [pi_hat; beta_hat] (its own copies of the laws): a single
         # law when the friction law is the same as the parameter law, as in (3.23)/(3.24).
-        self.estimator = stack(self._laws, (p, 2 * nv))
+        self._estimator = stack(self._laws, (p, 2 * nv))
         self.friction_names = [f"{j}.Fv" for j in robot.joint_names] + [
             f"{j}.Fc" for j in robot.joint_names
         ]
@@ -100,22 +108,58 @@ class AdaptiveController:
         self._Lambda_diagonal = diagonal_of(self.Lambda)
         self._K_diagonal = diagonal_of(self.K)
         self._de, self._dq_r, self._ddq_r, self._sigma, self._scratch = np.empty((5, nv))
+        self._period = None
+        self._time = 0.0
         self.reset()
+        compiled = _compiled.default if compiled is None else compiled
+        if compiled is not False:
+            self._period, reason = _compiled.make_period(self)
+            if self._period is None and compiled:
+                raise CompiledUnavailableError(str(reason))
+            if self._period is None and _compiled.unavailable_reason() is not None:
+                _compiled.warn_unavailable()
+
+    @property
+    def compiled(self) -> bool:
+        """Whether each period runs as one C++ call (else the Python period)."""
+        return self._period is not None
+
+    @property
+    def time(self) -> float:
+        """Controller time [s]: the sum of the dt of the periods run since :meth:`reset`."""
+        return self._period.time if self._period is not None else self._time
+
+    @property
+    def estimator(self) -> EstimationLaw:
+        """The running law over [pi_hat; beta_hat] (with the compiled period, its state is
+        brought up to date when read).
+        """
+        if self._period is not None:
+            _compiled.write_back(
+                self._estimator, self._period.estimate(), self._period.exponential_state()
+            )
+        return self._estimator
 
     def reset(self) -> None:
         """Back to the initial estimates and time 0."""
-        self.estimator.reset(np.concatenate((self._initial_parameters, self._initial_friction)))
-        self.time = 0.0
+        self._estimator.reset(np.concatenate((self._initial_parameters, self._initial_friction)))
+        self._time = 0.0
+        if self._period is not None:
+            self._period.reset()
 
     @property
     def parameter_estimate(self) -> np.ndarray:
         """pi_hat (p,), read-only."""
-        return self.estimator.estimate[: self._p]
+        if self._period is not None:
+            return _read_only(self._period.estimate()[: self._p])
+        return self._estimator.estimate[: self._p]
 
     @property
     def friction_estimate(self) -> np.ndarray:
         """beta_hat (2 nv,) = [Fv_11..Fv_nn, Fc_11..Fc_nn], read-only."""
-        return self.estimator.estimate[self._p :]
+        if self._period is not None:
+            return _read_only(self._period.estimate()[self._p :])
+        return self._estimator.estimate[self._p :]
 
     def describe(self) -> str:
         """Law and gains in one line, for reports and legends."""
@@ -140,6 +184,11 @@ class AdaptiveController:
                 estimates keep their last finite values).
 
         """
+        if self._period is not None:
+            try:
+                return self._period.step_checked(q, dq, q_des, dq_des, ddq_des, dt)
+            except TypeError:  # not float arrays (a list, a string): the Python checks below
+                pass
         robot, nv = self.robot, self.robot.nv
         return self.step_unchecked(
             robot.configuration(q, "q"),
@@ -151,7 +200,11 @@ class AdaptiveController:
         )
 
     def step_unchecked(self, q, dq, q_des, dq_des, ddq_des, dt: float) -> np.ndarray:
-        """:meth:`step` without the input checks, for loops whose inputs are known good."""
+        """:meth:`step` without the input checks, for loops whose inputs are known good
+        (float arrays of the right sizes).
+        """
+        if self._period is not None:
+            return self._period.step(q, dq, q_des, dq_des, ddq_des, dt)
         de, dq_r, ddq_r, sigma = self._de, self._dq_r, self._ddq_r, self._sigma
         error = pin.difference(self._model, q, q_des)
         np.subtract(dq_des, dq, out=de)
@@ -168,7 +221,8 @@ class AdaptiveController:
         self.regressor(q, dq, dq_r, ddq_r, out=self._Y)
         np.copyto(self._Yx_dq_r, dq_r)
         sign(dq_r, self.sign_width, out=self._Yx_sign)
-        tau = self._Yx @ self.estimator.estimate
+        estimator = self._estimator
+        tau = self._Yx @ estimator.estimate
         if self._K_diagonal is not None:
             tau += np.multiply(self._K_diagonal, sigma, out=self._scratch)
         else:
@@ -178,11 +232,16 @@ class AdaptiveController:
                 "the torque is not finite (estimates or state too large)", self.time
             )
         try:
-            self.estimator.update(sigma @ self._Yx, dt)
+            estimator.update(sigma @ self._Yx, dt)
         except EstimatorOverflowError as err:
             raise err.at(self.time + dt, self._names[int(err.parameter)]) from None
-        self.time += dt
+        self._time += dt
         return tau
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    array.flags.writeable = False
+    return array
 
 
 def _gain_text(matrix: np.ndarray) -> str:

@@ -102,9 +102,26 @@ class MissingExtraError(PinadaptError, ImportError):
         )
 
 
+class CompiledUnavailableError(PinadaptError, RuntimeError):
+    """The compiled control period was asked for and cannot be used here.
+
+    Attributes:
+        reason: why (not installed, built against another pin, an unsupported law, ...).
+
+    """
+
+    def __init__(self, reason: str):
+        self.reason = reason
+        super().__init__(f"the compiled control period cannot be used: {reason}")
+
+
 class PinadaptWarning(UserWarning):
     """Root of every warning pinadapt gives: input it accepted, and what it assumed."""
 
 
 class PhysicalConsistencyWarning(PinadaptWarning):
     """An inertia that Pinocchio can use but that no rigid body can have."""
+
+
+class CompiledUnavailableWarning(PinadaptWarning):
+    """The compiled control period is not installed or does not load: the Python one runs."""

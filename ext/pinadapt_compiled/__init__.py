@@ -1,0 +1,11 @@
+"""pinadapt's compiled control period (optional): see pinadapt.compiled.
+
+The extension is tied to the exact Pinocchio it was built against (``pinocchio_version``);
+import pinocchio before it.
+"""
+
+import pinocchio  # noqa: F401  (registers the Model converters the extension uses)
+
+from ._period import Period, pinocchio_version
+
+__all__ = ["Period", "pinocchio_version"]

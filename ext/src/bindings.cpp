@@ -1,0 +1,94 @@
+// Python module pinadapt_compiled._period: the Period class, with pinadapt's own errors.
+// Built with Boost.Python and eigenpy, the way Pinocchio binds itself, so that a
+// pinocchio.Model passed from Python is the C++ object the wheel built (import pinocchio
+// first: it registers the Model converters).
+#include <eigenpy/eigenpy.hpp>
+#include <boost/python.hpp>
+#include <boost/python/stl_iterator.hpp>
+
+#include "period.hpp"
+
+namespace bp = boost::python;
+using pinadapt::Matrix;
+using pinadapt::Period;
+using pinadapt::Vector;
+
+namespace {
+
+bp::object error_class(const char* name) {
+  return bp::import("pinadapt.errors").attr(name);
+}
+
+void raise(const bp::object& cls, const bp::object& error) {
+  PyErr_SetObject(cls.ptr(), error.ptr());
+}
+
+void translate_input(const pinadapt::InputError& e) {
+  bp::object cls = error_class("InputError");
+  raise(cls, cls(e.message));
+}
+
+void translate_simulation(const pinadapt::SimulationError& e) {
+  bp::object cls = error_class("SimulationError");
+  raise(cls, cls(e.message, e.time));
+}
+
+void translate_overflow(const pinadapt::EstimatorOverflow& e) {
+  bp::object cls = error_class("EstimatorOverflowError");
+  raise(cls, cls(e.parameter, e.integral, e.time));
+}
+
+Period* make_period(const pinocchio::Model& model, int calls, bool armature, const Matrix& K,
+                    const Matrix& Lambda, double sign_width, const Vector& initial,
+                    const bp::object& names) {
+  bp::stl_input_iterator<std::string> begin(names), end;
+  std::vector<std::string> list(begin, end);
+  return new Period(model, calls, armature, K, Lambda, sign_width, initial, list);
+}
+
+// The torque as a new array (a snapshot), from the period's buffer.
+Vector step(Period& self, const Eigen::Ref<const Vector>& q, const Eigen::Ref<const Vector>& dq,
+            const Eigen::Ref<const Vector>& q_des, const Eigen::Ref<const Vector>& dq_des,
+            const Eigen::Ref<const Vector>& ddq_des, double dt) {
+  return self.step(q, dq, q_des, dq_des, ddq_des, dt);
+}
+
+Vector step_checked(Period& self, const Eigen::Ref<const Vector>& q,
+                    const Eigen::Ref<const Vector>& dq, const Eigen::Ref<const Vector>& q_des,
+                    const Eigen::Ref<const Vector>& dq_des,
+                    const Eigen::Ref<const Vector>& ddq_des, double dt) {
+  return self.step_checked(q, dq, q_des, dq_des, ddq_des, dt);
+}
+
+Vector estimate(const Period& self) { return self.estimate(); }
+
+}  // namespace
+
+BOOST_PYTHON_MODULE(_period) {
+  eigenpy::enableEigenPy();
+  bp::register_exception_translator<pinadapt::InputError>(translate_input);
+  bp::register_exception_translator<pinadapt::SimulationError>(translate_simulation);
+  bp::register_exception_translator<pinadapt::EstimatorOverflow>(translate_overflow);
+  bp::scope().attr("pinocchio_version") = PINADAPT_PINOCCHIO_VERSION;
+
+  bp::class_<Period, boost::noncopyable>(
+      "Period",
+      "One control period of pinadapt.AdaptiveController, compiled (see AdaptiveController).",
+      bp::no_init)
+      .def("__init__",
+           bp::make_constructor(&make_period, bp::default_call_policies(),
+                                (bp::arg("model"), "calls", "armature", "K", "Lambda",
+                                 "sign_width", "initial", "names")))
+      .def("add_fixed", &Period::add_fixed, (bp::arg("self"), "start", "size"))
+      .def("add_gradient", &Period::add_gradient, (bp::arg("self"), "start", "gamma"))
+      .def("add_exponential", &Period::add_exponential,
+           (bp::arg("self"), "start", "scale", "gain"))
+      .def("covered", &Period::covered)
+      .def("reset", &Period::reset)
+      .def("step", &step, (bp::arg("self"), "q", "dq", "q_des", "dq_des", "ddq_des", "dt"))
+      .def("step_checked", &step_checked,
+           (bp::arg("self"), "q", "dq", "q_des", "dq_des", "ddq_des", "dt"))
+      .def("estimate", &estimate)
+      .def("exponential_state", &Period::exponential_state)
+      .add_property("time", &Period::time);
+}

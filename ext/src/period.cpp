@@ -1,0 +1,285 @@
+#include "period.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include <pinocchio/algorithm/joint-configuration.hpp>
+#include <pinocchio/algorithm/regressor.hpp>
+
+namespace pinadapt {
+
+namespace {
+
+// 1 / (2 sqrt 2), as in pinadapt.model.regressor.
+const double kTwoCallPlus = 0.5 / std::sqrt(2.0);
+
+bool is_diagonal(const Matrix& m) {
+  Matrix off = m;
+  off.diagonal().setZero();
+  return (off.array() == 0.0).all();
+}
+
+std::string number(double x) {
+  if (std::isnan(x)) return "nan";
+  if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
+  std::ostringstream out;
+  out.precision(17);
+  out << x;
+  return out.str();
+}
+
+}  // namespace
+
+Period::Period(const pinocchio::Model& model, int calls, bool armature, const Matrix& K,
+               const Matrix& Lambda, double sign_width, const Vector& initial,
+               const std::vector<std::string>& names)
+    : model_(model),
+      data_(model_),
+      calls_(calls),
+      nv_(model.nv),
+      n_inertial_(10 * (model.njoints - 1)),
+      p_(n_inertial_ + (armature ? model.nv : 0)),
+      n_(p_ + 2 * model.nv),
+      armature_(armature),
+      K_(K),
+      Lambda_(Lambda),
+      K_diagonal_(K.diagonal()),
+      Lambda_diagonal_(Lambda.diagonal()),
+      K_is_diagonal_(is_diagonal(K)),
+      Lambda_is_diagonal_(is_diagonal(Lambda)),
+      sign_width_(sign_width),
+      initial_(initial),
+      theta_(initial),
+      theta_next_(initial),
+      u_(Vector::Zero(n_)),
+      names_(names) {
+  if (calls != 2 && calls != 3) throw InputError{"calls must be 2 or 3"};
+  if (K.rows() != nv_ || K.cols() != nv_ || Lambda.rows() != nv_ || Lambda.cols() != nv_)
+    throw InputError{"K and Lambda must be (nv, nv)"};
+  if (initial.size() != n_ || static_cast<Eigen::Index>(names.size()) != n_)
+    throw InputError{"initial estimate and names must have n_parameters + 2 nv entries"};
+  for (pinocchio::JointIndex j = 1; j < static_cast<pinocchio::JointIndex>(model.njoints); ++j)
+    if (model.nqs[j] == 2) continuous_.push_back(model.idx_qs[j]);
+  for (Vector* v : {&error_, &de_, &dq_r_, &ddq_r_, &sigma_, &sign_, &plus_, &minus_, &tau_})
+    v->setZero(nv_);
+  zero_.setZero(nv_);
+  q_checked_.setZero(model.nq);
+  q_des_checked_.setZero(model.nq);
+  Y_.setZero(nv_, n_inertial_);
+}
+
+void Period::add_fixed(Eigen::Index start, Eigen::Index size) {
+  Segment s;
+  s.kind = Segment::Fixed;
+  s.start = start;
+  s.size = size;
+  segments_.push_back(s);
+}
+
+void Period::add_gradient(Eigen::Index start, const Matrix& gamma) {
+  Segment s;
+  s.kind = Segment::Gradient;
+  s.start = start;
+  s.size = gamma.rows();
+  s.diagonal = is_diagonal(gamma);
+  s.gamma_diagonal = gamma.diagonal();
+  s.gamma = gamma;
+  segments_.push_back(s);
+}
+
+void Period::add_exponential(Eigen::Index start, const Vector& scale, const Vector& gain) {
+  // The thresholds of pinadapt.laws.ExponentialLaw, per element: exp(z) at most half_limit,
+  // so that exp(2z) and 2c exp(2z) stay below half the largest double.
+  const double log_max = std::log(std::numeric_limits<double>::max());
+  Segment s;
+  s.kind = Segment::Exponential;
+  s.start = start;
+  s.size = scale.size();
+  s.z_per_u = (-0.5 * gain.array()) / scale.array();
+  s.two_c = 2.0 * scale;
+  s.half_limit.resize(s.size);
+  s.z_cap.resize(s.size);
+  for (Eigen::Index i = 0; i < s.size; ++i) {
+    s.half_limit[i] = std::exp(0.5 * (log_max - std::log(4.0 * std::max(1.0, scale[i]))));
+    s.z_cap[i] = std::log(s.half_limit[i]) + 1.0;
+  }
+  s.z.setZero(s.size);
+  s.z_next.setZero(s.size);
+  segments_.push_back(s);
+}
+
+bool Period::covered() const {
+  Eigen::Index next = 0;
+  for (const Segment& s : segments_) {
+    if (s.start != next) return false;
+    next += s.size;
+  }
+  return next == n_;
+}
+
+void Period::reset() {
+  theta_ = initial_;
+  for (Segment& s : segments_)
+    if (s.kind == Segment::Exponential) s.z.setZero();
+  time_ = 0.0;
+}
+
+Vector Period::exponential_state() const {
+  Vector z = Vector::Zero(n_);
+  for (const Segment& s : segments_)
+    if (s.kind == Segment::Exponential) z.segment(s.start, s.size) = s.z;
+  return z;
+}
+
+void Period::regressor(const Eigen::Ref<const Vector>& q) {
+  // Y = 2 Yt(q, (dq + dq_r) / (2 sqrt 2), ddq_r) - Yt(q, (dq - dq_r) / 2, ddq_r), or the
+  // three-call form; plus_ = dq + dq_r and minus_ = dq - dq_r on entry.
+  if (calls_ == 2) {
+    plus_ *= kTwoCallPlus;
+    minus_ *= 0.5;
+    Y_ = 2.0 * pinocchio::computeJointTorqueRegressor(model_, data_, q, plus_, ddq_r_);
+    Y_ -= pinocchio::computeJointTorqueRegressor(model_, data_, q, minus_, ddq_r_);
+  } else {
+    Y_ = pinocchio::computeJointTorqueRegressor(model_, data_, q, plus_, zero_);
+    Y_ -= pinocchio::computeJointTorqueRegressor(model_, data_, q, minus_, zero_);
+    Y_ *= 0.25;
+    Y_ += pinocchio::computeJointTorqueRegressor(model_, data_, q, zero_, ddq_r_);
+  }
+}
+
+const Vector& Period::step(const Eigen::Ref<const Vector>& q, const Eigen::Ref<const Vector>& dq,
+                           const Eigen::Ref<const Vector>& q_des,
+                           const Eigen::Ref<const Vector>& dq_des,
+                           const Eigen::Ref<const Vector>& ddq_des, double dt) {
+  pinocchio::difference(model_, q, q_des, error_);
+  de_ = dq_des - dq;
+  if (Lambda_is_diagonal_) {
+    dq_r_ = Lambda_diagonal_.cwiseProduct(error_);
+    ddq_r_ = Lambda_diagonal_.cwiseProduct(de_);
+  } else {
+    dq_r_.noalias() = Lambda_ * error_;
+    ddq_r_.noalias() = Lambda_ * de_;
+  }
+  dq_r_ += dq_des;
+  ddq_r_ += ddq_des;
+  sigma_ = dq_r_ - dq;
+  plus_ = dq + dq_r_;
+  minus_ = dq - dq_r_;
+  regressor(q);
+  for (Eigen::Index i = 0; i < nv_; ++i) {
+    const double x = dq_r_[i];
+    sign_[i] = sign_width_ > 0 ? std::tanh(x / sign_width_)
+                               : static_cast<double>((x > 0) - (x < 0));
+  }
+
+  // tau = [Y, diag(ddq_r), diag(dq_r), diag(sgn dq_r)] theta + K sigma, and u = that
+  // extended regressor transposed times sigma.
+  const Eigen::Index p = p_;
+  tau_.noalias() = Y_ * theta_.head(n_inertial_);
+  if (armature_) tau_ += ddq_r_.cwiseProduct(theta_.segment(n_inertial_, nv_));
+  tau_ += dq_r_.cwiseProduct(theta_.segment(p, nv_));
+  tau_ += sign_.cwiseProduct(theta_.segment(p + nv_, nv_));
+  if (K_is_diagonal_)
+    tau_ += K_diagonal_.cwiseProduct(sigma_);
+  else
+    tau_.noalias() += K_ * sigma_;
+  if (!tau_.allFinite())
+    throw SimulationError{"the torque is not finite (estimates or state too large)", time_};
+
+  u_.head(n_inertial_).noalias() = Y_.transpose() * sigma_;
+  if (armature_) u_.segment(n_inertial_, nv_) = ddq_r_.cwiseProduct(sigma_);
+  u_.segment(p, nv_) = dq_r_.cwiseProduct(sigma_);
+  u_.segment(p + nv_, nv_) = sign_.cwiseProduct(sigma_);
+  update(dt);
+  time_ += dt;
+  return tau_;
+}
+
+void Period::update(double dt) {
+  // First every exponential segment's new state, checked; the estimates change only when
+  // no element overflows (as pinadapt.laws.ExponentialLaw and StackedLaw do).
+  for (Segment& s : segments_) {
+    if (s.kind != Segment::Exponential) continue;
+    for (Eigen::Index i = 0; i < s.size; ++i) {
+      const double z = s.z[i] + u_[s.start + i] * (dt * s.z_per_u[i]);
+      const double half = std::exp(std::min(z, s.z_cap[i]));
+      if (!(half <= s.half_limit[i]))  // also true for NaN; the running integral is z / z_per_u
+        throw EstimatorOverflow{names_[s.start + i], z / s.z_per_u[i], time_ + dt};
+      s.z_next[i] = z;
+      theta_next_[s.start + i] = (half - half * half) * s.two_c[i] + initial_[s.start + i];
+    }
+  }
+  for (Segment& s : segments_) {
+    auto theta = theta_.segment(s.start, s.size);
+    auto u = u_.segment(s.start, s.size);
+    switch (s.kind) {
+      case Segment::Fixed:
+        break;
+      case Segment::Gradient:
+        if (s.diagonal)
+          theta += (s.gamma_diagonal.cwiseProduct(u)) * dt;
+        else
+          theta += (s.gamma * u) * dt;
+        break;
+      case Segment::Exponential:
+        s.z = s.z_next;
+        theta = theta_next_.segment(s.start, s.size);
+        break;
+    }
+  }
+}
+
+void Period::check(const Eigen::Ref<const Vector>& x, Eigen::Index size,
+                   const char* name) const {
+  if (x.size() != size) {
+    std::ostringstream out;
+    out << name << " must have shape (" << size << ",), got (" << x.size() << ",)";
+    throw InputError{out.str()};
+  }
+  if (x.allFinite()) return;
+  std::ostringstream out, values;
+  out << name << " has non-finite entries at [";
+  const char* sep = "";
+  for (Eigen::Index i = 0; i < size; ++i) {
+    if (std::isfinite(x[i])) continue;
+    out << sep << i;
+    values << sep << number(x[i]);
+    sep = ", ";
+  }
+  out << "]: [" << values.str() << "]";
+  throw InputError{out.str()};
+}
+
+void Period::check_configuration(const Eigen::Ref<const Vector>& q, const char* name,
+                                 Vector& normalised) const {
+  check(q, model_.nq, name);
+  normalised = q;
+  for (Eigen::Index i : continuous_) {
+    if (!(std::hypot(q[i], q[i + 1]) > 1e-9)) {
+      std::ostringstream out;
+      out << name << ": the (cos, sin) pair of a continuous joint at q[" << i
+          << "] has norm zero: [" << number(q[i]) << ", " << number(q[i + 1]) << "]";
+      throw InputError{out.str()};
+    }
+  }
+  if (!continuous_.empty()) pinocchio::normalize(model_, normalised);
+}
+
+const Vector& Period::step_checked(const Eigen::Ref<const Vector>& q,
+                                   const Eigen::Ref<const Vector>& dq,
+                                   const Eigen::Ref<const Vector>& q_des,
+                                   const Eigen::Ref<const Vector>& dq_des,
+                                   const Eigen::Ref<const Vector>& ddq_des, double dt) {
+  check_configuration(q, "q", q_checked_);
+  check(dq, nv_, "dq");
+  check_configuration(q_des, "q_des", q_des_checked_);
+  check(dq_des, nv_, "dq_des");
+  check(ddq_des, nv_, "ddq_des");
+  if (!(std::isfinite(dt) && dt > 0))
+    throw InputError{"dt must be a positive number, got " + number(dt)};
+  return step(q_checked_, dq, q_des_checked_, dq_des, ddq_des, dt);
+}
+
+}  // namespace pinadapt

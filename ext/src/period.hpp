@@ -1,0 +1,107 @@
+// One control period of pinadapt's AdaptiveController, compiled: errors, reference signals,
+// the two-call Slotine-Li regressor, the friction columns, the torque and the law update.
+// The Python AdaptiveController.step_unchecked is the reference; see its docstring for the
+// equations. Every buffer is allocated once, in the constructor.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <pinocchio/multibody/data.hpp>
+#include <pinocchio/multibody/model.hpp>
+
+namespace pinadapt {
+
+using Vector = Eigen::VectorXd;
+using Matrix = Eigen::MatrixXd;
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// Errors, turned into pinadapt's Python exceptions by the bindings.
+struct InputError {
+  std::string message;
+};
+struct SimulationError {
+  std::string message;
+  double time;
+};
+struct EstimatorOverflow {
+  std::string parameter;
+  double integral;
+  double time;
+};
+
+// The estimation law on a slice [start, start + size) of theta = [pi_hat; beta_hat].
+struct Segment {
+  enum Kind { Fixed, Gradient, Exponential } kind = Fixed;
+  Eigen::Index start = 0, size = 0;
+  // Gradient (Slotine-Li): theta += Gamma u dt, Gamma diagonal or full.
+  bool diagonal = true;
+  Vector gamma_diagonal;
+  Matrix gamma;
+  // Exponential: z = -g s / (2c); theta = theta0 + 2c (exp(z) - exp(2z)).
+  Vector z_per_u, two_c, half_limit, z_cap, z, z_next;
+};
+
+class Period {
+ public:
+  // calls: 2 or 3 Pinocchio regressor calls (the Python SlotineLiRegressor's ``calls``).
+  // sign_width: 0 for the exact sign in Yf, else the width of tanh(x / width).
+  // names: one per entry of theta, for the overflow error.
+  Period(const pinocchio::Model& model, int calls, bool armature, const Matrix& K,
+         const Matrix& Lambda, double sign_width, const Vector& initial,
+         const std::vector<std::string>& names);
+
+  void add_fixed(Eigen::Index start, Eigen::Index size);
+  void add_gradient(Eigen::Index start, const Matrix& gamma);
+  void add_exponential(Eigen::Index start, const Vector& scale, const Vector& gain);
+
+  void reset();
+  // The torque (nv,), then the estimates advance by dt. Throws SimulationError when the
+  // torque is not finite, EstimatorOverflow when the exponential law leaves double range.
+  const Vector& step(const Eigen::Ref<const Vector>& q, const Eigen::Ref<const Vector>& dq,
+                     const Eigen::Ref<const Vector>& q_des,
+                     const Eigen::Ref<const Vector>& dq_des,
+                     const Eigen::Ref<const Vector>& ddq_des, double dt);
+  // The same after the checks of AdaptiveController.step (shape, finite, dt > 0, unit
+  // (cos, sin) pairs of continuous joints, which are normalised). Throws InputError.
+  const Vector& step_checked(const Eigen::Ref<const Vector>& q,
+                             const Eigen::Ref<const Vector>& dq,
+                             const Eigen::Ref<const Vector>& q_des,
+                             const Eigen::Ref<const Vector>& dq_des,
+                             const Eigen::Ref<const Vector>& ddq_des, double dt);
+
+  const Vector& estimate() const { return theta_; }
+  // The exponential segments' state z = -g s / (2c) (0 elsewhere).
+  Vector exponential_state() const;
+  double time() const { return time_; }
+  bool covered() const;  // whether the segments cover theta exactly once
+
+ private:
+  void regressor(const Eigen::Ref<const Vector>& q);
+  void update(double dt);
+  void check(const Eigen::Ref<const Vector>& x, Eigen::Index size, const char* name) const;
+  void check_configuration(const Eigen::Ref<const Vector>& q, const char* name,
+                           Vector& normalised) const;
+
+  pinocchio::Model model_;
+  pinocchio::Data data_;
+  int calls_;
+  Eigen::Index nv_, n_inertial_, p_, n_;
+  bool armature_;
+  Matrix K_, Lambda_;
+  Vector K_diagonal_, Lambda_diagonal_;
+  bool K_is_diagonal_, Lambda_is_diagonal_;
+  double sign_width_;
+  Vector initial_, theta_, theta_next_, u_;
+  std::vector<std::string> names_;
+  std::vector<Segment> segments_;
+  std::vector<Eigen::Index> continuous_;  // idx_q of every (cos, sin) joint
+  double time_ = 0.0;
+  // Work buffers.
+  Vector error_, de_, dq_r_, ddq_r_, sigma_, sign_, plus_, minus_, zero_, tau_;
+  Vector q_checked_, q_des_checked_;
+  Matrix Y_;  // (nv, n_inertial)
+};
+
+}  // namespace pinadapt

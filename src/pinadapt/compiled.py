@@ -1,0 +1,138 @@
+"""The optional compiled control period (the ``pinadapt_compiled`` package in ``ext/``).
+
+:class:`~pinadapt.controller.AdaptiveController` runs one C++ call per period when the
+extension is installed and loads, the regressor is a
+:class:`~pinadapt.model.regressor.SlotineLiRegressor` and the law is one the extension knows
+(exponential, Slotine-Li, none, or a stack of them). Otherwise the Python period runs; a
+missing or broken extension is said once per process, with a
+:class:`~pinadapt.errors.CompiledUnavailableWarning`. The Python period is the reference: the
+two agree to 1e-12 N m (``tests/test_compiled.py``).
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import CompiledUnavailableWarning
+from .laws import EstimationLaw, ExponentialLaw, FixedLaw, SlotineLiLaw, StackedLaw
+from .model.regressor import SlotineLiRegressor
+from .validation import gain_matrix
+
+#: The choice of an AdaptiveController built with ``compiled=None``: None (use the extension
+#: when it can run the controller), True (require it) or False (the Python period). Set from
+#: the environment variable PINADAPT_COMPILED ("0" or "1") at import.
+default: bool | None = {"0": False, "1": True}.get(os.environ.get("PINADAPT_COMPILED", ""))
+
+_module: ModuleType | None = None
+_reason: str | None = None  # why the extension is not usable, once known
+_warned = False
+
+
+def load() -> ModuleType | None:
+    """The extension module, or None (with :func:`unavailable_reason` saying why)."""
+    global _module, _reason
+    if _module is not None or _reason is not None:
+        return _module
+    try:
+        import pinadapt_compiled
+    except ImportError as err:
+        _reason = f"pinadapt_compiled is not installed or does not load ({err})"
+        return None
+    if pinadapt_compiled.pinocchio_version != pin.__version__:
+        _reason = (
+            f"pinadapt_compiled was built against pinocchio {pinadapt_compiled.pinocchio_version}"
+            f", this is {pin.__version__}: rebuild it (make compiled)"
+        )
+        return None
+    _module = pinadapt_compiled
+    return _module
+
+
+def unavailable_reason() -> str | None:
+    """Why the extension cannot be used, or None when it loads."""
+    load()
+    return _reason
+
+
+def warn_unavailable() -> None:
+    """Say once per process that the Python period runs instead of the compiled one."""
+    global _warned
+    if not _warned and unavailable_reason() is not None:
+        _warned = True
+        warnings.warn(
+            f"{_reason}; the Python control period is used", CompiledUnavailableWarning, 3
+        )
+
+
+def _segments(law: EstimationLaw, start: int, size: int) -> list[tuple[str, int, Any]] | None:
+    """The law as (kind, start, data) slices of theta, or None when the extension lacks it."""
+    if type(law) is StackedLaw:
+        parts: list[tuple[str, int, Any]] = []
+        for sub, part in zip(law.laws, law.slices, strict=True):
+            pieces = _segments(sub, start + part.start, part.stop - part.start)
+            if pieces is None:
+                return None
+            parts += pieces
+        return parts
+    if type(law) is FixedLaw:
+        return [("fixed", start, size)]
+    if type(law) is SlotineLiLaw:
+        return [("gradient", start, gain_matrix(law.gamma, size, "Gamma"))]
+    if type(law) is ExponentialLaw:
+        scale = np.broadcast_to(np.asarray(law.scale, dtype=float), (size,))
+        gain = getattr(law, "gain", 1.0)  # the vector-gain form; today's law has gain 1
+        gain = np.broadcast_to(np.asarray(1.0 if callable(gain) else gain, dtype=float), (size,))
+        return [("exponential", start, (scale.copy(), gain.copy()))]
+    return None
+
+
+def make_period(controller: Any) -> tuple[Any | None, str | None]:
+    """A compiled period for ``controller`` (an AdaptiveController after reset), or None
+    and the reason it cannot have one.
+    """
+    module = load()
+    if module is None:
+        return None, _reason
+    regressor = controller.regressor
+    if type(regressor) is not SlotineLiRegressor:
+        return None, f"the regressor is a {type(regressor).__name__}, not a SlotineLiRegressor"
+    segments = _segments(controller.estimator, 0, controller.estimator.estimate.size)
+    if segments is None:
+        return None, f"the law {controller.estimator.describe()!r} has no compiled form"
+    period = module.Period(
+        regressor.model,
+        regressor.calls,
+        regressor.with_armature,
+        controller.K,
+        controller.Lambda,
+        0.0 if controller.sign_width is None else controller.sign_width,
+        np.array(controller.estimator.estimate),
+        controller.parameter_names + controller.friction_names,
+    )
+    for kind, start, data in segments:
+        if kind == "fixed":
+            period.add_fixed(start, data)
+        elif kind == "gradient":
+            period.add_gradient(start, data)
+        else:
+            period.add_exponential(start, *data)
+    assert period.covered()
+    return period, None
+
+
+def write_back(law: EstimationLaw, theta: np.ndarray, z: np.ndarray) -> None:
+    """Put the compiled period's state (theta, and z = -g s / (2c) of exponential elements)
+    into the Python law, so that it reads as if it had run every period itself.
+    """
+    if type(law) is StackedLaw:
+        for sub, part in zip(law.laws, law.slices, strict=True):
+            write_back(sub, theta[part], z[part])
+    elif type(law) is ExponentialLaw:
+        law._z = np.array(z, dtype=float)
+    law._publish(np.array(theta, dtype=float))

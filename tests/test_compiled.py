@@ -1,0 +1,242 @@
+"""The compiled control period against the Python one (the reference), and the fallback."""
+
+import os
+import sys
+import warnings
+
+import numpy as np
+import pytest
+
+import pinadapt
+from helpers import random_state
+from pinadapt import compiled
+from pinadapt.controller import AdaptiveController
+from pinadapt.errors import (
+    CompiledUnavailableError,
+    CompiledUnavailableWarning,
+    EstimatorOverflowError,
+    InputError,
+)
+from pinadapt.laws import ExponentialLaw, SlotineLiLaw, StackedLaw
+from pinadapt.studies import paper
+from pinadapt.studies.scenario import Scenario, build_scenario
+
+# CI sets PINADAPT_REQUIRE_COMPILED=1: there a missing extension fails instead of skipping.
+if compiled.unavailable_reason() is not None and os.environ.get("PINADAPT_REQUIRE_COMPILED") != "1":
+    pytest.skip(f"no compiled period: {compiled.unavailable_reason()}", allow_module_level=True)
+
+ROBOTS = ["two_link", "ur5", "panda", "double_pendulum_continuous", "talos_arm"]
+LAWS = ["exponential", "slotine-li"]
+
+
+def test_the_extension_loads():
+    assert compiled.unavailable_reason() is None
+    assert compiled.load().pinocchio_version == pinadapt.model.regressor.pin.__version__
+
+
+def pair(robot, law, **options):
+    """The same controller with the compiled and with the Python period."""
+    fast = AdaptiveController(robot, law, compiled=True, **options)
+    slow = AdaptiveController(robot, law, compiled=False, **options)
+    assert fast.compiled and not slow.compiled
+    return fast, slow
+
+
+@pytest.fixture(scope="module", params=ROBOTS)
+def robot(request):
+    return pinadapt.load_robot(request.param)
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_random_states_give_the_python_torque(robot, law, rng):
+    """Random moderate states, three periods each from the initial estimates: the torques
+    agree to 1e-12 N m (measured: at most 2e-13), the estimates to 1e-13.
+    """
+    nv = robot.nv
+    A = rng.standard_normal((nv, nv))
+    K = 10.0 * (A @ A.T / nv + np.eye(nv))
+    fast, slow = pair(robot, law, K=K, Lambda=rng.uniform(1, 5, nv), sign_width=None)
+    for _ in range(30):
+        fast.reset()
+        slow.reset()
+        q, dq, _, _ = random_state(robot, rng)
+        q_des = robot.integrate(q, 0.1 * rng.standard_normal(nv))
+        dq_des, ddq_des = 0.3 * rng.standard_normal((2, nv))
+        for _ in range(3):
+            tau = fast.step(q, 0.3 * dq, q_des, dq_des, ddq_des, 1e-3)
+            expected = slow.step(q, 0.3 * dq, q_des, dq_des, ddq_des, 1e-3)
+            np.testing.assert_allclose(tau, expected, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(fast.estimator.estimate, slow.estimator.estimate, atol=1e-13)
+    assert fast.time == slow.time
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_closed_loop_runs_of_3000_periods_agree(robot, law):
+    """3 s at 1 ms with the default scenario (payload, friction, excitation): torques agree to
+    1e-12 of the run's largest torque (measured: at most 3.1e-12 N m on 183 N m, two_link),
+    states and estimates to 1e-12.
+    """
+    results = []
+    for flag in (True, False):
+        parts = build_scenario(robot, Scenario(duration=3.0))
+        ctrl = AdaptiveController(robot, law, K=parts.K, Lambda=parts.Lambda, compiled=flag)
+        results.append(pinadapt.simulate(parts.plant, ctrl, parts.trajectory, 3.0, 1e-3))
+    fast, slow = results
+    assert fast.completed and slow.completed and len(fast.t) == 3001
+    scale = 1.0 + np.abs(slow.tau).max()
+    np.testing.assert_allclose(fast.tau, slow.tau, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(fast.q, slow.q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast.parameter_estimate, slow.parameter_estimate, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast.friction_estimate, slow.friction_estimate, rtol=0, atol=1e-12)
+
+
+def test_gains_and_options_of_both_laws(ur5, rng):
+    """Full K and Lambda, tanh sign, stacked laws (exponential with scale, Slotine-Li with
+    a full Gamma on friction; full and diagonal Gamma), no friction adaptation.
+    """
+    nv, p = ur5.nv, ur5.n_parameters
+    A = rng.standard_normal((nv, nv))
+    B = rng.standard_normal((p, p))
+    G = rng.standard_normal((2 * nv, 2 * nv))
+    full = {"K": 10 * (A @ A.T / nv + np.eye(nv)), "Lambda": 3 * (A.T @ A / nv + np.eye(nv))}
+    cases = [
+        dict(law=ExponentialLaw(scale=0.5), sign_width=0.05, **full),
+        dict(
+            law=ExponentialLaw(scale=2.0),
+            friction_law=SlotineLiLaw(0.1 * (G @ G.T / nv + np.eye(2 * nv))),
+            **full,
+        ),
+        dict(law="slotine-li", adapt_friction=False, K=20.0, Lambda=4.0),
+        dict(
+            law=SlotineLiLaw(0.01 * (B @ B.T / p + np.eye(p))),
+            friction_law=SlotineLiLaw(0.5),
+            K=20.0,
+            Lambda=4.0,
+        ),
+        dict(
+            law=SlotineLiLaw(rng.uniform(0.1, 2, p)),
+            friction_law="exponential",
+            K=rng.uniform(5, 20, nv),
+            Lambda=4.0,
+        ),
+    ]
+    for case in cases:
+        law = case.pop("law")
+        fast, slow = pair(ur5, law, **case)
+        for _ in range(20):
+            q, dq, _, _ = random_state(ur5, rng)
+            q_des = ur5.integrate(q, 0.1 * rng.standard_normal(nv))
+            dq_des, ddq_des = 0.3 * rng.standard_normal((2, nv))
+            tau = fast.step(q, 0.3 * dq, q_des, dq_des, ddq_des, 1e-3)
+            np.testing.assert_allclose(
+                tau, slow.step(q, 0.3 * dq, q_des, dq_des, ddq_des, 1e-3), rtol=0, atol=1e-12
+            )
+        estimator = fast.estimator  # brought up to date from the compiled state
+        np.testing.assert_allclose(estimator.estimate, slow.estimator.estimate, atol=1e-13)
+        if isinstance(slow.estimator, StackedLaw):
+            for mine, theirs in zip(estimator.laws, slow.estimator.laws, strict=True):
+                if isinstance(theirs, ExponentialLaw):
+                    np.testing.assert_allclose(mine.integral, theirs.integral, atol=1e-13)
+
+
+def test_vector_scale_and_gain_follow_the_closed_form(ur5, rng):
+    """theta_i = theta0_i + 2 c_i (exp(-g_i s_i / (2 c_i)) - exp(-g_i s_i / c_i)), s the
+    forward-Euler integral of u, which a Slotine-Li period with Gamma = 1 gives exactly
+    (u depends on the state only).
+    """
+    nv, n = ur5.nv, ur5.n_parameters + 2 * ur5.nv
+    ctrl = AdaptiveController(ur5, "slotine-li", K=20.0, Lambda=4.0, compiled=True)
+    theta0 = np.array(ctrl.estimator.estimate)
+    c, g = rng.uniform(0.2, 3.0, n), rng.uniform(0.5, 2.0, n)
+    names = ctrl.parameter_names + ctrl.friction_names
+    period = compiled.load().Period(
+        ur5.model, 2, False, 20.0 * np.eye(nv), 4.0 * np.eye(nv), 0.0, theta0, names
+    )
+    period.add_exponential(0, c, g)
+    for _ in range(50):
+        q, dq, _, _ = random_state(ur5, rng)
+        q_des = ur5.integrate(q, 0.1 * rng.standard_normal(nv))
+        dq_des, ddq_des = 0.3 * rng.standard_normal((2, nv))
+        ctrl.step(q, 0.3 * dq, q_des, dq_des, ddq_des, 1e-3)
+        period.step(q, 0.3 * dq, q_des, dq_des, ddq_des, 1e-3)
+    s = ctrl.estimator.estimate - theta0
+    expected = theta0 + 2 * c * (np.exp(-g * s / (2 * c)) - np.exp(-g * s / c))
+    np.testing.assert_allclose(period.estimate(), expected, rtol=1e-12, atol=1e-13)
+    np.testing.assert_allclose(period.exponential_state(), -g * s / (2 * c), atol=1e-14)
+
+
+def test_overflow_is_raised_at_the_same_period_for_the_same_parameter(ur5):
+    errors, estimates = [], []
+    for flag in (True, False):
+        ctrl = AdaptiveController(
+            ur5, ExponentialLaw(scale=1e-3), K=20.0, Lambda=4.0, compiled=flag
+        )
+        q, dq = ur5.q0, np.full(ur5.nv, 0.5)
+        with pytest.raises(EstimatorOverflowError) as info:
+            for _ in range(10_000):
+                ctrl.step_unchecked(q, dq, ur5.integrate(q, np.full(ur5.nv, 0.3)), dq, dq, 1e-3)
+        errors.append(info.value)
+        estimates.append(np.array(ctrl.parameter_estimate))
+        assert np.isfinite(estimates[-1]).all()
+    fast, slow = errors
+    assert (fast.parameter, fast.time) == (slow.parameter, slow.time)
+    assert fast.integral == pytest.approx(slow.integral, rel=1e-12)
+    assert str(fast) == str(slow)
+    np.testing.assert_allclose(estimates[0], estimates[1], rtol=1e-9, atol=1e-12)
+
+
+def test_checked_step_raises_the_python_messages(ur5):
+    fast, slow = pair(ur5, "exponential", K=20.0, Lambda=4.0)
+    q, v = ur5.q0, np.zeros(ur5.nv)
+    bad = [
+        ((q[:3], v, q, v, v, 1e-3), "q must have shape"),
+        ((q, v, q, np.full(ur5.nv, np.nan), v, 1e-3), r"dq_des has non-finite entries at \[0"),
+        ((q, v, q, v, v, -1e-3), "dt must be a positive number"),
+        ((q, v, q, v, v, 0.0), "dt must be a positive number"),
+        ((list(q), [0] * 5, q, v, v, 1e-3), r"dq must have shape \(6,\), got \(5,\)"),
+    ]
+    for args, message in bad:
+        for ctrl in (fast, slow):
+            with pytest.raises(InputError, match=message):
+                ctrl.step(*args)
+    # Lists and integers are accepted as by the Python checks.
+    np.testing.assert_allclose(
+        fast.step(list(q), [0] * 6, q, v, v, 1e-3), slow.step(q, v, q, v, v, 1e-3), atol=1e-12
+    )
+
+
+def test_continuous_joints_are_checked_and_normalised():
+    robot = pinadapt.load_robot("double_pendulum_continuous")
+    fast, slow = pair(robot, "exponential", K=5.0, Lambda=2.0)
+    q = np.array([2.0, 0.0, 0.0, 3.0])  # (cos, sin) pairs of norm 2 and 3
+    v = np.array([0.1, -0.2])
+    np.testing.assert_allclose(
+        fast.step(q, v, robot.q0, v, v, 1e-3), slow.step(q, v, robot.q0, v, v, 1e-3), atol=1e-12
+    )
+    with pytest.raises(InputError, match="has norm zero"):
+        fast.step(np.zeros(4), v, robot.q0, v, v, 1e-3)
+
+
+def test_paper_regressor_and_own_laws_run_in_python():
+    robot = pinadapt.load_robot("two_link")
+    ctrl = AdaptiveController(robot, K=105, Lambda=110, regressor=paper.TwoLinkPaperRegressor())
+    assert not ctrl.compiled
+    with pytest.raises(CompiledUnavailableError, match="TwoLinkPaperRegressor"):
+        AdaptiveController(
+            robot, K=105, Lambda=110, regressor=paper.TwoLinkPaperRegressor(), compiled=True
+        )
+
+
+def test_missing_extension_falls_back_once_with_a_warning(monkeypatch, two_link):
+    monkeypatch.setitem(sys.modules, "pinadapt_compiled", None)  # import fails
+    monkeypatch.setattr(compiled, "_module", None)
+    monkeypatch.setattr(compiled, "_reason", None)
+    monkeypatch.setattr(compiled, "_warned", False)
+    with pytest.warns(CompiledUnavailableWarning, match="Python control period is used"):
+        ctrl = AdaptiveController(two_link, K=10, Lambda=5)
+    assert not ctrl.compiled
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        AdaptiveController(two_link, K=10, Lambda=5)  # said once only
+    with pytest.raises(CompiledUnavailableError, match="not installed"):
+        AdaptiveController(two_link, K=10, Lambda=5, compiled=True)

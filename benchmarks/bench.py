@@ -304,6 +304,68 @@ def floor_block(model, reg_rows: list[tuple], aba_rows: list[tuple] | None = Non
     return Block(run_with_aba, len(reg_rows))
 
 
+def two_call_floor_block(model, reg_rows: list[tuple]) -> Block:
+    """The two-call floor: the 2 CJTR of the two-call regressor per row, from Python."""
+    data = model.createData()
+    c_plus = 0.5 / np.sqrt(2.0)
+    rows = [(q, c_plus * vp, 0.5 * vm, ddq_r) for q, _, ddq_r, vp, vm, _, _ in reg_rows]
+    pieces = chunks_of(rows)
+
+    def run(c):
+        for q, v_plus, v_minus, ddq_r in pieces[c]:
+            CJTR(model, data, q, v_plus, ddq_r)
+            CJTR(model, data, q, v_minus, ddq_r)
+
+    return Block(run, len(reg_rows))
+
+
+def compiled_module():
+    """pinadapt's compiled period module, or None (then the compiled columns say n/a)."""
+    try:
+        from pinadapt import compiled
+    except ImportError:  # a pinadapt from before the compiled period
+        return None
+    return compiled.load()
+
+
+def cpp_floor_block(robot, reg_rows: list[tuple]) -> Block | None:
+    """The C++ floor: the two-call regressor alone in C++, one Python call per row."""
+    module = compiled_module()
+    if module is None:
+        return None
+    n = robot.n_parameters + 2 * robot.nv
+    nv = robot.nv
+    period = module.Period(
+        robot.model,
+        2,
+        robot.slotine_li.with_armature,
+        np.eye(nv),
+        np.eye(nv),
+        0.0,
+        np.zeros(n),
+        [str(i) for i in range(n)],
+    )
+    period.add_fixed(0, n)
+    pieces = chunks_of(reg_rows)
+    regressor = period.slotine_li  # returns Y: a copy of (nv, 10 bodies) included
+
+    def run(c):
+        for q, _, ddq_r, _, _, dq, dq_r in pieces[c]:
+            regressor(q, dq, dq_r, ddq_r)
+
+    return Block(run, len(reg_rows))
+
+
+def controller(robot, law, compiled: bool, **gains):
+    """An AdaptiveController with the compiled or the Python period (None when asked for
+    the compiled one and it is not there).
+    """
+    gains = gains or {"K": K_GAIN, "Lambda": LAMBDA_GAIN}
+    if compiled_module() is None:
+        return None if compiled else pinadapt.AdaptiveController(robot, law, **gains)
+    return pinadapt.AdaptiveController(robot, law, compiled=compiled, **gains)
+
+
 def aba_block(model, aba_rows: list[tuple], n_aba: int) -> Block:
     data = model.createData()
     pieces = chunks_of(aba_rows)
@@ -340,7 +402,13 @@ def bench_steps(settings: Settings, rng, notes: list[str]) -> list[list[str]]:
         seq = chunks_of([states[i % N_STATES] for i in range(calls)])
         reg = regressor_inputs(robot, states)
         reg_rows = [reg[i % N_STATES] for i in range(calls)]
-        blocks = groups[name] = {"floor": floor_block(robot.model, reg_rows)}
+        blocks = groups[name] = {
+            "floor": floor_block(robot.model, reg_rows),
+            "floor2": two_call_floor_block(robot.model, reg_rows),
+        }
+        cpp_floor = cpp_floor_block(robot, reg_rows)
+        if cpp_floor is not None:
+            blocks["floor_cpp"] = cpp_floor
         try:
             regressor = robot.slotine_li
             out = np.empty((robot.nv, regressor.n_parameters))
@@ -354,11 +422,13 @@ def bench_steps(settings: Settings, rng, notes: list[str]) -> list[list[str]]:
             blocks["Y"] = Block(y_call, calls)
         except Exception as err:  # noqa: BLE001
             notes.append(f"{name}: slotine_li(...) not timed: {err!r}")
-        for law in LAWS:
+        for law, path in [(law, path) for law in LAWS for path in PATHS]:
             try:
-                ctrl = pinadapt.AdaptiveController(robot, law, K=K_GAIN, Lambda=LAMBDA_GAIN)
+                ctrl = controller(robot, law, compiled=path == "C++")
             except Exception as err:  # noqa: BLE001
                 notes.append(f"{name}/{law}: cannot build the controller: {err!r}")
+                continue
+            if ctrl is None:
                 continue
             for method in ("step", "step_unchecked"):
                 fn = getattr(ctrl, method, None)
@@ -376,34 +446,51 @@ def bench_steps(settings: Settings, rng, notes: list[str]) -> list[list[str]]:
                 except Exception as err:  # noqa: BLE001
                     notes.append(f"{name}/{law}: {method} fails: {err!r}")
                     continue
-                blocks[f"{law}/{method}"] = Block(run, calls, ctrl.reset)
+                blocks[f"{law}/{path}/{method}"] = Block(run, calls, ctrl.reset)
     warm_up(groups)
     samples = measure(groups, settings.rounds)
 
     rows = []
     for name, robot in robots.items():
         floor = samples.get((name, "floor"))
-        y = samples.get((name, "Y"))
         for law in LAWS:
             cells = [name, f"{robot.nv}/{robot.n_parameters}", law, us(floor)]
-            cells += [us(y), times(y, floor)]
-            for method in ("step", "step_unchecked"):
-                s = samples.get((name, f"{law}/{method}"))
+            for other in ("floor2", "floor_cpp", "Y"):
+                s = samples.get((name, other))
                 cells += [us(s), times(s, floor)]
+            for path in PATHS:
+                for method in ("step", "step_unchecked"):
+                    s = samples.get((name, f"{law}/{path}/{method}"))
+                    cells += [us(s), times(s, floor)]
             rows.append(cells)
+    notes.append(
+        "controller period: floor = 3 computeJointTorqueRegressor calls from Python (the "
+        "reference line); 2 cJTR = the two-call regressor's calls from Python; C++ 2 cJTR = "
+        "the same two calls in C++, one Python call; slotine_li(...) = the Python regressor."
+    )
     return rows
 
+
+PATHS = ("Python", "C++")
 
 STEP_HEADER = [
     "robot",
     "nv/p",
     "law",
     "floor: 3 cJTR [µs]",
+    "2 cJTR [µs]",
+    "×floor",
+    "C++ 2 cJTR [µs]",
+    "×floor",
     "slotine_li(...) [µs]",
     "×floor",
-    "step [µs]",
+    "Python step [µs]",
     "×floor",
-    "step_unchecked [µs]",
+    "Python step_unchecked [µs]",
+    "×floor",
+    "C++ step [µs]",
+    "×floor",
+    "C++ step_unchecked [µs]",
     "×floor",
 ]
 
@@ -426,13 +513,13 @@ def bench_loop(settings: Settings, notes: list[str]) -> list[list[str]]:
             except Exception:  # noqa: BLE001
                 inertia = np.ones(robot.nv)
 
-            def make(robot=robot, inertia=inertia):
+            def make(robot=robot, inertia=inertia, compiled=False):
                 plant = Plant(robot, friction=joint_friction(0.5 * inertia, 1.0 * inertia))
-                ctrl = pinadapt.AdaptiveController(robot, law, K=K_GAIN, Lambda=LAMBDA_GAIN)
-                return plant, ctrl
+                return plant, controller(robot, law, compiled=compiled)
 
             # Separate objects per block: the chunks of the blocks alternate.
             (plant, ctrl), (_, ctrl_b), (plant_c, _) = make(), make(), make()
+            (plant_d, ctrl_d), (_, ctrl_e) = make(compiled=True), make(compiled=True)
             substeps = int(getattr(plant, "substeps", 1))
             desired = excitation(robot, periods)
             q0, v0 = robot.q0.copy(), np.zeros(robot.nv)
@@ -478,7 +565,21 @@ def bench_loop(settings: Settings, notes: list[str]) -> list[list[str]]:
             plant.reset(q0, v0)
             ctrl.reset()
 
-        groups[name] = {
+        compiled_blocks = {}
+        if ctrl_d is not None:
+            compiled_blocks = {
+                "loop_cpp": Block(
+                    lambda c, p=plant_d, s=ctrl_d.step_unchecked, f=loop: f(c, p, step=s),
+                    periods,
+                    lambda p=plant_d, k=ctrl_d, f=restart: f(p, k),
+                ),
+                "ctrl_cpp": Block(
+                    lambda c, s=ctrl_e.step_unchecked, f=ctrl_only: f(c, step=s),
+                    periods,
+                    ctrl_e.reset,
+                ),
+            }
+        groups[name] = compiled_blocks | {
             "loop": Block(loop, periods, restart),
             "floor": floor_block(robot.model, reg_rows, aba_rows, 4 * substeps),
             "ctrl": Block(ctrl_only, periods, ctrl_b.reset),
@@ -493,16 +594,20 @@ def bench_loop(settings: Settings, notes: list[str]) -> list[list[str]]:
     for name in groups:
         s = {part: samples[name, part] for part in groups[name]}
         second = [ns * 1000 for ns in s["loop"]]  # ns per 1000 periods: per simulated second
+        second_cpp = [ns * 1000 for ns in s.get("loop_cpp", [])]
         rows.append(
             [
                 name,
                 us(s["ctrl"]),
                 times(s["ctrl"], s["ctrl_floor"]),
+                us(s.get("ctrl_cpp")),
+                times(s.get("ctrl_cpp"), s["ctrl_floor"]),
                 us(s["plant"]),
                 times(s["plant"], s["plant_floor"]),
                 Stat(second).text(1e-6, 1),
                 times(s["loop"], s["floor"]),
-                Stat([1e9 / x for x in second]).text(1.0, 1),
+                Stat(second_cpp).text(1e-6, 1) if second_cpp else "n/a",
+                times(s.get("loop_cpp"), s["floor"]),
                 f"{sanity[name]:.2g}",
             ]
         )
@@ -510,20 +615,25 @@ def bench_loop(settings: Settings, notes: list[str]) -> list[list[str]]:
         f"closed loop: {law} law, K={K_GAIN:g}, Lambda={LAMBDA_GAIN:g}; plant friction "
         "Fv = 0.5 M_ii(q0), Fc = 1.0 M_ii(q0); RK4, plant.substeps sub-steps; desired "
         "a (1 - cos wt) about q0, a = 0.2 rad; ctrl and plant columns replay the loop's own "
-        "states and torques; max error = largest tracking error over the simulated second."
+        "states and torques; 1 s = 1000 periods (ms per simulated second = µs per period); "
+        "floor = 3 cJTR + 4 aba per period; max error = largest tracking error over the "
+        "simulated second (Python controller)."
     )
     return rows
 
 
 LOOP_HEADER = [
     "robot",
-    "ctrl step_unchecked [µs]",
+    "Python ctrl [µs]",
+    "×3 cJTR",
+    "C++ ctrl [µs]",
     "×3 cJTR",
     "plant.advance [µs]",
     "×4 aba",
-    "1 s closed loop [ms] (= µs/period)",
+    "1 s, Python ctrl [ms]",
     "×floor",
-    "sim s / wall s",
+    "1 s, C++ ctrl [ms]",
+    "×floor",
     "max error [rad]",
 ]
 
@@ -541,23 +651,100 @@ def wall(fn: Callable[[], object]) -> float:
 def bench_paper(settings: Settings, notes: list[str]) -> list[list[str]]:
     from pinadapt.studies.paper import simulate_paper_case
 
-    result = simulate_paper_case("exponential")  # warm-up
-    samples = len(getattr(result, "t", []))
-    if not getattr(result, "completed", True):
-        notes.append(f"paper case did not complete: {getattr(result, 'message', '?')}")
-    runs = []
-    for _ in range(settings.paper_rounds):
+    cases = [("paper", "Python", {})]
+    cases += [("pinocchio", path, {}) for path in PATHS]
+    rows = []
+    for regressor, path, _ in cases:
+        options = {} if compiled_module() is None else {"compiled": path == "C++"}
+        if path == "C++" and compiled_module() is None:
+            rows.append([f"{regressor} regressor, {path} period", "", "n/a", "n/a", "n/a"])
+            continue
+        if regressor == "paper":
+            options = {}  # the 6-parameter model: always the Python period
+
+        def run(regressor=regressor, options=options):
+            return simulate_paper_case("exponential", regressor, **options)
+
+        result = run()  # warm-up
+        samples = len(getattr(result, "t", []))
+        if not getattr(result, "completed", True):
+            notes.append(f"paper case did not complete: {getattr(result, 'message', '?')}")
+        runs = []
+        for _ in range(settings.paper_rounds):
+            gc.collect()
+            runs.append(wall(run))
+        rows.append(
+            [
+                f'simulate_paper_case("exponential", "{regressor}"), {path} period',
+                f"{samples}",
+                Stat(runs).text(1e-6, 0),
+                us([x / max(samples, 1) for x in runs]),
+                Stat([3e9 / x for x in runs]).text(1.0, 1),
+            ]
+        )
+    notes.append(
+        'paper case: "paper" = the 6-parameter regressor (Python period only), "pinocchio" '
+        "= the generic 20-parameter one; 3 s at 1 ms, disturbance, payload at 1 s."
+    )
+    return rows
+
+
+def sweep_cases(quick: bool) -> list[dict]:
+    """100 UR5 runs of 1 s (10 in quick mode): two laws x 5 Lambda x 5 K x 2 inertia scales."""
+    from pinadapt.studies.sweep import grid
+
+    if quick:
+        return grid(robot="ur5", law=LAWS, Lambda=[5.0, 20.0], duration=1.0)[:10]
+    return grid(
+        robot="ur5",
+        law=list(LAWS),
+        Lambda=[5.0, 10.0, 20.0, 40.0, 80.0],
+        K_bandwidth=[25.0, 50.0, 100.0, 200.0, 400.0],
+        mass_scale=[1.0, 1.2],
+        duration=1.0,
+    )
+
+
+def bench_sweep(settings: Settings, notes: list[str]) -> list[list[str]]:
+    from pinadapt.studies.executors import run_sweep
+
+    cases = sweep_cases(settings.quick)
+    rows = []
+    for path in PATHS:
+        module = compiled_module()
+        if module is None and path == "C++":
+            rows.append([f"{len(cases)} runs, {path} period", "n/a", "n/a", ""])
+            continue
+        if module is not None:
+            from pinadapt import compiled
+
+            compiled.default = path == "C++"
+        run_sweep(cases[:2], workers=1, progress=False)  # warm-up (robot load, imports)
         gc.collect()
-        runs.append(wall(lambda: simulate_paper_case("exponential")))
-    return [
-        [
-            'simulate_paper_case("exponential"), 3 s at 1 ms',
-            f"{samples}",
-            Stat(runs).text(1e-6, 0),
-            us([x / max(samples, 1) for x in runs]),
-            Stat([3e9 / x for x in runs]).text(1.0, 1),
-        ]
-    ]
+        start = perf_ns()
+        rows_out = run_sweep(cases, workers=1, progress=False)
+        elapsed = perf_ns() - start
+        done = sum(row["status"] == "completed" for row in rows_out)
+        rows.append(
+            [
+                f"{len(cases)} runs, {path} period",
+                f"{elapsed * 1e-9:.2f}",
+                f"{elapsed * 1e-6 / len(cases):.0f}",
+                f"{done}/{len(cases)}",
+            ]
+        )
+    if compiled_module() is not None:
+        from pinadapt import compiled
+
+        compiled.default = None
+    notes.append(
+        "sweep: run_sweep(workers=1) of UR5 scenarios of 1 s at 1 ms (law x Lambda x "
+        "K_bandwidth x mass_scale), one round, in process."
+    )
+    return rows
+
+
+SWEEP_HEADER = ["sweep", "wall [s]", "per run [ms]", "completed"]
 
 
 PAPER_HEADER = ["simulation", "samples", "wall [ms]", "per sample [µs]", "sim s / wall s"]
@@ -667,8 +854,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--cpu", type=int, help="CPU to pin to (default the last allowed one)")
     parser.add_argument(
         "--only",
-        default="steps,loop,paper,reproduce",
-        help="comma-separated sections to run: steps, loop, paper, reproduce (default all)",
+        default="steps,loop,paper,sweep,reproduce",
+        help="comma-separated sections: steps, loop, paper, sweep, reproduce (default all)",
     )
     parser.add_argument(
         "--no-cli", action="store_true", help="skip the `pinadapt reproduce` subprocess runs"
@@ -693,6 +880,7 @@ def main(argv: list[str] | None = None) -> int:
             (settings,),
         ),
         ("paper", "The paper's case, pinadapt.simulate", PAPER_HEADER, bench_paper, (settings,)),
+        ("sweep", "A sweep of 100 runs (UR5, 1 s each)", SWEEP_HEADER, bench_sweep, (settings,)),
         (
             "reproduce",
             "pinadapt reproduce: the paper study (5 runs, metrics, figures)",

@@ -47,6 +47,28 @@ def robot(request):
     return pinadapt.load_robot(request.param)
 
 
+@pytest.mark.parametrize("calls", [2, 3])
+def test_the_compiled_regressor_is_the_python_one(robot, calls, rng):
+    nv, n = robot.nv, robot.n_parameters + 2 * robot.nv
+    period = compiled.load().Period(
+        robot.model,
+        calls,
+        robot.slotine_li.with_armature,
+        np.eye(nv),
+        np.eye(nv),
+        0.0,
+        np.zeros(n),
+        [str(i) for i in range(n)],
+    )
+    python = pinadapt.SlotineLiRegressor(robot.model, calls=calls)
+    for _ in range(10):
+        q, dq, dq_r, ddq_r = random_state(robot, rng)
+        Y = python(q, dq, dq_r, ddq_r)[:, : python.n_inertial]
+        np.testing.assert_allclose(
+            period.slotine_li(q, dq, dq_r, ddq_r), Y, rtol=0, atol=1e-15 * (1 + np.abs(Y).max())
+        )
+
+
 @pytest.mark.parametrize("law", LAWS)
 def test_random_states_give_the_python_torque(robot, law, rng):
     """Random moderate states, three periods each from the initial estimates: the torques

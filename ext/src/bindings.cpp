@@ -62,6 +62,12 @@ Vector step_checked(Period& self, const Eigen::Ref<const Vector>& q,
 
 Vector estimate(const Period& self) { return self.estimate(); }
 
+Matrix slotine_li(Period& self, const Eigen::Ref<const Vector>& q,
+                  const Eigen::Ref<const Vector>& dq, const Eigen::Ref<const Vector>& dq_r,
+                  const Eigen::Ref<const Vector>& ddq_r) {
+  return self.slotine_li(q, dq, dq_r, ddq_r);
+}
+
 }  // namespace
 
 BOOST_PYTHON_MODULE(_period) {
@@ -88,6 +94,8 @@ BOOST_PYTHON_MODULE(_period) {
       .def("step", &step, (bp::arg("self"), "q", "dq", "q_des", "dq_des", "ddq_des", "dt"))
       .def("step_checked", &step_checked,
            (bp::arg("self"), "q", "dq", "q_des", "dq_des", "ddq_des", "dt"))
+      .def("slotine_li", &slotine_li, (bp::arg("self"), "q", "dq", "dq_r", "ddq_r"),
+           "Y (nv, 10 per body) of the period's regressor, without the armature columns.")
       .def("estimate", &estimate)
       .def("exponential_state", &Period::exponential_state)
       .add_property("time", &Period::time);

@@ -149,6 +149,17 @@ void Period::regressor(const Eigen::Ref<const Vector>& q) {
   }
 }
 
+const Matrix& Period::slotine_li(const Eigen::Ref<const Vector>& q,
+                                 const Eigen::Ref<const Vector>& dq,
+                                 const Eigen::Ref<const Vector>& dq_r,
+                                 const Eigen::Ref<const Vector>& ddq_r) {
+  ddq_r_ = ddq_r;
+  plus_ = dq + dq_r;
+  minus_ = dq - dq_r;
+  regressor(q);
+  return Y_;
+}
+
 const Vector& Period::step(const Eigen::Ref<const Vector>& q, const Eigen::Ref<const Vector>& dq,
                            const Eigen::Ref<const Vector>& q_des,
                            const Eigen::Ref<const Vector>& dq_des,

@@ -71,6 +71,11 @@ class Period {
                              const Eigen::Ref<const Vector>& dq_des,
                              const Eigen::Ref<const Vector>& ddq_des, double dt);
 
+  // The Slotine-Li regressor Y (nv, 10 bodies) alone, as the period computes it.
+  const Matrix& slotine_li(const Eigen::Ref<const Vector>& q, const Eigen::Ref<const Vector>& dq,
+                           const Eigen::Ref<const Vector>& dq_r,
+                           const Eigen::Ref<const Vector>& ddq_r);
+
   const Vector& estimate() const { return theta_; }
   // The exponential segments' state z = -g s / (2c) (0 elsewhere).
   Vector exponential_state() const;

@@ -338,8 +338,9 @@ def cpp_floor_block(robot, reg_rows: list[tuple]) -> Block | None:
     period = module.Period(
         robot.model,
         2,
-        robot.slotine_li.with_armature,
+        robot.dynamics_regressor.with_armature,
         np.eye(nv),
+        0.0,
         np.eye(nv),
         0.0,
         np.zeros(n),
@@ -347,7 +348,7 @@ def cpp_floor_block(robot, reg_rows: list[tuple]) -> Block | None:
     )
     period.add_fixed(0, n)
     pieces = chunks_of(reg_rows)
-    regressor = period.slotine_li  # returns Y: a copy of (nv, 10 bodies) included
+    regressor = period.dynamics_regressor  # returns Y: a copy of (nv, 10 bodies) included
 
     def run(c):
         for q, _, ddq_r, _, _, dq, dq_r in pieces[c]:
@@ -410,7 +411,7 @@ def bench_steps(settings: Settings, rng, notes: list[str]) -> list[list[str]]:
         if cpp_floor is not None:
             blocks["floor_cpp"] = cpp_floor
         try:
-            regressor = robot.slotine_li
+            regressor = robot.dynamics_regressor
             out = np.empty((robot.nv, regressor.n_parameters))
             reg_seq = chunks_of(reg_rows)
 
@@ -421,7 +422,7 @@ def bench_steps(settings: Settings, rng, notes: list[str]) -> list[list[str]]:
             y_call(0)
             blocks["Y"] = Block(y_call, calls)
         except Exception as err:  # noqa: BLE001
-            notes.append(f"{name}: slotine_li(...) not timed: {err!r}")
+            notes.append(f"{name}: dynamics_regressor(...) not timed: {err!r}")
         for law, path in [(law, path) for law in LAWS for path in PATHS]:
             try:
                 ctrl = controller(robot, law, compiled=path == "C++")
@@ -466,7 +467,8 @@ def bench_steps(settings: Settings, rng, notes: list[str]) -> list[list[str]]:
     notes.append(
         "controller period: floor = 3 computeJointTorqueRegressor calls from Python (the "
         "reference line); 2 cJTR = the two-call regressor's calls from Python; C++ 2 cJTR = "
-        "the same two calls in C++, one Python call; slotine_li(...) = the Python regressor."
+        "the same two calls in C++, one Python call; dynamics_regressor(...) = "
+        "the Python regressor."
     )
     return rows
 
@@ -482,7 +484,7 @@ STEP_HEADER = [
     "×floor",
     "C++ 2 cJTR [µs]",
     "×floor",
-    "slotine_li(...) [µs]",
+    "dynamics_regressor(...) [µs]",
     "×floor",
     "Python step [µs]",
     "×floor",

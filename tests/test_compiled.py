@@ -10,16 +10,16 @@ import pytest
 import pinadapt
 from helpers import random_state
 from pinadapt import compiled
-from pinadapt.controller import AdaptiveController
+from pinadapt.controller import AdaptiveController, InertiaScaledGain
 from pinadapt.errors import (
     CompiledUnavailableError,
     CompiledUnavailableWarning,
     EstimatorOverflowError,
     InputError,
 )
-from pinadapt.laws import ExponentialLaw, SlotineLiLaw, StackedLaw
+from pinadapt.laws import AdaptationScaling, ExponentialLaw, SlotineLiLaw, StackedLaw
 from pinadapt.studies import paper
-from pinadapt.studies.scenario import Scenario, build_scenario
+from pinadapt.studies.scenario import Scenario, simulate_scenario
 
 # CI sets PINADAPT_REQUIRE_COMPILED=1: there a missing extension fails instead of skipping.
 if compiled.unavailable_reason() is not None and os.environ.get("PINADAPT_REQUIRE_COMPILED") != "1":
@@ -53,8 +53,9 @@ def test_the_compiled_regressor_is_the_python_one(robot, calls, rng):
     period = compiled.load().Period(
         robot.model,
         calls,
-        robot.slotine_li.with_armature,
+        robot.dynamics_regressor.with_armature,
         np.eye(nv),
+        0.0,
         np.eye(nv),
         0.0,
         np.zeros(n),
@@ -65,7 +66,10 @@ def test_the_compiled_regressor_is_the_python_one(robot, calls, rng):
         q, dq, dq_r, ddq_r = random_state(robot, rng)
         Y = python(q, dq, dq_r, ddq_r)[:, : python.n_inertial]
         np.testing.assert_allclose(
-            period.slotine_li(q, dq, dq_r, ddq_r), Y, rtol=0, atol=1e-15 * (1 + np.abs(Y).max())
+            period.dynamics_regressor(q, dq, dq_r, ddq_r),
+            Y,
+            rtol=0,
+            atol=1e-15 * (1 + np.abs(Y).max()),
         )
 
 
@@ -94,16 +98,14 @@ def test_random_states_give_the_python_torque(robot, law, rng):
 
 @pytest.mark.parametrize("law", LAWS)
 def test_closed_loop_runs_of_3000_periods_agree(robot, law):
-    """3 s at 1 ms with the default scenario (payload, friction, excitation): torques agree to
-    1e-12 of the run's largest torque (measured: at most 3.1e-12 N m on 183 N m, two_link),
-    states and estimates to 1e-12.
+    """3 s at 1 ms of the default scenario (K(q) = k M(q), gains in each parameter's own
+    unit, payload, friction, excitation): torques agree to 1e-12 of the run's largest torque
+    (measured: at most 3.1e-12 N m on 183 N m, two_link), states and estimates to 1e-12.
     """
-    results = []
-    for flag in (True, False):
-        parts = build_scenario(robot, Scenario(duration=3.0))
-        ctrl = AdaptiveController(robot, law, K=parts.K, Lambda=parts.Lambda, compiled=flag)
-        results.append(pinadapt.simulate(parts.plant, ctrl, parts.trajectory, 3.0, 1e-3))
-    fast, slow = results
+    fast, slow = (
+        simulate_scenario(robot, [law], Scenario(duration=3.0), compiled=flag)[0][law]
+        for flag in (True, False)
+    )
     assert fast.completed and slow.completed and len(fast.t) == 3001
     scale = 1.0 + np.abs(slow.tau).max()
     np.testing.assert_allclose(fast.tau, slow.tau, rtol=0, atol=1e-12 * scale)
@@ -162,29 +164,46 @@ def test_gains_and_options_of_both_laws(ur5, rng):
 
 
 def test_vector_scale_and_gain_follow_the_closed_form(ur5, rng):
-    """theta_i = theta0_i + 2 c_i (exp(-g_i s_i / (2 c_i)) - exp(-g_i s_i / c_i)), s the
-    forward-Euler integral of u, which a Slotine-Li period with Gamma = 1 gives exactly
-    (u depends on the state only).
+    """Vector c and g over all of theta: the compiled and the Python law agree, and both are
+    theta0 + 2 c (exp(-g s / (2 c)) - exp(-g s / c)), s the forward-Euler integral of u,
+    which a Slotine-Li period with Gamma = 1 gives exactly (u depends on the state only).
     """
     nv, n = ur5.nv, ur5.n_parameters + 2 * ur5.nv
-    ctrl = AdaptiveController(ur5, "slotine-li", K=20.0, Lambda=4.0, compiled=True)
-    theta0 = np.array(ctrl.estimator.estimate)
     c, g = rng.uniform(0.2, 3.0, n), rng.uniform(0.5, 2.0, n)
-    names = ctrl.parameter_names + ctrl.friction_names
-    period = compiled.load().Period(
-        ur5.model, 2, False, 20.0 * np.eye(nv), 4.0 * np.eye(nv), 0.0, theta0, names
-    )
-    period.add_exponential(0, c, g)
+    law = ExponentialLaw(scale=c, gamma=g, units="si")
+    fast, slow = pair(ur5, law, K=20.0, Lambda=4.0)
+    integral = AdaptiveController(ur5, SlotineLiLaw(1.0, units="si"), K=20.0, Lambda=4.0)
+    theta0 = np.array(integral.estimator.estimate)
     for _ in range(50):
         q, dq, _, _ = random_state(ur5, rng)
         q_des = ur5.integrate(q, 0.1 * rng.standard_normal(nv))
-        dq_des, ddq_des = 0.3 * rng.standard_normal((2, nv))
-        ctrl.step(q, 0.3 * dq, q_des, dq_des, ddq_des, 1e-3)
-        period.step(q, 0.3 * dq, q_des, dq_des, ddq_des, 1e-3)
-    s = ctrl.estimator.estimate - theta0
+        state = (q, 0.3 * dq, q_des, *(0.3 * rng.standard_normal((2, nv))), 1e-3)
+        tau = fast.step(*state)
+        np.testing.assert_allclose(tau, slow.step(*state), rtol=0, atol=1e-12)
+        integral.step(*state)
+    s = integral.estimator.estimate - theta0
     expected = theta0 + 2 * c * (np.exp(-g * s / (2 * c)) - np.exp(-g * s / c))
-    np.testing.assert_allclose(period.estimate(), expected, rtol=1e-12, atol=1e-13)
-    np.testing.assert_allclose(period.exponential_state(), -g * s / (2 * c), atol=1e-14)
+    np.testing.assert_allclose(fast.estimator.estimate, expected, rtol=1e-12, atol=1e-13)
+    np.testing.assert_allclose(fast.estimator.estimate, slow.estimator.estimate, atol=1e-14)
+    np.testing.assert_allclose(fast.estimator.integral, s, rtol=1e-9, atol=1e-14)
+
+
+def test_scheduled_gain_and_own_units(ur5, rng):
+    """K(q) = k M(q) and gains in each parameter's own unit (an AdaptationScaling)."""
+    nv = ur5.nv
+    designer = AdaptiveController(ur5, "none", K=1.0, Lambda=1.0, compiled=False)
+    scales = designer.parameter_scales()
+    scaling = AdaptationScaling(scales, 0.3, designer.parameter_extents())
+    for law in LAWS:
+        fast, slow = pair(
+            ur5, law, K=InertiaScaledGain(50.0), Lambda=4.0, scaling=scaling, sign_width=0.1
+        )
+        for _ in range(20):
+            q, dq, _, _ = random_state(ur5, rng)
+            q_des = ur5.integrate(q, 0.1 * rng.standard_normal(nv))
+            state = (q, 0.3 * dq, q_des, *(0.3 * rng.standard_normal((2, nv))), 1e-3)
+            np.testing.assert_allclose(fast.step(*state), slow.step(*state), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(fast.estimator.estimate, slow.estimator.estimate, atol=1e-14)
 
 
 def test_overflow_is_raised_at_the_same_period_for_the_same_parameter(ur5):

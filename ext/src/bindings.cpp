@@ -39,11 +39,11 @@ void translate_overflow(const pinadapt::EstimatorOverflow& e) {
 }
 
 Period* make_period(const pinocchio::Model& model, int calls, bool armature, const Matrix& K,
-                    const Matrix& Lambda, double sign_width, const Vector& initial,
-                    const bp::object& names) {
+                    double K_bandwidth, const Matrix& Lambda, double sign_width,
+                    const Vector& initial, const bp::object& names) {
   bp::stl_input_iterator<std::string> begin(names), end;
   std::vector<std::string> list(begin, end);
-  return new Period(model, calls, armature, K, Lambda, sign_width, initial, list);
+  return new Period(model, calls, armature, K, K_bandwidth, Lambda, sign_width, initial, list);
 }
 
 // The torque as a new array (a snapshot), from the period's buffer.
@@ -83,18 +83,18 @@ BOOST_PYTHON_MODULE(_period) {
       bp::no_init)
       .def("__init__",
            bp::make_constructor(&make_period, bp::default_call_policies(),
-                                (bp::arg("model"), "calls", "armature", "K", "Lambda",
+                                (bp::arg("model"), "calls", "armature", "K", "K_bandwidth", "Lambda",
                                  "sign_width", "initial", "names")))
       .def("add_fixed", &Period::add_fixed, (bp::arg("self"), "start", "size"))
       .def("add_gradient", &Period::add_gradient, (bp::arg("self"), "start", "gamma"))
       .def("add_exponential", &Period::add_exponential,
-           (bp::arg("self"), "start", "scale", "gain"))
+           (bp::arg("self"), "start", "scale", "z_per_u", "half_limit"))
       .def("covered", &Period::covered)
       .def("reset", &Period::reset)
       .def("step", &step, (bp::arg("self"), "q", "dq", "q_des", "dq_des", "ddq_des", "dt"))
       .def("step_checked", &step_checked,
            (bp::arg("self"), "q", "dq", "q_des", "dq_des", "ddq_des", "dt"))
-      .def("slotine_li", &slotine_li, (bp::arg("self"), "q", "dq", "dq_r", "ddq_r"),
+      .def("dynamics_regressor", &slotine_li, (bp::arg("self"), "q", "dq", "dq_r", "ddq_r"),
            "Y (nv, 10 per body) of the period's regressor, without the armature columns.")
       .def("estimate", &estimate)
       .def("exponential_state", &Period::exponential_state)

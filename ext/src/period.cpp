@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <sstream>
 
+#include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
 #include <pinocchio/algorithm/regressor.hpp>
 
@@ -33,8 +33,8 @@ std::string number(double x) {
 }  // namespace
 
 Period::Period(const pinocchio::Model& model, int calls, bool armature, const Matrix& K,
-               const Matrix& Lambda, double sign_width, const Vector& initial,
-               const std::vector<std::string>& names)
+               double K_bandwidth, const Matrix& Lambda, double sign_width,
+               const Vector& initial, const std::vector<std::string>& names)
     : model_(model),
       data_(model_),
       calls_(calls),
@@ -45,6 +45,7 @@ Period::Period(const pinocchio::Model& model, int calls, bool armature, const Ma
       armature_(armature),
       K_(K),
       Lambda_(Lambda),
+      K_bandwidth_(K_bandwidth),
       K_diagonal_(K.diagonal()),
       Lambda_diagonal_(Lambda.diagonal()),
       K_is_diagonal_(is_diagonal(K)),
@@ -62,7 +63,8 @@ Period::Period(const pinocchio::Model& model, int calls, bool armature, const Ma
     throw InputError{"initial estimate and names must have n_parameters + 2 nv entries"};
   for (pinocchio::JointIndex j = 1; j < static_cast<pinocchio::JointIndex>(model.njoints); ++j)
     if (model.nqs[j] == 2) continuous_.push_back(model.idx_qs[j]);
-  for (Vector* v : {&error_, &de_, &dq_r_, &ddq_r_, &sigma_, &sign_, &plus_, &minus_, &tau_})
+  for (Vector* v : {&error_, &de_, &dq_r_, &ddq_r_, &sigma_, &sign_, &plus_, &minus_, &scratch_,
+                    &tau_})
     v->setZero(nv_);
   zero_.setZero(nv_);
   q_checked_.setZero(model.nq);
@@ -89,22 +91,16 @@ void Period::add_gradient(Eigen::Index start, const Matrix& gamma) {
   segments_.push_back(s);
 }
 
-void Period::add_exponential(Eigen::Index start, const Vector& scale, const Vector& gain) {
-  // The thresholds of pinadapt.laws.ExponentialLaw, per element: exp(z) at most half_limit,
-  // so that exp(2z) and 2c exp(2z) stay below half the largest double.
-  const double log_max = std::log(std::numeric_limits<double>::max());
+void Period::add_exponential(Eigen::Index start, const Vector& scale, const Vector& z_per_u,
+                             double half_limit) {
   Segment s;
   s.kind = Segment::Exponential;
   s.start = start;
   s.size = scale.size();
-  s.z_per_u = (-0.5 * gain.array()) / scale.array();
   s.two_c = 2.0 * scale;
-  s.half_limit.resize(s.size);
-  s.z_cap.resize(s.size);
-  for (Eigen::Index i = 0; i < s.size; ++i) {
-    s.half_limit[i] = std::exp(0.5 * (log_max - std::log(4.0 * std::max(1.0, scale[i]))));
-    s.z_cap[i] = std::log(s.half_limit[i]) + 1.0;
-  }
+  s.z_per_u = z_per_u;
+  s.half_limit = half_limit;
+  s.z_cap = std::log(half_limit) + 1.0;
   s.z.setZero(s.size);
   s.z_next.setZero(s.size);
   segments_.push_back(s);
@@ -192,7 +188,14 @@ const Vector& Period::step(const Eigen::Ref<const Vector>& q, const Eigen::Ref<c
   if (armature_) tau_ += ddq_r_.cwiseProduct(theta_.segment(n_inertial_, nv_));
   tau_ += dq_r_.cwiseProduct(theta_.segment(p, nv_));
   tau_ += sign_.cwiseProduct(theta_.segment(p + nv_, nv_));
-  if (K_is_diagonal_)
+  if (K_bandwidth_ > 0) {  // K(q) = k M(q), M symmetric as pinocchio.crba gives it in Python
+    pinocchio::crba(model_, data_, q);
+    data_.M.triangularView<Eigen::StrictlyLower>() =
+        data_.M.transpose().triangularView<Eigen::StrictlyLower>();
+    scratch_.noalias() = data_.M * sigma_;
+    scratch_ *= K_bandwidth_;
+    tau_ += scratch_;
+  } else if (K_is_diagonal_)
     tau_ += K_diagonal_.cwiseProduct(sigma_);
   else
     tau_.noalias() += K_ * sigma_;
@@ -214,9 +217,9 @@ void Period::update(double dt) {
   for (Segment& s : segments_) {
     if (s.kind != Segment::Exponential) continue;
     for (Eigen::Index i = 0; i < s.size; ++i) {
-      const double z = s.z[i] + u_[s.start + i] * (dt * s.z_per_u[i]);
-      const double half = std::exp(std::min(z, s.z_cap[i]));
-      if (!(half <= s.half_limit[i]))  // also true for NaN; the running integral is z / z_per_u
+      const double z = s.z[i] + (u_[s.start + i] * dt) * s.z_per_u[i];
+      const double half = std::exp(std::min(z, s.z_cap));
+      if (!(half <= s.half_limit))  // also true for NaN; the running integral is z / z_per_u
         throw EstimatorOverflow{names_[s.start + i], z / s.z_per_u[i], time_ + dt};
       s.z_next[i] = z;
       theta_next_[s.start + i] = (half - half * half) * s.two_c[i] + initial_[s.start + i];

@@ -40,21 +40,26 @@ struct Segment {
   Vector gamma_diagonal;
   Matrix gamma;
   // Exponential: z = -g s / (2c); theta = theta0 + 2c (exp(z) - exp(2z)).
-  Vector z_per_u, two_c, half_limit, z_cap, z, z_next;
+  Vector z_per_u, two_c, z, z_next;
+  double half_limit = 0.0, z_cap = 0.0;
 };
 
 class Period {
  public:
   // calls: 2 or 3 Pinocchio regressor calls (the Python SlotineLiRegressor's ``calls``).
+  // K_bandwidth: 0 for the constant K, else k of the scheduled K(q) = k M(q) (K unused).
   // sign_width: 0 for the exact sign in Yf, else the width of tanh(x / width).
   // names: one per entry of theta, for the overflow error.
   Period(const pinocchio::Model& model, int calls, bool armature, const Matrix& K,
-         const Matrix& Lambda, double sign_width, const Vector& initial,
+         double K_bandwidth, const Matrix& Lambda, double sign_width, const Vector& initial,
          const std::vector<std::string>& names);
 
+  // The laws, in the SI gains they have after their reset (see pinadapt.compiled).
   void add_fixed(Eigen::Index start, Eigen::Index size);
   void add_gradient(Eigen::Index start, const Matrix& gamma);
-  void add_exponential(Eigen::Index start, const Vector& scale, const Vector& gain);
+  // scale c (n,), z_per_u = -g / (2c) (n,), half_limit: the largest exp(z) allowed.
+  void add_exponential(Eigen::Index start, const Vector& scale, const Vector& z_per_u,
+                       double half_limit);
 
   void reset();
   // The torque (nv,), then the estimates advance by dt. Throws SimulationError when the
@@ -95,6 +100,7 @@ class Period {
   Eigen::Index nv_, n_inertial_, p_, n_;
   bool armature_;
   Matrix K_, Lambda_;
+  double K_bandwidth_;
   Vector K_diagonal_, Lambda_diagonal_;
   bool K_is_diagonal_, Lambda_is_diagonal_;
   double sign_width_;
@@ -104,7 +110,7 @@ class Period {
   std::vector<Eigen::Index> continuous_;  // idx_q of every (cos, sin) joint
   double time_ = 0.0;
   // Work buffers.
-  Vector error_, de_, dq_r_, ddq_r_, sigma_, sign_, plus_, minus_, zero_, tau_;
+  Vector error_, de_, dq_r_, ddq_r_, sigma_, sign_, plus_, minus_, scratch_, zero_, tau_;
   Vector q_checked_, q_des_checked_;
   Matrix Y_;  // (nv, n_inertial)
 };

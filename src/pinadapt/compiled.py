@@ -21,8 +21,11 @@ import pinocchio as pin
 
 from .errors import CompiledUnavailableWarning
 from .laws import EstimationLaw, ExponentialLaw, FixedLaw, SlotineLiLaw, StackedLaw
+from .laws.exponential import PrintedExponentialLaw
 from .model.regressor import SlotineLiRegressor
-from .validation import gain_matrix
+
+#: The exponential laws whose update is ExponentialLaw.update (their state is read after reset).
+_EXPONENTIAL = (ExponentialLaw, PrintedExponentialLaw)
 
 #: The choice of an AdaptiveController built with ``compiled=None``: None (use the extension
 #: when it can run the controller), True (require it) or False (the Python period). Set from
@@ -71,7 +74,10 @@ def warn_unavailable() -> None:
 
 
 def _segments(law: EstimationLaw, start: int, size: int) -> list[tuple[str, int, Any]] | None:
-    """The law as (kind, start, data) slices of theta, or None when the extension lacks it."""
+    """The law, after its reset, as (kind, start, data) slices of theta in the SI gains it
+    runs with (its scaling applied), or None when the extension lacks it. Reads the laws'
+    reset state: ``SlotineLiLaw._gain``, ``ExponentialLaw._c, _z_per_u, _half_limit``.
+    """
     if type(law) is StackedLaw:
         parts: list[tuple[str, int, Any]] = []
         for sub, part in zip(law.laws, law.slices, strict=True):
@@ -83,12 +89,10 @@ def _segments(law: EstimationLaw, start: int, size: int) -> list[tuple[str, int,
     if type(law) is FixedLaw:
         return [("fixed", start, size)]
     if type(law) is SlotineLiLaw:
-        return [("gradient", start, gain_matrix(law.gamma, size, "Gamma"))]
-    if type(law) is ExponentialLaw:
-        scale = np.broadcast_to(np.asarray(law.scale, dtype=float), (size,))
-        gain = getattr(law, "gain", 1.0)  # the vector-gain form; today's law has gain 1
-        gain = np.broadcast_to(np.asarray(1.0 if callable(gain) else gain, dtype=float), (size,))
-        return [("exponential", start, (scale.copy(), gain.copy()))]
+        return [("gradient", start, np.array(law._gain, dtype=float))]
+    if type(law) in _EXPONENTIAL:
+        assert isinstance(law, ExponentialLaw)
+        return [("exponential", start, (law._c, law._z_per_u, law._half_limit))]
     return None
 
 
@@ -110,6 +114,7 @@ def make_period(controller: Any) -> tuple[Any | None, str | None]:
         regressor.calls,
         regressor.with_armature,
         controller.K,
+        0.0 if controller.K_schedule is None else controller.K_schedule.bandwidth,
         controller.Lambda,
         0.0 if controller.sign_width is None else controller.sign_width,
         np.array(controller.estimator.estimate),
@@ -133,6 +138,6 @@ def write_back(law: EstimationLaw, theta: np.ndarray, z: np.ndarray) -> None:
     if type(law) is StackedLaw:
         for sub, part in zip(law.laws, law.slices, strict=True):
             write_back(sub, theta[part], z[part])
-    elif type(law) is ExponentialLaw:
+    elif type(law) in _EXPONENTIAL:
         law._z = np.array(z, dtype=float)
     law._publish(np.array(theta, dtype=float))

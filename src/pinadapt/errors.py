@@ -125,3 +125,7 @@ class PhysicalConsistencyWarning(PinadaptWarning):
 
 class CompiledUnavailableWarning(PinadaptWarning):
     """The compiled control period is not installed or does not load: the Python one runs."""
+
+
+class MarginWarning(PinadaptWarning):
+    """A sampled-loop margin of the chosen gains is exceeded along the planned motion."""

@@ -18,6 +18,7 @@ LAYERS = {
     "model": 1,
     "laws": 2,
     "controller": 3,
+    "compiled": 3,
     "sim": 4,
     "studies": 5,
     "output": 6,

@@ -37,6 +37,11 @@ _reason: str | None = None  # why the extension is not usable, once known
 _warned = False
 
 
+def choose(compiled: bool | None) -> bool | None:
+    """An AdaptiveController's ``compiled`` argument, with None replaced by :data:`default`."""
+    return default if compiled is None else compiled
+
+
 def load() -> ModuleType | None:
     """The extension module, or None (with :func:`unavailable_reason` saying why)."""
     global _module, _reason
@@ -138,6 +143,6 @@ def write_back(law: EstimationLaw, theta: np.ndarray, z: np.ndarray) -> None:
     if type(law) is StackedLaw:
         for sub, part in zip(law.laws, law.slices, strict=True):
             write_back(sub, theta[part], z[part])
-    elif type(law) in _EXPONENTIAL:
+    elif isinstance(law, ExponentialLaw):
         law._z = np.array(z, dtype=float)
     law._publish(np.array(theta, dtype=float))

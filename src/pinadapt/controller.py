@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from . import compiled as _compiled
+from .compiled import choose, make_period, unavailable_reason, warn_unavailable, write_back
 from .errors import CompiledUnavailableError, EstimatorOverflowError, InputError, SimulationError
 from .laws import AdaptationScaling, EstimationLaw, make_law, stack
 from .model.friction import sign
@@ -152,13 +152,13 @@ class AdaptiveController:
         self._period = None
         self._time = 0.0
         self.reset()
-        compiled = _compiled.default if compiled is None else compiled
+        compiled = choose(compiled)
         if compiled is not False:
-            self._period, reason = _compiled.make_period(self)
+            self._period, reason = make_period(self)
             if self._period is None and compiled:
                 raise CompiledUnavailableError(str(reason))
-            if self._period is None and _compiled.unavailable_reason() is not None:
-                _compiled.warn_unavailable()
+            if self._period is None and unavailable_reason() is not None:
+                warn_unavailable()
 
     @property
     def compiled(self) -> bool:
@@ -176,9 +176,7 @@ class AdaptiveController:
         brought up to date when read).
         """
         if self._period is not None:
-            _compiled.write_back(
-                self._estimator, self._period.estimate(), self._period.exponential_state()
-            )
+            write_back(self._estimator, self._period.estimate(), self._period.exponential_state())
         return self._estimator
 
     def reset(self) -> None:

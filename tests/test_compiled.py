@@ -97,21 +97,60 @@ def test_random_states_give_the_python_torque(robot, law, rng):
 
 
 @pytest.mark.parametrize("law", LAWS)
-def test_closed_loop_runs_of_3000_periods_agree(robot, law):
+def test_closed_loop_runs_of_3000_periods_agree(robot, law, monkeypatch):
     """3 s at 1 ms of the default scenario (K(q) = k M(q), gains in each parameter's own
-    unit, payload, friction, excitation): torques agree to 1e-12 of the run's largest torque
-    (measured: at most 3.1e-12 N m on 183 N m, two_link), states and estimates to 1e-12.
+    unit, payload, friction, excitation), compiled controller and plant against the Python
+    ones: torques agree to 1e-12 of the run's largest torque (measured: at most 3.1e-12 N m
+    on 183 N m, two_link), states and estimates to 1e-12.
     """
-    fast, slow = (
-        simulate_scenario(robot, [law], Scenario(duration=3.0), compiled=flag)[0][law]
-        for flag in (True, False)
-    )
+    results = []
+    for choice in (True, False):
+        monkeypatch.setattr(compiled, "default", choice)
+        results.append(simulate_scenario(robot, [law], Scenario(duration=3.0))[0][law])
+    fast, slow = results
     assert fast.completed and slow.completed and len(fast.t) == 3001
     scale = 1.0 + np.abs(slow.tau).max()
     np.testing.assert_allclose(fast.tau, slow.tau, rtol=0, atol=1e-12 * scale)
     np.testing.assert_allclose(fast.q, slow.q, rtol=0, atol=1e-12)
     np.testing.assert_allclose(fast.parameter_estimate, slow.parameter_estimate, rtol=0, atol=1e-12)
     np.testing.assert_allclose(fast.friction_estimate, slow.friction_estimate, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("sign_width", [None, 0.05])
+def test_compiled_plant_integrates_as_the_python_one(robot, sign_width, rng):
+    """Payload events, sine disturbance, Coulomb friction (exact or tanh), torque limits and
+    several RK4 sub-steps: the same states to 1e-12 over 1500 periods of random torques.
+    """
+    nv = robot.nv
+    link = robot.last_revolute_link()
+    friction = pinadapt.JointFriction(
+        rng.uniform(0.1, 1.0, nv), rng.uniform(0.1, 1.0, nv), sign_width
+    )
+    options = dict(
+        friction=friction,
+        disturbance=pinadapt.SineDisturbance(0.5, 200.0),
+        payloads=[pinadapt.Payload(0.3, 1.0, link), pinadapt.Payload(0.9, 0.5, link)],
+        torque_limit=np.full(nv, 20.0),
+        substeps=2,
+    )
+    fast = pinadapt.Plant(robot, compiled=True, **options)
+    slow = pinadapt.Plant(robot, compiled=False, **options)
+    assert fast.compiled and not slow.compiled
+    torques = 5.0 * rng.standard_normal((1500, nv))
+    for tau in torques:
+        tau = tau - 2.0 * slow.dq  # some damping keeps the state moderate
+        fast.advance(tau, 1e-3)
+        slow.advance(tau, 1e-3)
+    assert fast.t == slow.t and slow.stage(slow.t) == 2
+    np.testing.assert_allclose(fast.q, slow.q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast.dq, slow.dq, rtol=0, atol=1e-12)
+
+
+def test_plant_with_another_disturbance_runs_in_python(two_link):
+    plant = pinadapt.Plant(two_link, disturbance=lambda t: 0.1)
+    assert not plant.compiled
+    with pytest.raises(CompiledUnavailableError, match="not a sine"):
+        pinadapt.Plant(two_link, disturbance=lambda t: 0.1, compiled=True)
 
 
 def test_gains_and_options_of_both_laws(ur5, rng):

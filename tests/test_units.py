@@ -125,10 +125,11 @@ def test_one_gain_vector_covers_parameters_and_friction(two_link):
     np.testing.assert_array_equal(ctrl.estimator.small_signal_gain(), gains)
     q, dq = np.array([0.3, -0.2]), np.array([0.1, 0.4])
     ctrl.step(q, dq, q + 0.1, dq, np.zeros(2), 1e-3)
-    Y = two_link.regressor(q, dq, ctrl._dq_r, ctrl._ddq_r)
-    Yx = np.hstack((Y, np.diag(ctrl._dq_r), np.diag(np.sign(ctrl._dq_r))))
+    dq_r, ddq_r = dq + 5 * 0.1, np.zeros(2)  # dq_des + Lambda e, ddq_des + Lambda de
+    Y = two_link.regressor(q, dq, dq_r, ddq_r)
+    Yx = np.hstack((Y, np.diag(dq_r), np.diag(np.sign(dq_r))))
     start = np.concatenate((two_link.parameters(), np.zeros(4)))
-    expected = start + 1e-3 * gains * (Yx.T @ ctrl._sigma)
+    expected = start + 1e-3 * gains * (Yx.T @ (dq_r - dq))
     np.testing.assert_allclose(
         np.concatenate((ctrl.parameter_estimate, ctrl.friction_estimate)), expected
     )

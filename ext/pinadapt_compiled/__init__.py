@@ -6,6 +6,6 @@ import pinocchio before it.
 
 import pinocchio  # noqa: F401  (registers the Model converters the extension uses)
 
-from ._period import Period, pinocchio_version
+from ._period import Period, Rk4Plant, pinocchio_version
 
-__all__ = ["Period", "pinocchio_version"]
+__all__ = ["Period", "Rk4Plant", "pinocchio_version"]

@@ -7,10 +7,12 @@
 #include <boost/python/stl_iterator.hpp>
 
 #include "period.hpp"
+#include "plant.hpp"
 
 namespace bp = boost::python;
 using pinadapt::Matrix;
 using pinadapt::Period;
+using pinadapt::Rk4Plant;
 using pinadapt::Vector;
 
 namespace {
@@ -68,6 +70,23 @@ Matrix slotine_li(Period& self, const Eigen::Ref<const Vector>& q,
   return self.slotine_li(q, dq, dq_r, ddq_r);
 }
 
+Rk4Plant* make_plant(const bp::object& models, const Vector& viscous, const Vector& coulomb,
+                     double sign_width, double amplitude, double frequency) {
+  std::vector<pinocchio::Model> list;
+  for (bp::stl_input_iterator<bp::object> it(models), end; it != end; ++it)
+    list.push_back(bp::extract<const pinocchio::Model&>(*it)());
+  if (list.empty()) throw pinadapt::InputError{"the plant needs at least one model"};
+  return new Rk4Plant(list, viscous, coulomb, sign_width, amplitude, frequency);
+}
+
+// The new (q, dq) as new arrays.
+bp::tuple advance(Rk4Plant& self, int stage, const Eigen::Ref<const Vector>& q,
+                  const Eigen::Ref<const Vector>& v, const Eigen::Ref<const Vector>& tau,
+                  double t, double dt, int steps) {
+  self.advance(stage, q, v, tau, t, dt, steps);
+  return bp::make_tuple(Vector(self.q()), Vector(self.v()));
+}
+
 }  // namespace
 
 BOOST_PYTHON_MODULE(_period) {
@@ -99,4 +118,14 @@ BOOST_PYTHON_MODULE(_period) {
       .def("estimate", &estimate)
       .def("exponential_state", &Period::exponential_state)
       .add_property("time", &Period::time);
+
+  bp::class_<Rk4Plant, boost::noncopyable>(
+      "Rk4Plant", "The RK4 integration of pinadapt.Plant over one control period, compiled.",
+      bp::no_init)
+      .def("__init__", bp::make_constructor(&make_plant, bp::default_call_policies(),
+                                            (bp::arg("models"), "viscous", "coulomb",
+                                             "sign_width", "amplitude", "frequency")))
+      .def("advance", &advance,
+           (bp::arg("self"), "stage", "q", "dq", "tau", "t", "dt", "steps"))
+      .add_property("stages", &Rk4Plant::stages);
 }

@@ -146,3 +146,23 @@ def write_back(law: EstimationLaw, theta: np.ndarray, z: np.ndarray) -> None:
     elif isinstance(law, ExponentialLaw):
         law._z = np.array(z, dtype=float)
     law._publish(np.array(theta, dtype=float))
+
+
+def make_rk4(
+    models: list[pin.Model],
+    viscous: np.ndarray,
+    coulomb: np.ndarray,
+    sign_width: float | None,
+    amplitude: float,
+    frequency: float,
+) -> tuple[Any | None, str | None]:
+    """The compiled RK4 period of a :class:`~pinadapt.sim.plant.Plant` (one model per
+    payload stage, its friction and sine disturbance), or None and the reason.
+    """
+    module = load()
+    if module is None:
+        return None, _reason
+    rk4 = module.Rk4Plant(
+        models, viscous, coulomb, 0.0 if sign_width is None else sign_width, amplitude, frequency
+    )
+    return rk4, None

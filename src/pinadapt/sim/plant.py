@@ -15,11 +15,12 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import pinocchio as pin
 
-from ..errors import InputError, SimulationError
+from ..compiled import choose, make_rk4, unavailable_reason, warn_unavailable
+from ..errors import CompiledUnavailableError, InputError, SimulationError
 from ..model.friction import JointFriction
 from ..model.robot import Robot
 from ..validation import vector
-from .perturbations import Payload
+from .perturbations import Payload, SineDisturbance
 
 #: Speed (sum of ``|dq_i|``) [rad/s or m/s] beyond which the plant is declared diverged.
 DIVERGED_SPEED = 1e4
@@ -38,6 +39,10 @@ class Plant:
             torque is clipped to +-limit.
         substeps: the least number of RK4 steps per control period. More are taken when the
             friction makes the dynamics stiff: each step is at most :attr:`max_step`.
+        compiled: integrate each period in C++ (:mod:`pinadapt.compiled`): None (default)
+            when the extension is installed and the disturbance is None or a
+            :class:`~pinadapt.sim.perturbations.SineDisturbance`, True to require it, False
+            for the Python RK4 (the reference). :attr:`compiled` tells which one runs.
 
     """
 
@@ -49,6 +54,7 @@ class Plant:
         payloads: Sequence[Payload] = (),
         torque_limit=None,
         substeps: int = 1,
+        compiled: bool | None = None,
     ):
         self.robot = robot
         nv = robot.nv
@@ -71,12 +77,45 @@ class Plant:
         self._datas = [stage.model.createData() for _, stage in self._stages]
         self._stage_start, self._stage_end = np.inf, -np.inf
         self._current = (robot, self._datas[0])  # replaced at the first _stage_at
+        self._current_index = 0
         self._ones, self._ones_q = np.ones(nv), np.ones(robot.nq)
         self._friction_buffer = np.empty(nv)
         self._stage_velocities, self._stage_accelerations = np.empty((2, 4, nv))
         self._rk4_weights = np.array([1.0, 2.0, 2.0, 1.0]) / 6.0
         self.reset(robot.q0, np.zeros(nv))
         self.max_step = self._stable_step()  # after reset: M(q0) is known to be definite
+        self._rk4_compiled = None
+        choice = choose(compiled)
+        if choice is not False:
+            self._rk4_compiled, reason = self._compiled_rk4()
+            if self._rk4_compiled is None and choice:
+                raise CompiledUnavailableError(str(reason))
+            if self._rk4_compiled is None and unavailable_reason() is not None:
+                warn_unavailable()
+
+    def _compiled_rk4(self):
+        disturbance = self.disturbance
+        if disturbance is not None and type(disturbance) is not SineDisturbance:
+            return None, f"the disturbance is a {type(disturbance).__name__}, not a sine"
+        amplitude, frequency = (
+            (0.0, 0.0)
+            if disturbance is None
+            else (float(disturbance.amplitude), float(disturbance.frequency))
+        )
+        friction = self.friction
+        return make_rk4(
+            [stage.model for _, stage in self._stages],
+            friction.viscous,
+            friction.coulomb,
+            friction.sign_width,
+            amplitude,
+            frequency,
+        )
+
+    @property
+    def compiled(self) -> bool:
+        """Whether each period is integrated in C++ (else the Python RK4)."""
+        return self._rk4_compiled is not None
 
     def _torque_limit(self, limit) -> np.ndarray | None:
         if limit is None:
@@ -139,9 +178,13 @@ class Plant:
         steps = self.steps_per_period(dt)
         h = dt / steps
         q, v, t = self.q, self.dq, self.t
-        for _ in range(steps):
-            q, v = self._rk4(robot.model, data, q, v, tau, t, h)
-            t += h
+        if self._rk4_compiled is not None:
+            tau = np.asarray(tau, dtype=float)
+            q, v = self._rk4_compiled.advance(self._current_index, q, v, tau, t, dt, steps)
+        else:
+            for _ in range(steps):
+                q, v = self._rk4(robot.model, data, q, v, tau, t, h)
+                t += h
         if not (np.abs(v) @ self._ones < DIVERGED_SPEED and math.isfinite(q @ self._ones_q)):
             speed = np.abs(v).max() if np.isfinite(v).all() else math.inf
             raise SimulationError(
@@ -185,6 +228,7 @@ class Plant:
             following = self._stages[index + 1][0] if index + 1 < len(self._stages) else np.inf
             self._stage_end = following - 1e-12
             self._current = (self._stages[index][1], self._datas[index])
+            self._current_index = index
         return self._current
 
     def _load(self, tau_d: np.ndarray, v: np.ndarray) -> np.ndarray:

@@ -516,12 +516,18 @@ def bench_loop(settings: Settings, notes: list[str]) -> list[list[str]]:
                 inertia = np.ones(robot.nv)
 
             def make(robot=robot, inertia=inertia, compiled=False):
-                plant = Plant(robot, friction=joint_friction(0.5 * inertia, 1.0 * inertia))
+                friction = joint_friction(0.5 * inertia, 1.0 * inertia)
+                try:
+                    plant = Plant(robot, friction=friction, compiled=compiled)
+                except TypeError:  # a pinadapt from before the compiled plant
+                    plant = Plant(robot, friction=friction)
+                except pinadapt.PinadaptError:  # asked for the compiled one, not there
+                    plant = Plant(robot, friction=friction, compiled=False)
                 return plant, controller(robot, law, compiled=compiled)
 
             # Separate objects per block: the chunks of the blocks alternate.
             (plant, ctrl), (_, ctrl_b), (plant_c, _) = make(), make(), make()
-            (plant_d, ctrl_d), (_, ctrl_e) = make(compiled=True), make(compiled=True)
+            (plant_d, ctrl_d), (plant_e, ctrl_e) = make(compiled=True), make(compiled=True)
             substeps = int(getattr(plant, "substeps", 1))
             desired = excitation(robot, periods)
             q0, v0 = robot.q0.copy(), np.zeros(robot.nv)
@@ -580,6 +586,11 @@ def bench_loop(settings: Settings, notes: list[str]) -> list[list[str]]:
                     periods,
                     ctrl_e.reset,
                 ),
+                "plant_cpp": Block(
+                    lambda c, a=plant_e.advance, f=plant_only: f(c, advance=a),
+                    periods,
+                    lambda p=plant_e, q=q0, v=v0: p.reset(q, v),
+                ),
             }
         groups[name] = compiled_blocks | {
             "loop": Block(loop, periods, restart),
@@ -606,6 +617,8 @@ def bench_loop(settings: Settings, notes: list[str]) -> list[list[str]]:
                 times(s.get("ctrl_cpp"), s["ctrl_floor"]),
                 us(s["plant"]),
                 times(s["plant"], s["plant_floor"]),
+                us(s.get("plant_cpp")),
+                times(s.get("plant_cpp"), s["plant_floor"]),
                 Stat(second).text(1e-6, 1),
                 times(s["loop"], s["floor"]),
                 Stat(second_cpp).text(1e-6, 1) if second_cpp else "n/a",
@@ -617,7 +630,8 @@ def bench_loop(settings: Settings, notes: list[str]) -> list[list[str]]:
         f"closed loop: {law} law, K={K_GAIN:g}, Lambda={LAMBDA_GAIN:g}; plant friction "
         "Fv = 0.5 M_ii(q0), Fc = 1.0 M_ii(q0); RK4, plant.substeps sub-steps; desired "
         "a (1 - cos wt) about q0, a = 0.2 rad; ctrl and plant columns replay the loop's own "
-        "states and torques; 1 s = 1000 periods (ms per simulated second = µs per period); "
+        "states and torques; 1 s, Python = Python controller and plant, 1 s, C++ = both "
+        "compiled; 1 s = 1000 periods (ms per simulated second = µs per period); "
         "floor = 3 cJTR + 4 aba per period; max error = largest tracking error over the "
         "simulated second (Python controller)."
     )
@@ -630,11 +644,13 @@ LOOP_HEADER = [
     "×3 cJTR",
     "C++ ctrl [µs]",
     "×3 cJTR",
-    "plant.advance [µs]",
+    "Python plant.advance [µs]",
     "×4 aba",
-    "1 s, Python ctrl [ms]",
+    "C++ plant.advance [µs]",
+    "×4 aba",
+    "1 s, Python [ms]",
     "×floor",
-    "1 s, C++ ctrl [ms]",
+    "1 s, C++ [ms]",
     "×floor",
     "max error [rad]",
 ]
@@ -650,22 +666,29 @@ def wall(fn: Callable[[], object]) -> float:
     return perf_ns() - start
 
 
+def use_compiled(path: str) -> None:
+    """Every controller and plant built from now on: compiled where they can be ("C++"),
+    or the Python ones; nothing to do for a pinadapt without the compiled period.
+    """
+    if compiled_module() is not None:
+        from pinadapt import compiled
+
+        compiled.default = None if path == "C++" else False
+
+
 def bench_paper(settings: Settings, notes: list[str]) -> list[list[str]]:
     from pinadapt.studies.paper import simulate_paper_case
 
-    cases = [("paper", "Python", {})]
-    cases += [("pinocchio", path, {}) for path in PATHS]
     rows = []
-    for regressor, path, _ in cases:
-        options = {} if compiled_module() is None else {"compiled": path == "C++"}
+    for regressor, path in [(r, p) for r in ("paper", "pinocchio") for p in PATHS]:
+        title = f'simulate_paper_case("exponential", "{regressor}"), {path}'
         if path == "C++" and compiled_module() is None:
-            rows.append([f"{regressor} regressor, {path} period", "", "n/a", "n/a", "n/a"])
+            rows.append([title, "", "n/a", "n/a", "n/a"])
             continue
-        if regressor == "paper":
-            options = {}  # the 6-parameter model: always the Python period
+        use_compiled(path)
 
-        def run(regressor=regressor, options=options):
-            return simulate_paper_case("exponential", regressor, **options)
+        def run(regressor=regressor):
+            return simulate_paper_case("exponential", regressor)
 
         result = run()  # warm-up
         samples = len(getattr(result, "t", []))
@@ -677,16 +700,18 @@ def bench_paper(settings: Settings, notes: list[str]) -> list[list[str]]:
             runs.append(wall(run))
         rows.append(
             [
-                f'simulate_paper_case("exponential", "{regressor}"), {path} period',
+                title,
                 f"{samples}",
                 Stat(runs).text(1e-6, 0),
                 us([x / max(samples, 1) for x in runs]),
                 Stat([3e9 / x for x in runs]).text(1.0, 1),
             ]
         )
+    use_compiled("C++")
     notes.append(
-        'paper case: "paper" = the 6-parameter regressor (Python period only), "pinocchio" '
-        "= the generic 20-parameter one; 3 s at 1 ms, disturbance, payload at 1 s."
+        'paper case: "paper" = the 6-parameter regressor (its controller period is always '
+        'Python; "C++" = the compiled plant), "pinocchio" = the generic 20-parameter one '
+        '("C++" = compiled controller and plant); 3 s at 1 ms, disturbance, payload at 1 s.'
     )
     return rows
 
@@ -713,14 +738,10 @@ def bench_sweep(settings: Settings, notes: list[str]) -> list[list[str]]:
     cases = sweep_cases(settings.quick)
     rows = []
     for path in PATHS:
-        module = compiled_module()
-        if module is None and path == "C++":
+        if compiled_module() is None and path == "C++":
             rows.append([f"{len(cases)} runs, {path} period", "n/a", "n/a", ""])
             continue
-        if module is not None:
-            from pinadapt import compiled
-
-            compiled.default = path == "C++"
+        use_compiled(path)
         run_sweep(cases[:2], workers=1, progress=False)  # warm-up (robot load, imports)
         gc.collect()
         start = perf_ns()
@@ -729,16 +750,13 @@ def bench_sweep(settings: Settings, notes: list[str]) -> list[list[str]]:
         done = sum(row["status"] == "completed" for row in rows_out)
         rows.append(
             [
-                f"{len(cases)} runs, {path} period",
+                f"{len(cases)} runs, {path} controller and plant",
                 f"{elapsed * 1e-9:.2f}",
                 f"{elapsed * 1e-6 / len(cases):.0f}",
                 f"{done}/{len(cases)}",
             ]
         )
-    if compiled_module() is not None:
-        from pinadapt import compiled
-
-        compiled.default = None
+    use_compiled("C++")
     notes.append(
         "sweep: run_sweep(workers=1) of UR5 scenarios of 1 s at 1 ms (law x Lambda x "
         "K_bandwidth x mass_scale), one round, in process."

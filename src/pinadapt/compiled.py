@@ -81,7 +81,8 @@ def warn_unavailable() -> None:
 def _segments(law: EstimationLaw, start: int, size: int) -> list[tuple[str, int, Any]] | None:
     """The law, after its reset, as (kind, start, data) slices of theta in the SI gains it
     runs with (its scaling applied), or None when the extension lacks it. Reads the laws'
-    reset state: ``SlotineLiLaw._gain``, ``ExponentialLaw._c, _z_per_u, _half_limit``.
+    reset state: ``SlotineLiLaw._diagonal`` or ``_gain``; ``ExponentialLaw._c``,
+    ``_z_per_u``, ``_half_limit``.
     """
     if type(law) is StackedLaw:
         parts: list[tuple[str, int, Any]] = []
@@ -94,7 +95,9 @@ def _segments(law: EstimationLaw, start: int, size: int) -> list[tuple[str, int,
     if type(law) is FixedLaw:
         return [("fixed", start, size)]
     if type(law) is SlotineLiLaw:
-        return [("gradient", start, np.array(law._gain, dtype=float))]
+        diagonal = law._diagonal
+        gamma = np.diag(diagonal) if diagonal is not None else np.array(law._gain, dtype=float)
+        return [("gradient", start, gamma)]
     if type(law) in _EXPONENTIAL:
         assert isinstance(law, ExponentialLaw)
         return [("exponential", start, (law._c, law._z_per_u, law._half_limit))]

@@ -6,8 +6,14 @@
 
 then pi_hat advances with u = Y' sigma and beta_hat with Yf' sigma. K is a constant
 positive definite matrix or, with :class:`InertiaScaledGain`, K(q) = k M(q) from the
-controller's own model (the same bandwidth k in every configuration). The same period runs
-as one C++ call when the optional compiled extension is there (:mod:`pinadapt.compiled`).
+controller's own model (the same bandwidth k in every configuration).
+A law that learns from the prediction error (``prediction_bandwidth`` set, e.g.
+``"composite"``) first gets the filtered regressor and torque of the measured q, dq and the
+torque of the previous period (the commanded one: with torque limits, what the plant
+applied may differ).
+The same period runs as one C++ call when the optional compiled extension is there
+(:mod:`pinadapt.compiled`).
+
 """
 
 from __future__ import annotations
@@ -21,6 +27,7 @@ import pinocchio as pin
 from .compiled import choose, make_period, unavailable_reason, warn_unavailable, write_back
 from .errors import CompiledUnavailableError, EstimatorOverflowError, InputError, SimulationError
 from .laws import AdaptationScaling, EstimationLaw, make_law, stack
+from .model.filtered import FilteredRegressor
 from .model.friction import sign
 from .model.regressor import Regressor
 from .model.robot import Robot
@@ -125,6 +132,13 @@ class AdaptiveController:
         # when the law's gains are sized for all of theta (p + 2 nv).
         whole = friction_law is None and adapt_friction and self._laws[0].gain_size() == p + 2 * nv
         self._estimator = copy.deepcopy(self._laws[0]) if whole else stack(self._laws, (p, 2 * nv))
+        bandwidth = self._estimator.prediction_bandwidth
+        #: The filtered torque and regressor, for laws that learn from the prediction error.
+        self.prediction: FilteredRegressor | None = None
+        if bandwidth is not None:
+            self.prediction = FilteredRegressor(
+                robot.model, self.regressor, bandwidth, self.sign_width
+            )
         self.friction_names = [f"{j}.Fv" for j in robot.joint_names] + [
             f"{j}.Fc" for j in robot.joint_names
         ]
@@ -186,6 +200,9 @@ class AdaptiveController:
         self._time = 0.0
         if self._period is not None:
             self._period.reset()
+        if self.prediction is not None:
+            self.prediction.reset()
+            self._torque = np.zeros(self.robot.nv)
 
     def parameter_scales(self) -> np.ndarray:
         """Each estimated parameter's own magnitude, (p + 2 nv,): the regressor's, then
@@ -297,6 +314,9 @@ class AdaptiveController:
             raise SimulationError(
                 "the torque is not finite (estimates or state too large)", self.time
             )
+        if self.prediction is not None:  # the torque of the period that just ended
+            estimator.observe(*self.prediction.update(q, dq, self._torque, dt))
+            self._torque = tau
         try:
             estimator.update(sigma @ self._Yx, dt)
         except EstimatorOverflowError as err:

@@ -7,6 +7,7 @@ import pinocchio as pin
 
 from ..errors import InputError
 from ..validation import positive_scalar, vector
+from .base_parameters import RANK_TOLERANCE, BaseParameters
 from .files import RobotFiles
 from .friction import friction_regressor
 from .regressor import SlotineLiRegressor, dof_names
@@ -35,6 +36,7 @@ class Robot:
         self.q0 = np.array(q0, dtype=float)
         self.dynamics_regressor = SlotineLiRegressor(model)
         self._data = model.createData()
+        self._base_parameters: dict[tuple, BaseParameters] = {}
         self._unbounded_joints = [j for j in range(1, model.njoints) if model.nqs[j] == 2]
 
     def __repr__(self) -> str:
@@ -94,6 +96,20 @@ class Robot:
         """Names of :meth:`parameters`, ``"<joint>.<field>"``."""
         return self.dynamics_regressor.parameter_names()
 
+    def base_parameters(
+        self, samples: int = 200, seed: int = 0, tolerance: float = RANK_TOLERANCE
+    ) -> BaseParameters:
+        """The base parameters of :meth:`parameters` (:class:`~pinadapt.model.base_parameters.
+        BaseParameters`): pivoted QR of the regressor stacked at ``samples`` random states
+        drawn with ``seed``; computed once per argument set.
+        """
+        key = (samples, seed, tolerance)
+        if key not in self._base_parameters:
+            self._base_parameters[key] = BaseParameters(
+                self.dynamics_regressor, self.model, samples, seed, tolerance
+            )
+        return self._base_parameters[key]
+
     def regressor(self, q, dq, dq_r, ddq_r) -> np.ndarray:
         """Slotine-Li regressor Y, (nv, n_parameters): Y @ parameters() = M(q) ddq_r +
         C(q, dq) dq_r + g(q).
@@ -148,10 +164,7 @@ class Robot:
         """
         mass = positive_scalar(mass, "payload mass")
         offset = vector(offset, 3, "payload offset")
-        if not self.model.existFrame(link):
-            frames = [f.name for f in self.model.frames if f.type == pin.FrameType.BODY]
-            raise InputError(f"no link or frame {link!r} in {self.name}; links: {frames}")
-        frame = self.model.frames[self.model.getFrameId(link)]
+        frame = self._frame(link)
         if frame.parentJoint == 0:
             raise InputError(f"{link!r} is fixed to the base: a payload there does not move")
         model = self.model.copy()
@@ -159,6 +172,19 @@ class Robot:
         point = pin.Inertia(mass, lever, np.zeros((3, 3)))
         model.inertias[frame.parentJoint] = model.inertias[frame.parentJoint] + point
         return Robot(self.name, model, self.files, self.q0)
+
+    def _frame(self, link: str) -> pin.Frame:
+        """The frame named ``link``: its link (body frame) when a joint or sensor frame has
+        the same name.
+        """
+        if not isinstance(link, str):
+            raise InputError(f"a link name must be a string, got {link!r}")
+        frames = [f for f in self.model.frames if f.name == link]
+        if not frames:
+            links = [f.name for f in self.model.frames if f.type == pin.FrameType.BODY]
+            raise InputError(f"no link or frame {link!r} in {self.name}; links: {links}")
+        bodies = [f for f in frames if f.type == pin.FrameType.BODY]
+        return (bodies or frames)[0]
 
     def with_scaled_inertia(self, factor: float) -> Robot:
         """A copy whose every body's mass, first and second moments are multiplied by

@@ -22,7 +22,7 @@ import re
 import sys
 import time
 import warnings
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
@@ -187,9 +187,9 @@ def main(argv: list[str] | None = None) -> int:
     start = time.perf_counter()
     rows = []
     with ProcessPoolExecutor(args.jobs) as pool:
-        for row in pool.map(
-            measure, items, [args.duration] * len(items), [args.margin] * len(items)
-        ):
+        futures = [pool.submit(measure, item, args.duration, args.margin) for item in items]
+        for future in as_completed(futures):
+            row = future.result()
             rows.append(row)
             print(
                 f"{row['robot']}: {'passes' if row.get('passes') else 'fails'} "
@@ -197,11 +197,15 @@ def main(argv: list[str] | None = None) -> int:
                 file=sys.stderr,
                 flush=True,
             )
+            if args.json:  # every finished row is on disk
+                args.json.parent.mkdir(parents=True, exist_ok=True)
+                args.json.write_text(json.dumps(rows, indent=1) + "\n")
+    order = [label for label, _ in items]
+    rows.sort(key=lambda row: order.index(row["robot"]))
     table = markdown(rows)
     print(table)
     print(f"\n{len(rows)} robots in {time.perf_counter() - start:.0f} s", file=sys.stderr)
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(rows, indent=1) + "\n")
     if args.readme:
         write_readme(args.readme, table)

@@ -12,15 +12,16 @@ controller's own model (the same bandwidth k in every configuration).
 from __future__ import annotations
 
 import copy
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
 from .errors import EstimatorOverflowError, InputError, SimulationError
-from .laws import AdaptationScaling, EstimationLaw, make_law, stack
+from .laws import AdaptationScaling, EstimationLaw, ParameterLayout, make_law, stack
 from .model.friction import sign
-from .model.regressor import Regressor
+from .model.regressor import Regressor, SlotineLiRegressor
 from .model.robot import Robot
 from .validation import diagonal_of, gain_matrix, positive_scalar, vector
 
@@ -140,6 +141,8 @@ class AdaptiveController:
                 f"scaling has {scaling.scales.shape} scales, the controller {p + 2 * nv} "
                 "parameters (the regressor's, then 2 nv friction)"
             )
+        if scaling is not None and scaling.layout is None:
+            scaling = dataclasses.replace(scaling, layout=self.parameter_layout())
         self.scaling = scaling
         self.reset()
 
@@ -154,6 +157,18 @@ class AdaptiveController:
         the robot's friction scales (see :meth:`~pinadapt.model.robot.Robot.friction_scales`).
         """
         return np.concatenate((self.regressor.parameter_scales(), self.robot.friction_scales()))
+
+    def parameter_layout(self) -> ParameterLayout:
+        """Where bodies, armature and friction sit in [pi_hat; beta_hat]: 10 per body and
+        the armature for Pinocchio's regressor; a regressor of its own parameters (the
+        paper's) counts as ``other``.
+        """
+        friction = 2 * self.robot.nv
+        regressor = self.regressor
+        if isinstance(regressor, SlotineLiRegressor):
+            armature = regressor.n_parameters - regressor.n_inertial
+            return ParameterLayout(regressor.n_inertial // 10, armature, friction)
+        return ParameterLayout(friction=friction, other=self._p)
 
     def parameter_extents(self) -> np.ndarray:
         """How far each estimated parameter may plausibly move, (p + 2 nv,): the
@@ -246,6 +261,7 @@ class AdaptiveController:
                 "the torque is not finite (estimates or state too large)", self.time
             )
         try:
+            self.estimator.observe(sigma)
             self.estimator.update(sigma @ self._Yx, dt)
         except EstimatorOverflowError as err:
             raise err.at(self.time + dt, self._names[int(err.parameter)]) from None

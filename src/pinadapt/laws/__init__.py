@@ -12,18 +12,33 @@ from typing import Any
 from ..errors import InputError
 from .exponential import ExponentialLaw, PrintedExponentialLaw
 from .fixed import FixedLaw
-from .law import REGISTRY, AdaptationScaling, EstimationLaw, LawOption, register
+from .law import (
+    REGISTRY,
+    AdaptationScaling,
+    EstimationLaw,
+    LawOption,
+    ParameterLayout,
+    register,
+)
+from .natural import NaturalLaw
+from .robust import DeadZoneLaw, LeakLaw, Modifier, ProjectionLaw
 from .slotine_li import SlotineLiLaw
 from .stacked import StackedLaw, stack
 
 __all__ = [
     "REGISTRY",
     "AdaptationScaling",
+    "DeadZoneLaw",
     "EstimationLaw",
     "ExponentialLaw",
     "FixedLaw",
     "LawOption",
+    "LeakLaw",
+    "Modifier",
+    "NaturalLaw",
+    "ParameterLayout",
     "PrintedExponentialLaw",
+    "ProjectionLaw",
     "SlotineLiLaw",
     "StackedLaw",
     "describe_laws",
@@ -35,6 +50,9 @@ __all__ = [
 
 def make_law(law: str | EstimationLaw, **options: Any) -> EstimationLaw:
     """A law object from its registered name and options, or ``law`` itself when it is one.
+
+    A modifier (:mod:`pinadapt.laws.robust`) passes the options that are not its own to its
+    ``base`` law, which checks them.
 
     Raises:
         InputError: an unknown name or option (the message lists the valid ones).
@@ -49,7 +67,7 @@ def make_law(law: str | EstimationLaw, **options: Any) -> EstimationLaw:
         raise InputError(f"unknown law {law!r}; choose one of {list(REGISTRY)} or an EstimationLaw")
     known = [option.name for option in cls.options]
     unknown = sorted(set(options) - set(known))
-    if unknown:
+    if unknown and not getattr(cls, "forwards_options", False):
         raise InputError(f"law {law!r} has no option {unknown}; its options: {known}")
     return cls(**options)
 

@@ -35,6 +35,35 @@ class LawOption:
 
 
 @dataclass(frozen=True)
+class ParameterLayout:
+    """Where each kind of parameter sits in theta: ``bodies`` blocks of 10 inertial
+    parameters (Pinocchio's ``toDynamicParameters()`` order, about the joint frame origin),
+    then ``armature`` rotor inertias, then ``friction`` entries (viscous, Coulomb), in that
+    order; anything else (a regressor of its own parameters) counts as ``other`` before them.
+    The controller fills it; laws that keep estimates physical read it, others ignore it.
+    """
+
+    bodies: int = 0
+    armature: int = 0
+    friction: int = 0
+    other: int = 0
+
+    @property
+    def size(self) -> int:
+        """The length of theta this layout describes."""
+        return self.other + 10 * self.bodies + self.armature + self.friction
+
+    def part(self, piece: slice) -> ParameterLayout:
+        """The layout of theta[piece], for a slice that does not cut a body in two."""
+        edges = np.cumsum([0, self.other, 10 * self.bodies, self.armature, self.friction])
+        start, stop, _ = piece.indices(self.size)
+        counts = [max(0, min(stop, b) - max(start, a)) for a, b in zip(edges[:-1], edges[1:])]
+        if counts[1] % 10:
+            raise ValueError(f"slice {piece} cuts an inertial body in two")
+        return ParameterLayout(counts[1] // 10, counts[2], counts[3], counts[0])
+
+
+@dataclass(frozen=True)
 class AdaptationScaling:
     """Each parameter's own unit, in which a law with ``units="own"`` sets its gains.
 
@@ -50,17 +79,20 @@ class AdaptationScaling:
         reference: gamma_ref > 0 [SI], the gain of a parameter whose magnitude is 1.
         extents: (n,) > 0, how far it may move: the robot's total of that kind of
             parameter (a payload can land on any link); None: the scales.
+        layout: which entries are bodies, armature and friction (None: unknown).
 
     """
 
     scales: np.ndarray
     reference: float = 1.0
     extents: np.ndarray | None = None
+    layout: ParameterLayout | None = None
 
     def part(self, piece: slice) -> AdaptationScaling:
         """The scaling of a slice of the parameters."""
         extents = None if self.extents is None else self.extents[piece]
-        return AdaptationScaling(self.scales[piece], self.reference, extents)
+        layout = None if self.layout is None else self.layout.part(piece)
+        return AdaptationScaling(self.scales[piece], self.reference, extents, layout)
 
 
 #: Every registered law class by name, in the order they registered.
@@ -115,6 +147,11 @@ class EstimationLaw(ABC):
     def _publish(self, estimate: np.ndarray) -> None:
         estimate.flags.writeable = False
         self._estimate = estimate
+
+    def observe(self, sigma: np.ndarray) -> None:
+        """Told sigma (nv,) [rad/s] before each :meth:`update`; laws that use it (the dead
+        zone) override this, the others ignore it.
+        """
 
     def gain_size(self) -> int | None:
         """The number of parameters the law's gains are sized for, or None when they fit

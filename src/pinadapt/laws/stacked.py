@@ -53,6 +53,11 @@ class StackedLaw(EstimationLaw):
                 ) from None
         self._publish(np.concatenate([law.estimate for law in self.laws]))
 
+    def observe(self, sigma: np.ndarray) -> None:
+        """Tell every law sigma."""
+        for law in self.laws:
+            law.observe(sigma)
+
     def small_signal_gain(self) -> np.ndarray:
         """The laws' gains as one block-diagonal (n, n) matrix."""
         n = self.slices[-1].stop

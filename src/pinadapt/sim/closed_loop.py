@@ -12,7 +12,8 @@ from ..controller import AdaptiveController
 from ..errors import InputError, PinadaptError, SimulationError
 from ..validation import gain_to_json, positive_scalar
 from .plant import Plant
-from .result import SERIES, Result
+from .consistency import diagnostics
+from .result import DIAGNOSTICS, SERIES, Result
 from .trajectory import Trajectory
 
 
@@ -121,12 +122,14 @@ def simulate(
     if not limited:
         np.copyto(series["tau_applied"], series["tau"])
     info = _describe(plant, controller, duration, dt, noise)
+    series |= diagnostics(controller, pi_out[:done], beta_out[:done])
     if failure is None:
         return Result(**series, info=info)
     stopped_at = getattr(failure, "time", None)
     stopped_at = float(series["t"][min(done, periods)]) if stopped_at is None else stopped_at
     return Result(
-        **{name: array[:done] for name, array in series.items()},
+        **{name: array[:done] for name, array in series.items() if name not in DIAGNOSTICS},
+        **{name: series[name] for name in DIAGNOSTICS},
         completed=False,
         message=str(failure),
         stopped_at=stopped_at,

@@ -12,6 +12,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .consistency import consistent_fraction
+
 if TYPE_CHECKING:
     from .result import Result
 
@@ -54,13 +56,21 @@ MEASURES = ("max_abs_error", "error_norm_sampled", "error_rms", "effort_norm_sam
 
 def summary(result: Result) -> dict[str, list[float] | float]:
     """The measures of a run as lists per joint (:data:`MEASURES`, the paper's Table 5 and
-    the RMS), plus the scalar ``effort_integral``.
+    the RMS), plus the scalar ``effort_integral`` and, when the run has its diagnostics,
+    ``consistent_fraction`` and ``max_relative_parameter_change``
+    (:mod:`pinadapt.sim.consistency`).
     """
     t, error, tau = result.t, result.error, result.tau
-    return {
+    measures: dict[str, list[float] | float] = {
         "max_abs_error": max_abs_error(error).tolist(),
         "error_norm_sampled": error_norm_sampled(error).tolist(),
         "error_rms": error_rms(t, error).tolist(),
         "effort_norm_sampled": effort_norm_sampled(tau).tolist(),
         "effort_integral": effort_integral(t, tau),
     }
+    if result.pseudo_inertia_eigenvalue is not None:
+        measures["consistent_fraction"] = consistent_fraction(result.pseudo_inertia_eigenvalue)
+    if result.relative_parameter_change is not None:
+        change = result.relative_parameter_change
+        measures["max_relative_parameter_change"] = float(change.max()) if change.size else 0.0
+    return measures

@@ -21,6 +21,9 @@ SERIES = (
     "parameter_estimate",
     "friction_estimate",
 )
+#: Series derived from the estimates after the run (:mod:`pinadapt.sim.consistency`);
+#: written to .npz when present.
+DIAGNOSTICS = ("pseudo_inertia_eigenvalue", "relative_parameter_change")
 
 
 @dataclass
@@ -33,6 +36,10 @@ class Result:
         tau: commanded torque (N+1, nv) [N m]; tau_applied: after torque limits.
         parameter_estimate: pi_hat used at each sample (N+1, p).
         friction_estimate: beta_hat used at each sample (N+1, 2 nv).
+        pseudo_inertia_eigenvalue: smallest eigenvalue of each body's estimated
+            pseudo-inertia (N+1, nbodies) [kg m^2]; >= 0 when consistent. None if not computed.
+        relative_parameter_change: max_i |theta_i - theta_i(0)| / l_i (N+1,); None if not
+            computed (see :mod:`pinadapt.sim.consistency`).
         completed: True when the run reached its duration.
         message: why it stopped early ("" when completed).
         stopped_at: simulated time [s] of the failure, or None.
@@ -50,6 +57,8 @@ class Result:
     tau_applied: np.ndarray
     parameter_estimate: np.ndarray
     friction_estimate: np.ndarray
+    pseudo_inertia_eigenvalue: np.ndarray | None = None
+    relative_parameter_change: np.ndarray | None = None
     completed: bool = True
     message: str = ""
     stopped_at: float | None = None
@@ -73,6 +82,7 @@ class Result:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         arrays = {name: getattr(self, name) for name in SERIES}
+        arrays |= {n: getattr(self, n) for n in DIAGNOSTICS if getattr(self, n) is not None}
         meta = {
             "completed": self.completed,
             "message": self.message,
@@ -87,5 +97,6 @@ class Result:
         """Read a file written by :meth:`to_npz`."""
         with np.load(path) as data:
             arrays = {name: data[name] for name in SERIES}
+            arrays |= {name: data[name] for name in DIAGNOSTICS if name in data}
             meta = json.loads(str(data["meta"]))
         return cls(**arrays, **meta)

@@ -1,0 +1,150 @@
+"""The natural adaptation law of Lee, Kwon, Park & Wensing (IROS 2018): every body's
+estimate stays physically consistent, by construction, at every control period.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import EstimatorOverflowError, InputError
+from ..validation import positive_scalar
+from . import pseudo_inertia as pseudo
+from .law import AdaptationScaling, EstimationLaw, LawOption, ParameterLayout, register
+
+#: Least smallest eigenvalue of a body's normalised pseudo-inertia at the start; a body
+#: below it (a massless frame, a point mass, an inconsistent URDF) is lifted to it.
+START_FLOOR = 1e-4
+
+
+@register
+class NaturalLaw(EstimationLaw):
+    """The Riemannian (log-det Bregman) gradient law on each body's pseudo-inertia J.
+
+    Continuous time, with u_b = the body's 10 entries of Y' sigma and U_b its dual
+    (tr(U_b dJ) = u_b' d pi_b, :func:`~pinadapt.laws.pseudo_inertia.dual`):
+
+        dJ_b/dt = gamma_b J_b U_b J_b,   gamma_b = gamma * gamma_ref,
+
+    the gradient of u' pi in the affine-invariant metric tr(J^-1 dJ J^-1 dJ), whose
+    potential is the log-det Bregman divergence D(J*||J) = log det J - log det J*
+    + tr(J^-1 J*) - 4. Along the law, d/dt D(J*||J) = tr(J^-1 (J - J*) J^-1 dJ/dt)
+    = gamma_b u_b' (pi_hat - pi*)_b, so V = sigma' M sigma / 2 + sum_b D_b / gamma_b has
+    dV/dt = -sigma' K sigma, as for the Slotine-Li law: the same tracking argument.
+    Near the start the gain on the mass is gamma_b m^2 and on the second moments of order
+    gamma_b (m r^2)^2: the own-unit gain gamma gamma_ref l^2 of the gradient laws.
+
+    Discrete time (period dt, u held): the exact geodesic step of that metric,
+
+        J+ = F exp(gamma_b dt F' U F) F',   J = F F',
+
+    i.e. F+ = F V diag(exp(w / 2)) with F' U F gamma_b dt = V diag(w) V'. J+ is a congruence
+    of a positive definite matrix, so it is positive definite for any step size, input or
+    period: the guarantee does not depend on dt (it is J^(1/2) exp(.) J^(1/2) written with
+    any square root F of J). The factor F is kept, never recomputed, so no Cholesky can
+    fail on an ill-conditioned J.
+
+    Armature and friction (the entries after the bodies) follow the projected gradient
+    x+ = max(0, x + dt gamma gamma_ref l^2 u): rotor inertia and friction stay >= 0.
+    Entries of a regressor of its own (``other``) follow the plain gradient. A body whose
+    initial J is singular or indefinite (massless frames, point masses, URDFs that violate
+    the triangle inequality) starts from J + (START_FLOOR - lambda) D^-2, lambda the
+    smallest eigenvalue of D J D, D = diag(1/(r sqrt(l_m)) x3, 1/sqrt(l_m)) from the
+    body's scales: a correction of START_FLOOR times the body's own scale.
+
+    Args:
+        gamma: positive scalar, times the designed gamma_ref (dimensionless).
+
+    """
+
+    name = "natural"
+    summary = (
+        "natural (log-det Bregman) law on each body's pseudo-inertia: physically "
+        "consistent at every period; armature and friction >= 0"
+    )
+    options = (LawOption("gamma", 1.0, "1", "gain, times gamma_ref (own units)"),)
+    physically_consistent = True
+
+    def __init__(self, gamma: float = 1.0):
+        self.gamma = positive_scalar(gamma, "natural law gamma")
+        self._layout = ParameterLayout()
+        self._factor = np.zeros((0, 4, 4))
+        self._rate = 0.0
+        self._gradient = np.zeros(0)
+
+    def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
+        """Start from ``initial`` (n,); needs ``scaling.layout`` to know the bodies."""
+        estimate = np.array(initial, dtype=float)
+        if scaling is None or scaling.layout is None:
+            raise InputError(
+                "the natural law needs the parameter layout (which entries are bodies): "
+                "give the controller scaling=pinadapt.sim.margins.design_scaling(...)"
+            )
+        layout = scaling.layout
+        if layout.size != estimate.size or scaling.scales.shape != estimate.shape:
+            raise InputError(
+                f"layout for {layout.size} and {scaling.scales.size} scales, "
+                f"the estimate has {estimate.size} parameters"
+            )
+        self._layout = layout
+        self._rate = self.gamma * scaling.reference
+        start, stop = layout.other, layout.other + 10 * layout.bodies
+        self._gradient = self._rate * scaling.scales**2
+        self._lower = np.full(estimate.size, -np.inf)
+        self._lower[stop:] = 0.0
+        estimate[stop:] = np.maximum(estimate[stop:], 0.0)
+        body_scales = scaling.scales[start:stop].reshape(-1, 10)
+        J = pseudo.pseudo_inertia(estimate[start:stop].reshape(-1, 10))
+        J = _lifted(J, body_scales[:, 0], body_scales[:, 4] / body_scales[:, 0])
+        self._factor = np.linalg.cholesky(J)
+        estimate[start:stop] = pseudo.parameters(J).reshape(-1)
+        self._publish(estimate)
+
+    def update(self, u: np.ndarray, dt: float) -> None:
+        """One exact geodesic step per body, a projected gradient step for the rest."""
+        start, stop = self._layout.other, self._layout.other + 10 * self._layout.bodies
+        estimate = self._estimate + dt * self._gradient * u
+        np.maximum(estimate, self._lower, out=estimate)
+        if stop > start:
+            F = self._factor
+            U = pseudo.dual(u[start:stop].reshape(-1, 10))
+            A = (self._rate * dt) * np.swapaxes(F, -1, -2) @ U @ F
+            w, V = np.linalg.eigh(A)
+            F = (F @ V) * np.exp(0.5 * w)[:, None, :]
+            J = F @ np.swapaxes(F, -1, -2)
+            if not np.isfinite(J).all():
+                body = int(np.flatnonzero(~np.isfinite(J).all(axis=(1, 2)))[0])
+                raise EstimatorOverflowError(start + 10 * body, float(np.max(np.abs(w))))
+            self._factor = F
+            estimate[start:stop] = pseudo.parameters(J).reshape(-1)
+        self._publish(estimate)
+
+    def small_signal_gain(self) -> np.ndarray:
+        """d estimate = G u dt at the current state, (n, n): block diagonal, one
+        (10, 10) block gamma_b P^-1 (J U(.) J) per body, diagonal elsewhere.
+        """
+        gain = np.diag(self._gradient.copy())
+        start, stop = self._layout.other, self._layout.other + 10 * self._layout.bodies
+        J = self._factor @ np.swapaxes(self._factor, -1, -2)
+        U = pseudo.dual(np.eye(10))  # (10, 4, 4): the dual of each unit input
+        columns = pseudo.parameters(J[:, None] @ U[None] @ J[:, None])  # (nb, 10 in, 10 out)
+        for b, block in enumerate(columns):
+            rows = slice(start + 10 * b, start + 10 * b + 10)
+            gain[rows, rows] = self._rate * block.T
+        return gain
+
+    def describe(self) -> str:
+        """``"natural (gamma ..., own units)"``."""
+        return f"{self.name} (gamma {self.gamma:g}, own units)"
+
+    def can_share(self, other: EstimationLaw) -> bool:
+        """Another natural law with the same gamma."""
+        return type(other) is NaturalLaw and other.gamma == self.gamma
+
+
+def _lifted(J: np.ndarray, mass: np.ndarray, radius2: np.ndarray) -> np.ndarray:
+    """J (nb, 4, 4) with each body's normalised smallest eigenvalue at least START_FLOOR."""
+    inverse = np.stack((*(3 * [mass * radius2]), mass), axis=-1)  # D^-2 (nb, 4)
+    d = 1.0 / np.sqrt(inverse)
+    smallest = np.linalg.eigvalsh(d[:, :, None] * J * d[:, None, :])[:, 0]
+    lift = np.maximum(START_FLOOR - smallest, 0.0)
+    return J + (lift[:, None] * inverse)[:, :, None] * np.eye(4)

@@ -143,15 +143,19 @@ def laws_from(args: argparse.Namespace, default: str) -> dict[str, EstimationLaw
         name, *pairs = spec.split(":")
         if name not in REGISTRY:
             raise InputError(f"unknown law {name!r}; choose one of {list(REGISTRY)}")
-        takes = {o.name for o in REGISTRY[name].options}
+        accepted = list(REGISTRY[name].options)
+        if getattr(REGISTRY[name], "forwards_options", False):  # a modifier: its base's too
+            given = dict(pair.partition("=")[::2] for pair in pairs)
+            base = given.get("base", shared.get("base", "slotine-li"))
+            if base in REGISTRY:
+                accepted += list(REGISTRY[str(base)].options)
+        takes = {o.name for o in accepted}
         options = {k: v for k, v in shared.items() if k in takes}
         for pair in pairs:
             key, sep, value = pair.partition("=")
             if not sep:
                 raise InputError(f"law option {pair!r} of {spec!r} must be OPTION=VALUE")
-            textual = any(
-                o.name == key and isinstance(o.default, str) for o in REGISTRY[name].options
-            )
+            textual = any(o.name == key and isinstance(o.default, str) for o in accepted)
             try:
                 options[key] = value if textual else numbers(value)
             except argparse.ArgumentTypeError as err:

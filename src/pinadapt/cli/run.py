@@ -22,6 +22,9 @@ SHOWN = (
     "friction",
     "mass_scale",
     "limits",
+    "disturbance",
+    "noise_position",
+    "noise_velocity",
 )
 
 
@@ -34,6 +37,12 @@ def add_parser(commands) -> argparse.ArgumentParser:
     add_law_arguments(parser, default="exponential")
     add_settings(parser, Scenario)
     parser.add_argument("--no-friction-adaptation", action="store_true")
+    parser.add_argument(
+        "--drift",
+        action="store_true",
+        help="the drift study instead (pinadapt.studies.drift.DRIFT: 60 s, slow motion, "
+        "noise, disturbance; gains designed on the default motion); options override it",
+    )
     parser.add_argument("--out", type=Path, help="write metrics.json, .npz and PNGs here")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNGs")
     parser.add_argument(
@@ -49,15 +58,16 @@ def main(args: argparse.Namespace) -> int:
     from ..model import load_robot
     from ..output.files import write_outputs
     from ..output.tables import format_comparison
+    from ..studies.drift import DRIFT, simulate_drift
     from ..studies.scenario import simulate_scenario
     from ..studies.settings import with_changes
 
     robot = load_robot(args.robot)
-    scenario = with_changes(Scenario(), given_settings(args, Scenario))
+    base = DRIFT if args.drift else Scenario()
+    scenario = with_changes(base, given_settings(args, Scenario))
     laws = laws_from(args, default="exponential")
-    results, settings = simulate_scenario(
-        robot, laws, scenario, adapt_friction=not args.no_friction_adaptation
-    )
+    run = simulate_drift if args.drift else simulate_scenario
+    results, settings = run(robot, laws, scenario, adapt_friction=not args.no_friction_adaptation)
     metrics = {name: result.metrics() for name, result in results.items()}
     shown = {k: settings[k] for k in SHOWN}
     print(f"{robot!r}: {json.dumps(shown)}")
@@ -65,9 +75,11 @@ def main(args: argparse.Namespace) -> int:
     for name, result in results.items():
         margins = settings["margins"][name]
         rho = "n/a" if margins["rho_K"] is None else f"{margins['rho_K']:.3g}"
+        measures = metrics[name]
         print(
             f"{name}: {result.info['controller']}; margins rho_K {rho}, mu {margins['mu']:.3g}; "
-            f"{result.status}"
+            f"consistent at {measures['consistent_fraction']:.1%} of samples, largest relative "
+            f"parameter change {measures['max_relative_parameter_change']:.3g}; {result.status}"
         )
     if args.out is not None:
         document = {

@@ -23,15 +23,18 @@ class NaturalLaw(EstimationLaw):
     Continuous time, with u_b = the body's 10 entries of Y' sigma and U_b its dual
     (tr(U_b dJ) = u_b' d pi_b, :func:`~pinadapt.laws.pseudo_inertia.dual`):
 
-        dJ_b/dt = gamma_b J_b U_b J_b,   gamma_b = gamma * gamma_ref,
+        dJ_b/dt = gamma_b J_b U_b J_b,
 
     the gradient of u' pi in the affine-invariant metric tr(J^-1 dJ J^-1 dJ), whose
     potential is the log-det Bregman divergence D(J*||J) = log det J - log det J*
     + tr(J^-1 J*) - 4. Along the law, d/dt D(J*||J) = tr(J^-1 (J - J*) J^-1 dJ/dt)
     = gamma_b u_b' (pi_hat - pi*)_b, so V = sigma' M sigma / 2 + sum_b D_b / gamma_b has
     dV/dt = -sigma' K sigma, as for the Slotine-Li law: the same tracking argument.
-    Near the start the gain on the mass is gamma_b m^2 and on the second moments of order
-    gamma_b (m r^2)^2: the own-unit gain gamma gamma_ref l^2 of the gradient laws.
+    Its small-signal gain is the (10, 10) block G_b = gamma_b P^-1(J U(.) J) per body
+    (gamma_b m^2 on the mass, of order gamma_b (m r^2)^2 on the second moments): gamma_b is
+    set at reset so that the mean of diag(L^-1 G_b L^-1), L = diag(l) the body's own scales,
+    is gamma * gamma_ref: the same own-unit gain as the gradient laws' Gamma = gamma
+    gamma_ref L^2 (any gamma_b > 0 keeps the Lyapunov argument: V sums D_b / gamma_b).
 
     Discrete time (period dt, u held): the exact geodesic step of that metric,
 
@@ -43,8 +46,18 @@ class NaturalLaw(EstimationLaw):
     any square root F of J). The factor F is kept, never recomputed, so no Cholesky can
     fail on an ill-conditioned J.
 
+    Leakage toward the prior J0 (rate rho [1/s], 0 for the pure law) in the same metric:
+    the natural gradient of the divergence D(J0||J) is J (J^-1 - J^-1 J0 J^-1) J = J - J0,
+    so the law with leakage is dJ/dt = gamma_b J U J - rho (J - J0), i.e. U is replaced by
+    U - (rho / gamma_b)(J^-1 - J^-1 J0 J^-1) and the same geodesic step applies, with
+    gamma_b dt F' U F - rho dt (1 - G G'), G = F^-1 F0: still positive definite for any
+    step. Without it the law is multiplicative (its gain grows like J^2): with noise and
+    no excitation an unidentifiable mass can grow without bound in finite time; the
+    leakage keeps it near the prior while J U J stays below rho J.
+
     Armature and friction (the entries after the bodies) follow the projected gradient
-    x+ = max(0, x + dt gamma gamma_ref l^2 u): rotor inertia and friction stay >= 0.
+    x+ = max(0, x + dt (gamma gamma_ref l^2 u - rho (x - x0))): rotor inertia and friction
+    stay >= 0.
     Entries of a regressor of its own (``other``) follow the plain gradient. A body whose
     initial J is singular or indefinite (massless frames, point masses, URDFs that violate
     the triangle inequality) starts from J + (START_FLOOR - lambda) D^-2, lambda the
@@ -53,6 +66,7 @@ class NaturalLaw(EstimationLaw):
 
     Args:
         gamma: positive scalar, times the designed gamma_ref (dimensionless).
+        rate: leakage rate rho >= 0 toward the initial estimate [1/s].
 
     """
 
@@ -61,15 +75,24 @@ class NaturalLaw(EstimationLaw):
         "natural (log-det Bregman) law on each body's pseudo-inertia: physically "
         "consistent at every period; armature and friction >= 0"
     )
-    options = (LawOption("gamma", 1.0, "1", "gain, times gamma_ref (own units)"),)
+    options = (
+        LawOption("gamma", 1.0, "1", "gain, times gamma_ref (own units)"),
+        LawOption("rate", 0.2, "1/s", "leakage toward the prior, in the same metric (0: none)"),
+    )
     physically_consistent = True
 
-    def __init__(self, gamma: float = 1.0):
+    def __init__(self, gamma: float = 1.0, rate: float = 0.2):
         self.gamma = positive_scalar(gamma, "natural law gamma")
+        self.rate = float(rate)
+        if not (np.isfinite(self.rate) and self.rate >= 0):
+            raise InputError(f"natural law rate must be a number >= 0, got {rate!r}")
         self._layout = ParameterLayout()
         self._factor = np.zeros((0, 4, 4))
         self._rate = 0.0
+        self._rates = np.zeros(0)
         self._gradient = np.zeros(0)
+        self._lower = self._initial = np.zeros(0)
+        self._prior_factor = self._factor
 
     def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
         """Start from ``initial`` (n,); needs ``scaling.layout`` to know the bodies."""
@@ -96,18 +119,29 @@ class NaturalLaw(EstimationLaw):
         J = pseudo.pseudo_inertia(estimate[start:stop].reshape(-1, 10))
         J = _lifted(J, body_scales[:, 0], body_scales[:, 4] / body_scales[:, 0])
         self._factor = np.linalg.cholesky(J)
+        self._prior_factor = self._factor
+        # Each body's rate: the mean own-unit diagonal of its gain block equals gamma gamma_ref.
+        blocks = _unit_blocks(J)  # (nb, 10, 10) at rate 1
+        own = np.einsum("bii->bi", blocks) / body_scales**2
+        self._rates = self._rate / own.mean(axis=1)
         estimate[start:stop] = pseudo.parameters(J).reshape(-1)
+        self._initial = estimate.copy()
         self._publish(estimate)
 
     def update(self, u: np.ndarray, dt: float) -> None:
         """One exact geodesic step per body, a projected gradient step for the rest."""
         start, stop = self._layout.other, self._layout.other + 10 * self._layout.bodies
-        estimate = self._estimate + dt * self._gradient * u
+        estimate = self._estimate + dt * (
+            self._gradient * u - self.rate * (self._estimate - self._initial)
+        )
         np.maximum(estimate, self._lower, out=estimate)
         if stop > start:
             F = self._factor
             U = pseudo.dual(u[start:stop].reshape(-1, 10))
-            A = (self._rate * dt) * np.swapaxes(F, -1, -2) @ U @ F
+            A = (self._rates * dt)[:, None, None] * (np.swapaxes(F, -1, -2) @ U @ F)
+            if self.rate:
+                G = np.linalg.solve(F, self._prior_factor)
+                A += (self.rate * dt) * (G @ np.swapaxes(G, -1, -2) - np.eye(4))
             w, V = np.linalg.eigh(A)
             F = (F @ V) * np.exp(0.5 * w)[:, None, :]
             J = F @ np.swapaxes(F, -1, -2)
@@ -124,21 +158,28 @@ class NaturalLaw(EstimationLaw):
         """
         gain = np.diag(self._gradient.copy())
         start, stop = self._layout.other, self._layout.other + 10 * self._layout.bodies
-        J = self._factor @ np.swapaxes(self._factor, -1, -2)
-        U = pseudo.dual(np.eye(10))  # (10, 4, 4): the dual of each unit input
-        columns = pseudo.parameters(J[:, None] @ U[None] @ J[:, None])  # (nb, 10 in, 10 out)
-        for b, block in enumerate(columns):
+        blocks = _unit_blocks(self._factor @ np.swapaxes(self._factor, -1, -2))
+        for b, block in enumerate(blocks):
             rows = slice(start + 10 * b, start + 10 * b + 10)
-            gain[rows, rows] = self._rate * block.T
+            gain[rows, rows] = self._rates[b] * block
         return gain
 
     def describe(self) -> str:
-        """``"natural (gamma ..., own units)"``."""
-        return f"{self.name} (gamma {self.gamma:g}, own units)"
+        """``"natural (gamma ..., leakage ... /s, own units)"``."""
+        return f"{self.name} (gamma {self.gamma:g}, leakage {self.rate:g}/s, own units)"
 
     def can_share(self, other: EstimationLaw) -> bool:
-        """Another natural law with the same gamma."""
-        return type(other) is NaturalLaw and other.gamma == self.gamma
+        """Another natural law with the same gamma and rate."""
+        return (
+            type(other) is NaturalLaw and other.gamma == self.gamma and other.rate == self.rate
+        )
+
+
+def _unit_blocks(J: np.ndarray) -> np.ndarray:
+    """The gain block P^-1 (J U(.) J) of each body at rate 1, (nb, 10, 10)."""
+    U = pseudo.dual(np.eye(10))  # (10, 4, 4): the dual of each unit input
+    columns = pseudo.parameters(J[:, None] @ U[None] @ J[:, None])  # (nb, input, output)
+    return np.swapaxes(columns, -1, -2)
 
 
 def _lifted(J: np.ndarray, mass: np.ndarray, radius2: np.ndarray) -> np.ndarray:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -22,13 +23,14 @@ class Payload:
 
 @dataclass(frozen=True)
 class SineDisturbance:
-    """tau_d(t) = amplitude * sin(frequency * t) on every joint [N m]; the paper's is
-    amplitude 5 N m, frequency 200 rad/s.
+    """tau_d(t) = amplitude * sin(frequency * t) on every joint [N m], frequency in rad/s;
+    the paper's is amplitude 5 N m, frequency 200 rad/s. ``amplitude`` may be an (nv,)
+    array (one per joint).
     """
 
-    amplitude: float
+    amplitude: Any
     frequency: float
 
-    def __call__(self, t: float) -> float:
-        """The disturbance torque at t [s] (the same on every joint)."""
+    def __call__(self, t: float) -> Any:
+        """The disturbance torque at t [s]: a scalar (every joint) or (nv,)."""
         return self.amplitude * math.sin(self.frequency * t)

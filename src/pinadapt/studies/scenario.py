@@ -23,7 +23,7 @@ from ..model.robot import Robot
 from ..sim.closed_loop import MeasurementNoise, simulate
 from ..sim.limits import Excursion, fit_excursion
 from ..sim.margins import Margins, design_scaling, sampled_margins
-from ..sim.perturbations import Payload
+from ..sim.perturbations import Payload, SineDisturbance
 from ..sim.plant import Plant
 from ..sim.result import Result
 from ..sim.trajectory import SineExcitation, Trajectory, quintic
@@ -77,6 +77,10 @@ class Scenario:
     noise_position: float = setting(0.0, "uniform measurement noise on q", "rad or m")
     noise_velocity: float = setting(0.0, "uniform measurement noise on dq", "rad/s or m/s")
     seed: int = setting(0, "noise seed")
+    disturbance: float = setting(
+        0.0, "sine disturbance torque on every joint, times M_ii(q0)", "N m / (kg m^2)"
+    )
+    disturbance_frequency: float = setting(0.5, "frequency of the disturbance", "Hz")
     torque_limit: str | None = setting(None, "clip torques to the URDF efforts", choices=("urdf",))
 
 
@@ -128,8 +132,17 @@ def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
     true_robot = (
         robot if scenario.mass_scale == 1.0 else robot.with_scaled_inertia(scenario.mass_scale)
     )
+    disturbance = None
+    if scenario.disturbance:
+        disturbance = SineDisturbance(
+            scenario.disturbance * inertia, 2 * np.pi * scenario.disturbance_frequency
+        )
     plant = Plant(
-        true_robot, friction=friction, payloads=payloads, torque_limit=scenario.torque_limit
+        true_robot,
+        friction=friction,
+        payloads=payloads,
+        disturbance=disturbance,
+        torque_limit=scenario.torque_limit,
     )
     trajectory, excursion = _trajectory(robot, scenario)
     designer = AdaptiveController(robot, "none", K=K, Lambda=Lambda)

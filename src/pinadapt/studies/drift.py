@@ -1,0 +1,75 @@
+"""The drift study: hold a pose, move slowly, read noisy sensors, meet a disturbance.
+
+With the regressor poorly excited, measurement noise and a disturbance drive u = Y' sigma
+with no information about the parameters, and the gradient laws integrate it: the
+classical parameter drift (Ioannou & Sun, sec. 8.3). :data:`DRIFT` is the scenario: 60 s
+of a 0.05 rad excitation at 0.02 Hz (one slow period per 50 s), uniform noise of
+1e-3 rad and 1e-2 rad/s, a 0.5 Hz disturbance of 1 N m per kg m^2 of M_ii(q0), no payload.
+The adaptation gains are the ones of the default scenario (designed on its motion, as a
+user running both would have), not designed on this poor motion, which would raise them.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import replace
+
+from ..errors import MarginWarning
+from ..laws import EstimationLaw
+from ..model.robot import Robot
+from ..sim.closed_loop import simulate
+from ..sim.result import Result
+from .scenario import Scenario, build_controllers, build_scenario, scenario_margins
+
+#: The drift scenario (see the module's docstring).
+DRIFT = Scenario(
+    duration=60.0,
+    amplitude=0.05,
+    frequency=0.02,
+    payload_mass=0.0,
+    noise_position=1e-3,
+    noise_velocity=1e-2,
+    disturbance=1.0,
+    disturbance_frequency=0.5,
+)
+
+
+def simulate_drift(
+    robot: Robot,
+    laws: Sequence[str | EstimationLaw] | Mapping[str, str | EstimationLaw],
+    scenario: Scenario = DRIFT,
+    **controller_options,
+) -> tuple[dict[str, Result], dict]:
+    """Run ``scenario`` (default :data:`DRIFT`) once per law, the adaptation gains designed
+    on the default scenario's motion (same K, Lambda, dt, margin).
+
+    Returns:
+        ({label: Result}, settings), as :func:`~pinadapt.studies.scenario.simulate_scenario`.
+
+    """
+    parts = build_scenario(robot, scenario)
+    design = replace(
+        Scenario(),
+        K=scenario.K,
+        K_bandwidth=scenario.K_bandwidth,
+        Lambda=scenario.Lambda,
+        dt=scenario.dt,
+        adaptation_margin=scenario.adaptation_margin,
+    )
+    parts.scaling = build_scenario(robot, design).scaling
+    parts.settings["gain_reference"] = parts.scaling.reference
+    parts.settings["gains_designed_on"] = "the default scenario's motion"
+    controllers = build_controllers(robot, laws, parts, **controller_options)
+    margins = scenario_margins(controllers, parts, scenario)
+    for label, margin in margins.items():
+        for line in margin.advice():
+            warnings.warn(f"{robot.name}, law {label}: {line}", MarginWarning, stacklevel=2)
+    parts.settings["margins"] = {label: margin.to_dict() for label, margin in margins.items()}
+    results = {
+        label: simulate(
+            parts.plant, controller, parts.trajectory, scenario.duration, scenario.dt, parts.noise
+        )
+        for label, controller in controllers.items()
+    }
+    return results, parts.settings

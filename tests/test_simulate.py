@@ -8,7 +8,7 @@ from pinadapt import InputError
 from pinadapt.controller import AdaptiveController
 from pinadapt.laws import ExponentialLaw
 from pinadapt.sim import MeasurementNoise, Plant, simulate
-from pinadapt.sim.result import SERIES, Result
+from pinadapt.sim.result import DIAGNOSTICS, SERIES, Result
 from pinadapt.sim.trajectory import cubic
 from pinadapt.studies import paper
 from pinadapt.studies.paper import build_paper_case, simulate_paper_case
@@ -104,7 +104,7 @@ def test_result_round_trips_through_npz(paper_runs, tmp_path):
     result = paper_runs["exponential"]
     path = result.to_npz(tmp_path / "run.npz")
     again = Result.from_npz(path)
-    for name in SERIES:
+    for name in SERIES + DIAGNOSTICS:
         np.testing.assert_array_equal(getattr(again, name), getattr(result, name))
     assert again.info["parameter_names"] == list(paper.PARAMETER_NAMES)
     assert again.completed

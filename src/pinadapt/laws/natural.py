@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import EstimatorOverflowError, InputError
+from ..errors import InputError, SimulationError
 from ..validation import positive_scalar
 from . import pseudo_inertia as pseudo
 from .law import AdaptationScaling, EstimationLaw, LawOption, ParameterLayout, register
@@ -14,6 +14,9 @@ from .law import AdaptationScaling, EstimationLaw, LawOption, ParameterLayout, r
 #: Least smallest eigenvalue of a body's normalised pseudo-inertia at the start; a body
 #: below it (a massless frame, a point mass, an inconsistent URDF) is lifted to it.
 START_FLOOR = 1e-4
+#: Largest exponent of one step (|eigenvalue| of gamma_b dt F' U F); past it the estimate
+#: would leave double precision within a few periods: EstimatorOverflowError.
+EXPONENT_LIMIT = 50.0
 
 
 @register
@@ -33,7 +36,8 @@ class NaturalLaw(EstimationLaw):
     Its small-signal gain is the (10, 10) block G_b = gamma_b P^-1(J U(.) J) per body
     (gamma_b m^2 on the mass, of order gamma_b (m r^2)^2 on the second moments): gamma_b is
     set at reset so that the mean of diag(L^-1 G_b L^-1), L = diag(l) the body's own scales,
-    is gamma * gamma_ref: the same own-unit gain as the gradient laws' Gamma = gamma
+    is gamma * gamma_ref (gamma_b = gamma gamma_ref for a lifted body, below): the same
+    own-unit gain as the gradient laws' Gamma = gamma
     gamma_ref L^2 (any gamma_b > 0 keeps the Lyapunov argument: V sums D_b / gamma_b).
 
     Discrete time (period dt, u held): the exact geodesic step of that metric,
@@ -62,7 +66,8 @@ class NaturalLaw(EstimationLaw):
     initial J is singular or indefinite (massless frames, point masses, URDFs that violate
     the triangle inequality) starts from J + (START_FLOOR - lambda) D^-2, lambda the
     smallest eigenvalue of D J D, D = diag(1/(r sqrt(l_m)) x3, 1/sqrt(l_m)) from the
-    body's scales: a correction of START_FLOOR times the body's own scale.
+    body's scales: for a massless frame, a mass of START_FLOOR l_m; an inconsistent body
+    moves by its own violation (reported by the diagnostics of the plain laws).
 
     Args:
         gamma: positive scalar, times the designed gamma_ref (dimensionless).
@@ -120,11 +125,14 @@ class NaturalLaw(EstimationLaw):
         J = _lifted(J, body_scales[:, 0], body_scales[:, 4] / body_scales[:, 0])
         self._factor = np.linalg.cholesky(J)
         self._prior_factor = self._factor
-        # Each body's rate: the mean own-unit diagonal of its gain block equals gamma gamma_ref.
+        # Each body's rate: the mean own-unit diagonal of its gain block equals gamma gamma_ref
+        # (lifted bodies, massless frames, keep gamma gamma_ref: they barely move).
         blocks = _unit_blocks(J)  # (nb, 10, 10) at rate 1
         own = np.einsum("bii->bi", blocks) / body_scales**2
-        self._rates = self._rate / own.mean(axis=1)
-        estimate[start:stop] = pseudo.parameters(J).reshape(-1)
+        bodies = estimate[start:stop].reshape(-1, 10)  # a view: lifted bodies change
+        lifted = np.any(pseudo.pseudo_inertia(bodies) != J, axis=(1, 2))
+        self._rates = np.where(lifted, self._rate, self._rate / own.mean(axis=1))
+        bodies[lifted] = pseudo.parameters(J[lifted])
         self._initial = estimate.copy()
         self._publish(estimate)
 
@@ -143,11 +151,15 @@ class NaturalLaw(EstimationLaw):
                 G = np.linalg.solve(F, self._prior_factor)
                 A += (self.rate * dt) * (G @ np.swapaxes(G, -1, -2) - np.eye(4))
             w, V = np.linalg.eigh(A)
+            if not np.all(np.abs(w) < EXPONENT_LIMIT):  # also catches NaN
+                body = int(np.flatnonzero(~np.all(np.abs(w) < EXPONENT_LIMIT, axis=1))[0])
+                raise SimulationError(
+                    f"natural law: the step of body {body} (parameters {start + 10 * body}..) "
+                    f"has exponent {np.max(np.abs(w[body])):.3g} >= {EXPONENT_LIMIT:g}: the "
+                    "estimate would leave double precision (lower the gain)"
+                )
             F = (F @ V) * np.exp(0.5 * w)[:, None, :]
             J = F @ np.swapaxes(F, -1, -2)
-            if not np.isfinite(J).all():
-                body = int(np.flatnonzero(~np.isfinite(J).all(axis=(1, 2)))[0])
-                raise EstimatorOverflowError(start + 10 * body, float(np.max(np.abs(w))))
             self._factor = F
             estimate[start:stop] = pseudo.parameters(J).reshape(-1)
         self._publish(estimate)

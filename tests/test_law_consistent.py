@@ -1,0 +1,185 @@
+"""The natural law: every body stays physically consistent, whatever the input or step."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from pinadapt.cli import main
+from pinadapt import InputError
+from pinadapt.laws import AdaptationScaling, NaturalLaw, ParameterLayout, describe_laws
+from pinadapt.laws import pseudo_inertia as pseudo
+from pinadapt.studies.scenario import Scenario, simulate_scenario
+
+
+def random_bodies(rng, n):
+    """n random physically consistent bodies, (n, 10): solid boxes of random mass and
+    sides, moved by a random rigid motion (Pinocchio's se3Action), so J > 0.
+    """
+    bodies = []
+    for _ in range(n):
+        box = pin.Inertia.FromBox(rng.uniform(0.05, 20), *rng.uniform(0.02, 0.6, 3))
+        placement = pin.SE3(pin.exp3(rng.normal(size=3)), rng.uniform(-0.4, 0.4, 3))
+        bodies.append(placement.act(box).toDynamicParameters())
+    return np.array(bodies)
+
+
+def scaling_for(parameters, nv):
+    """Own-unit scales as the regressor makes them (mass, m r, m r^2), friction scale 1."""
+    bodies = parameters.reshape(-1, 10)
+    mass = bodies[:, 0]
+    traces = bodies[:, 4] + bodies[:, 6] + bodies[:, 9]
+    r = np.maximum(np.sqrt(traces / (2 * mass)), 0.01)
+    per = np.column_stack((mass, *(3 * [mass * r]), *(6 * [mass * r**2]))).reshape(-1)
+    scales = np.concatenate((per, np.ones(2 * nv)))
+    layout = ParameterLayout(bodies=len(bodies), friction=2 * nv)
+    return AdaptationScaling(scales, 1.0, None, layout)
+
+
+def consistent_by_pinocchio(pi):
+    """Independent check: Pinocchio's pseudo-inertia of each body is positive definite."""
+    for body in pi.reshape(-1, 10):
+        J = pin.PseudoInertia.FromDynamicParameters(body).toMatrix()
+        if np.linalg.eigvalsh(J)[0] <= 0:
+            return False
+    return True
+
+
+def test_pseudo_inertia_agrees_with_pinocchio():
+    rng = np.random.default_rng(0)
+    for body in random_bodies(rng, 20):
+        J = pin.PseudoInertia.FromDynamicParameters(body).toMatrix()
+        np.testing.assert_allclose(pseudo.pseudo_inertia(body), J, atol=1e-12)
+        np.testing.assert_allclose(pseudo.parameters(J), body, atol=1e-12)
+        u, d = rng.normal(size=(2, 10))
+        assert np.trace(pseudo.dual(u) @ pseudo.pseudo_inertia(d)) == pytest.approx(u @ d)
+
+
+def input_for(law, step, rng):
+    """An input u whose step exponent gamma_b dt F' U F is a random symmetric matrix of norm
+    ``step`` for each body (any direction, any size relative to the current estimate).
+    """
+    F = law._factor
+    S = rng.normal(size=(len(F), 4, 4))
+    S = S + np.swapaxes(S, -1, -2)
+    S *= step / np.linalg.norm(S, axis=(1, 2), keepdims=True)
+    inverse = np.linalg.inv(F)
+    U = np.swapaxes(inverse, -1, -2) @ S @ inverse / law._rates[:, None, None]
+    basis = pseudo.pseudo_inertia(np.eye(10))  # J(e_i), (10, 4, 4)
+    return np.einsum("bij,kji->bk", U, basis).reshape(-1)  # u_i = tr(U J(e_i))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_every_body_stays_consistent_for_any_input_and_step(seed):
+    rng = np.random.default_rng(seed)
+    nb, nv = int(rng.integers(1, 6)), 3
+    pi = random_bodies(rng, nb).reshape(-1)
+    law = NaturalLaw(gamma=float(rng.uniform(0.1, 3)), rate=float(rng.uniform(0, 1)))
+    scaling = scaling_for(pi, nv)
+    law.reset(np.concatenate((pi, np.zeros(2 * nv))), scaling)
+    for _ in range(300):
+        dt = float(10.0 ** rng.uniform(-4, -2))  # steps of up to 10 periods at 1 kHz
+        step = 10.0 ** rng.uniform(-3, 0.5)  # up to a factor e^3 per step
+        u = np.concatenate((input_for(law, step / dt, rng), rng.normal(size=2 * nv) / dt))
+        law.update(u, dt)
+        assert consistent_by_pinocchio(law.estimate[: pi.size])
+        assert np.all(law.estimate[pi.size :] >= 0)  # friction
+    assert np.isfinite(law.estimate).all()
+
+
+def test_small_steps_follow_the_continuous_law_and_its_gain():
+    rng = np.random.default_rng(1)
+    pi = random_bodies(rng, 2).reshape(-1)
+    law = NaturalLaw(gamma=1.0, rate=0.0)
+    law.reset(np.concatenate((pi, np.ones(4))), scaling_for(pi, 2))
+    G = law.small_signal_gain()
+    u = rng.normal(size=24)
+    dt = 1e-7
+    start = law.estimate.copy()
+    law.update(u, dt)
+    np.testing.assert_allclose((law.estimate - start) / dt, G @ u, rtol=1e-5, atol=1e-9)
+    # the gain block of a body is gamma_b P^-1(J U J), as the docstring says
+    J = pseudo.pseudo_inertia(start[:10])
+    block = pseudo.parameters(J @ pseudo.dual(u[:10]) @ J)
+    assert block @ (G[:10, :10] @ u[:10]) > 0  # same direction up to the body's rate
+    np.testing.assert_allclose(G[:10, :10] @ u[:10] / block, law._rates[0], rtol=1e-9)
+
+
+def test_bregman_divergence_moves_as_the_lyapunov_argument_says():
+    """d/dt D(J*||J) = gamma_b u' (pi_hat - pi*) along the law (rate 0)."""
+    rng = np.random.default_rng(2)
+    pi, true = random_bodies(rng, 2)
+    law = NaturalLaw(rate=0.0)
+    law.reset(pi, scaling_for(pi, 0))
+
+    def divergence(p):
+        J, Js = pseudo.pseudo_inertia(p), pseudo.pseudo_inertia(true)
+        return (
+            np.linalg.slogdet(J)[1] - np.linalg.slogdet(Js)[1] + np.trace(np.linalg.solve(J, Js))
+        )
+
+    u, dt = rng.normal(size=10), 1e-7
+    before = divergence(law.estimate)
+    law.update(u, dt)
+    rate = (divergence(law.estimate) - before) / dt
+    assert rate == pytest.approx(law._rates[0] * u @ (pi - true), rel=1e-4)
+
+
+def test_massless_and_inconsistent_bodies_start_lifted_and_stay_consistent():
+    rng = np.random.default_rng(3)
+    good = random_bodies(rng, 1)[0]
+    massless = np.zeros(10)
+    bad = good.copy()
+    bad[4] = 10 * (good[6] + good[9])  # Ixx > Iyy + Izz: triangle inequality broken
+    pi = np.concatenate((good, massless, bad))
+    scales = scaling_for(np.concatenate((good, good, good)), 0)
+    law = NaturalLaw()
+    law.reset(pi, scales)
+    np.testing.assert_array_equal(law.estimate[:10], good)  # consistent bodies untouched
+    assert consistent_by_pinocchio(law.estimate)
+    assert law.estimate[10] == pytest.approx(1e-4 * good[0], rel=1e-6)  # lifted, tiny
+    for _ in range(200):
+        law.update(input_for(law, 0.05 / 1e-3, rng), 1e-3)
+        assert consistent_by_pinocchio(law.estimate)
+
+
+def test_natural_law_needs_the_layout_and_is_marked_consistent():
+    with pytest.raises(InputError, match="layout"):
+        NaturalLaw().reset(np.ones(10))
+    with pytest.raises(InputError, match="rate"):
+        NaturalLaw(rate=-1)
+    marks = {law["name"]: law["physically_consistent"] for law in describe_laws()}
+    assert marks["natural"] is True
+    assert not any(marks[n] for n in ("slotine-li", "exponential", "leak", "projection"))
+
+
+def test_closed_loop_diagnostics_natural_against_slotine_li(two_link):
+    results, _ = simulate_scenario(
+        two_link, ["slotine-li", "natural"], Scenario(duration=1.0, mass_scale=1.3)
+    )
+    natural, plain = (results[n] for n in ("natural", "slotine-li"))
+    assert natural.completed and plain.completed
+    assert natural.metrics()["consistent_fraction"] == 1.0
+    assert np.all(natural.pseudo_inertia_eigenvalue > 0)
+    # the diagnostics are Pinocchio's pseudo-inertia eigenvalues of the recorded estimates
+    k = len(plain.t) // 2
+    for b, body in enumerate(plain.parameter_estimate[k].reshape(-1, 10)):
+        J = pin.PseudoInertia.FromDynamicParameters(body).toMatrix()
+        expected = np.linalg.eigvalsh(J)[0]
+        assert plain.pseudo_inertia_eigenvalue[k, b] == pytest.approx(expected, abs=1e-12)
+    change = plain.relative_parameter_change
+    assert change[0] == 0 and change.max() == plain.metrics()["max_relative_parameter_change"]
+    e_nat = sum(natural.metrics()["error_norm_sampled"])
+    assert e_nat <= 1.2 * sum(plain.metrics()["error_norm_sampled"])
+
+
+def test_natural_law_from_the_command_line(tmp_path, capsys):
+    code = main(
+        ["run", "--robot", "two_link", "--law", "natural:gamma=2", "--duration", "0.2",
+         "--out", str(tmp_path), "--no-figures"]
+    )
+    assert code == 0
+    import json
+
+    cases = json.loads((tmp_path / "metrics.json").read_text())["cases"]
+    assert cases["natural:gamma=2"]["consistent_fraction"] == 1.0
+    assert "max_relative_parameter_change" in cases["natural:gamma=2"]

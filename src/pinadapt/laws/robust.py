@@ -18,7 +18,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import EstimatorOverflowError, InputError
 from ..validation import positive_scalar
 from .law import AdaptationScaling, EstimationLaw, LawOption, register
 
@@ -174,7 +174,8 @@ class ProjectionLaw(Modifier):
     Default box: theta0 +- bound * extents, the extents of the scaling (each parameter's
     robot-wide total of its kind: a payload up to the robot's own mass fits). At each
     period the base law is advanced; if an entry would leave the box, the base law is put
-    back and advanced again with that entry's input set to zero (the discrete projection
+    back and advanced again with that entry's input set to zero, until no entry leaves
+    (an entry whose trial step overflows counts as leaving; the discrete projection
     operator of Ioannou & Sun, sec. 8.5: the motion along the boundary's normal is removed).
     For an elementwise base law (each estimate moved by its own input only: the exponential
     law, Slotine-Li with a diagonal Gamma) an entry with zero input does not move, so the
@@ -231,13 +232,25 @@ class ProjectionLaw(Modifier):
     def update(self, u: np.ndarray, dt: float) -> None:
         """Advance; redo with zero input on the entries that would leave the box."""
         saved = _state(self.base)
-        self.base.update(u, dt)
-        estimate = self.base.estimate
-        outside = (estimate < self.lower) | (estimate > self.upper)
-        if outside.any():
+        frozen = np.zeros(u.shape, dtype=bool)
+        while True:
+            try:
+                self.base.update(np.where(frozen, 0.0, u), dt)
+            except EstimatorOverflowError as err:  # far outside: freeze it, try again
+                index = int(err.parameter)
+                if frozen[index]:
+                    raise
+                frozen[index] = True
+                for law, state in saved:
+                    vars(law).update(state)
+                continue
+            estimate = self.base.estimate
+            outside = ((estimate < self.lower) | (estimate > self.upper)) & ~frozen
+            if not outside.any():
+                break
+            frozen |= outside
             for law, state in saved:
                 vars(law).update(state)
-            self.base.update(np.where(outside, 0.0, u), dt)
         self._publish(self.base.estimate)
 
 

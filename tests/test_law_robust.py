@@ -1,0 +1,172 @@
+"""Robust modifiers over any law: leakage bounds, dead zone, projection stays in its box."""
+
+import numpy as np
+import pytest
+
+from pinadapt import EstimatorOverflowError, InputError
+from pinadapt.cli import main
+from pinadapt.laws import (
+    AdaptationScaling,
+    DeadZoneLaw,
+    ExponentialLaw,
+    LeakLaw,
+    NaturalLaw,
+    ParameterLayout,
+    ProjectionLaw,
+    SlotineLiLaw,
+    make_law,
+)
+from pinadapt.studies.drift import DRIFT, simulate_drift
+
+
+def random_scaling(rng, n):
+    scales = 10.0 ** rng.uniform(-3, 1, n)
+    return AdaptationScaling(scales, float(10.0 ** rng.uniform(-1, 2)), 3 * scales)
+
+
+@pytest.mark.parametrize("seed", range(3))
+@pytest.mark.parametrize("base", ["slotine-li", "exponential"])
+def test_projection_never_leaves_its_box(seed, base):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 12))
+    scaling = random_scaling(rng, n)
+    initial = rng.normal(size=n) * scaling.scales
+    law = ProjectionLaw(base=base, bound=float(rng.uniform(0.05, 2)))
+    law.reset(initial, scaling)
+    np.testing.assert_allclose(law.upper - law.lower, 2 * law.value * scaling.extents)
+    reference = make_law(base)
+    reference.reset(initial, scaling)
+    hit = False
+    for _ in range(400):
+        u = rng.normal(size=n) / scaling.scales * 10.0 ** rng.uniform(0, 4)
+        dt = float(10.0 ** rng.uniform(-4, -1))
+        law.update(u, dt)
+        estimate = law.estimate
+        assert np.all(estimate >= law.lower) and np.all(estimate <= law.upper)
+        try:
+            reference.update(u, dt)
+        except EstimatorOverflowError:  # the exponential law without the box may overflow
+            hit = True
+            continue
+        free = reference.estimate
+        hit |= bool(np.any((free < law.lower) | (free > law.upper)))
+    assert hit  # the same law without the box would have left it
+
+
+def test_projection_is_the_base_law_inside_the_box_and_refuses_coupled_laws():
+    rng = np.random.default_rng(5)
+    scaling = random_scaling(rng, 6)
+    law, plain = ProjectionLaw(bound=1e6), SlotineLiLaw()
+    initial = np.ones(6)
+    law.reset(initial, scaling)
+    plain.reset(initial, scaling)
+    for _ in range(50):
+        u = rng.normal(size=6)
+        law.update(u, 1e-3)
+        plain.update(u, 1e-3)
+    np.testing.assert_array_equal(law.estimate, plain.estimate)
+    with pytest.raises(InputError, match="elementwise"):
+        ProjectionLaw(base=SlotineLiLaw(gamma=np.ones((6, 6)) + np.eye(6))).reset(initial)
+    with pytest.raises(InputError, match="outside"):
+        ProjectionLaw(lower=2.0).reset(initial)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_leakage_bounds_slotine_li_whatever_the_input(seed):
+    """|theta - theta0| <= Gamma b / rate for |u| <= b (Ioannou & Sun, sec. 8.4.1)."""
+    rng = np.random.default_rng(seed)
+    n = 5
+    scaling = random_scaling(rng, n)
+    rate = float(rng.uniform(0.05, 2))
+    law = LeakLaw(rate=rate)
+    law.reset(np.zeros(n), scaling)
+    gain = scaling.reference * scaling.scales**2
+    b = 1.0 / scaling.scales
+    for _ in range(3000):
+        u = b * rng.choice([-1.0, 1.0], n) if rng.random() < 0.5 else b * np.sign(rng.normal())
+        law.update(u, 1e-2)
+        assert np.all(np.abs(law.estimate) <= gain * b / rate * (1 + 1e-9))
+
+
+def test_leakage_pulls_every_base_law_back_to_the_prior():
+    rng = np.random.default_rng(1)
+    scaling = random_scaling(rng, 4)
+    for base in ("slotine-li", "exponential"):
+        law = LeakLaw(base=base, rate=1.0)
+        law.reset(np.ones(4), scaling)
+        for _ in range(200):
+            law.update(rng.normal(size=4) / scaling.scales, 1e-3)
+        moved = np.abs(law.estimate - 1).max()
+        for _ in range(20000):
+            law.update(np.zeros(4), 1e-3)
+        assert np.abs(law.estimate - 1).max() < 1e-6 * max(moved, 1e-300) + 1e-15
+
+
+def test_dead_zone_stops_adaptation_inside_and_scales_it_outside():
+    scaling = AdaptationScaling(np.ones(3))
+    law, plain = DeadZoneLaw(width=0.1), SlotineLiLaw()
+    law.reset(np.zeros(3), scaling)
+    plain.reset(np.zeros(3), scaling)
+    u = np.array([1.0, -2.0, 3.0])
+    law.observe(np.full(2, 0.099))
+    law.update(u, 1e-3)
+    np.testing.assert_array_equal(law.estimate, 0.0)
+    law.observe(np.array([0.4, 0.0]))  # RMS 0.4 / sqrt(2); factor 1 - 0.1 / that
+    law.update(u, 1e-3)
+    plain.update(u * (1 - 0.1 / (0.4 / np.sqrt(2))), 1e-3)
+    np.testing.assert_allclose(law.estimate, plain.estimate)
+
+
+def test_modifiers_over_the_natural_law_stay_consistent():
+    from pinadapt.sim.consistency import consistent_fraction
+    from pinadapt.laws.pseudo_inertia import smallest_eigenvalue
+
+    rng = np.random.default_rng(2)
+    body = np.array([2.0, 0.1, 0.0, 0.2, 0.05, 0.0, 0.06, 0.0, 0.0, 0.03])
+    scaling = AdaptationScaling(
+        np.concatenate((np.tile([2.0, 0.3, 0.3, 0.3, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05], 2),
+                        np.ones(2))),
+        1.0, None, ParameterLayout(bodies=2, friction=2),
+    )
+    for law in (LeakLaw(base=NaturalLaw()), DeadZoneLaw(base=NaturalLaw(), width=1e-3)):
+        law.reset(np.concatenate((body, body, np.zeros(2))), scaling)
+        eigen = []
+        for _ in range(300):
+            law.observe(rng.normal(size=2))
+            law.update(rng.normal(size=22) * 3 / scaling.scales, 1e-3)
+            eigen.append(smallest_eigenvalue(law.estimate[:20].reshape(2, 10)))
+        assert consistent_fraction(np.array(eigen)) == 1.0 and np.min(eigen) > 0
+
+
+def test_make_law_and_the_command_line_forward_options_to_the_base():
+    law = make_law("leak", base="exponential", rate=0.5, scale=2.0)
+    assert isinstance(law.base, ExponentialLaw) and law.base.scale == 2.0 and law.value == 0.5
+    with pytest.raises(InputError, match="no option"):
+        make_law("leak", base="slotine-li", scale=2.0)
+    with pytest.raises(InputError, match="positive"):
+        make_law("dead-zone", width=-1)
+    a, b = make_law("leak", rate=0.3), make_law("leak", rate=0.3)
+    assert a.can_share(b) and not a.can_share(make_law("leak", rate=0.4))
+
+
+def test_drift_study_plain_law_drifts_more_than_robust_ones(two_link):
+    from dataclasses import replace
+
+    results, settings = simulate_drift(
+        two_link, ["slotine-li", "leak", "dead-zone"], replace(DRIFT, duration=3.0)
+    )
+    change = {k: r.metrics()["max_relative_parameter_change"] for k, r in results.items()}
+    assert all(r.completed for r in results.values())
+    assert change["dead-zone"] < change["slotine-li"] and change["leak"] < change["slotine-li"]
+    assert settings["gains_designed_on"] == "the default scenario's motion"
+
+
+def test_run_drift_from_the_command_line(tmp_path, capsys):
+    code = main(
+        ["run", "--robot", "two_link", "--drift", "--duration", "0.3", "--law",
+         "leak:base=slotine-li:gamma=0.5", "--law", "projection", "--no-figures",
+         "--out", str(tmp_path)]
+    )
+    assert code == 0
+    out = capsys.readouterr().out
+    assert "leak (rate 0.2) over slotine-li (Gamma 0.5" in out and "consistent at" in out

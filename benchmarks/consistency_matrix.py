@@ -100,7 +100,9 @@ def markdown(rows: list[dict]) -> str:
             f"{_cell(drift['slotine-li'])} | {_cell(drift['natural'])} |"
         )
     lines.append("")
-    lines.append("cells: sum over joints of the sampled error norm / fraction of consistent samples")
+    lines.append(
+        "cells: sum over joints of the sampled error norm / fraction of consistent samples"
+    )
     return "\n".join(lines)
 
 
@@ -121,9 +123,7 @@ def main(argv: list[str] | None = None) -> int:
     start = time.perf_counter()
     n = len(items)
     with ProcessPoolExecutor(args.jobs) as pool:
-        rows = list(
-            pool.map(measure, items, [args.duration] * n, [args.drift_duration] * n)
-        )
+        rows = list(pool.map(measure, items, [args.duration] * n, [args.drift_duration] * n))
     print(markdown(rows))
     print(f"\n{len(rows)} robots in {time.perf_counter() - start:.0f} s", file=sys.stderr)
     if args.json:

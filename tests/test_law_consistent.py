@@ -4,8 +4,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pinadapt.cli import main
 from pinadapt import InputError
+from pinadapt.cli import main
 from pinadapt.laws import AdaptationScaling, NaturalLaw, ParameterLayout, describe_laws
 from pinadapt.laws import pseudo_inertia as pseudo
 from pinadapt.studies.scenario import Scenario, simulate_scenario
@@ -113,9 +113,7 @@ def test_bregman_divergence_moves_as_the_lyapunov_argument_says():
 
     def divergence(p):
         J, Js = pseudo.pseudo_inertia(p), pseudo.pseudo_inertia(true)
-        return (
-            np.linalg.slogdet(J)[1] - np.linalg.slogdet(Js)[1] + np.trace(np.linalg.solve(J, Js))
-        )
+        return np.linalg.slogdet(J)[1] - np.linalg.slogdet(Js)[1] + np.trace(np.linalg.solve(J, Js))
 
     u, dt = rng.normal(size=10), 1e-7
     before = divergence(law.estimate)
@@ -174,8 +172,18 @@ def test_closed_loop_diagnostics_natural_against_slotine_li(two_link):
 
 def test_natural_law_from_the_command_line(tmp_path, capsys):
     code = main(
-        ["run", "--robot", "two_link", "--law", "natural:gamma=2", "--duration", "0.2",
-         "--out", str(tmp_path), "--no-figures"]
+        [
+            "run",
+            "--robot",
+            "two_link",
+            "--law",
+            "natural:gamma=2",
+            "--duration",
+            "0.2",
+            "--out",
+            str(tmp_path),
+            "--no-figures",
+        ]
     )
     assert code == 0
     import json

@@ -118,15 +118,18 @@ def test_dead_zone_stops_adaptation_inside_and_scales_it_outside():
 
 
 def test_modifiers_over_the_natural_law_stay_consistent():
-    from pinadapt.sim.consistency import consistent_fraction
     from pinadapt.laws.pseudo_inertia import smallest_eigenvalue
+    from pinadapt.sim.consistency import consistent_fraction
 
     rng = np.random.default_rng(2)
     body = np.array([2.0, 0.1, 0.0, 0.2, 0.05, 0.0, 0.06, 0.0, 0.0, 0.03])
     scaling = AdaptationScaling(
-        np.concatenate((np.tile([2.0, 0.3, 0.3, 0.3, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05], 2),
-                        np.ones(2))),
-        1.0, None, ParameterLayout(bodies=2, friction=2),
+        np.concatenate(
+            (np.tile([2.0, 0.3, 0.3, 0.3, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05], 2), np.ones(2))
+        ),
+        1.0,
+        None,
+        ParameterLayout(bodies=2, friction=2),
     )
     for law in (LeakLaw(base=NaturalLaw()), DeadZoneLaw(base=NaturalLaw(), width=1e-3)):
         law.reset(np.concatenate((body, body, np.zeros(2))), scaling)
@@ -163,9 +166,21 @@ def test_drift_study_plain_law_drifts_more_than_robust_ones(two_link):
 
 def test_run_drift_from_the_command_line(tmp_path, capsys):
     code = main(
-        ["run", "--robot", "two_link", "--drift", "--duration", "0.3", "--law",
-         "leak:base=slotine-li:gamma=0.5", "--law", "projection", "--no-figures",
-         "--out", str(tmp_path)]
+        [
+            "run",
+            "--robot",
+            "two_link",
+            "--drift",
+            "--duration",
+            "0.3",
+            "--law",
+            "leak:base=slotine-li:gamma=0.5",
+            "--law",
+            "projection",
+            "--no-figures",
+            "--out",
+            str(tmp_path),
+        ]
     )
     assert code == 0
     out = capsys.readouterr().out

@@ -10,8 +10,9 @@ nbclient = pytest.importorskip("nbclient", reason="the notebooks extra is not in
 NOTEBOOKS = sorted((Path(__file__).parents[1] / "notebooks").glob("*.ipynb"))
 
 
-def test_there_are_four_notebooks():
-    assert [p.name[0] for p in NOTEBOOKS] == ["1", "2", "3", "4"]
+def test_notebooks_are_numbered_from_one():
+    numbers = [int(p.name.split("-")[0]) for p in NOTEBOOKS]
+    assert len(numbers) >= 4 and numbers == sorted(set(numbers)) and numbers[0] == 1
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])

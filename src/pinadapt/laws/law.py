@@ -57,7 +57,8 @@ class ParameterLayout:
         """The layout of theta[piece], for a slice that does not cut a body in two."""
         edges = np.cumsum([0, self.other, 10 * self.bodies, self.armature, self.friction])
         start, stop, _ = piece.indices(self.size)
-        counts = [max(0, min(stop, b) - max(start, a)) for a, b in zip(edges[:-1], edges[1:])]
+        pairs = zip(edges[:-1], edges[1:], strict=True)
+        counts = [max(0, min(stop, b) - max(start, a)) for a, b in pairs]
         if counts[1] % 10:
             raise ValueError(f"slice {piece} cuts an inertial body in two")
         return ParameterLayout(counts[1] // 10, counts[2], counts[3], counts[0])
@@ -148,7 +149,7 @@ class EstimationLaw(ABC):
         estimate.flags.writeable = False
         self._estimate = estimate
 
-    def observe(self, sigma: np.ndarray) -> None:
+    def observe(self, sigma: np.ndarray) -> None:  # noqa: B027 (optional hook)
         """Told sigma (nv,) [rad/s] before each :meth:`update`; laws that use it (the dead
         zone) override this, the others ignore it.
         """

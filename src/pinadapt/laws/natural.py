@@ -169,7 +169,7 @@ class NaturalLaw(EstimationLaw):
         (10, 10) block gamma_b P^-1 (J U(.) J) per body, diagonal elsewhere.
         """
         gain = np.diag(self._gradient.copy())
-        start, stop = self._layout.other, self._layout.other + 10 * self._layout.bodies
+        start = self._layout.other
         blocks = _unit_blocks(self._factor @ np.swapaxes(self._factor, -1, -2))
         for b, block in enumerate(blocks):
             rows = slice(start + 10 * b, start + 10 * b + 10)
@@ -182,9 +182,7 @@ class NaturalLaw(EstimationLaw):
 
     def can_share(self, other: EstimationLaw) -> bool:
         """Another natural law with the same gamma and rate."""
-        return (
-            type(other) is NaturalLaw and other.gamma == self.gamma and other.rate == self.rate
-        )
+        return type(other) is NaturalLaw and other.gamma == self.gamma and other.rate == self.rate
 
 
 def _unit_blocks(J: np.ndarray) -> np.ndarray:

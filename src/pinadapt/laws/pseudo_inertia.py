@@ -50,9 +50,7 @@ def parameters(J: np.ndarray) -> np.ndarray:
     """pi (..., 10) of pseudo-inertias J (..., 4, 4) (symmetrised)."""
     J = 0.5 * (J + np.swapaxes(J, -1, -2))
     inertia = _trace_swap(J[..., :3, :3])
-    return np.concatenate(
-        (J[..., 3:, 3], J[..., :3, 3], inertia[..., _ROWS, _COLS]), axis=-1
-    )
+    return np.concatenate((J[..., 3:, 3], J[..., :3, 3], inertia[..., _ROWS, _COLS]), axis=-1)
 
 
 def dual(u: np.ndarray) -> np.ndarray:

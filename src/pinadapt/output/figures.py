@@ -240,17 +240,43 @@ def comparison(results: Mapping[str, Result]) -> Figure:
 
 
 def plot_result(result: Result, kind: str = "tracking", **kwargs) -> Figure:
-    """One figure of one result: ``kind`` in tracking, errors, torques, parameters, friction."""
+    """One figure of one result: ``kind`` in tracking, errors, torques, parameters, friction,
+    consistency.
+    """
     kinds = {
         "tracking": lambda: tracking(result, **kwargs),
         "errors": lambda: errors({label_of(result): result}, **kwargs),
         "torques": lambda: torques(result),
         "parameters": lambda: estimates(result, "parameters", **kwargs),
         "friction": lambda: estimates(result, "friction", **kwargs),
+        "consistency": lambda: consistency({label_of(result): result}),
     }
     if kind not in kinds:
         raise InputError(f"unknown plot kind {kind!r}; choose one of {sorted(kinds)}")
     return kinds[kind]()
+
+
+def consistency(results: Mapping[str, Result]) -> Figure:
+    """Per run: the smallest pseudo-inertia eigenvalue over the bodies (symlog; below 0 a
+    body is physically inconsistent) and the largest relative parameter change.
+    """
+    fig, axes = new_figure(2, sharex=True)
+    for label, result in results.items():
+        eigen, change = result.pseudo_inertia_eigenvalue, result.relative_parameter_change
+        if eigen is not None and eigen.shape[1]:
+            axes[0, 0].plot(result.t, eigen.min(axis=1), label=label)
+        if change is not None:
+            axes[1, 0].plot(result.t, change, label=label)
+    axes[0, 0].axhline(0.0, color="k", lw=0.8)
+    axes[0, 0].set_yscale("symlog", linthresh=1e-6)
+    axes[0, 0].set_ylabel("min eig J [kg m²]")
+    axes[1, 0].set_yscale("log")
+    axes[1, 0].set_ylabel("max |Δθ_i| / l_i")
+    axes[1, 0].set_xlabel("time [s]")
+    for ax in axes[:, 0]:
+        _decorate(ax)
+    fig.suptitle(f"Physical consistency and parameter change{_gains_of(results)}")
+    return fig
 
 
 def save_figures(
@@ -271,6 +297,11 @@ def save_figures(
     figures["error-norms"] = error_norms(results)
     figures["effort-integral"] = effort_integral(results)
     figures["comparison"] = comparison(results)
+    if any(
+        r.pseudo_inertia_eigenvalue is not None and r.pseudo_inertia_eigenvalue.shape[1]
+        for r in results.values()
+    ):
+        figures["consistency"] = consistency(results)
     if friction_names:
         figures["friction-estimates"] = friction_comparison(results, friction_names, true_friction)
     paths = []

@@ -11,8 +11,8 @@ import pinocchio as pin
 from ..controller import AdaptiveController
 from ..errors import InputError, PinadaptError, SimulationError
 from ..validation import gain_to_json, positive_scalar
-from .plant import Plant
 from .consistency import diagnostics
+from .plant import Plant
 from .result import DIAGNOSTICS, SERIES, Result
 from .trajectory import Trajectory
 

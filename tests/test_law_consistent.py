@@ -191,3 +191,17 @@ def test_natural_law_from_the_command_line(tmp_path, capsys):
     cases = json.loads((tmp_path / "metrics.json").read_text())["cases"]
     assert cases["natural:gamma=2"]["consistent_fraction"] == 1.0
     assert "max_relative_parameter_change" in cases["natural:gamma=2"]
+
+
+def test_layout_of_a_slice_and_natural_law_without_friction_adaptation(two_link):
+    layout = ParameterLayout(bodies=2, armature=2, friction=4)
+    assert layout.part(slice(0, 22)) == ParameterLayout(bodies=2, armature=2)
+    assert layout.part(slice(22, 26)) == ParameterLayout(friction=4)
+    with pytest.raises(ValueError, match="cuts"):
+        layout.part(slice(0, 5))
+    results, _ = simulate_scenario(
+        two_link, ["natural"], Scenario(duration=0.3), adapt_friction=False
+    )
+    assert results["natural"].completed
+    assert results["natural"].metrics()["consistent_fraction"] == 1.0
+    np.testing.assert_array_equal(results["natural"].friction_estimate, 0.0)

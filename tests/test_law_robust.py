@@ -108,10 +108,10 @@ def test_dead_zone_stops_adaptation_inside_and_scales_it_outside():
     law.reset(np.zeros(3), scaling)
     plain.reset(np.zeros(3), scaling)
     u = np.array([1.0, -2.0, 3.0])
-    law.observe(np.full(2, 0.099))
+    law.observe_sigma(np.full(2, 0.099))
     law.update(u, 1e-3)
     np.testing.assert_array_equal(law.estimate, 0.0)
-    law.observe(np.array([0.4, 0.0]))  # RMS 0.4 / sqrt(2); factor 1 - 0.1 / that
+    law.observe_sigma(np.array([0.4, 0.0]))  # RMS 0.4 / sqrt(2); factor 1 - 0.1 / that
     law.update(u, 1e-3)
     plain.update(u * (1 - 0.1 / (0.4 / np.sqrt(2))), 1e-3)
     np.testing.assert_allclose(law.estimate, plain.estimate)
@@ -135,7 +135,7 @@ def test_modifiers_over_the_natural_law_stay_consistent():
         law.reset(np.concatenate((body, body, np.zeros(2))), scaling)
         eigen = []
         for _ in range(300):
-            law.observe(rng.normal(size=2))
+            law.observe_sigma(rng.normal(size=2))
             law.update(rng.normal(size=22) * 3 / scaling.scales, 1e-3)
             eigen.append(smallest_eigenvalue(law.estimate[:20].reshape(2, 10)))
         assert consistent_fraction(np.array(eigen)) == 1.0 and np.min(eigen) > 0

@@ -39,6 +39,8 @@ class Modifier(EstimationLaw):
 
     def __init__(self, base: str | EstimationLaw = "slotine-li", value: float = 1.0, **options):
         self.base = _base_law(base, options)
+        # the base law's: a modifier over the composite law passes its prediction on
+        self.prediction_bandwidth = self.base.prediction_bandwidth
         self.value = positive_scalar(value, f"{self.name} {self.parameter}")
         self._initial = np.zeros(0)
 
@@ -48,9 +50,13 @@ class Modifier(EstimationLaw):
         self._initial = self.base.estimate.copy()
         self._publish(self.base.estimate)
 
-    def observe(self, sigma: np.ndarray) -> None:
+    def observe(self, regressor: np.ndarray, torque: np.ndarray) -> None:
+        """Pass the filtered regressor and torque on to the base law."""
+        self.base.observe(regressor, torque)
+
+    def observe_sigma(self, sigma: np.ndarray) -> None:
         """Pass sigma on to the base law."""
-        self.base.observe(sigma)
+        self.base.observe_sigma(sigma)
 
     def update(self, u: np.ndarray, dt: float) -> None:
         """The base law's update with the modified input."""
@@ -156,11 +162,11 @@ class DeadZoneLaw(Modifier):
         super().__init__(base, width, **options)
         self._factor = 1.0
 
-    def observe(self, sigma: np.ndarray) -> None:
+    def observe_sigma(self, sigma: np.ndarray) -> None:
         """Take |sigma|_rms for the next update."""
         size = float(np.sqrt(np.mean(np.square(sigma)))) if np.size(sigma) else 0.0
         self._factor = max(0.0, 1.0 - self.value / size) if size > 0 else 0.0
-        self.base.observe(sigma)
+        self.base.observe_sigma(sigma)
 
     def modified(self, u: np.ndarray, dt: float) -> np.ndarray:
         """u scaled by the zone's factor."""

@@ -22,7 +22,7 @@ from ..model.friction import JointFriction
 from ..model.robot import Robot
 from ..sim.closed_loop import MeasurementNoise, simulate
 from ..sim.limits import Excursion, fit_excursion
-from ..sim.margins import Margins, design_scaling, sampled_margins
+from ..sim.margins import Margins, PlannedPath, design_scaling, sampled_margins
 from ..sim.perturbations import Payload, SineDisturbance
 from ..sim.plant import Plant
 from ..sim.result import Result
@@ -45,7 +45,9 @@ class Scenario:
 
     duration: float = setting(5.0, "simulated time", "s")
     dt: float = setting(1e-3, "control period", "s")
-    trajectory: str = setting("excitation", "desired motion", choices=("excitation", "quintic"))
+    trajectory: str = setting(
+        "excitation", "desired motion", choices=("excitation", "quintic", "fourier")
+    )
     amplitude: float = setting(
         0.5, "excursion per joint (excitation peak, quintic move)", "rad or m"
     )
@@ -93,6 +95,7 @@ class ScenarioParts:
         K: a constant (nv, nv) gain, or the scheduled :class:`InertiaScaledGain`.
         scaling: each parameter's own unit and the designed reference gain, for the laws
             whose gains are in own units.
+        path: the planned motion as the margins see it (the scenario's regressor and gains).
 
     """
 
@@ -102,6 +105,7 @@ class ScenarioParts:
     Lambda: np.ndarray
     noise: MeasurementNoise | None
     scaling: AdaptationScaling
+    path: PlannedPath
     settings: dict
 
 
@@ -146,8 +150,9 @@ def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
     )
     trajectory, excursion = _trajectory(robot, scenario)
     designer = AdaptiveController(robot, "none", K=K, Lambda=Lambda)
+    path = PlannedPath.of(designer, trajectory, scenario.duration)
     scaling = design_scaling(
-        designer, trajectory, scenario.duration, scenario.dt, scenario.adaptation_margin
+        designer, trajectory, scenario.duration, scenario.dt, scenario.adaptation_margin, path=path
     )
     noise = None
     if scenario.noise_position > 0 or scenario.noise_velocity > 0:
@@ -167,7 +172,7 @@ def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
         "friction": scenario.friction,
         "robot": robot.name,
     }
-    return ScenarioParts(plant, trajectory, K, Lambda, noise, scaling, settings)
+    return ScenarioParts(plant, trajectory, K, Lambda, noise, scaling, path, settings)
 
 
 def _trajectory(robot: Robot, scenario: Scenario) -> tuple[Trajectory, Excursion]:
@@ -181,7 +186,16 @@ def _trajectory(robot: Robot, scenario: Scenario) -> tuple[Trajectory, Excursion
         fit = fit_excursion(robot, robot.q0, scenario.amplitude, peak)
         goal = robot.integrate(fit.start, fit.amplitude)
         return quintic(fit.start, goal, scenario.duration, robot=robot), fit
-    raise InputError(f"trajectory must be 'excitation' or 'quintic', got {scenario.trajectory!r}")
+    if scenario.trajectory == "fourier":  # optimised for identification (Swevers et al.)
+        from .excitation import optimise_excitation
+
+        fourier = optimise_excitation(robot, amplitude=scenario.amplitude).trajectory
+        start = fourier.sample([0.0])[0][0]
+        note = ("fourier: optimised inside +-amplitude and the limits",)
+        return fourier, Excursion(start, fourier.offset, note)
+    raise InputError(
+        f"trajectory must be 'excitation', 'quintic' or 'fourier', got {scenario.trajectory!r}"
+    )
 
 
 def build_controllers(
@@ -214,11 +228,31 @@ def build_controllers(
 def scenario_margins(
     controllers: Mapping[str, AdaptiveController], parts: ScenarioParts, scenario: Scenario
 ) -> dict[str, Margins]:
-    """The sampled-loop margins of each controller along the scenario's planned motion."""
+    """The sampled-loop margins of each controller along the scenario's planned motion
+    (the scenario's path where a controller has the scenario's regressor and sign).
+    """
+    designed = parts.path
     return {
-        label: sampled_margins(controller, parts.trajectory, scenario.duration, scenario.dt)
+        label: sampled_margins(
+            controller,
+            parts.trajectory,
+            scenario.duration,
+            scenario.dt,
+            path=designed if _same_path(controller, parts) else None,
+        )
         for label, controller in controllers.items()
     }
+
+
+def _same_path(controller: AdaptiveController, parts: ScenarioParts) -> bool:
+    """Whether the scenario's planned path holds for ``controller`` (built by
+    :func:`build_controllers`, so with the scenario's gains): the robot's own regressor and
+    the exact sign, as the path was computed with.
+    """
+    return (
+        controller.regressor is controller.robot.dynamics_regressor
+        and controller.sign_width is None
+    )
 
 
 def simulate_scenario(

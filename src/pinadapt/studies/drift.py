@@ -60,7 +60,7 @@ def simulate_drift(
     parts.scaling = build_scenario(robot, design).scaling
     parts.settings["gain_reference"] = parts.scaling.reference
     parts.settings["gains_designed_on"] = "the default scenario's motion"
-    controllers = build_controllers(robot, laws, parts, **controller_options)
+    controllers = build_controllers(laws, parts, **controller_options)
     margins = scenario_margins(controllers, parts, scenario)
     for label, margin in margins.items():
         for line in margin.advice():

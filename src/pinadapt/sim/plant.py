@@ -97,6 +97,8 @@ class Plant:
         disturbance = self.disturbance
         if disturbance is not None and type(disturbance) is not SineDisturbance:
             return None, f"the disturbance is a {type(disturbance).__name__}, not a sine"
+        if disturbance is not None and np.ndim(disturbance.amplitude) != 0:
+            return None, "the disturbance has one amplitude per joint"
         amplitude, frequency = (
             (0.0, 0.0)
             if disturbance is None

@@ -19,6 +19,7 @@ The same period runs as one C++ call when the optional compiled extension is the
 from __future__ import annotations
 
 import copy
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,10 +27,10 @@ import pinocchio as pin
 
 from .compiled import choose, make_period, unavailable_reason, warn_unavailable, write_back
 from .errors import CompiledUnavailableError, EstimatorOverflowError, InputError, SimulationError
-from .laws import AdaptationScaling, EstimationLaw, make_law, stack
+from .laws import AdaptationScaling, EstimationLaw, ParameterLayout, make_law, stack
 from .model.filtered import FilteredRegressor
 from .model.friction import sign
-from .model.regressor import Regressor
+from .model.regressor import Regressor, SlotineLiRegressor
 from .model.robot import Robot
 from .validation import diagonal_of, gain_matrix, positive_scalar, vector
 
@@ -162,6 +163,8 @@ class AdaptiveController:
                 f"scaling has {scaling.scales.shape} scales, the controller {p + 2 * nv} "
                 "parameters (the regressor's, then 2 nv friction)"
             )
+        if scaling is not None and scaling.layout is None:
+            scaling = dataclasses.replace(scaling, layout=self.parameter_layout())
         self.scaling = scaling
         self._period = None
         self._time = 0.0
@@ -209,6 +212,18 @@ class AdaptiveController:
         the robot's friction scales (see :meth:`~pinadapt.model.robot.Robot.friction_scales`).
         """
         return np.concatenate((self.regressor.parameter_scales(), self.robot.friction_scales()))
+
+    def parameter_layout(self) -> ParameterLayout:
+        """Where bodies, armature and friction sit in [pi_hat; beta_hat]: 10 per body and
+        the armature for Pinocchio's regressor; a regressor of its own parameters (the
+        paper's) counts as ``other``.
+        """
+        friction = 2 * self.robot.nv
+        regressor = self.regressor
+        if isinstance(regressor, SlotineLiRegressor):
+            armature = regressor.n_parameters - regressor.n_inertial
+            return ParameterLayout(regressor.n_inertial // 10, armature, friction)
+        return ParameterLayout(friction=friction, other=self._p)
 
     def parameter_extents(self) -> np.ndarray:
         """How far each estimated parameter may plausibly move, (p + 2 nv,): the
@@ -336,6 +351,7 @@ class AdaptiveController:
             estimator.observe(*self.prediction.update(q, dq, self._torque, dt))
             self._torque = tau
         try:
+            estimator.observe_sigma(sigma)
             with np.errstate(over="ignore", invalid="ignore"):  # checked just below
                 estimator.update(sigma @ self._Yx, dt)
         except EstimatorOverflowError as err:

@@ -24,6 +24,9 @@ SHOWN = (
     "friction",
     "mass_scale",
     "limits",
+    "disturbance",
+    "noise_position",
+    "noise_velocity",
 )
 
 
@@ -36,6 +39,12 @@ def add_parser(commands) -> argparse.ArgumentParser:
     add_law_arguments(parser, default="exponential")
     add_settings(parser, Scenario)
     parser.add_argument("--no-friction-adaptation", action="store_true")
+    parser.add_argument(
+        "--drift",
+        action="store_true",
+        help="the drift study instead (pinadapt.studies.drift.DRIFT: 60 s, slow motion, "
+        "noise, disturbance; gains designed on the default motion); options override it",
+    )
     parser.add_argument("--out", type=Path, help="write metrics.json, .npz and PNGs here")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNGs")
     parser.add_argument(
@@ -51,6 +60,7 @@ def main(args: argparse.Namespace) -> int:
     from ..model import load_robot
     from ..output.files import write_outputs
     from ..output.tables import format_comparison
+    from ..studies.drift import DRIFT, simulate_drift
     from ..studies.scenario import simulate_scenario
     from ..studies.settings import with_changes
 
@@ -63,12 +73,12 @@ def main(args: argparse.Namespace) -> int:
             output_folder(args.html.parent)
         except InputError as err:
             raise InputError(f"--html {str(args.html)!r}: {err}") from None
-    scenario = with_changes(Scenario(), given_settings(args, Scenario))
+    base = DRIFT if args.drift else Scenario()
+    scenario = with_changes(base, given_settings(args, Scenario))
     laws = laws_from(args, default="exponential")
     robot = load_robot(args.robot)
-    results, settings = simulate_scenario(
-        robot, laws, scenario, adapt_friction=not args.no_friction_adaptation
-    )
+    run = simulate_drift if args.drift else simulate_scenario
+    results, settings = run(robot, laws, scenario, adapt_friction=not args.no_friction_adaptation)
     metrics = {name: result.metrics() for name, result in results.items()}
     shown = {k: settings[k] for k in SHOWN}
     print(f"{robot!r}: {json.dumps(shown)}")
@@ -76,9 +86,18 @@ def main(args: argparse.Namespace) -> int:
     for name, result in results.items():
         margins = settings["margins"][name]
         rho = "n/a" if margins["rho_K"] is None else f"{margins['rho_K']:.3g}"
+        consistent, change = (
+            metrics[name][k] for k in ("consistent_fraction", "max_relative_parameter_change")
+        )
+        physics = (
+            f"consistent at {consistent:.1%} of samples, largest relative parameter change "
+            f"{change:.3g}; "
+            if consistent is not None and change is not None
+            else ""
+        )
         print(
             f"{name}: {result.info['controller']}; margins rho_K {rho}, mu {margins['mu']:.3g}; "
-            f"{result.status}"
+            f"{physics}{result.status}"
         )
     interrupted = next((n for n, r in results.items() if r.interrupted), None)
     if args.out is not None:

@@ -12,6 +12,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .consistency import consistent_fraction
+
 if TYPE_CHECKING:
     from .result import Result
 
@@ -54,7 +56,9 @@ MEASURES = ("max_abs_error", "error_norm_sampled", "error_rms", "effort_norm_sam
 
 def summary(result: Result) -> dict[str, list[float | None] | float | None]:
     """The measures of a run as lists per joint (:data:`MEASURES`, the paper's Table 5 and
-    the RMS), plus the scalar ``effort_integral``.
+    the RMS), plus the scalar ``effort_integral`` and, when the run has its diagnostics,
+    ``consistent_fraction`` and ``max_relative_parameter_change``
+    (:mod:`pinadapt.sim.consistency`).
 
     A measure that is undefined is None (JSON null), never NaN: every one for a run with no
     sample, the RMS for a single sample (no time elapsed), any value that overflows.
@@ -63,7 +67,9 @@ def summary(result: Result) -> dict[str, list[float | None] | float | None]:
     nv = error.shape[1] if error.ndim == 2 else 0
     undefined: list[float | None] = [None] * nv
     if t.size == 0:
-        return {**{name: undefined for name in MEASURES}, "effort_integral": None}
+        return {**{name: undefined for name in MEASURES}, "effort_integral": None} | _physics(
+            result
+        )
     with np.errstate(over="ignore", invalid="ignore"):
         measures: dict[str, list[float | None] | float | None] = {
             "max_abs_error": _finite(max_abs_error(error)),
@@ -72,7 +78,23 @@ def summary(result: Result) -> dict[str, list[float | None] | float | None]:
             "effort_norm_sampled": _finite(effort_norm_sampled(tau)),
         }
         integral = effort_integral(t, tau)
-    return {**measures, "effort_integral": integral if np.isfinite(integral) else None}
+    return {**measures, "effort_integral": integral if np.isfinite(integral) else None} | _physics(
+        result
+    )
+
+
+def _physics(result: Result) -> dict[str, float | None]:
+    """The consistency diagnostics of a run that has them (None with no sample)."""
+    measures: dict[str, float | None] = {}
+    if result.pseudo_inertia_eigenvalue is not None:
+        eigenvalues = result.pseudo_inertia_eigenvalue
+        measures["consistent_fraction"] = (
+            consistent_fraction(eigenvalues) if eigenvalues.shape[0] else None
+        )
+    if result.relative_parameter_change is not None:
+        change = result.relative_parameter_change
+        measures["max_relative_parameter_change"] = float(change.max()) if change.size else None
+    return measures
 
 
 def _finite(values: np.ndarray) -> list[float | None]:

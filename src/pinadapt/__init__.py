@@ -10,6 +10,7 @@ public names.
 
 from .controller import AdaptiveController
 from .errors import (
+    EngineMismatchError,
     EstimatorOverflowError,
     InputError,
     MissingExtraError,
@@ -42,6 +43,7 @@ __version__ = "0.2.0"
 __all__ = [
     "AdaptiveController",
     "EstimationLaw",
+    "EngineMismatchError",
     "EstimatorOverflowError",
     "ExponentialLaw",
     "FixedLaw",

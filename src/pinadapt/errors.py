@@ -90,6 +90,12 @@ class EstimatorOverflowError(SimulationError):
         return EstimatorOverflowError(parameter, self.integral, time)
 
 
+class EngineMismatchError(PinadaptError, RuntimeError):
+    """Another physics engine's model of the robot disagrees with Pinocchio's; the message
+    names the joint or body and the quantity (mass matrix, bias forces).
+    """
+
+
 class MissingExtraError(PinadaptError, ImportError):
     """An optional dependency is not installed; the message names the extra to install."""
 

@@ -23,6 +23,9 @@ from .perturbations import Payload
 
 #: Speed (sum of |dq_i|) [rad/s or m/s] beyond which the plant is declared diverged.
 DIVERGED_SPEED = 1e4
+#: The engines a plant can run on: pinadapt's own (RK4 with Pinocchio's ABA) and MuJoCo
+#: (:class:`~pinadapt.sim.mujoco_plant.MujocoPlant`, extra ``mujoco``).
+PLANTS = ("pinocchio", "mujoco")
 
 
 class Plant:
@@ -142,14 +145,18 @@ class Plant:
         for _ in range(steps):
             q, v = self._rk4(robot.model, data, q, v, tau, t, h)
             t += h
+        self._check_state(q, v, self.t + dt)
+        self.q, self.dq, self.t = q, v, self.t + dt
+
+    def _check_state(self, q: np.ndarray, v: np.ndarray, t: float) -> None:
+        """Raise SimulationError (at time t [s]) if (q, v) is non-finite or too fast."""
         if not (np.abs(v) @ self._ones < DIVERGED_SPEED and math.isfinite(q @ self._ones_q)):
             speed = np.abs(v).max() if np.isfinite(v).all() else math.inf
             raise SimulationError(
                 f"the plant diverged (|dq| up to {speed:.3g}): the gains are too high for the "
                 "control period or the adaptation is unstable; try lower K, Lambda or Gamma",
-                self.t + dt,
+                t,
             )
-        self.q, self.dq, self.t = q, v, self.t + dt
 
     def steps_per_period(self, dt: float) -> int:
         """RK4 steps in a period of ``dt`` [s]: ``substeps``, or more if the step would
@@ -221,3 +228,14 @@ class Plant:
         A[3] = pin.aba(model, data, pin.integrate(model, q, h * V[2]), V[3], self._load(end, V[3]))
         weights = self._rk4_weights * h  # h/6 (1, 2, 2, 1)
         return pin.integrate(model, q, weights @ V), v + weights @ A
+
+
+def make_plant(kind: str, robot: Robot, **options) -> Plant:
+    """A plant of the given kind (one of :data:`PLANTS`); ``options`` as :class:`Plant`."""
+    if kind == "pinocchio":
+        return Plant(robot, **options)
+    if kind == "mujoco":
+        from .mujoco_plant import MujocoPlant
+
+        return MujocoPlant(robot, **options)
+    raise InputError(f"plant must be one of {list(PLANTS)}, got {kind!r}")

@@ -21,7 +21,7 @@ from ..model.friction import JointFriction
 from ..model.robot import Robot
 from ..sim.closed_loop import MeasurementNoise, simulate
 from ..sim.perturbations import Payload
-from ..sim.plant import Plant
+from ..sim.plant import PLANTS, Plant, make_plant
 from ..sim.result import Result
 from ..sim.trajectory import SineExcitation, Trajectory, quintic
 from ..validation import gain_matrix, gain_to_json, per_joint
@@ -68,6 +68,9 @@ class Scenario:
     noise_velocity: float = setting(0.0, "uniform measurement noise on dq", "rad/s or m/s")
     seed: int = setting(0, "noise seed")
     torque_limit: str | None = setting(None, "clip torques to the URDF efforts", choices=("urdf",))
+    plant: str = setting(
+        "pinocchio", "the simulating engine (mujoco: extra mujoco)", choices=PLANTS
+    )
 
 
 @dataclass
@@ -110,8 +113,12 @@ def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
     true_robot = (
         robot if scenario.mass_scale == 1.0 else robot.with_scaled_inertia(scenario.mass_scale)
     )
-    plant = Plant(
-        true_robot, friction=friction, payloads=payloads, torque_limit=scenario.torque_limit
+    plant = make_plant(
+        scenario.plant,
+        true_robot,
+        friction=friction,
+        payloads=payloads,
+        torque_limit=scenario.torque_limit,
     )
     trajectory = _trajectory(robot, scenario)
     noise = None

@@ -20,7 +20,7 @@ from ...model.loading import load_robot
 from ...model.robot import Robot
 from ...sim.closed_loop import MeasurementNoise, simulate
 from ...sim.perturbations import Payload, SineDisturbance
-from ...sim.plant import Plant
+from ...sim.plant import PLANTS, make_plant
 from ...sim.result import Result
 from ...sim.trajectory import cubic
 from ..settings import setting
@@ -55,6 +55,9 @@ class PaperProtocol:
     noise_velocity: float = setting(0.0, "uniform measurement noise on dq", "rad/s")
     seed: int = setting(0, "noise seed")
     substeps: int = setting(1, "least RK4 steps per control period")
+    plant: str = setting(
+        "pinocchio", "the simulating engine (mujoco: extra mujoco)", choices=PLANTS
+    )
 
     def noise(self) -> MeasurementNoise | None:
         """The measurement noise of the protocol, or None without any."""
@@ -86,7 +89,8 @@ def build_paper_case(
         protocol.friction_scale * np.broadcast_to(np.asarray(x, dtype=float), (robot.nv,))
         for x in (protocol.viscous, protocol.coulomb)
     )
-    plant = Plant(
+    plant = make_plant(
+        protocol.plant,
         robot,
         friction=JointFriction(viscous, coulomb),
         disturbance=SineDisturbance(protocol.disturbance_amplitude, protocol.disturbance_frequency),

@@ -54,12 +54,14 @@ def _help(field: dataclasses.Field, default: object = dataclasses.MISSING) -> st
     return f"{meta['help']}{unit} (default {shown})".replace("%", "%%")
 
 
-def add_settings(parser: argparse.ArgumentParser, settings: type) -> None:
-    """One option per command-line field of the dataclass ``settings``, default None (the
-    dataclass default applies when the option is not given).
+def add_settings(
+    parser: argparse.ArgumentParser, settings: type, only: tuple[str, ...] | None = None
+) -> None:
+    """One option per command-line field of the dataclass ``settings`` (or of its fields
+    named in ``only``), default None (the dataclass default applies when not given).
     """
     for field in fields_of(settings):
-        if not field.metadata.get("cli", True):
+        if not field.metadata.get("cli", True) or (only is not None and field.name not in only):
             continue
         parser.add_argument(
             option_name(field.name),

@@ -29,6 +29,30 @@ def format_table5(document: dict) -> str:
     return "\n\n".join((first, second, third))
 
 
+def format_plants(cases: dict[str, dict], internal: dict[str, dict], plant: str) -> str:
+    """Table 5 on ``plant`` beside the internal plant's, and the ratio of the max errors.
+
+    Args:
+        cases, internal: {law: metrics} of the two cases on ``plant`` and on the internal
+            plant (paper's regressor).
+
+    """
+    columns = {}
+    for law, name in CASES.items():
+        short = name.split(" (")[0]
+        columns[f"{short} internal"] = internal[law]
+        columns[f"{short} {plant}"] = cases[law]
+    table = format_comparison(columns, None, f"Table 5 on {plant} beside the internal plant", "")
+    ratios = [
+        f"{CASES[law].split(' (')[0]} joint {j + 1}: {ours / theirs:.4f}"
+        for law in CASES
+        for j, (ours, theirs) in enumerate(
+            zip(cases[law]["max_abs_error"], internal[law]["max_abs_error"], strict=True)
+        )
+    ]
+    return f"{table}\nmax |q~| {plant} / internal: " + ", ".join(ratios)
+
+
 def save_paper_figures(
     results: dict[str, Result], out: Path, protocol: PaperProtocol | None = None
 ) -> list[Path]:

@@ -19,7 +19,10 @@ def _number(value: float | None) -> str:
 
 
 def format_comparison(
-    ours: dict[str, dict], printed: dict[str, dict] | None = None, title: str = ""
+    ours: dict[str, dict],
+    printed: dict[str, dict] | None = None,
+    title: str = "",
+    label: str = "ours",
 ) -> str:
     """A text table: one row per measure and joint, for each case our value (and the
     printed one, where ``printed`` has it).
@@ -27,12 +30,13 @@ def format_comparison(
     Args:
         ours: {case name: metrics dict} (lists per joint, see :func:`pinadapt.sim.metrics.summary`).
         printed: {case name: metrics dict} of printed values, or None.
+        label: put after each case's name in the header, ``""`` for none.
 
     """
     printed = printed or {}
     header = ["measure", "joint"]
     for case in ours:
-        header.append(f"{case} (ours)")
+        header.append(f"{case} ({label})" if label else case)
         if case in printed:
             header.append(f"{case} (paper)")
     rows = []

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 
@@ -32,35 +33,66 @@ def add_parser(commands) -> argparse.ArgumentParser:
     )
     add_grid_settings(parser, PaperProtocol, Scenario, skip=("seed",))
     parser.add_argument("--seeds", type=int, default=1, help="noise seeds 0..N-1 per case")
-    parser.add_argument("--workers", type=int, help="processes (default: all cores)")
+    parser.add_argument(
+        "--workers", type=int, help="processes, or LocalCluster workers (default: all cores)"
+    )
+    parser.add_argument(
+        "--dask",
+        nargs="?",
+        const="local",
+        metavar="SCHEDULER",
+        help="run on Dask (extra dask): alone, a LocalCluster on this machine; with an "
+        "address (tcp://host:8786), that scheduler's cluster",
+    )
+    parser.add_argument(
+        "--chunk-size", type=int, help="runs per task (default: about 4 tasks per worker)"
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--out", type=Path, default=Path("sweep"), help="folder (default sweep/)")
     return parser
 
 
 def main(args: argparse.Namespace) -> int:
-    """Run the grid, write ``sweep.csv`` and ``sweep.png``."""
+    """Run the grid, streaming rows into ``sweep.csv`` as they finish, then ``sweep.png``.
+
+    Returns 130 after Ctrl-C (the finished rows stay in the CSV).
+    """
     from ..output.figures import sweep_figure
-    from ..output.files import write_csv
-    from ..studies.executors import run_sweep
+    from ..output.files import RowWriter
+    from ..studies.executors import SweepInterrupted, run_sweep
     from ..studies.sweep import CASE_KEYS, grid
 
     skip = {*CASE_KEYS, "seeds", "workers", "no_progress", "out", "main", "command"}
+    skip |= {"dask", "chunk_size"}
     values = {k: v for k, v in vars(args).items() if k not in skip and v is not None}
     values |= {
         "robot": args.robot or [None],
         "law": args.law or ["exponential", "slotine-li"],
         "seed": list(range(args.seeds)),
     }
+    cases = grid(**values)
+    table = args.out / "sweep.csv"
+    writer = RowWriter(table)
     start = time.perf_counter()
-    rows = run_sweep(grid(**values), workers=args.workers, progress=not args.no_progress)
+    try:
+        rows = run_sweep(
+            cases,
+            workers=args.workers,
+            progress=not args.no_progress,
+            on_row=lambda _, row: writer.add(row),
+            dask=args.dask,
+            chunk_size=args.chunk_size,
+        )
+    except SweepInterrupted as stop:
+        print(f"pinadapt sweep: {stop}; their rows are in {table}", file=sys.stderr)
+        return 130
     elapsed = time.perf_counter() - start
-    table = write_csv(rows, args.out / "sweep.csv")
+    writer.rewrite(rows)  # in grid order
     figure = args.out / "sweep.png"
     sweep_figure(rows).savefig(figure, dpi=110)
     stopped = [r for r in rows if r["status"] != "completed"]
     print(
-        f"{len(rows)} runs in {elapsed:.1f} s ({len(stopped)} stopped early); "
-        f"wrote {table} and {figure}"
+        f"{len(rows)} runs in {elapsed:.1f} s ({len(rows) / elapsed:.3g} runs/s, "
+        f"{len(stopped)} stopped early or failed); wrote {table} and {figure}"
     )
     return 0

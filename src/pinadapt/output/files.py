@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -28,10 +29,48 @@ def write_outputs(out: Path, document: dict, results: dict) -> list[Path]:
 
 def write_csv(rows: Sequence[Mapping], path: Path) -> Path:
     """All rows in one CSV table (columns: the union of the rows' keys, first-seen order)."""
-    columns = list(dict.fromkeys(key for row in rows for key in row))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with path.open("w", newline="") as file:
-        writer = csv.DictWriter(file, fieldnames=columns)
-        writer.writeheader()
-        writer.writerows(rows)
+    writer = RowWriter(path)
+    writer.rewrite(rows)
     return path
+
+
+class RowWriter:
+    """A CSV table written row by row as rows arrive, so that a study stopped part-way
+    keeps every finished row on disk.
+
+    Columns are the union of the rows' keys in first-seen order; a row with a new key
+    rewrites the file with the wider header (earlier rows get empty cells there).
+
+    Args:
+        path: the CSV file; it is created (with its folders) or emptied at once.
+
+    """
+
+    def __init__(self, path: Path):
+        self.path = Path(path)
+        self.rows: list[Mapping] = []
+        self.columns: list[str] = []
+        self.rewrite([])
+
+    def add(self, row: Mapping) -> None:
+        """Append ``row`` to the file (flushed before returning)."""
+        self.rows.append(row)
+        if any(key not in self._known for key in row):
+            self.rewrite(self.rows)
+            return
+        with self.path.open("a", newline="") as file:
+            csv.DictWriter(file, fieldnames=self.columns).writerow(row)
+
+    def rewrite(self, rows: Sequence[Mapping]) -> None:
+        """Write the whole file anew with ``rows`` (e.g. all rows in grid order at the end)."""
+        self.rows = list(rows)
+        self.columns = list(dict.fromkeys([*self.columns, *(k for r in self.rows for k in r)]))
+        self._known = set(self.columns)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        partial = self.path.with_name(self.path.name + ".partial")
+        with partial.open("w", newline="") as file:
+            writer = csv.DictWriter(file, fieldnames=self.columns)
+            if self.columns:
+                writer.writeheader()
+            writer.writerows(self.rows)
+        os.replace(partial, self.path)

@@ -15,6 +15,9 @@ from .plant import Plant
 from .result import SERIES, Result
 from .trajectory import Trajectory
 
+#: The message of a run stopped by Ctrl-C (its Result's message ends with it).
+INTERRUPTED = "interrupted"
+
 
 @dataclass(frozen=True)
 class MeasurementNoise:
@@ -100,7 +103,7 @@ def simulate(
             done, failure = k, err
             break
         except KeyboardInterrupt:
-            done, failure = k, SimulationError("interrupted", t)
+            done, failure = k, SimulationError(INTERRUPTED, t)
             break
         q_out[k], dq_out[k] = q, dq
         error_out[k] = pin.difference(model, q, q_des)
@@ -115,7 +118,7 @@ def simulate(
             done, failure = k + 1, err
             break
         except KeyboardInterrupt:
-            done, failure = k + 1, SimulationError("interrupted", t + dt)
+            done, failure = k + 1, SimulationError(INTERRUPTED, t + dt)
             break
 
     if not limited:

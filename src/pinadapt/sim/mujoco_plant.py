@@ -107,7 +107,7 @@ class _Layout:
         names = [mj_model.joint(i).name for i in range(mj_model.njnt)]
         self.joints, self.bodies, self.continuous = [], [], []
         self.dof = np.empty(model.nv, dtype=int)  # MuJoCo dof of each Pinocchio dof
-        self.q_index, self.qpos = [], []  # Pinocchio q index, MuJoCo qpos index (1-dof joints)
+        q_index, qpos_index = [], []  # Pinocchio q index, MuJoCo qpos index (1-dof joints)
         for j in range(1, model.njoints):
             name = model.names[j]
             if name not in names or model.nvs[j] != 1:
@@ -123,9 +123,9 @@ class _Layout:
             if model.nqs[j] == 2:  # continuous: (cos, sin) in Pinocchio, the angle in MuJoCo
                 self.continuous.append((model.idx_qs[j], qpos))
             else:
-                self.q_index.append(model.idx_qs[j])
-                self.qpos.append(qpos)
-        self.q_index, self.qpos = np.array(self.q_index, int), np.array(self.qpos, int)
+                q_index.append(model.idx_qs[j])
+                qpos_index.append(qpos)
+        self.q_index, self.qpos = np.array(q_index, int), np.array(qpos_index, int)
 
     def body_name(self, mj_model: Any, dof: int) -> str:
         """Name of the MuJoCo body moved by Pinocchio dof ``dof``."""

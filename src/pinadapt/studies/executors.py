@@ -1,51 +1,204 @@
-"""Where the cases of a sweep run: in this process or in a pool of local processes."""
+"""Where the cases of a sweep run: in this process, in a pool of local processes, or on a
+Dask cluster (``dask.distributed``, extra ``dask``).
+
+Every backend runs chunks of cases (:func:`simulate_chunk`), hands each finished row to
+``on_row`` as soon as its chunk is done (to stream it to a file), and returns the rows in
+the order of the cases. A case that raises is a row whose status says why, never a lost
+sweep. Ctrl-C stops the sweep: pending runs are cancelled and :class:`SweepInterrupted`
+carries the rows finished so far.
+
+What crosses the wire per task: the chunk of case dicts (plain values, a few hundred bytes
+each) and the function by reference (workers import pinadapt); back come the row dicts.
+Each worker process caches the robots it loaded (``sweep._robot``), so a robot's URDF is
+parsed once per worker, not once per run.
+"""
 
 from __future__ import annotations
 
+import logging
+import math
 import os
-from collections.abc import Iterable, Mapping
-from concurrent.futures import ProcessPoolExecutor
+import signal
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from typing import Any
 
-from ..errors import MissingExtraError
-from .sweep import check_case, simulate_case
+from ..errors import InputError, MissingExtraError, PinadaptError
+from .sweep import CASE_KEYS, check_case, simulate_case
+
+#: ``dask=`` value that starts a LocalCluster on this machine.
+LOCAL_CLUSTER = "local"
+#: Chunks per worker the cases are split into when no chunk size is given: enough to
+#: balance uneven runs, few enough that each task costs far more than its scheduling.
+CHUNKS_PER_WORKER = 4
+#: Largest default chunk [cases].
+MAX_CHUNK = 16
+
+RowCallback = Callable[[int, dict], None]
+
+
+class SweepInterrupted(PinadaptError):
+    """The sweep was stopped (Ctrl-C); ``rows`` maps case index to each finished row."""
+
+    def __init__(self, rows: dict[int, dict], total: int):
+        self.rows = rows
+        self.total = total
+        super().__init__(f"interrupted: {len(rows)} of {total} runs finished")
+
+
+def simulate_chunk(chunk: Sequence[tuple[int, Mapping]]) -> list[tuple[int, dict]]:
+    """Run (index, case) pairs; each gives (index, row), an error row when the case raises."""
+    return [(index, _row(case)) for index, case in chunk]
+
+
+def _row(case: Mapping) -> dict:
+    try:
+        return simulate_case(case)
+    except KeyboardInterrupt:
+        raise
+    except Exception as err:  # noqa: BLE001 - any failure of one run is that run's row
+        return error_row(case, err)
+
+
+def error_row(case: Mapping, err: BaseException) -> dict:
+    """The row of a case that raised ``err`` (or whose worker died): status and message."""
+    row = {k: case.get(k) for k in CASE_KEYS} | dict(case)
+    row["status"] = f"error: {type(err).__name__}"
+    row["message"] = str(err)
+    return row
+
+
+def _outcome(future, chunk) -> list[tuple[int, dict]]:
+    """A finished task's rows; error rows for its cases when the task itself failed."""
+    try:
+        return future.result()
+    except KeyboardInterrupt:
+        raise
+    except Exception as err:  # noqa: BLE001 - a lost worker loses no row
+        return [(index, error_row(case, err)) for index, case in chunk]
 
 
 def run_sweep(
-    cases: Iterable[Mapping], workers: int | None = None, progress: bool = True
+    cases: Iterable[Mapping],
+    workers: int | None = None,
+    progress: bool = True,
+    on_row: RowCallback | None = None,
+    dask: str | None = None,
+    chunk_size: int | None = None,
 ) -> list[dict]:
-    """Run every case, ``workers`` processes at a time (default: the cores), in order.
+    """Run every case and return one row per case, in the order of ``cases``.
 
     Args:
         cases: dicts of settings (see :func:`~pinadapt.studies.sweep.grid`).
-        workers: processes; 1 runs in this process.
-        progress: show a tqdm progress bar (extra ``sweep``).
+        workers: local processes (default: the cores); 1 runs in this process. With
+            ``dask=LOCAL_CLUSTER``: the LocalCluster's workers.
+        progress: show a tqdm progress bar (extra ``sweep``), advanced as runs finish.
+        on_row: called with (case index, row) as each run finishes, in finishing order.
+        dask: None (local processes), ``"local"`` (a LocalCluster of ``workers``
+            single-threaded processes) or a scheduler address such as ``tcp://host:8786``.
+        chunk_size: cases per task (default: about 4 tasks per worker, at most 16 cases).
 
-    Returns:
-        One row per case, in the order of ``cases``.
+    Raises:
+        SweepInterrupted: on Ctrl-C, with the rows finished so far (already given to
+            ``on_row``).
 
     """
     cases = [dict(c) for c in cases]
     for case in cases:
         check_case(case)
-    workers = workers or os.cpu_count() or 1
+    if chunk_size is not None and not (isinstance(chunk_size, int) and chunk_size >= 1):
+        raise InputError(f"chunk_size must be a positive integer, got {chunk_size!r}")
     bar = _progress_bar(len(cases)) if progress else None
-    rows: list[dict] = []
+    done: dict[int, dict] = {}
+
+    def finished(pairs: list[tuple[int, dict]]) -> None:
+        for index, row in pairs:
+            done[index] = row
+            if on_row is not None:
+                on_row(index, row)
+        if bar is not None:
+            bar.update(len(pairs))
+
+    indexed = list(enumerate(cases))
     try:
-        if workers == 1:
-            for case in cases:
-                rows.append(simulate_case(case))
-                if bar is not None:
-                    bar.update()
+        if dask is not None:
+            _run_on_dask(indexed, dask, workers, chunk_size, finished)
+        elif (workers or os.cpu_count() or 1) == 1:
+            for pair in indexed:
+                finished(simulate_chunk([pair]))
         else:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
-                for row in pool.map(simulate_case, cases):
-                    rows.append(row)
-                    if bar is not None:
-                        bar.update()
+            _run_on_pool(indexed, workers or os.cpu_count() or 1, chunk_size, finished)
+    except KeyboardInterrupt:
+        raise SweepInterrupted(done, len(cases)) from None
     finally:
         if bar is not None:
             bar.close()
-    return rows
+    return [done[i] for i in range(len(cases))]
+
+
+def _chunks(indexed: list, workers: int, chunk_size: int | None) -> list[list]:
+    size = chunk_size or max(
+        1, min(MAX_CHUNK, math.ceil(len(indexed) / (CHUNKS_PER_WORKER * workers)))
+    )
+    return [indexed[i : i + size] for i in range(0, len(indexed), size)]
+
+
+def _ignore_interrupts() -> None:
+    """Worker initializer: Ctrl-C is the parent's to handle (it cancels the sweep)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _run_on_pool(indexed, workers: int, chunk_size, finished) -> None:
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_ignore_interrupts)
+    try:
+        chunks = {pool.submit(simulate_chunk, c): c for c in _chunks(indexed, workers, chunk_size)}
+        pending = set(chunks)
+        while pending:
+            complete, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for future in complete:
+                finished(_outcome(future, chunks[future]))
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _run_on_dask(indexed, address: str, workers: int | None, chunk_size, finished) -> None:
+    distributed = _distributed()
+    cluster = None
+    if address == LOCAL_CLUSTER:
+        cluster = distributed.LocalCluster(
+            n_workers=workers or os.cpu_count() or 1,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        )
+        client = distributed.Client(cluster)
+    else:
+        try:
+            client = distributed.Client(address, timeout=30)
+        except (OSError, ValueError, TimeoutError) as err:
+            raise InputError(f"no Dask scheduler at {address!r}: {err}") from err
+    futures: list[Any] = []
+    try:
+        slots = workers or max(1, sum(client.nthreads().values()))
+        chunks = _chunks(indexed, slots, chunk_size)
+        futures = [client.submit(simulate_chunk, c, pure=False) for c in chunks]
+        chunk_of = {future.key: chunk for future, chunk in zip(futures, chunks, strict=True)}
+        for future in distributed.as_completed(futures):
+            finished(_outcome(future, chunk_of[future.key]))
+    finally:
+        client.cancel(futures)
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _distributed():
+    try:
+        import distributed
+    except ImportError as err:
+        raise MissingExtraError("dask.distributed", "dask") from err
+    return distributed
 
 
 def _progress_bar(total: int):

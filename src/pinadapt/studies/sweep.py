@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
+from ..sim.closed_loop import INTERRUPTED
 from .paper import PaperProtocol, simulate_paper_case
 from .scenario import Scenario, simulate_scenario
 from .settings import with_changes
@@ -81,6 +82,8 @@ def simulate_case(case: Mapping) -> dict:
         scenario = with_changes(Scenario(), changes, "sweep setting")
         results, _ = simulate_scenario(_robot(str(settings["robot"])), [settings["law"]], scenario)
         result = next(iter(results.values()))
+    if not result.completed and result.message.endswith(INTERRUPTED):
+        raise KeyboardInterrupt  # Ctrl-C: not a finished run
     row = dict(settings)
     row["status"] = "completed" if result.completed else f"stopped at {result.stopped_at:.4g} s"
     row["message"] = result.message

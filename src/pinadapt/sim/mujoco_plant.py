@@ -5,7 +5,8 @@ What is MuJoCo's and what is Pinocchio's:
 
 - The kinematic tree (body placements, joint axes and types) comes from MuJoCo's URDF
   importer (``mujoco.MjModel.from_xml_string``), with ``<visual>``/``<collision>`` dropped
-  (no meshes are read, so ``package://`` paths do not matter) and ``inertiafromgeom`` off.
+  (no meshes are read, so ``package://`` paths do not matter), ``<mimic>`` dropped (the
+  Pinocchio model moves mimic joints independently) and ``inertiafromgeom`` off.
 - Masses, centres of mass and inertias are written from the Pinocchio model (each moving
   body gets the inertia of its Pinocchio joint, fixed children included; bodies welded to
   the world get none), so both engines simulate the same robot; the payload event rewrites
@@ -66,7 +67,8 @@ def _full_mass_matrix(mujoco, m, d, out: np.ndarray) -> None:
 
 
 def mujoco_xml(robot: Robot) -> str:
-    """The robot's URDF for MuJoCo's importer: no visuals or collisions, inertias kept as
+    """The robot's URDF for MuJoCo's importer: no visuals, collisions or ``<mimic>`` (which
+    MuJoCo would turn into an equality constraint that Pinocchio's model does not have), inertias kept as
     written (``inertiafromgeom`` off), static bodies fused, masses bounded below so links
     without ``<inertial>`` compile (their inertia is then replaced by Pinocchio's).
     """
@@ -78,6 +80,9 @@ def mujoco_xml(robot: Robot) -> str:
         for tag in ("visual", "collision"):
             for element in link.findall(tag):
                 link.remove(element)
+    for joint in root.iter("joint"):  # Pinocchio's model moves mimic joints freely
+        for element in joint.findall("mimic"):
+            joint.remove(element)
     for element in root.findall("mujoco"):
         root.remove(element)
     options = ElementTree.SubElement(root, "mujoco")

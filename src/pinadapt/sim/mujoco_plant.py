@@ -68,9 +68,9 @@ def _full_mass_matrix(mujoco, m, d, out: np.ndarray) -> None:
 
 def mujoco_xml(robot: Robot) -> str:
     """The robot's URDF for MuJoCo's importer: no visuals, collisions or ``<mimic>`` (which
-    MuJoCo would turn into an equality constraint that Pinocchio's model does not have), inertias kept as
-    written (``inertiafromgeom`` off), static bodies fused, masses bounded below so links
-    without ``<inertial>`` compile (their inertia is then replaced by Pinocchio's).
+    MuJoCo would turn into an equality constraint that Pinocchio's model does not have),
+    inertias kept as written (``inertiafromgeom`` off), static bodies fused, masses bounded
+    below so links without ``<inertial>`` compile (their inertia is then Pinocchio's).
     """
     try:
         root = ElementTree.parse(robot.files.urdf).getroot()

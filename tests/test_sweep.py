@@ -65,3 +65,95 @@ def test_cli_sweep_writes_one_csv_and_one_figure(tmp_path, capsys):
     assert len(rows) == 4 and {r["law"] for r in rows} == {"exponential", "slotine-li"}
     assert (tmp_path / "sweep.png").stat().st_size > 10_000
     assert "4 runs in" in capsys.readouterr().out
+
+
+def _without_wall_time(rows):
+    return [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows]
+
+
+def test_dask_rows_equal_local_rows_and_a_failed_run_is_a_row():
+    # (test_parallel_rows_equal_serial_rows: the process pool gives the serial rows)
+    pytest.importorskip("distributed", reason="dask.distributed (extra dask) is not installed")
+    cases = grid(law="exponential", noise_position=1e-3, duration=0.2, seed=[0, 1, 2])
+    cases += grid(robot="two_link", law="none", payload_link="nowhere", duration=0.2)
+    pool = run_sweep(cases, workers=1, progress=False)
+    streamed = []
+    dask = run_sweep(
+        cases,
+        workers=2,
+        progress=False,
+        dask="local",
+        on_row=lambda index, row: streamed.append(index),
+    )
+    assert _without_wall_time(dask) == _without_wall_time(pool)
+    assert sorted(streamed) == list(range(len(cases)))
+    assert pool[-1]["status"] == "error: InputError" and "nowhere" in pool[-1]["message"]
+    assert all(r["status"] == "completed" for r in pool[:-1])
+    assert len({r["error_rms_1"] for r in pool[:-1]}) == 3  # the seeds matter
+
+
+def test_an_interrupted_sweep_keeps_its_finished_rows(monkeypatch, tmp_path):
+    from pinadapt.studies import executors
+
+    calls = []
+
+    def simulate(case):
+        calls.append(case)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return simulate_case(case)
+
+    monkeypatch.setattr(executors, "simulate_case", simulate)
+    argv = ["sweep", "--K", "10,30,105", "--duration", "0.1", "--workers", "1"]
+    assert main([*argv, "--no-progress", "--out", str(tmp_path)]) == 130
+    with (tmp_path / "sweep.csv").open() as file:
+        rows = list(csv.DictReader(file))
+    assert [(r["law"], r["K"]) for r in rows] == [("exponential", "10.0"), ("slotine-li", "10.0")]
+    assert all(r["status"] and r["error_rms_1"] for r in rows)
+
+
+def test_ctrl_c_stops_a_process_pool_sweep_with_its_rows_on_disk(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    table = tmp_path / "sweep.csv"
+    command = [sys.executable, "-m", "pinadapt", "sweep", "--K", ",".join(["10"] * 40)]
+    command += ["--duration", "0.5", "--workers", "2", "--chunk-size", "1", "--no-progress"]
+    process = subprocess.Popen(
+        [*command, "--out", str(tmp_path)], stderr=subprocess.PIPE, text=True
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and (
+            not table.exists() or len(table.read_text().splitlines()) < 3
+        ):
+            time.sleep(0.05)
+        process.send_signal(signal.SIGINT)
+        _, err = process.communicate(timeout=60)
+    finally:
+        process.kill()
+    assert process.returncode == 130
+    assert err.strip().startswith("pinadapt sweep: interrupted:") and len(err.splitlines()) == 1
+    with table.open() as file:
+        rows = list(csv.DictReader(file))
+    assert 2 <= len(rows) < 80 and all(r["status"] and r["error_rms_1"] for r in rows)
+    finished = int(err.split("interrupted: ")[1].split(" of")[0])
+    assert finished == len(rows)
+
+
+def test_row_writer_widens_its_header_and_keeps_every_row(tmp_path):
+    from pinadapt.output.files import RowWriter
+
+    writer = RowWriter(tmp_path / "t.csv")
+    writer.add({"a": 1, "b": 2})
+    writer.add({"a": 3, "c": 4})
+    writer.add({"b": 5})
+    with writer.path.open() as file:
+        rows = list(csv.DictReader(file))
+    assert rows == [
+        {"a": "1", "b": "2", "c": ""},
+        {"a": "3", "b": "", "c": "4"},
+        {"a": "", "b": "5", "c": ""},
+    ]

@@ -12,6 +12,8 @@ python3 -m venv "$work/venv"
 tar -tzf dist/*.tar.gz > "$work/sdist-files"
 grep -q "src/pinadapt/robots/two_link.urdf" "$work/sdist-files"
 cd "$work"
-"$work/venv/bin/pinadapt" reproduce --out "$work/results" --no-figures >/dev/null
+# The main job with the core install (no extras): tables, files and figures, exit 0.
+"$work/venv/bin/pinadapt" reproduce --out "$work/results" >/dev/null
 test -s "$work/results/metrics.json"
+test -s "$work/results/errors.png"
 "$work/venv/bin/python" -c "import pinadapt, sys; assert 'matplotlib' not in sys.modules; print('dist-check: wheel', pinadapt.__version__, 'installs and reproduces in a clean venv')"

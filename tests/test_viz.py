@@ -59,6 +59,21 @@ def _without(html, roots):
     return COMMAND.sub(edit, html)
 
 
+def _with_hidden(html, path):
+    """The page with one more command at its end: hide the node ``path`` (e.g. the floor)."""
+    import umsgpack
+
+    last = list(COMMAND.finditer(html))[-1]
+    command = {"type": "set_property", "path": path, "property": "visible", "value": False}
+    blob = base64.b64encode(umsgpack.packb(command)).decode()
+    return html[: last.end()] + "\n" + last[0].replace(last[1], blob) + html[last.end() :]
+
+
+def _mask(image, reference):
+    """Pixels whose colour differs from the reference's by more than 10 %, (h, w) bool."""
+    return np.abs(image[..., :3] - reference[..., :3]).max(axis=-1) > 0.1
+
+
 def _meshcat_servers():
     """Process ids of MeshCat servers that this test process started and that still run."""
     found = []
@@ -191,7 +206,9 @@ def test_chromium_shows_the_robot_in_the_exported_page(pages, tmp_path):
     scenes = {}  # page name: (html, name of the page without the robot, or None)
     for name, (_, path) in pages.items():
         html = path.read_text(encoding="utf-8")
-        scenes[f"{name}_empty"] = (_without(html, ("/meshcat/robot", "/meshcat/desired")), None)
+        empty = _without(html, ("/meshcat/robot", "/meshcat/desired"))
+        scenes[f"{name}_empty"] = (empty, None)
+        scenes[f"{name}_no_floor"] = (_with_hidden(empty, "/Grid"), None)
         scenes[name] = (html, f"{name}_empty")
     # The robot alone, without the ghost of the desired motion, is visible too.
     full = pages["two_link"][1].read_text(encoding="utf-8")
@@ -213,6 +230,17 @@ def test_chromium_shows_the_robot_in_the_exported_page(pages, tmp_path):
         if reference is not None:
             changed = _changed_fraction(images[name], images[reference])
             assert 0.002 < changed < 0.5, f"{pngs[name]}: {changed:.4f} of the pixels changed"
+    for name in pages:  # the camera frames the robot, the floor is seen from above
+        robot = _mask(images[name], images[f"{name}_empty"])
+        floor = _mask(images[f"{name}_empty"], images[f"{name}_no_floor"])
+        rows, columns = np.nonzero(robot)
+        height, width = robot.shape
+        centre = (columns.mean() / width, rows.mean() / height)
+        assert all(0.3 < c < 0.7 for c in centre), f"{pngs[name]}: robot centred at {centre}"
+        edges = (robot[:3], robot[-3:], robot[:, :3], robot[:, -3:])
+        assert not any(edge.any() for edge in edges), f"{pngs[name]}: the robot is cut off"
+        assert floor.mean() > 0.05, f"{pngs[name]}: the floor covers {floor.mean():.3f}"
+        assert np.nonzero(floor)[0].max() > rows.max() + 10, f"{pngs[name]}: no floor below"
 
 
 @needs_meshcat

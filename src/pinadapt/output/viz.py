@@ -120,24 +120,79 @@ def _visualizer(robot: Robot, viewer, geom: pin.GeometryModel, root: str, color=
     return viz
 
 
-def _frame_camera(viewer, robot: Robot, configurations: np.ndarray) -> None:
-    """Place the camera, which looks at the origin, so that every joint and frame origin
-    of ``configurations`` (n, nq) is in view; a planar motion is seen from the side.
+#: The camera's vertical field of view [deg] (MeshCat's default perspective camera).
+CAMERA_FOV = 75.0
+#: Camera elevation [deg]: above CAMERA_FOV / 2, so the floor's horizon stays out of view.
+CAMERA_ELEVATION = 45.0
+#: Direction from the robot to the camera: a three-quarter view from above.
+VIEW_DIRECTION = np.array(
+    [
+        np.cos(np.radians(CAMERA_ELEVATION)) * np.sqrt(0.5),
+        np.cos(np.radians(CAMERA_ELEVATION)) * np.sqrt(0.5),
+        np.sin(np.radians(CAMERA_ELEVATION)),
+    ]
+)
+#: Side [m] of MeshCat's floor grid (``THREE.GridHelper(20, 40)``).
+GRID_SIZE = 20.0
+#: Nodes that MeshCat draws in world coordinates: ours, its floor grid and its axes.
+SCENE_NODES = ("/meshcat", "/Grid", "/Axes")
+
+
+def camera_placement(robot: Robot, configurations: np.ndarray) -> dict[str, Any]:
+    """Where the camera looks from and at, and where the floor goes, for a scene that holds
+    every joint and frame origin of ``configurations`` (n, nq).
+
+    The camera looks at the centre of the points' bounding box from a three-quarter view
+    above (:data:`VIEW_DIRECTION`; a planar motion is seen more from its normal), far
+    enough that the bounding sphere (plus a margin for the links' thickness) fits the field
+    of view; the floor is at the height of the robot's base (its lowest frame fixed to the
+    world), under the target, 3 radii wide: wholly in front of the camera, so that
+    renderers that drop lines crossing the camera plane (software WebGL) draw all of it.
+
+    Returns:
+        {"target": (3,), "position": (3,), "floor": (3,)} in world coordinates [m] and
+        "floor_size", the side of the floor [m].
+
     """
-    data = robot.model.createData()
+    model = robot.model
+    data = model.createData()
     seen = []
     for q in configurations:
-        pin.framesForwardKinematics(robot.model, data, q)
+        pin.framesForwardKinematics(model, data, q)
         seen += [m.translation for m in (*data.oMi, *data.oMf)]
     points = np.array(seen)
-    reach = max(float(np.max(np.linalg.norm(points, axis=1))), 0.2)
-    direction, distance = np.array([1.0, 0.6, 0.5]), 2.0 * reach + 0.2
+    low, high = points.min(axis=0), points.max(axis=0)
+    target = (low + high) / 2
+    radius = 1.1 * max(float(np.linalg.norm(high - low)) / 2, 0.1) + 0.05
+    direction = VIEW_DIRECTION.copy()
     _, spread, axes = np.linalg.svd(points - points.mean(axis=0))
-    if spread[-1] < 0.05 * spread[0]:  # all in one plane: look along its normal, closer
+    if spread[-1] < 0.05 * spread[0]:  # all in one plane: look more along its normal
         normal = axes[-1] if axes[-1] @ direction > 0 else -axes[-1]
-        direction, distance = direction / np.linalg.norm(direction) + 1.5 * normal, 1.5 * reach
-    x, y, z = distance * direction / np.linalg.norm(direction)
-    # The camera's parent is rotated: its (x, y, z) is the world's (x, z, -y).
+        direction = direction + 1.5 * normal
+    distance = radius / np.sin(np.radians(CAMERA_FOV / 2))
+    base = [f.placement.translation[2] for f in model.frames if f.parentJoint == 0]
+    floor = np.array([target[0], target[1], min(base) if base else 0.0])
+    position = target + distance * direction / np.linalg.norm(direction)
+    return {"target": target, "position": position, "floor": floor, "floor_size": 3 * radius}
+
+
+def _frame_camera(viewer, robot: Robot, configurations: np.ndarray) -> None:
+    """Aim MeshCat's camera as :func:`camera_placement` says and put the floor at the base.
+
+    MeshCat's orbit controls always look at the world origin, so the scene is moved
+    instead: our nodes and the axes by -target, the grid to the floor - target; the camera
+    (``/Cameras/default/rotated/<object>``, whose parent is rotated: its (x, y, z) is the
+    world's (x, z, -y)) is placed at position - target.
+    """
+    placement = camera_placement(robot, configurations)
+    target = placement["target"]
+    origins = (np.zeros(3), placement["floor"], np.zeros(3))
+    for node, origin in zip(SCENE_NODES, origins, strict=True):
+        transform = pin.SE3(np.eye(3), origin - target).homogeneous
+        if node == "/Grid":  # MeshCat's 20 m grid, scaled to the floor's size
+            transform[:3, :3] *= placement["floor_size"] / GRID_SIZE
+        viewer[node].set_transform(transform)
+    x, y, z = placement["position"] - target
     viewer["/Cameras/default/rotated/<object>"].set_property("position", [x, z, -y])
 
 

@@ -4,6 +4,7 @@ payloads and disturbances act at their time, and Table 5 holds on it.
 
 import json
 import sys
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -149,6 +150,26 @@ def test_reproduce_on_mujoco_matches_the_internal_plant(capsys, tmp_path):
         ours = np.array(document["cases"][law]["max_abs_error"])
         internal = np.array(document["internal_plant"]["cases"][law]["max_abs_error"])
         assert np.all(np.abs(ours / internal - 1) < 0.25), (law, ours, internal)
+    # The README's table is this run's (4 significant digits).
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    table = readme.split("<!-- table5-mujoco:start -->")[1].split("<!-- table5-mujoco:end -->")[0]
+    rows = [[c.strip() for c in line.split("|")[1:-1]] for line in table.strip().splitlines()[2:]]
+    keys = {
+        "max abs": "max_abs_error",
+        "2-norm of sampled error": "error_norm_sampled",
+        "RMS": "error_rms",
+        "2-norm of sampled effort": "effort_norm_sampled",
+    }
+    assert len(rows) == 8
+    for label, joint, *values in rows:
+        measure = next(v for k, v in keys.items() if label.startswith(k))
+        j = int(joint) - 1
+        expected = [
+            source[law][measure][j]
+            for law in ("exponential", "slotine-li")
+            for source in (document["internal_plant"]["cases"], document["cases"])
+        ]
+        assert [float(v) for v in values] == pytest.approx(expected, rel=1e-3)
 
 
 def test_run_on_mujoco_with_both_laws(capsys):

@@ -86,8 +86,11 @@ def main(args: argparse.Namespace) -> int:
     except SweepInterrupted as stop:
         print(f"pinadapt sweep: {stop}; their rows are in {table}", file=sys.stderr)
         return 130
+    finally:
+        writer.close()
     elapsed = time.perf_counter() - start
     writer.rewrite(rows)  # in grid order
+    writer.close()
     figure = args.out / "sweep.png"
     sweep_figure(rows).savefig(figure, dpi=110)
     stopped = [r for r in rows if r["status"] != "completed"]

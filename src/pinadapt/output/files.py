@@ -8,6 +8,7 @@ import os
 import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import IO
 
 
 def file_stem(label: str) -> str:
@@ -31,12 +32,13 @@ def write_csv(rows: Sequence[Mapping], path: Path) -> Path:
     """All rows in one CSV table (columns: the union of the rows' keys, first-seen order)."""
     writer = RowWriter(path)
     writer.rewrite(rows)
+    writer.close()
     return path
 
 
 class RowWriter:
     """A CSV table written row by row as rows arrive, so that a study stopped part-way
-    keeps every finished row on disk.
+    keeps every finished row on disk (each row is flushed to the file when added).
 
     Columns are the union of the rows' keys in first-seen order; a row with a new key
     rewrites the file with the wider header (earlier rows get empty cells there).
@@ -50,19 +52,21 @@ class RowWriter:
         self.path = Path(path)
         self.rows: list[Mapping] = []
         self.columns: list[str] = []
+        self._file: IO[str] | None = None
         self.rewrite([])
 
     def add(self, row: Mapping) -> None:
         """Append ``row`` to the file (flushed before returning)."""
         self.rows.append(row)
-        if any(key not in self._known for key in row):
+        if self._file is None or any(key not in self._known for key in row):
             self.rewrite(self.rows)
             return
-        with self.path.open("a", newline="") as file:
-            csv.DictWriter(file, fieldnames=self.columns).writerow(row)
+        self._writer.writerow(row)
+        self._file.flush()
 
     def rewrite(self, rows: Sequence[Mapping]) -> None:
         """Write the whole file anew with ``rows`` (e.g. all rows in grid order at the end)."""
+        self.close()
         self.rows = list(rows)
         self.columns = list(dict.fromkeys([*self.columns, *(k for r in self.rows for k in r)]))
         self._known = set(self.columns)
@@ -74,3 +78,11 @@ class RowWriter:
                 writer.writeheader()
             writer.writerows(self.rows)
         os.replace(partial, self.path)
+        self._file = self.path.open("a", newline="")
+        self._writer = csv.DictWriter(self._file, fieldnames=self.columns)
+
+    def close(self) -> None:
+        """Close the file (the rows are on disk already); :meth:`rewrite` opens it again."""
+        if self._file is not None:
+            self._file.close()
+            self._file = None

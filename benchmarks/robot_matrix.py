@@ -2,7 +2,7 @@
 example-robot-data and on third-party URDFs loaded as shipped.
 
     python benchmarks/robot_matrix.py [--urdfs DIR ...] [--duration 3] [--jobs 2]
-        [--json FILE] [--readme README.md]
+        [--plant pinocchio|mujoco] [--json FILE] [--readme README.md]
 
 For each robot: whether it loads; per law (exponential, slotine-li, none) whether the run
 completes and the sum over joints of the sampled error norm; the same with a 50 % inertia
@@ -49,8 +49,8 @@ def sources(folders: list[Path]) -> list[tuple[str, str]]:
     return found
 
 
-def measure(item: tuple[str, str], duration: float) -> dict:
-    """One robot's row."""
+def measure(item: tuple[str, str], duration: float, plant: str = "pinocchio") -> dict:
+    """One robot's row, simulated on ``plant`` (``pinocchio`` or ``mujoco``)."""
     import pinadapt
     from pinadapt.studies.scenario import Scenario, simulate_scenario
 
@@ -72,7 +72,7 @@ def measure(item: tuple[str, str], duration: float) -> dict:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
                 results, settings = simulate_scenario(
-                    robot, list(LAWS), Scenario(duration=duration, **changes)
+                    robot, list(LAWS), Scenario(duration=duration, plant=plant, **changes)
                 )
         except pinadapt.PinadaptError as err:
             row[variant] = {"error": str(err)}
@@ -155,9 +155,10 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def write_readme(path: Path, table: str) -> None:
+def write_readme(path: Path, table: str, plant: str = "pinocchio") -> None:
     text = path.read_text()
-    start, end = "<!-- robot-matrix:start -->", "<!-- robot-matrix:end -->"
+    name = "robot-matrix" if plant == "pinocchio" else f"robot-matrix-{plant}"
+    start, end = f"<!-- {name}:start -->", f"<!-- {name}:end -->"
     if start not in text:
         raise SystemExit(f"{path} has no {start} marker")
     before, rest = text.split(start)
@@ -171,6 +172,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--only", help="comma-separated robot labels (substring match)")
     parser.add_argument("--duration", type=float, default=3.0)
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--plant", default="pinocchio", choices=("pinocchio", "mujoco"))
     parser.add_argument("--json", type=Path, help="write every row here")
     parser.add_argument("--readme", type=Path, help="write the table into this README")
     args = parser.parse_args(argv)
@@ -181,14 +183,16 @@ def main(argv: list[str] | None = None) -> int:
         items = [i for i in items if any(k in i[0] for k in keys)]
     start = time.perf_counter()
     with ProcessPoolExecutor(args.jobs) as pool:
-        rows = list(pool.map(measure, items, [args.duration] * len(items)))
+        rows = list(
+            pool.map(measure, items, [args.duration] * len(items), [args.plant] * len(items))
+        )
     table = markdown(rows)
     print(table)
     print(f"\n{len(rows)} robots in {time.perf_counter() - start:.0f} s", file=sys.stderr)
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1) + "\n")
     if args.readme:
-        write_readme(args.readme, table)
+        write_readme(args.readme, table, args.plant)
     return 0
 
 

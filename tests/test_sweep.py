@@ -113,6 +113,7 @@ def test_an_interrupted_sweep_keeps_its_finished_rows(monkeypatch, tmp_path):
 
 
 def test_ctrl_c_stops_a_process_pool_sweep_with_its_rows_on_disk(tmp_path):
+    import os
     import signal
     import subprocess
     import sys
@@ -122,7 +123,10 @@ def test_ctrl_c_stops_a_process_pool_sweep_with_its_rows_on_disk(tmp_path):
     command = [sys.executable, "-m", "pinadapt", "sweep", "--K", ",".join(["10"] * 40)]
     command += ["--duration", "0.5", "--workers", "2", "--chunk-size", "1", "--no-progress"]
     process = subprocess.Popen(
-        [*command, "--out", str(tmp_path)], stderr=subprocess.PIPE, text=True
+        [*command, "--out", str(tmp_path)],
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
     )
     try:
         deadline = time.monotonic() + 60
@@ -130,7 +134,7 @@ def test_ctrl_c_stops_a_process_pool_sweep_with_its_rows_on_disk(tmp_path):
             not table.exists() or len(table.read_text().splitlines()) < 3
         ):
             time.sleep(0.05)
-        process.send_signal(signal.SIGINT)
+        os.killpg(process.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole group
         _, err = process.communicate(timeout=60)
     finally:
         process.kill()

@@ -154,6 +154,9 @@ class _Layout:
 class MujocoPlant(Plant):
     """The plant integrated by MuJoCo (see the module notes); arguments as :class:`Plant`.
 
+    Coulomb friction is MuJoCo's ``frictionloss`` whatever the friction's ``sign_width``
+    (a tanh sign has no MuJoCo counterpart). ``mj_model`` and ``mj_data`` are MuJoCo's.
+
     Raises:
         MissingExtraError: mujoco is not installed (extra ``mujoco``).
         EngineMismatchError: MuJoCo's model disagrees with Pinocchio's (joint, body named).

@@ -69,8 +69,9 @@ def _full_mass_matrix(mujoco, m, d, out: np.ndarray) -> None:
 def mujoco_xml(robot: Robot) -> str:
     """The robot's URDF for MuJoCo's importer: no visuals, collisions or ``<mimic>`` (which
     MuJoCo would turn into an equality constraint that Pinocchio's model does not have),
-    inertias kept as written (``inertiafromgeom`` off), static bodies fused, masses bounded
-    below so links without ``<inertial>`` compile (their inertia is then Pinocchio's).
+    ``inertiafromgeom`` off, static bodies fused; masses bounded below and inertias
+    balanced (A + B >= C) so that every URDF compiles: the compiled inertias are then all
+    replaced by Pinocchio's (:meth:`MujocoPlant._use_stage`), non-physical ones included.
     """
     try:
         root = ElementTree.parse(robot.files.urdf).getroot()
@@ -92,7 +93,7 @@ def mujoco_xml(robot: Robot) -> str:
         discardvisual="true",
         inertiafromgeom="false",
         fusestatic="true",
-        balanceinertia="false",
+        balanceinertia="true",  # only what MuJoCo compiles: Pinocchio's inertias replace it
         boundmass="1e-9",
         boundinertia="1e-12",
     )

@@ -1,4 +1,5 @@
-"""The ``pinadapt`` command: ``reproduce``, ``run``, ``check``, ``sweep``, ``robots``, ``laws``.
+"""The ``pinadapt`` command: ``reproduce``, ``run``, ``check``, ``sweep``, ``identify``,
+``robots``, ``laws``.
 
 One module per command, each with ``add_parser(commands)`` and ``main(args) -> int``;
 options come from the registries and settings dataclasses (:mod:`.options`).
@@ -11,9 +12,9 @@ import sys
 import warnings
 
 from ..errors import PinadaptError, PinadaptWarning
-from . import check, laws, reproduce, robots, run, sweep
+from . import check, identify, laws, reproduce, robots, run, sweep
 
-COMMANDS = (reproduce, run, check, sweep, robots, laws)
+COMMANDS = (reproduce, run, check, sweep, identify, robots, laws)
 
 
 def build_parser() -> argparse.ArgumentParser:

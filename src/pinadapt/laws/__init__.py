@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 from ..errors import InputError
+from .composite import CompositeLaw
 from .exponential import ExponentialLaw, PrintedExponentialLaw
 from .fixed import FixedLaw
 from .law import REGISTRY, AdaptationScaling, EstimationLaw, LawOption, register
@@ -19,6 +20,7 @@ from .stacked import StackedLaw, stack
 __all__ = [
     "REGISTRY",
     "AdaptationScaling",
+    "CompositeLaw",
     "EstimationLaw",
     "ExponentialLaw",
     "FixedLaw",

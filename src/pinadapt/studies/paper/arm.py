@@ -56,11 +56,11 @@ class TwoLinkPaperRegressor:
         return list(PARAMETER_NAMES)
 
     def parameter_scales(self) -> np.ndarray:
-        """Each parameter's own magnitude (6,): the nominal |pi_i| (all nonzero here)."""
+        """Each parameter's own magnitude (6,): the nominal ``|pi_i|`` (all nonzero here)."""
         return np.abs(self._nominal)
 
     def parameter_extents(self) -> np.ndarray:
-        """How far each may move (6,): the largest nominal |pi_i|."""
+        """How far each may move (6,): the largest nominal ``|pi_i|``."""
         return np.full(6, np.abs(self._nominal).max())
 
     def __call__(self, q, dq, dq_r, ddq_r, out: np.ndarray | None = None) -> np.ndarray:

@@ -69,6 +69,7 @@ def _full_mass_matrix(mujoco, m, d, out: np.ndarray) -> None:
 def mujoco_xml(robot: Robot) -> str:
     """The robot's URDF for MuJoCo's importer: no visuals, collisions or ``<mimic>`` (which
     MuJoCo would turn into an equality constraint that Pinocchio's model does not have),
+    joints that Pinocchio's model has locked made fixed (they move no mass),
     ``inertiafromgeom`` off, static bodies fused; masses bounded below and inertias
     balanced (A + B >= C) so that every URDF compiles: the compiled inertias are then all
     replaced by Pinocchio's (:meth:`MujocoPlant._use_stage`), non-physical ones included.
@@ -81,9 +82,12 @@ def mujoco_xml(robot: Robot) -> str:
         for tag in ("visual", "collision"):
             for element in link.findall(tag):
                 link.remove(element)
-    for joint in root.iter("joint"):  # Pinocchio's model moves mimic joints freely
-        for element in joint.findall("mimic"):
+    moving = set(robot.model.names)
+    for joint in root.iter("joint"):
+        for element in joint.findall("mimic"):  # Pinocchio's model moves them freely
             joint.remove(element)
+        if joint.get("type") != "fixed" and joint.get("name") not in moving:
+            joint.set("type", "fixed")  # locked in Pinocchio's model (it moves no mass)
     for element in root.findall("mujoco"):
         root.remove(element)
     options = ElementTree.SubElement(root, "mujoco")

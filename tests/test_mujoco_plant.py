@@ -185,3 +185,11 @@ def test_without_mujoco_the_extra_is_named(monkeypatch, two_link):
     assert isinstance(make_plant("pinocchio", two_link), Plant)
     with pytest.raises(pinadapt.InputError, match="plant must be one of"):
         make_plant("bullet", two_link)
+
+
+def test_joints_locked_in_pinocchio_are_fixed_in_mujoco():
+    robot = pinadapt.load_robot("bravo7_gripper")  # two fingers that move no mass
+    locked = robot.with_locked_joints(robot.massless_joints())
+    plant = MujocoPlant(locked)
+    assert plant.mj_model.nv == locked.nv == robot.nv - 2
+    assert plant.check_against_pinocchio(states=5) < 1e-12

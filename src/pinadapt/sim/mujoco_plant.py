@@ -189,7 +189,9 @@ class MujocoPlant(Plant):
         self.layout = _Layout(robot, self.mj_model)
         self._mj_stage = -1
         self._bad_acceleration = mujoco.mjtWarning.mjWARN_BADQACC
-        super().__init__(robot, friction, disturbance, payloads, torque_limit, substeps)
+        super().__init__(
+            robot, friction, disturbance, payloads, torque_limit, substeps, compiled=False
+        )
         m = self.mj_model
         m.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
         m.opt.gravity[:] = robot.model.gravity.linear

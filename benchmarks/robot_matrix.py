@@ -2,7 +2,7 @@
 example-robot-data and on third-party URDFs loaded as shipped.
 
     python benchmarks/robot_matrix.py [--urdfs DIR ...] [--duration 3] [--jobs 2]
-        [--json FILE] [--readme README.md]
+        [--plant pinocchio|mujoco] [--json FILE] [--readme README.md]
 
 For each robot: whether it loads; per law (exponential, slotine-li, none) whether the run
 completes and the sum over joints of the sampled error norm; the same with a 50 % inertia
@@ -49,8 +49,10 @@ def sources(folders: list[Path]) -> list[tuple[str, str]]:
     return found
 
 
-def measure(item: tuple[str, str], duration: float, margin: float | None = None) -> dict:
-    """One robot's row."""
+def measure(
+    item: tuple[str, str], duration: float, margin: float | None = None, plant: str = "pinocchio"
+) -> dict:
+    """One robot's row, simulated on ``plant`` (``pinocchio`` or ``mujoco``)."""
     import pinadapt
     from pinadapt.studies.scenario import Scenario, simulate_scenario
 
@@ -75,7 +77,7 @@ def measure(item: tuple[str, str], duration: float, margin: float | None = None)
                 if margin is not None:
                     changes = changes | {"adaptation_margin": margin}
                 results, settings = simulate_scenario(
-                    robot, list(LAWS), Scenario(duration=duration, **changes)
+                    robot, list(LAWS), Scenario(duration=duration, plant=plant, **changes)
                 )
         except Exception as err:  # noqa: BLE001 - a matrix reports every robot, whatever fails
             name = "" if isinstance(err, pinadapt.PinadaptError) else f"{type(err).__name__}: "
@@ -159,9 +161,10 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def write_readme(path: Path, table: str) -> None:
+def write_readme(path: Path, table: str, plant: str = "pinocchio") -> None:
     text = path.read_text()
-    start, end = "<!-- robot-matrix:start -->", "<!-- robot-matrix:end -->"
+    name = "robot-matrix" if plant == "pinocchio" else f"robot-matrix-{plant}"
+    start, end = f"<!-- {name}:start -->", f"<!-- {name}:end -->"
     if start not in text:
         raise SystemExit(f"{path} has no {start} marker")
     before, rest = text.split(start)
@@ -176,6 +179,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--duration", type=float, default=3.0)
     parser.add_argument("--margin", type=float, help="adaptation_margin (default: Scenario's)")
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--plant", default="pinocchio", choices=("pinocchio", "mujoco"))
     parser.add_argument("--json", type=Path, help="write every row here")
     parser.add_argument("--readme", type=Path, help="write the table into this README")
     args = parser.parse_args(argv)
@@ -187,7 +191,9 @@ def main(argv: list[str] | None = None) -> int:
     start = time.perf_counter()
     rows = []
     with ProcessPoolExecutor(args.jobs) as pool:
-        futures = [pool.submit(measure, item, args.duration, args.margin) for item in items]
+        futures = [
+            pool.submit(measure, item, args.duration, args.margin, args.plant) for item in items
+        ]
         for future in as_completed(futures):
             row = future.result()
             rows.append(row)
@@ -208,7 +214,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1) + "\n")
     if args.readme:
-        write_readme(args.readme, table)
+        write_readme(args.readme, table, args.plant)
     return 0
 
 

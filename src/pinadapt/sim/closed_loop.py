@@ -17,6 +17,8 @@ from .plant import Plant
 from .result import DIAGNOSTICS, SERIES, Result
 from .trajectory import Trajectory
 
+#: The message of a run stopped by Ctrl-C (its Result's message ends with it).
+
 
 @dataclass(frozen=True)
 class MeasurementNoise:

@@ -24,7 +24,7 @@ from ..sim.closed_loop import MeasurementNoise, simulate
 from ..sim.limits import Excursion, fit_excursion
 from ..sim.margins import Margins, PlannedPath, design_scaling, sampled_margins
 from ..sim.perturbations import Payload, SineDisturbance
-from ..sim.plant import Plant
+from ..sim.plant import PLANTS, Plant, make_plant
 from ..sim.result import Result
 from ..sim.trajectory import SineExcitation, Trajectory, quintic
 from ..validation import (
@@ -92,6 +92,9 @@ class Scenario:
     )
     disturbance_frequency: float = setting(0.5, "frequency of the disturbance", "Hz")
     torque_limit: str | None = setting(None, "clip torques to the URDF efforts", choices=("urdf",))
+    plant: str = setting(
+        "pinocchio", "the simulating engine (mujoco: extra mujoco)", choices=PLANTS
+    )
 
     def __post_init__(self):
         check_numbers(
@@ -179,7 +182,8 @@ def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
         true_robot = (
             robot if scenario.mass_scale == 1.0 else robot.with_scaled_inertia(scenario.mass_scale)
         )
-        plant = Plant(
+        plant = make_plant(
+            scenario.plant,
             true_robot,
             friction=friction,
             payloads=payloads,

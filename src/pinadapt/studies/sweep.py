@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError, Interrupted
+from ..errors import InputError
 from ..validation import MAX_RUNS
 from .paper import PaperProtocol, simulate_paper_case
 from .scenario import Scenario, simulate_scenario
@@ -91,7 +91,7 @@ def simulate_case(case: Mapping) -> dict:
         results, _ = simulate_scenario(_robot(str(settings["robot"])), [settings["law"]], scenario)
         result = next(iter(results.values()))
     if result.interrupted:
-        raise Interrupted(time=result.stopped_at)
+        raise KeyboardInterrupt  # Ctrl-C: not a finished run, the sweep stops
     row = dict(settings)
     row["status"] = "completed" if result.completed else f"stopped at {result.stopped_at:.4g} s"
     row["message"] = result.message

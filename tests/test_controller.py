@@ -66,10 +66,19 @@ def test_paper_and_generic_regressors_give_the_same_torque_at_nominal(two_link, 
 
 
 def test_no_friction_adaptation_keeps_beta(two_link):
-    ctrl = AdaptiveController(two_link, "slotine-li", K=10, Lambda=5, adapt_friction=False)
-    ctrl.step([0.1, 0.2], [0.5, 0.5], [0, 0], [1, 1], [0, 0], 1e-3)
-    np.testing.assert_array_equal(ctrl.friction_estimate, np.zeros(4))
-    assert np.any(ctrl.parameter_estimate != two_link.parameters())
+    """At a state where Yf' sigma is not zero: beta moves with adaptation, not without."""
+    state = ([0.1, 0.3], [0.3, -0.4], [0, 0], [1, 1], [0, 0], 1e-3)
+    beta0 = np.array([1.0, 2.0, 0.5, 0.25])
+    fixed = AdaptiveController(
+        two_link, "slotine-li", K=10, Lambda=5, adapt_friction=False, initial_friction=beta0
+    )
+    moving = AdaptiveController(two_link, "slotine-li", K=10, Lambda=5, initial_friction=beta0)
+    tau_fixed, tau_moving = fixed.step(*state), moving.step(*state)
+    assert np.abs(moving.friction_estimate - beta0).min() > 1e-6
+    np.testing.assert_array_equal(fixed.friction_estimate, beta0)
+    np.testing.assert_allclose(tau_fixed, tau_moving, rtol=1e-12)  # beta0 used by both
+    np.testing.assert_allclose(fixed.parameter_estimate, moving.parameter_estimate, rtol=1e-12)
+    assert np.any(fixed.parameter_estimate != two_link.parameters())
 
 
 def test_law_objects_are_copied_not_shared(two_link):
@@ -147,7 +156,7 @@ def test_a_different_friction_law_runs_beside_the_parameter_law(two_link):
         two_link, "exponential", friction_law=SlotineLiLaw(5.0), K=10, Lambda=5
     )
     assert ctrl.estimator.name == "exponential + slotine-li"
-    q, dq, q_des, dq_des, ddq = [0.1, 0.2], [0.5, 0.5], [0.0, 0.0], [1.0, 1.0], [0.0, 0.0]
+    q, dq, q_des, dq_des, ddq = [0.1, 0.3], [0.3, -0.4], [0.0, 0.0], [1.0, 1.0], [0.0, 0.0]
     ctrl.step(q, dq, q_des, dq_des, ddq, 1e-3)
     _, _, Yf, sigma = reference_torque(
         two_link,
@@ -161,4 +170,57 @@ def test_a_different_friction_law_runs_beside_the_parameter_law(two_link):
         two_link.parameters(),
         np.zeros(4),
     )
-    np.testing.assert_allclose(ctrl.friction_estimate, 5.0 * Yf.T @ sigma * 1e-3, rtol=1e-12)
+    expected = 5.0 * Yf.T @ sigma * 1e-3
+    assert np.abs(expected).min() > 1e-6  # every friction entry moves at this state
+    np.testing.assert_allclose(ctrl.friction_estimate, expected, rtol=1e-12)
+    assert np.any(ctrl.parameter_estimate != two_link.parameters())
+
+
+def test_full_gains_and_smooth_sign_over_several_steps(rng):
+    """Non-diagonal K and Lambda, a tanh sign in Yf: every step is equation (2.5) with
+    the estimates of the step before (no stale work array carried over)."""
+    robot = pinadapt.load_robot("ur5")
+    nv, width, gain, dt = robot.nv, 0.3, 2.0, 1e-3
+    A, B = rng.standard_normal((2, nv, nv))
+    K, Lambda = A @ A.T + nv * np.eye(nv), B @ B.T + np.eye(nv)
+    beta = rng.uniform(0, 1, 2 * nv)
+    pi = robot.parameters()
+    ctrl = AdaptiveController(
+        robot,
+        SlotineLiLaw(gain, units="si"),
+        K=K,
+        Lambda=Lambda,
+        initial_friction=beta,
+        sign_width=width,
+    )
+    for _ in range(3):
+        q, dq, _, _ = random_state(robot, rng)
+        q_des = robot.integrate(q, 0.1 * rng.standard_normal(nv))
+        dq_des, ddq_des = rng.standard_normal((2, nv))
+        e = robot.difference(q, q_des)
+        dq_r, ddq_r = dq_des + Lambda @ e, ddq_des + Lambda @ (dq_des - dq)
+        sigma = dq_r - dq
+        Y = robot.regressor(q, dq, dq_r, ddq_r)
+        Yf = np.hstack((np.diag(dq_r), np.diag(np.tanh(dq_r / width))))
+        np.testing.assert_allclose(Yf, robot.friction_regressor(dq_r, sign_width=width))
+        tau = ctrl.step(q, dq, q_des, dq_des, ddq_des, dt)
+        np.testing.assert_allclose(tau, Y @ pi + Yf @ beta + K @ sigma, rtol=1e-10, atol=1e-9)
+        pi, beta = pi + gain * Y.T @ sigma * dt, beta + gain * Yf.T @ sigma * dt
+        np.testing.assert_allclose(ctrl.parameter_estimate, pi, rtol=1e-12, atol=1e-13)
+        np.testing.assert_allclose(ctrl.friction_estimate, beta, rtol=1e-12, atol=1e-14)
+    assert ctrl.describe() == (
+        "law slotine-li (Gamma 2, SI units), friction slotine-li (Gamma 2, SI units), "
+        "K = full matrix, Lambda = full matrix"
+    )
+
+
+def test_default_law_describe_and_regressor_size_check(two_link, ur5):
+    ctrl = AdaptiveController(two_link, K=[10, 20], Lambda=5, adapt_friction=False)
+    assert ctrl.law_name == "exponential"
+    assert ctrl.describe() == (
+        "law exponential (own units), friction not adapted, K = diag(10, 20), Lambda = 5"
+    )
+    with pytest.raises(InputError, match="regressor has nv = 6, the robot has nv = 2"):
+        AdaptiveController(two_link, K=1, Lambda=1, regressor=ur5.dynamics_regressor)
+    with pytest.raises(InputError, match="regressor must be a pinadapt Regressor"):
+        AdaptiveController(two_link, K=1, Lambda=1, regressor=object())

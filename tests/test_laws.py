@@ -159,3 +159,73 @@ def test_stacked_law_overflow_names_the_whole_index_and_rolls_back():
     assert info.value.parameter == 3
     np.testing.assert_array_equal(law.estimate, before)
     np.testing.assert_array_equal(law.laws[0].estimate, before[:2])
+
+
+def reset_run(law, initial, inputs, dt, scaling=None):
+    law.reset(initial, scaling)
+    history = [law.estimate.copy()]
+    for u in inputs:
+        law.update(u, dt)
+        history.append(law.estimate.copy())
+    return np.array(history)
+
+
+@pytest.mark.parametrize("units", ["si", "own"])
+def test_exponential_with_per_parameter_scale_and_gamma_is_its_closed_form(rng, units):
+    """initial + 2 c (exp(-g s / 2c) - exp(-g s / c)) with c, g per parameter; in own units
+    g = gamma gamma_ref l^2 and c = scale L (L the extents)."""
+    from pinadapt.laws.law import AdaptationScaling
+
+    n, dt = 3, 1e-2
+    scale, gamma = np.array([0.5, 2.0, 4.0]), np.array([3.0, 0.5, 1.5])
+    scaling = AdaptationScaling(np.array([0.2, 1.0, 3.0]), 7.0, np.array([1.0, 2.5, 5.0]))
+    initial = rng.standard_normal(n)
+    inputs = rng.standard_normal((150, n))
+    law = ExponentialLaw(scale=scale, gamma=gamma, units=units)
+    history = reset_run(law, initial, inputs, dt, scaling)
+    if units == "own":
+        c, g = scale * scaling.extents, gamma * 7.0 * scaling.scales**2
+    else:
+        c, g = scale, gamma
+    s = np.vstack([np.zeros(n), np.cumsum(inputs * dt, axis=0)])
+    expected = initial + 2 * c * (np.exp(-g * s / (2 * c)) - np.exp(-g * s / c))
+    np.testing.assert_allclose(history, expected, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(law.integral, s[-1], rtol=1e-10)
+    np.testing.assert_allclose(
+        law.small_signal_gain(), g * (2 * np.exp(-g * s[-1] / c) - np.exp(-g * s[-1] / (2 * c)))
+    )
+    assert law.gain_size() == n
+
+
+def test_exponential_scalar_scale_update_is_its_closed_form(rng):
+    """scale != 1 in SI units: 2 c (e^(-g s/2c) - e^(-g s/c)) with c = 3, g = 2."""
+    inputs = rng.standard_normal((100, 2))
+    history = reset_run(ExponentialLaw(scale=3.0, gamma=2.0, units="si"), np.zeros(2), inputs, 0.02)
+    s = np.vstack([np.zeros(2), np.cumsum(inputs * 0.02, axis=0)])
+    expected = ExponentialLaw.closed_form_increment(s, 3.0, 2.0)
+    np.testing.assert_allclose(history, 6.0 * (np.exp(-s / 3) - np.exp(-2 * s / 3)), rtol=1e-12)
+    np.testing.assert_allclose(history, expected, rtol=1e-12)
+    np.testing.assert_allclose(
+        ExponentialLaw.gain(s, 3.0, 2.0), 2.0 * (2 * np.exp(-2 * s / 3) - np.exp(-s / 3))
+    )
+
+
+def test_describe_names_each_law_and_its_non_default_gains():
+    assert ExponentialLaw().describe() == "exponential (own units)"
+    assert ExponentialLaw(scale=2.0, gamma=0.5, units="si").describe() == (
+        "exponential (gamma 0.5, scale 2, SI units)"
+    )
+    assert (
+        ExponentialLaw(gamma=np.ones(3)).describe() == "exponential (gamma shape (3,), own units)"
+    )
+    assert make_law("exponential-printed").describe() == "exponential-printed"
+    for name in ("slotine-li", "none"):
+        assert make_law(name).describe().startswith(name)
+
+
+def test_can_share_only_same_scalar_gains():
+    assert ExponentialLaw(2.0).can_share(ExponentialLaw(2.0))
+    assert not ExponentialLaw(2.0).can_share(ExponentialLaw(3.0))
+    assert not ExponentialLaw(2.0).can_share(ExponentialLaw(2.0, units="si"))
+    assert not ExponentialLaw(np.ones(2)).can_share(ExponentialLaw(np.ones(2)))
+    assert not ExponentialLaw().can_share(SlotineLiLaw())

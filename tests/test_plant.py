@@ -71,10 +71,16 @@ def test_continuous_joints_stay_on_the_circle():
 
 
 def test_payload_switches_the_model_at_its_time(two_link):
-    plant = Plant(two_link, payloads=[Payload(1.0, 5.0, "link2", (0, 0.5, 0))])
-    assert plant.robot_at(0.999).parameters()[10] == 5.0
-    assert plant.robot_at(1.0).parameters()[10] == 10.0
-    assert plant.robot_at(1000 * 1e-3).parameters()[10] == 10.0
+    """Each payload applies from its time on (a time summed from periods that rounds to just
+    below it counts), not a microsecond before; two payloads add up."""
+    plant = Plant(
+        two_link,
+        payloads=[Payload(1.0, 5.0, "link2", (0, 0.5, 0)), Payload(2.0, 1.0, "link2", (0, 0.5, 0))],
+    )
+    mass = [plant.robot_at(t).parameters()[10] for t in (0.0, 1.0 - 1e-6, 1.0, 1.5, 2.0, 9.0)]
+    assert mass == [5.0, 5.0, 10.0, 10.0, 11.0, 11.0]
+    summed = sum([0.1] * 10)  # 0.9999999999999999
+    assert summed < 1.0 and plant.robot_at(summed).parameters()[10] == 10.0
 
 
 def test_gravity_compensation_holds_the_arm_until_the_payload_arrives(two_link):
@@ -97,12 +103,13 @@ def test_torque_limits_clip(two_link):
         Plant(two_link, torque_limit=[10.0, 0.0])
 
 
-def test_halving_the_substep_changes_table5_by_less_than_one_percent():
-    """Justifies RK4 with one sub-step per 1 ms period (the default)."""
+def test_halving_the_substep_changes_table5_by_less_than_0_01_percent():
+    """Justifies RK4 with one sub-step per 1 ms period (the default); README's claim.
+    Measured: at most 2.2e-6 relative."""
     coarse = simulate_paper_case("exponential", protocol=PaperProtocol(substeps=1)).metrics()
     fine = simulate_paper_case("exponential", protocol=PaperProtocol(substeps=2)).metrics()
     for measure in MEASURES:
-        np.testing.assert_allclose(coarse[measure], fine[measure], rtol=0.01)
+        np.testing.assert_allclose(coarse[measure], fine[measure], rtol=1e-4)
 
 
 def test_singular_mass_matrix_is_refused(write_urdf):
@@ -115,6 +122,16 @@ def test_singular_mass_matrix_is_refused(write_urdf):
 
 
 def test_divergence_is_reported(two_link):
+    """Diverged means sum |dq| beyond DIVERGED_SPEED (or non-finite): just below it runs."""
+    from pinadapt.sim.plant import DIVERGED_SPEED
+
+    plant = Plant(two_link)
+    plant.reset(two_link.q0, [0.6 * DIVERGED_SPEED, 0.39 * DIVERGED_SPEED])
+    plant.advance(np.zeros(2), 1e-7)
+    plant.reset(two_link.q0, [0.6 * DIVERGED_SPEED, 0.41 * DIVERGED_SPEED])
+    with pytest.raises(SimulationError, match="diverged") as info:
+        plant.advance(np.zeros(2), 1e-7)
+    assert info.value.time == pytest.approx(1e-7)
     plant = Plant(two_link)
     with pytest.raises(SimulationError, match="diverged"):
         for _ in range(100):

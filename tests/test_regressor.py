@@ -7,6 +7,7 @@ import pytest
 import pinadapt
 from helpers import chain_urdf, full_mass_matrix, random_state
 from pinadapt.model.friction import friction_regressor, sign
+from pinadapt.model.regressor import INERTIAL_FIELDS
 
 ROBOTS_BY_KIND = {
     "two_link": "two_link",
@@ -70,7 +71,10 @@ def test_armature_enters_the_parameters_and_the_mass_matrix():
     robot = pinadapt.load_robot("talos_arm")
     assert robot.dynamics_regressor.with_armature
     np.testing.assert_allclose(robot.parameters()[-robot.nv :], robot.model.armature)
-    assert robot.parameter_names()[-robot.nv] == f"{robot.joint_names[0]}.armature"
+    names = robot.parameter_names()
+    assert names[-robot.nv] == f"{robot.joint_names[0]}.armature"
+    assert len(names) == len(set(names)) == robot.n_parameters == 10 * robot.nv + robot.nv
+    assert names[:10] == [f"{robot.joint_names[0]}.{field}" for field in INERTIAL_FIELDS]
     q = robot.q0
     without = robot.model.copy()
     without.armature = np.zeros(robot.nv)
@@ -91,20 +95,24 @@ def test_prismatic_chain_from_a_user_urdf(write_urdf, rng):
 
 
 def test_mdot_minus_2c_is_skew_along_a_trajectory(ur5):
-    """x' (Mdot - 2 C) x = 0, with Mdot by central differences along q(t)."""
-    model, data = ur5.model, ur5.model.createData()
-    h = 1e-6
+    """x' (Mdot - 2 C) x = 0 with pinadapt's own terms: C(q, dq) x from the regressor
+    (Y(q, dq, x, 0) pi - g), Mdot by central differences of robot.mass_matrix along q(t)."""
+    pi, h = ur5.parameters(), 1e-6
+    zero = np.zeros(6)
+    x = np.linspace(-1.0, 1.0, 6)
     for t in np.linspace(0.0, 2.0, 7):
         q_of = lambda s: ur5.q0 + np.sin(np.arange(1, 7) * s)  # noqa: E731
         q = q_of(t)
         dq = np.arange(1, 7) * np.cos(np.arange(1, 7) * t)
-        Mdot = (
-            full_mass_matrix(model, data, q_of(t + h)) - full_mass_matrix(model, data, q_of(t - h))
-        ) / (2 * h)
-        C = pin.computeCoriolisMatrix(model, data, q, dq)
-        N = Mdot - 2 * C
-        assert np.abs(N + N.T).max() < 1e-6 * (1 + np.abs(N).max())
-        assert np.abs(Mdot - (C + C.T)).max() < 1e-6 * (1 + np.abs(Mdot).max())
+        Mdot = (ur5.mass_matrix(q_of(t + h)) - ur5.mass_matrix(q_of(t - h))) / (2 * h)
+        gravity = ur5.regressor(q, zero, zero, zero) @ pi
+        C_x = ur5.regressor(q, dq, x, zero) @ pi - gravity
+        C_dq = ur5.regressor(q, dq, dq, zero) @ pi - gravity
+        scale = 1 + abs(x @ Mdot @ x)
+        assert abs(x @ Mdot @ x - 2 * x @ C_x) < 1e-6 * scale
+        # dq' Mdot dq = 2 dq' C dq: the kinetic energy's rate without gravity or torque
+        assert abs(dq @ Mdot @ dq - 2 * dq @ C_dq) < 1e-6 * (1 + abs(dq @ Mdot @ dq))
+        assert abs(x @ C_x) > 1e-3  # not trivially zero
 
 
 def test_friction_regressor_gives_viscous_plus_coulomb(two_link):

@@ -33,8 +33,11 @@ def test_continuous_joints_have_two_coordinates():
     assert (robot.nq, robot.nv) == (4, 2)
     q = robot.integrate(robot.q0, np.array([0.3, -3.0]))
     np.testing.assert_allclose(robot.difference(robot.q0, q), [0.3, -3.0])
-    # The naive q - q0 is not a tangent vector here.
-    assert (q - robot.q0).shape == (4,)
+    # Each joint is stored as (cos, sin) of its angle, so q - q0 is not the tangent vector,
+    # and a full turn more is the same configuration.
+    np.testing.assert_allclose(q, [np.cos(0.3), np.sin(0.3), np.cos(-3.0), np.sin(-3.0)])
+    again = robot.integrate(robot.q0, np.array([0.3 + 2 * np.pi, -3.0]))
+    np.testing.assert_allclose(robot.difference(q, again), [0.0, 0.0], atol=1e-12)
 
 
 def test_urdf_dynamics_give_damping_and_coulomb(write_urdf):

@@ -1,5 +1,7 @@
 """Bad input gives a pinadapt error that names the problem, never a dependency traceback."""
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -78,7 +80,13 @@ def test_bad_inertial_names_the_link(write_urdf, mass, inertia, match):
 def test_triangle_inequality_only_warns(write_urdf):
     text = chain_urdf(["revolute"], inertias=[(0.01, 0.01, 0.5)])
     with pytest.warns(UserWarning, match="triangle inequality"):
-        load_text(write_urdf, text)
+        robot = load_text(write_urdf, text)
+    assert robot.nv == 1  # loaded all the same
+    # (0.01, 0.01, 0.02) is on the boundary (a flat disc): valid, no warning
+    valid = chain_urdf(["revolute"], inertias=[(0.01, 0.01, 0.02)])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        load_text(write_urdf, valid)
 
 
 def test_non_numeric_mass_is_a_parse_error(write_urdf):
@@ -96,7 +104,11 @@ def test_floating_and_planar_joints_are_rejected(write_urdf, kind):
 
 
 def test_unknown_joint_type(write_urdf):
-    with pytest.raises(URDFError, match="type"):
+    with pytest.raises(
+        URDFError,
+        match=r"joint 'joint2': unsupported joint type 'spherical' \(supported: revolute, "
+        r"continuous, prismatic, fixed\)",
+    ):
         load_text(write_urdf, chain_urdf(["revolute", "spherical"]))
 
 
@@ -135,8 +147,13 @@ def test_no_moving_joint(write_urdf):
 
 
 def test_nothing_is_printed_by_the_parsers(write_urdf, capfd):
+    """Neither pinadapt's XML reader nor Pinocchio's URDF parser (run on accepted files and
+    on files refused after the model is built) prints to stdout or stderr."""
     with pytest.raises(URDFError):
         load_text(write_urdf, chain_urdf(["revolute"]).replace("</robot>", ""))
+    load_text(write_urdf, chain_urdf(["revolute", "prismatic", "continuous"]))
+    with pytest.warns(UserWarning):
+        load_text(write_urdf, chain_urdf(["revolute"], inertias=[(0.01, 0.01, 0.5)]))
     captured = capfd.readouterr()
     assert captured.out == "" and captured.err == ""
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import pinadapt
-from pinadapt import InputError
+from pinadapt import InputError, SimulationError
 from pinadapt.controller import AdaptiveController
 from pinadapt.laws import ExponentialLaw
 from pinadapt.sim import MeasurementNoise, Plant, simulate
@@ -118,3 +118,34 @@ def test_simulate_checks_its_arguments(two_link, ur5):
         simulate(Plant(ur5), ctrl, traj, 1.0, 1e-3)
     with pytest.raises(InputError, match=r"the trajectory has"):
         simulate(plant, ctrl, cubic(np.zeros(3), np.ones(3), 1.0), 1.0, 1e-3)
+
+
+@pytest.mark.parametrize("where", ["plant", "controller"])
+@pytest.mark.parametrize("stop", ["divergence", "ctrl-c"])
+def test_divergence_and_ctrl_c_keep_partial_results(monkeypatch, where, stop):
+    """Stopping in period k (plant or controller) keeps the rows before it, states its
+    time, and no partial row is left behind."""
+    plant, ctrl, trajectory = build_paper_case("slotine-li")
+    owner = plant if where == "plant" else ctrl
+    name = "advance" if where == "plant" else "step_unchecked"
+    original = getattr(owner, name)
+    calls = []
+
+    def failing(*args):
+        calls.append(1)
+        if len(calls) == 51:
+            if stop == "ctrl-c":
+                raise KeyboardInterrupt
+            raise SimulationError("the plant diverged (test)", None)
+        return original(*args)
+
+    monkeypatch.setattr(owner, name, failing)
+    result = simulate(plant, ctrl, trajectory, 0.2, 1e-3)
+    assert not result.completed
+    assert ("interrupted" if stop == "ctrl-c" else "diverged") in result.message
+    rows = 51 if where == "plant" else 50
+    assert result.t.size == rows
+    assert result.stopped_at == pytest.approx(0.051 if where == "plant" else 0.050)
+    for series in SERIES:
+        assert np.all(np.isfinite(getattr(result, series)))
+    assert result.status.startswith("stopped at t = ")

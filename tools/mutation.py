@@ -1,0 +1,376 @@
+"""Mutation testing of pinadapt's core: does the test suite notice small bugs.
+
+For every module of the core, each mutation site inside a function or method body
+(an arithmetic, comparison or boolean operator swapped, a number changed by one, a
+boolean flipped, a `not` or unary minus dropped, a keyword argument dropped, a returned
+value replaced by None) makes one mutant. A mutant is run in a forked copy of one
+Python process that imported pinadapt and the tests once: the mutated function's code
+object replaces the original (`function.__code__`), then the tests that call that
+function (found by one traced run of TEST_FILES) run with `-x`. A mutant is
+killed when a test fails or it exceeds the timeout (20 s + 5 x its tests' traced time).
+
+Equivalent mutants that no test can kill are listed, each with its reason, in
+tools/mutation_skip.txt (key: `path::qualname::mutation`); they are not counted.
+
+Usage: python tools/mutation.py [module-substring ...] [--survivors]
+Prints one line per module, `path: KILLED/TOTAL (SCORE %)`, then `total: ...`.
+"""
+
+from __future__ import annotations
+
+import ast
+import copy
+import importlib
+import json
+import os
+import signal
+import sys
+import tempfile
+import time
+import types
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SRC = ROOT / "src"
+SKIP_FILE = ROOT / "tools" / "mutation_skip.txt"
+
+# The core, and the test files whose tests may cover it (the reference runs, notebooks, CLI,
+# figures and sweeps are left out: slow, and they only repeat what these check).
+CORE = [
+    "pinadapt/model/regressor.py",
+    "pinadapt/model/friction.py",
+    "pinadapt/model/urdf.py",
+    "pinadapt/model/building.py",
+    "pinadapt/model/xmltree.py",
+    "pinadapt/laws/law.py",
+    "pinadapt/laws/exponential.py",
+    "pinadapt/laws/slotine_li.py",
+    "pinadapt/laws/stacked.py",
+    "pinadapt/laws/composite.py",
+    "pinadapt/controller.py",
+    "pinadapt/sim/plant.py",
+    "pinadapt/sim/closed_loop.py",
+    "pinadapt/sim/metrics.py",
+]
+TEST_FILES = [
+    "test_regressor.py",
+    "test_robot.py",
+    "test_robot_errors.py",
+    "test_urdf_loader.py",
+    "test_laws.py",
+    "test_units.py",
+    "test_composite.py",
+    "test_controller.py",
+    "test_plant.py",
+    "test_simulate.py",
+    "test_metrics.py",
+]
+
+BINOPS = {
+    ast.Add: ast.Sub,
+    ast.Sub: ast.Add,
+    ast.Mult: ast.Div,
+    ast.Div: ast.Mult,
+    ast.FloorDiv: ast.Div,
+    ast.Mod: ast.Div,
+    ast.Pow: ast.Mult,
+}
+CMPOPS = {
+    ast.Lt: ast.LtE,
+    ast.LtE: ast.Lt,
+    ast.Gt: ast.GtE,
+    ast.GtE: ast.Gt,
+    ast.Eq: ast.NotEq,
+    ast.NotEq: ast.Eq,
+    ast.Is: ast.IsNot,
+    ast.IsNot: ast.Is,
+    ast.In: ast.NotIn,
+    ast.NotIn: ast.In,
+}
+
+
+@dataclass
+class Mutant:
+    """One mutation: where (function qualname, line) and what (a readable label)."""
+
+    path: str
+    qualname: str
+    line: int
+    label: str
+    code: types.CodeType
+
+    @property
+    def key(self) -> str:
+        """The mutant's name in the skip file."""
+        return f"{self.path}::{self.qualname}::{self.label}"
+
+
+def sites(func: ast.AST):
+    """Yield (node, label, mutate) for each mutation site in a function body."""
+    body_nodes = [n for stmt in func.body for n in ast.walk(stmt)]  # type: ignore[attr-defined]
+    for node in body_nodes:
+        if isinstance(node, ast.BinOp) and type(node.op) in BINOPS:
+            new = BINOPS[type(node.op)]
+            yield node, f"{type(node.op).__name__}->{new.__name__}", ("op", new())
+        elif isinstance(node, ast.Compare):
+            for i, op in enumerate(node.ops):
+                if type(op) in CMPOPS:
+                    new = CMPOPS[type(op)]
+                    label = f"{type(op).__name__}->{new.__name__}#{i}"
+                    yield node, label, ("cmp", i, new())
+        elif isinstance(node, ast.BoolOp):
+            new = ast.Or if isinstance(node.op, ast.And) else ast.And
+            yield node, f"{type(node.op).__name__}->{new.__name__}", ("op", new())
+        elif isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.Not, ast.USub)):
+            yield node, f"drop {type(node.op).__name__}", ("unary",)
+        elif isinstance(node, ast.Constant) and type(node.value) in (int, float):
+            yield node, f"{node.value!r}->{node.value + 1!r}", ("value", node.value + 1)
+        elif isinstance(node, ast.Constant) and type(node.value) is bool:
+            yield node, f"{node.value}->{not node.value}", ("value", not node.value)
+        elif isinstance(node, ast.Call):
+            for i, kw in enumerate(node.keywords):
+                if kw.arg is not None:
+                    yield node, f"drop {kw.arg}=", ("kw", i)
+        elif isinstance(node, ast.Return) and node.value is not None:
+            if not (isinstance(node.value, ast.Constant) and node.value.value is None):
+                yield node, "return None", ("return",)
+
+
+def apply(node: ast.AST, how: tuple) -> None:
+    """Mutate node in place."""
+    kind = how[0]
+    if kind == "op":
+        node.op = how[1]  # type: ignore[attr-defined]
+    elif kind == "cmp":
+        node.ops[how[1]] = how[2]  # type: ignore[attr-defined]
+    elif kind == "unary":
+        operand = node.operand  # type: ignore[attr-defined]
+        node.__class__ = type(operand)
+        node.__dict__.update(operand.__dict__)
+    elif kind == "value":
+        node.value = how[1]  # type: ignore[attr-defined]
+    elif kind == "kw":
+        del node.keywords[how[1]]  # type: ignore[attr-defined]
+    elif kind == "return":
+        node.value = ast.Constant(None)  # type: ignore[attr-defined]
+
+
+def functions(tree: ast.Module):
+    """Yield (qualname, node) for module-level functions and (nested) class methods."""
+
+    def walk(body, prefix):
+        for node in body:
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                yield prefix + node.name, node
+            elif isinstance(node, ast.ClassDef):
+                yield from walk(node.body, prefix + node.name + ".")
+
+    yield from walk(tree.body, "")
+
+
+def find_code(code: types.CodeType, qualname: str) -> types.CodeType | None:
+    """The code object named qualname inside a compiled module."""
+    for const in code.co_consts:
+        if isinstance(const, types.CodeType):
+            if const.co_qualname == qualname:
+                return const
+            found = find_code(const, qualname)
+            if found is not None:
+                return found
+    return None
+
+
+def mutants(path: str) -> list[Mutant]:
+    """Every mutant of one module, compiled."""
+    file = SRC / path
+    source = file.read_text()
+    tree = ast.parse(source)
+    out = []
+    for qualname, func in functions(tree):
+        for index, (node, label, how) in enumerate(list(sites(func))):
+            mutated = copy.deepcopy(tree)
+            target = [n for q, f in functions(mutated) if q == qualname for n in [f]][0]
+            mutated_node = list(sites(target))[index][0]
+            apply(mutated_node, how)
+            ast.fix_missing_locations(mutated)
+            try:
+                code = find_code(compile(mutated, str(file), "exec"), qualname)
+            except (SyntaxError, ValueError):
+                continue
+            if code is not None:
+                line = node.lineno  # type: ignore[attr-defined]
+                out.append(Mutant(path, qualname, line, f"L{line} {label}", code))
+    return out
+
+
+def live_function(module: types.ModuleType, qualname: str):
+    """The function object behind qualname in an imported module (unwrapping decorators)."""
+    obj = module
+    for part in qualname.split("."):
+        obj = vars(obj)[part] if isinstance(obj, type) else getattr(obj, part)
+        if isinstance(obj, (staticmethod, classmethod)):
+            obj = obj.__func__
+        elif isinstance(obj, property):
+            obj = obj.fget
+    while hasattr(obj, "__wrapped__"):
+        obj = obj.__wrapped__
+    return obj
+
+
+def run_pytest(args: list[str]) -> int:
+    """Pytest's exit status on args, its output discarded."""
+    import pytest
+
+    with open(os.devnull, "w") as devnull:
+        os.dup2(devnull.fileno(), 1)
+        os.dup2(devnull.fileno(), 2)
+        return int(pytest.main(["-q", "-x", "-p", "no:cacheprovider", "-p", "no:randomly", *args]))
+
+
+def in_child(job, timeout: float) -> tuple[int, float]:
+    """Run job() in a forked process; its exit status (or -1 on timeout) and duration."""
+    start = time.monotonic()
+    pid = os.fork()
+    if pid == 0:
+        try:
+            status = job()
+        except BaseException:
+            status = 3
+        os._exit(status)
+    while True:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            return os.waitstatus_to_exitcode(status), time.monotonic() - start
+        if time.monotonic() - start > timeout:
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+            return -1, time.monotonic() - start
+        time.sleep(0.02)
+
+
+def trace(out: str) -> int:
+    """Run the test files, recording which tests call which core functions, and how long
+    each test takes.
+    """
+    import threading
+
+    import pytest
+
+    targets = {str(SRC / path): path for path in CORE}
+    calls: dict[str, set[str]] = {}
+    durations: dict[str, float] = {}
+    current = [""]
+
+    class Recorder:
+        @pytest.hookimpl(hookwrapper=True)
+        def pytest_runtest_protocol(self, item):
+            current[0], start = item.nodeid, time.monotonic()
+            yield
+            current[0], durations[item.nodeid] = "", time.monotonic() - start
+
+    def profile(frame, event, arg):
+        if event == "call" and current[0]:
+            path = targets.get(frame.f_code.co_filename)
+            if path is not None:
+                calls.setdefault(f"{path}::{frame.f_code.co_qualname}", set()).add(current[0])
+
+    sys.setprofile(profile)
+    threading.setprofile(profile)
+    files = [str(ROOT / "tests" / name) for name in TEST_FILES]
+    with open(os.devnull, "w") as devnull:
+        os.dup2(devnull.fileno(), 1)
+        status = pytest.main(["-q", "-p", "no:cacheprovider", *files], plugins=[Recorder()])
+    sys.setprofile(None)
+    record = {"calls": {k: sorted(v) for k, v in calls.items()}, "durations": durations}
+    Path(out).write_text(json.dumps(record))
+    return int(status)
+
+
+def covering_tests(calls: dict[str, list[str]], path: str, qualname: str) -> list[str]:
+    """Tests that call qualname or a function nested in it."""
+    tests: set[str] = set()
+    key = f"{path}::{qualname}"
+    for name, ids in calls.items():
+        if name == key or name.startswith(key + ".<locals>."):
+            tests.update(ids)
+    return sorted(tests)
+
+
+def load_skips() -> dict[str, str]:
+    """The reviewed equivalent mutants: key -> reason."""
+    skips = {}
+    if SKIP_FILE.exists():
+        for line in SKIP_FILE.read_text().splitlines():
+            if line.strip() and not line.startswith("#"):
+                key, _, reason = line.partition(" # ")
+                if not reason.strip():
+                    raise SystemExit(f"{SKIP_FILE}: no reason given for {key}")
+                skips[key.strip()] = reason.strip()
+    return skips
+
+
+def campaign(path: str, record: dict, skips: dict[str, str], verbose: bool):
+    """Killed and total counts of one module; prints survivors when verbose."""
+    module = importlib.import_module(path[:-3].replace("/", "."))
+    killed = total = 0
+    for mutant in mutants(path):
+        if mutant.key in skips:
+            continue
+        total += 1
+        tests = covering_tests(record["calls"], path, mutant.qualname)
+        if not tests:
+            if verbose:
+                print(f"  survived (no test calls it) {mutant.key}", flush=True)
+            continue
+        function = live_function(module, mutant.qualname)
+        timeout = 20.0 + 5 * sum(record["durations"].get(test, 1.0) for test in tests)
+
+        def job(function=function, mutant=mutant, tests=tests):
+            function.__code__ = mutant.code
+            return run_pytest(tests)
+
+        status, _ = in_child(job, timeout)
+        if status != 0:
+            killed += 1
+        elif verbose:
+            print(f"  survived {mutant.key}", flush=True)
+    return killed, total
+
+
+def main(argv: list[str]) -> int:
+    """Run the campaign over the core (or the modules named in argv)."""
+    verbose = "--survivors" in argv
+    wanted = [a for a in argv if not a.startswith("--")]
+    sys.path.insert(0, str(SRC))
+    sys.path.insert(0, str(ROOT / "tests"))
+    os.chdir(ROOT)
+    skips = load_skips()
+    import pytest  # noqa: F401  (imported once, shared by every forked run)
+
+    import pinadapt  # noqa: F401
+
+    for name in ["conftest", "helpers", *TEST_FILES]:  # imported once, not once per mutant
+        importlib.import_module(name.removesuffix(".py"))
+    start = time.monotonic()
+    with tempfile.NamedTemporaryFile(suffix=".json") as tmp:
+        status, _ = in_child(lambda: trace(tmp.name), 3600)
+        if status != 0:
+            raise SystemExit(f"the clean test run fails (pytest status {status})")
+        record = json.loads(Path(tmp.name).read_text())
+    all_killed = all_total = 0
+    for path in CORE:
+        if wanted and not any(w in path for w in wanted):
+            continue
+        killed, total = campaign(path, record, skips, verbose)
+        all_killed += killed
+        all_total += total
+        print(f"src/{path}: {killed}/{total} ({100 * killed / max(total, 1):.1f} %)", flush=True)
+    score = 100 * all_killed / max(all_total, 1)
+    print(f"total: {all_killed}/{all_total} ({score:.1f} %)")
+    print(f"# {time.monotonic() - start:.0f} s", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

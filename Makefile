@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint docs dist-check clean
+.PHONY: demo test lint docs dist-check mutation weak-tests clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -21,10 +21,19 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest
 
+# Mutation testing of the core (tools/mutation.py): one line per module, then the total.
+# Not part of `make test`: about MUTATION_TIME on 2 shared cores. SURVIVORS=1 lists survivors.
+mutation: $(STAMP)
+	nice -n 19 $(BIN)/python tools/mutation.py $(if $(SURVIVORS),--survivors) $(MODULES)
+
+# Each bug the mended tests of issue 15 are about, put back: its test must fail (~2 min).
+weak-tests: $(STAMP)
+	$(BIN)/python tools/weak_tests.py
+
 # ruff (style, imports, docstrings) and mypy (types) over the package, tests and benchmarks.
 lint: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks
-	$(BIN)/ruff format --check src tests benchmarks
+	$(BIN)/ruff check src tests benchmarks tools
+	$(BIN)/ruff format --check src tests benchmarks tools
 	$(BIN)/mypy
 
 # The API reference from the docstrings, warnings as errors: docs/api/_build/index.html.

@@ -1,0 +1,149 @@
+"""Put back each bug the mended tests of issue 15 are about; check that its test fails.
+
+Each case edits one source line (restored afterwards) and runs one test, which must fail.
+Usage: python tools/weak_tests.py  (about a minute; prints one line per case)
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SRC = ROOT / "src" / "pinadapt"
+
+# (file, original text, buggy text, test)
+CASES = [
+    (
+        "controller.py",
+        'make_law(chosen if adapt_friction else "none")',
+        "make_law(chosen)",
+        "tests/test_controller.py::test_no_friction_adaptation_keeps_beta",
+    ),
+    (
+        "controller.py",
+        "chosen = friction_law if friction_law is not None else law",
+        "chosen = law",
+        "tests/test_controller.py::test_a_different_friction_law_runs_beside_the_parameter_law",
+    ),
+    (
+        "controller.py",
+        "np.dot(self.Lambda, error, out=dq_r)",
+        "np.dot(self.Lambda, error)",
+        "tests/test_controller.py::test_full_gains_and_smooth_sign_over_several_steps",
+    ),
+    (
+        "controller.py",
+        "sign(dq_r, self.sign_width, out=self._Yx_sign)",
+        "sign(dq_r, None, out=self._Yx_sign)",
+        "tests/test_controller.py::test_full_gains_and_smooth_sign_over_several_steps",
+    ),
+    (
+        "controller.py",
+        "if self.regressor.nv != nv:",
+        "if False:",
+        "tests/test_controller.py::test_default_law_describe_and_regressor_size_check",
+    ),
+    (
+        "controller.py",
+        'law: str | EstimationLaw = "exponential",',
+        'law: str | EstimationLaw = "slotine-li",',
+        "tests/test_controller.py::test_default_law_describe_and_regressor_size_check",
+    ),
+    (
+        "laws/exponential.py",
+        "estimate *= 2.0 * self._c",
+        "estimate *= 2.0 / self._c",
+        "tests/test_laws.py::test_exponential_scalar_scale_update_is_its_closed_form",
+    ),
+    (
+        "model/regressor.py",
+        'names += [f"{joint}.armature"',
+        'names = [f"{joint}.armature"',
+        "tests/test_regressor.py::test_armature_enters_the_parameters_and_the_mass_matrix",
+    ),
+    (
+        "model/regressor.py",
+        "coriolis *= 0.25",
+        "coriolis *= 0.5",
+        "tests/test_regressor.py::test_mdot_minus_2c_is_skew_along_a_trajectory",
+    ),
+    (
+        "sim/plant.py",
+        "if t >= start - 1e-12:",
+        "if t > start:",
+        "tests/test_plant.py::test_payload_switches_the_model_at_its_time",
+    ),
+    (
+        "sim/plant.py",
+        "np.abs(v) @ self._ones < DIVERGED_SPEED",
+        "np.abs(v).max() < DIVERGED_SPEED",
+        "tests/test_plant.py::test_divergence_is_reported",
+    ),
+    (
+        "sim/closed_loop.py",
+        'done, failure = k, SimulationError("interrupted", t)',
+        'done, failure = k + 1, SimulationError("interrupted", t)',
+        "tests/test_simulate.py::test_divergence_and_ctrl_c_keep_partial_results",
+    ),
+    (
+        "sim/metrics.py",
+        "/ (t[-1] - t[0]))",
+        "/ (t[-1] + t[0]))",
+        "tests/test_metrics.py::test_rms_of_a_window_that_does_not_start_at_zero",
+    ),
+    (
+        "sim/metrics.py",
+        '"effort_integral": effort_integral(t, tau),',
+        '"effort_integral": effort_integral(t, 2 * tau),',
+        "tests/test_metrics.py::test_summary_reads_every_measure_and_the_effort_integral",
+    ),
+    (
+        "model/urdf.py",
+        "f\"unsupported joint type {kind!r} (supported: {', '.join(SUPPORTED_JOINT_TYPES)})\",",
+        '"bad joint type",',
+        "tests/test_robot_errors.py::test_unknown_joint_type",
+    ),
+    (
+        "model/urdf.py",
+        "if moments[0] + moments[1] < moments[2] - tolerance:",
+        "if moments[0] + moments[1] <= moments[2] + tolerance:",
+        "tests/test_robot_errors.py::test_triangle_inequality_only_warns",
+    ),
+    (
+        "model/xmltree.py",
+        '    """Parse ``data`` into elements (no text, comments or processing instructions kept).',
+        '    """Parse ``data`` into elements.\n    """\n    print("parsing")\n    """',
+        "tests/test_robot_errors.py::test_nothing_is_printed_by_the_parsers",
+    ),
+]
+
+
+def main() -> int:
+    """Run every case; exit status 1 when a test passes with its bug in place."""
+    missed = 0
+    for file, original, buggy, test in CASES:
+        path = SRC / file
+        text = path.read_text()
+        if text.count(original) != 1:
+            print(f"SOURCE CHANGED  {file}: {original!r} not found once")
+            missed += 1
+            continue
+        try:
+            path.write_text(text.replace(original, buggy))
+            run = subprocess.run(
+                [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", test],
+                cwd=ROOT,
+                capture_output=True,
+            )
+        finally:
+            path.write_text(text)
+        verdict = "fails (good)" if run.returncode == 1 else f"PASSES ({run.returncode})"
+        missed += run.returncode != 1
+        print(f"{verdict:14s} {test.split('::')[1]}  [{file}: {buggy.strip()[:50]}]", flush=True)
+    return 1 if missed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -12,7 +12,8 @@ killed when a test fails or it exceeds the timeout (20 s + 5 x its tests' traced
 Equivalent mutants that no test can kill are listed, each with its reason, in
 tools/mutation_skip.txt (key: `path::qualname::mutation`); they are not counted.
 
-Usage: python tools/mutation.py [module-substring ...] [--survivors]
+Usage: python tools/mutation.py [module-substring ...] [--survivors] [--tests=a.py,b.py]
+(--tests: trace only these test files, for a quick look at one module.)
 Prints one line per module, `path: KILLED/TOTAL (SCORE %)`, then `total: ...`.
 """
 
@@ -249,7 +250,7 @@ def in_child(job, timeout: float) -> tuple[int, float]:
         time.sleep(0.02)
 
 
-def trace(out: str) -> int:
+def trace(out: str, test_files: list[str]) -> int:
     """Run the test files, recording which tests call which core functions, and how long
     each test takes.
     """
@@ -277,7 +278,7 @@ def trace(out: str) -> int:
 
     sys.setprofile(profile)
     threading.setprofile(profile)
-    files = [str(ROOT / "tests" / name) for name in TEST_FILES]
+    files = [str(ROOT / "tests" / name) for name in test_files]
     with open(os.devnull, "w") as devnull:
         os.dup2(devnull.fileno(), 1)
         status = pytest.main(["-q", "-p", "no:cacheprovider", *files], plugins=[Recorder()])
@@ -341,6 +342,8 @@ def campaign(path: str, record: dict, skips: dict[str, str], verbose: bool):
 def main(argv: list[str]) -> int:
     """Run the campaign over the core (or the modules named in argv)."""
     verbose = "--survivors" in argv
+    chosen = [a.split("=", 1)[1].split(",") for a in argv if a.startswith("--tests=")]
+    test_files = chosen[0] if chosen else TEST_FILES
     wanted = [a for a in argv if not a.startswith("--")]
     sys.path.insert(0, str(SRC))
     sys.path.insert(0, str(ROOT / "tests"))
@@ -350,11 +353,11 @@ def main(argv: list[str]) -> int:
 
     import pinadapt  # noqa: F401
 
-    for name in ["conftest", "helpers", *TEST_FILES]:  # imported once, not once per mutant
+    for name in ["conftest", "helpers", *test_files]:  # imported once, not once per mutant
         importlib.import_module(name.removesuffix(".py"))
     start = time.monotonic()
     with tempfile.NamedTemporaryFile(suffix=".json") as tmp:
-        status, _ = in_child(lambda: trace(tmp.name), 3600)
+        status, _ = in_child(lambda: trace(tmp.name, test_files), 3600)
         if status != 0:
             raise SystemExit(f"the clean test run fails (pytest status {status})")
         record = json.loads(Path(tmp.name).read_text())

@@ -224,3 +224,35 @@ def test_default_law_describe_and_regressor_size_check(two_link, ur5):
         AdaptiveController(two_link, K=1, Lambda=1, regressor=ur5.dynamics_regressor)
     with pytest.raises(InputError, match="regressor must be a pinadapt Regressor"):
         AdaptiveController(two_link, K=1, Lambda=1, regressor=object())
+
+
+def test_inertia_scaled_gain_is_bandwidth_times_the_mass_matrix(rng):
+    """K(q) = k M(q), recomputed at every step's q; diagonal K given as a vector."""
+    from pinadapt.controller import InertiaScaledGain
+
+    robot = pinadapt.load_robot("ur5")
+    nv, k = robot.nv, 40.0
+    ctrl = AdaptiveController(robot, "none", K=InertiaScaledGain(k), Lambda=np.arange(1, 7))
+    np.testing.assert_allclose(ctrl.K, k * robot.mass_matrix(robot.q0))
+    for _ in range(2):
+        q, dq, _, _ = random_state(robot, rng)
+        q_des = robot.integrate(q, 0.1 * rng.standard_normal(nv))
+        dq_des, ddq_des = rng.standard_normal((2, nv))
+        M = robot.mass_matrix(q)
+        np.testing.assert_allclose(ctrl.gain_at(q), k * M, rtol=1e-12)
+        expected, *_ = reference_torque(
+            robot,
+            q,
+            dq,
+            q_des,
+            dq_des,
+            ddq_des,
+            k * M,
+            np.diag(np.arange(1.0, 7.0)),
+            robot.parameters(),
+            np.zeros(2 * nv),
+        )
+        np.testing.assert_allclose(
+            ctrl.step(q, dq, q_des, dq_des, ddq_des, 1e-3), expected, rtol=1e-10, atol=1e-9
+        )
+    assert ctrl.describe().endswith("K = 40 M(q), Lambda = diag(1, 2, 3, 4, 5, 6)")

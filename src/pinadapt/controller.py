@@ -11,6 +11,9 @@ A law that learns from the prediction error (``prediction_bandwidth`` set, e.g.
 ``"composite"``) first gets the filtered regressor and torque of the measured q, dq and the
 torque of the previous period (the commanded one: with torque limits, what the plant
 applied may differ).
+The same period runs as one C++ call when the optional compiled extension is there
+(:mod:`pinadapt.compiled`).
+
 """
 
 from __future__ import annotations
@@ -21,7 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .errors import EstimatorOverflowError, InputError, SimulationError
+from .compiled import choose, make_period, unavailable_reason, warn_unavailable, write_back
+from .errors import CompiledUnavailableError, EstimatorOverflowError, InputError, SimulationError
 from .laws import AdaptationScaling, EstimationLaw, make_law, stack
 from .model.filtered import FilteredRegressor
 from .model.friction import sign
@@ -73,6 +77,11 @@ class AdaptiveController:
         scaling: each parameter's own unit for laws with ``units="own"``
             (:func:`pinadapt.sim.margins.design_scaling` makes one for a planned motion);
             None: the laws' gains are in SI units.
+        compiled: run each period as one C++ call (:mod:`pinadapt.compiled`): None (default)
+            when the extension is installed and supports the regressor and the laws, True to
+            require it (:class:`~pinadapt.errors.CompiledUnavailableError` otherwise), False
+            for the Python period; None defers to ``pinadapt.compiled.default`` (environment
+            variable PINADAPT_COMPILED=0/1). :attr:`compiled` tells which one runs.
 
     """
 
@@ -90,6 +99,7 @@ class AdaptiveController:
         initial_friction=None,
         sign_width: float | None = None,
         scaling: AdaptationScaling | None = None,
+        compiled: bool | None = None,
     ):
         nv = robot.nv
         self.robot = robot
@@ -121,8 +131,8 @@ class AdaptiveController:
         # law when the friction law is the same as the parameter law, as in (3.23)/(3.24), or
         # when the law's gains are sized for all of theta (p + 2 nv).
         whole = friction_law is None and adapt_friction and self._laws[0].gain_size() == p + 2 * nv
-        self.estimator = copy.deepcopy(self._laws[0]) if whole else stack(self._laws, (p, 2 * nv))
-        bandwidth = self.estimator.prediction_bandwidth
+        self._estimator = copy.deepcopy(self._laws[0]) if whole else stack(self._laws, (p, 2 * nv))
+        bandwidth = self._estimator.prediction_bandwidth
         #: The filtered torque and regressor, for laws that learn from the prediction error.
         self.prediction: FilteredRegressor | None = None
         if bandwidth is not None:
@@ -153,13 +163,43 @@ class AdaptiveController:
                 "parameters (the regressor's, then 2 nv friction)"
             )
         self.scaling = scaling
+        self._period = None
+        self._time = 0.0
         self.reset()
+        compiled = choose(compiled)
+        if compiled is not False:
+            self._period, reason = make_period(self)
+            if self._period is None and compiled:
+                raise CompiledUnavailableError(str(reason))
+            if self._period is None and unavailable_reason() is not None:
+                warn_unavailable()
+
+    @property
+    def compiled(self) -> bool:
+        """Whether each period runs as one C++ call (else the Python period)."""
+        return self._period is not None
+
+    @property
+    def time(self) -> float:
+        """Controller time [s]: the sum of the dt of the periods run since :meth:`reset`."""
+        return self._period.time if self._period is not None else self._time
+
+    @property
+    def estimator(self) -> EstimationLaw:
+        """The running law over [pi_hat; beta_hat] (with the compiled period, its state is
+        brought up to date when read).
+        """
+        if self._period is not None:
+            write_back(self._estimator, self._period.estimate(), self._period.exponential_state())
+        return self._estimator
 
     def reset(self) -> None:
         """Back to the initial estimates and time 0."""
         initial = np.concatenate((self._initial_parameters, self._initial_friction))
-        self.estimator.reset(initial, self.scaling)
-        self.time = 0.0
+        self._estimator.reset(initial, self.scaling)
+        self._time = 0.0
+        if self._period is not None:
+            self._period.reset()
         if self.prediction is not None:
             self.prediction.reset()
             self._torque = np.zeros(self.robot.nv)
@@ -187,12 +227,16 @@ class AdaptiveController:
     @property
     def parameter_estimate(self) -> np.ndarray:
         """pi_hat (p,), read-only."""
-        return self.estimator.estimate[: self._p]
+        if self._period is not None:
+            return _read_only(self._period.estimate()[: self._p])
+        return self._estimator.estimate[: self._p]
 
     @property
     def friction_estimate(self) -> np.ndarray:
         """beta_hat (2 nv,) = [Fv_11..Fv_nn, Fc_11..Fc_nn], read-only."""
-        return self.estimator.estimate[self._p :]
+        if self._period is not None:
+            return _read_only(self._period.estimate()[self._p :])
+        return self._estimator.estimate[self._p :]
 
     def describe(self) -> str:
         """Law and gains in one line, for reports and legends."""
@@ -218,6 +262,11 @@ class AdaptiveController:
                 estimates keep their last finite values).
 
         """
+        if self._period is not None:
+            try:
+                return self._period.step_checked(q, dq, q_des, dq_des, ddq_des, dt)
+            except TypeError:  # not float arrays (a list, a string): the Python checks below
+                pass
         robot, nv = self.robot, self.robot.nv
         return self.step_unchecked(
             robot.configuration(q, "q"),
@@ -229,7 +278,11 @@ class AdaptiveController:
         )
 
     def step_unchecked(self, q, dq, q_des, dq_des, ddq_des, dt: float) -> np.ndarray:
-        """:meth:`step` without the input checks, for loops whose inputs are known good."""
+        """:meth:`step` without the input checks, for loops whose inputs are known good
+        (float arrays of the right sizes).
+        """
+        if self._period is not None:
+            return self._period.step(q, dq, q_des, dq_des, ddq_des, dt)
         de, dq_r, ddq_r, sigma = self._de, self._dq_r, self._ddq_r, self._sigma
         error = pin.difference(self._model, q, q_des)
         np.subtract(dq_des, dq, out=de)
@@ -246,7 +299,8 @@ class AdaptiveController:
         self.regressor(q, dq, dq_r, ddq_r, out=self._Y)
         np.copyto(self._Yx_dq_r, dq_r)
         sign(dq_r, self.sign_width, out=self._Yx_sign)
-        tau = self._Yx @ self.estimator.estimate
+        estimator = self._estimator
+        tau = self._Yx @ estimator.estimate
         if self.K_schedule is not None:
             M = pin.crba(self._model, self._data, q)
             np.dot(M, sigma, out=self._scratch)
@@ -261,14 +315,19 @@ class AdaptiveController:
                 "the torque is not finite (estimates or state too large)", self.time
             )
         if self.prediction is not None:  # the torque of the period that just ended
-            self.estimator.observe(*self.prediction.update(q, dq, self._torque, dt))
+            estimator.observe(*self.prediction.update(q, dq, self._torque, dt))
             self._torque = tau
         try:
-            self.estimator.update(sigma @ self._Yx, dt)
+            estimator.update(sigma @ self._Yx, dt)
         except EstimatorOverflowError as err:
             raise err.at(self.time + dt, self._names[int(err.parameter)]) from None
-        self.time += dt
+        self._time += dt
         return tau
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    array.flags.writeable = False
+    return array
 
 
 def _gain_text(matrix: np.ndarray) -> str:

@@ -1,0 +1,131 @@
+// Python module pinadapt_compiled._period: the Period class, with pinadapt's own errors.
+// Built with Boost.Python and eigenpy, the way Pinocchio binds itself, so that a
+// pinocchio.Model passed from Python is the C++ object the wheel built (import pinocchio
+// first: it registers the Model converters).
+#include <eigenpy/eigenpy.hpp>
+#include <boost/python.hpp>
+#include <boost/python/stl_iterator.hpp>
+
+#include "period.hpp"
+#include "plant.hpp"
+
+namespace bp = boost::python;
+using pinadapt::Matrix;
+using pinadapt::Period;
+using pinadapt::Rk4Plant;
+using pinadapt::Vector;
+
+namespace {
+
+bp::object error_class(const char* name) {
+  return bp::import("pinadapt.errors").attr(name);
+}
+
+void raise(const bp::object& cls, const bp::object& error) {
+  PyErr_SetObject(cls.ptr(), error.ptr());
+}
+
+void translate_input(const pinadapt::InputError& e) {
+  bp::object cls = error_class("InputError");
+  raise(cls, cls(e.message));
+}
+
+void translate_simulation(const pinadapt::SimulationError& e) {
+  bp::object cls = error_class("SimulationError");
+  raise(cls, cls(e.message, e.time));
+}
+
+void translate_overflow(const pinadapt::EstimatorOverflow& e) {
+  bp::object cls = error_class("EstimatorOverflowError");
+  raise(cls, cls(e.parameter, e.integral, e.time));
+}
+
+Period* make_period(const pinocchio::Model& model, int calls, bool armature, const Matrix& K,
+                    double K_bandwidth, const Matrix& Lambda, double sign_width,
+                    const Vector& initial, const bp::object& names) {
+  bp::stl_input_iterator<std::string> begin(names), end;
+  std::vector<std::string> list(begin, end);
+  return new Period(model, calls, armature, K, K_bandwidth, Lambda, sign_width, initial, list);
+}
+
+// The torque as a new array (a snapshot), from the period's buffer.
+Vector step(Period& self, const Eigen::Ref<const Vector>& q, const Eigen::Ref<const Vector>& dq,
+            const Eigen::Ref<const Vector>& q_des, const Eigen::Ref<const Vector>& dq_des,
+            const Eigen::Ref<const Vector>& ddq_des, double dt) {
+  return self.step(q, dq, q_des, dq_des, ddq_des, dt);
+}
+
+Vector step_checked(Period& self, const Eigen::Ref<const Vector>& q,
+                    const Eigen::Ref<const Vector>& dq, const Eigen::Ref<const Vector>& q_des,
+                    const Eigen::Ref<const Vector>& dq_des,
+                    const Eigen::Ref<const Vector>& ddq_des, double dt) {
+  return self.step_checked(q, dq, q_des, dq_des, ddq_des, dt);
+}
+
+Vector estimate(const Period& self) { return self.estimate(); }
+
+Matrix slotine_li(Period& self, const Eigen::Ref<const Vector>& q,
+                  const Eigen::Ref<const Vector>& dq, const Eigen::Ref<const Vector>& dq_r,
+                  const Eigen::Ref<const Vector>& ddq_r) {
+  return self.slotine_li(q, dq, dq_r, ddq_r);
+}
+
+Rk4Plant* make_plant(const bp::object& models, const Vector& viscous, const Vector& coulomb,
+                     double sign_width, double amplitude, double frequency) {
+  std::vector<pinocchio::Model> list;
+  for (bp::stl_input_iterator<bp::object> it(models), end; it != end; ++it)
+    list.push_back(bp::extract<const pinocchio::Model&>(*it)());
+  if (list.empty()) throw pinadapt::InputError{"the plant needs at least one model"};
+  return new Rk4Plant(list, viscous, coulomb, sign_width, amplitude, frequency);
+}
+
+// The new (q, dq) as new arrays.
+bp::tuple advance(Rk4Plant& self, int stage, const Eigen::Ref<const Vector>& q,
+                  const Eigen::Ref<const Vector>& v, const Eigen::Ref<const Vector>& tau,
+                  double t, double dt, int steps) {
+  self.advance(stage, q, v, tau, t, dt, steps);
+  return bp::make_tuple(Vector(self.q()), Vector(self.v()));
+}
+
+}  // namespace
+
+BOOST_PYTHON_MODULE(_period) {
+  eigenpy::enableEigenPy();
+  bp::register_exception_translator<pinadapt::InputError>(translate_input);
+  bp::register_exception_translator<pinadapt::SimulationError>(translate_simulation);
+  bp::register_exception_translator<pinadapt::EstimatorOverflow>(translate_overflow);
+  bp::scope().attr("pinocchio_version") = PINADAPT_PINOCCHIO_VERSION;
+
+  bp::class_<Period, boost::noncopyable>(
+      "Period",
+      "One control period of pinadapt.AdaptiveController, compiled (see AdaptiveController).",
+      bp::no_init)
+      .def("__init__",
+           bp::make_constructor(&make_period, bp::default_call_policies(),
+                                (bp::arg("model"), "calls", "armature", "K", "K_bandwidth", "Lambda",
+                                 "sign_width", "initial", "names")))
+      .def("add_fixed", &Period::add_fixed, (bp::arg("self"), "start", "size"))
+      .def("add_gradient", &Period::add_gradient, (bp::arg("self"), "start", "gamma"))
+      .def("add_exponential", &Period::add_exponential,
+           (bp::arg("self"), "start", "scale", "z_per_u", "half_limit"))
+      .def("covered", &Period::covered)
+      .def("reset", &Period::reset)
+      .def("step", &step, (bp::arg("self"), "q", "dq", "q_des", "dq_des", "ddq_des", "dt"))
+      .def("step_checked", &step_checked,
+           (bp::arg("self"), "q", "dq", "q_des", "dq_des", "ddq_des", "dt"))
+      .def("dynamics_regressor", &slotine_li, (bp::arg("self"), "q", "dq", "dq_r", "ddq_r"),
+           "Y (nv, 10 per body) of the period's regressor, without the armature columns.")
+      .def("estimate", &estimate)
+      .def("exponential_state", &Period::exponential_state)
+      .add_property("time", &Period::time);
+
+  bp::class_<Rk4Plant, boost::noncopyable>(
+      "Rk4Plant", "The RK4 integration of pinadapt.Plant over one control period, compiled.",
+      bp::no_init)
+      .def("__init__", bp::make_constructor(&make_plant, bp::default_call_policies(),
+                                            (bp::arg("models"), "viscous", "coulomb",
+                                             "sign_width", "amplitude", "frequency")))
+      .def("advance", &advance,
+           (bp::arg("self"), "stage", "q", "dq", "tau", "t", "dt", "steps"))
+      .add_property("stages", &Rk4Plant::stages);
+}

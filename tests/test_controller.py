@@ -256,3 +256,11 @@ def test_inertia_scaled_gain_is_bandwidth_times_the_mass_matrix(rng):
             ctrl.step(q, dq, q_des, dq_des, ddq_des, 1e-3), expected, rtol=1e-10, atol=1e-9
         )
     assert ctrl.describe().endswith("K = 40 M(q), Lambda = diag(1, 2, 3, 4, 5, 6)")
+
+
+def test_scaling_must_cover_the_parameters_and_the_friction(two_link):
+    from pinadapt.laws import AdaptationScaling
+
+    with pytest.raises(InputError, match=r"scaling has \(5,\) scales, the controller 24 "):
+        AdaptiveController(two_link, K=1, Lambda=1, scaling=AdaptationScaling(np.ones(5)))
+    AdaptiveController(two_link, K=1, Lambda=1, scaling=AdaptationScaling(np.ones(24)))

@@ -46,7 +46,7 @@ test: $(COMPILED)
 
 # Mutation testing of the core (tools/mutation.py): one line per module, then the total;
 # MODULES=controller for one module.
-# Not part of `make test`: about an hour for the whole core on 2 shared cores (CONTRIBUTING.md). SURVIVORS=1 lists survivors.
+# Not part of `make test`: an estimated hour for the whole core on 2 shared cores (CONTRIBUTING.md). SURVIVORS=1 lists survivors.
 mutation: $(STAMP)
 	nice -n 19 $(BIN)/python tools/mutation.py $(if $(SURVIVORS),--survivors) $(MODULES)
 

@@ -10,7 +10,7 @@ COMPILED := $(VENV)/.compiled
 EXT_SOURCES := ext/CMakeLists.txt ext/pyproject.toml ext/pinadapt_compiled/__init__.py \
 	$(wildcard ext/src/*.cpp ext/src/*.hpp)
 
-.PHONY: demo test fuzz lint docs dist-check compiled robot-matrix clean
+.PHONY: demo test fuzz lint docs dist-check compiled robot-matrix mutation weak-tests clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -49,10 +49,21 @@ test: $(COMPILED)
 fuzz: $(STAMP)
 	PINADAPT_FUZZ_PROFILE=long $(BIN)/python -m pytest tests/test_fuzz.py -x -q
 
+# Mutation testing of the core (tools/mutation.py): one line per module, then the total;
+# MODULES=controller for one module.
+# Not part of `make test`: an estimated hour for the whole core on 2 shared cores
+# (CONTRIBUTING.md). SURVIVORS=1 lists survivors.
+mutation: $(STAMP)
+	nice -n 19 $(BIN)/python tools/mutation.py $(if $(SURVIVORS),--survivors) $(MODULES)
+
+# Each bug the mended tests of issue 15 are about, put back: its test must fail (~2 min).
+weak-tests: $(STAMP)
+	$(BIN)/python tools/weak_tests.py
+
 # ruff (style, imports, docstrings) and mypy (types) over the package, tests and benchmarks.
 lint: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks
-	$(BIN)/ruff format --check src tests benchmarks
+	$(BIN)/ruff check src tests benchmarks tools
+	$(BIN)/ruff format --check src tests benchmarks tools
 	$(BIN)/mypy
 
 # The API reference from the docstrings, warnings as errors: docs/api/_build/index.html.

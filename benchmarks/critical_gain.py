@@ -25,7 +25,7 @@ GRID = 10.0 ** np.arange(-5.0, 4.01, 0.5)
 
 def critical(robot, units: str, duration: float) -> tuple[float, float]:
     """(largest completing gain of GRID, its rho_K); nan when even the smallest fails."""
-    scenario = Scenario(duration=duration, payload_mass=0.0)
+    scenario = Scenario(duration=duration, payload_mass=0.0, adaptation_margin=0.05)
     best = (np.nan, np.nan)
     for gain in GRID:
         with warnings.catch_warnings():

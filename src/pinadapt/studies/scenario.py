@@ -68,7 +68,7 @@ class Scenario:
         vector=True,
     )
     adaptation_margin: float = setting(
-        0.05,
+        0.2,
         "worst sampled adaptation margin rho_K that unit gains in own units are designed for",
     )
     Lambda: object = setting(20.0, "sliding-surface gain Lambda", "1/s", vector=True)

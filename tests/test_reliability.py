@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import pinadapt
-from pinadapt import InputError, Interrupted
+from pinadapt import InputError
 from pinadapt.model.friction import JointFriction
 from pinadapt.sim import Plant
 from pinadapt.sim.plant import MAX_SUBSTEPS
@@ -161,8 +161,8 @@ def test_ctrl_c_in_a_sweep_keeps_the_finished_rows(monkeypatch):
 
     monkeypatch.setattr(executors, "simulate_case", fake)
     cases = [{"robot": None, "law": "exponential", "seed": s} for s in range(5)]
-    with pytest.raises(Interrupted, match="after 2 of 5 runs") as caught:
+    with pytest.raises(executors.SweepInterrupted, match="2 of 5 runs finished") as caught:
         executors.run_sweep(cases, workers=1, progress=False)
-    assert [row["seed"] for row in caught.value.partial] == [0, 1]
+    assert [row["seed"] for _, row in sorted(caught.value.rows.items())] == [0, 1]
     with pytest.raises(InputError, match="workers"):
         executors.run_sweep(cases, workers=-1, progress=False)

@@ -213,7 +213,10 @@ class Robot:
         if unknown:
             raise InputError(f"{self.name} has no joints {unknown}; joints: {self.joint_names}")
         ids = [model.getJointId(n) for n in names]
-        reduced = pin.buildReducedModel(model, ids, self.q0)
+        try:
+            reduced = pin.buildReducedModel(model, ids, self.q0)
+        except (ValueError, RuntimeError) as err:  # e.g. two frames of one name
+            raise InputError(f"{self.name}: cannot hold joints {names} at q0: {err}") from None
         kept = [
             i
             for j in range(1, model.njoints)

@@ -27,6 +27,11 @@ def diagnostics(
 ) -> dict[str, np.ndarray]:
     """The two diagnostic series of a run from its estimates (N, p) and (N, 2 nv)."""
     layout = controller.parameter_layout()
+    if len(parameters) == 0:  # a run that stopped before its first sample
+        return {
+            "pseudo_inertia_eigenvalue": np.zeros((0, layout.bodies)),
+            "relative_parameter_change": np.zeros(0),
+        }
     bodies = parameters[:, layout.other : layout.other + 10 * layout.bodies]
     values = np.linalg.eigvalsh(pseudo_inertia(bodies.reshape(len(bodies), -1, 10)))
     smallest = values[..., 0]

@@ -86,13 +86,13 @@ def summary(result: Result) -> dict[str, list[float | None] | float | None]:
 def _physics(result: Result) -> dict[str, float | None]:
     """The consistency diagnostics of a run that has them (None with no sample)."""
     measures: dict[str, float | None] = {}
-    if result.pseudo_inertia_eigenvalue is not None:
-        eigenvalues = result.pseudo_inertia_eigenvalue
+    eigenvalues = getattr(result, "pseudo_inertia_eigenvalue", None)
+    if eigenvalues is not None:
         measures["consistent_fraction"] = (
             consistent_fraction(eigenvalues) if eigenvalues.shape[0] else None
         )
-    if result.relative_parameter_change is not None:
-        change = result.relative_parameter_change
+    change = getattr(result, "relative_parameter_change", None)
+    if change is not None:
         measures["max_relative_parameter_change"] = float(change.max()) if change.size else None
     return measures
 

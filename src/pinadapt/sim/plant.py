@@ -132,6 +132,18 @@ class Plant:
         """Whether each period is integrated in C++ (else the Python RK4)."""
         return self._rk4_compiled is not None
 
+    @property
+    def disturbance(self) -> Callable[[float], np.ndarray | float] | None:
+        """tau_d(t) [N m], or None."""
+        return self._disturbance
+
+    @disturbance.setter
+    def disturbance(self, value: Callable[[float], np.ndarray | float] | None) -> None:
+        """A new disturbance: the compiled RK4 takes it if it can, else the Python one runs."""
+        self._disturbance = value
+        if getattr(self, "_rk4_compiled", None) is not None:
+            self._rk4_compiled, _ = self._compiled_rk4()
+
     def _torque_limit(self, limit) -> np.ndarray | None:
         if limit is None:
             return None

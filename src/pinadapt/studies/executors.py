@@ -26,6 +26,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any
 
 from ..errors import InputError, MissingExtraError, PinadaptError
+from ..validation import count
 from .sweep import CASE_KEYS, check_case, simulate_case
 
 #: ``dask=`` value that starts a LocalCluster on this machine.
@@ -108,6 +109,7 @@ def run_sweep(
     cases = [dict(c) for c in cases]
     for case in cases:
         check_case(case)
+    workers = None if workers is None else count(workers, "workers")
     if chunk_size is not None and not (isinstance(chunk_size, int) and chunk_size >= 1):
         raise InputError(f"chunk_size must be a positive integer, got {chunk_size!r}")
     bar = _progress_bar(len(cases)) if progress else None

@@ -14,8 +14,8 @@ from .law import AdaptationScaling, EstimationLaw, LawOption, ParameterLayout, r
 #: Least smallest eigenvalue of a body's normalised pseudo-inertia at the start; a body
 #: below it (a massless frame, a point mass, an inconsistent URDF) is lifted to it.
 START_FLOOR = 1e-4
-#: Largest exponent of one step (|eigenvalue| of gamma_b dt F' U F); past it the estimate
-#: would leave double precision within a few periods: EstimatorOverflowError.
+#: Largest exponent of one step (the largest absolute eigenvalue of gamma_b dt F' U F); past it
+#: the estimate would leave double precision within a few periods: EstimatorOverflowError.
 EXPONENT_LIMIT = 50.0
 
 

@@ -96,7 +96,7 @@ class LeakLaw(Modifier):
     G0 is the diagonal of the base law's small-signal gain at the start (Gamma for the
     Slotine-Li law, g for the exponential one, in own units), theta0 the initial estimate
     (the prior). Over the Slotine-Li law this is d theta/dt = Gamma u - rate (theta -
-    theta0): with |Gamma u| <= b, |theta_i - theta0_i| <= b_i / rate at all times
+    theta0): with ``|Gamma u| <= b``, ``|theta_i - theta0_i| <= b_i / rate`` at all times
     (Ioannou & Sun, sec. 8.4.1), whatever the excitation, at the cost of a bias of order
     rate / (excitation) in the estimates. Discrete time: the leakage is forward Euler,
     stable for rate dt < 2 (the default 0.2/s at 1 ms: 2e-4).
@@ -135,7 +135,7 @@ class LeakLaw(Modifier):
 @register
 class DeadZoneLaw(Modifier):
     """A continuous dead zone on the tracking error: the base law driven by
-    u max(0, 1 - width / |sigma|_rms), |sigma|_rms = ||sigma|| / sqrt(nv).
+    ``u max(0, 1 - width / rms(sigma))``, ``rms(sigma) = ||sigma|| / sqrt(nv)``.
 
     Inside the zone (sigma no larger than the noise can make it) nothing adapts, so noise
     alone cannot make the estimate drift; outside, the Lyapunov argument of the base law
@@ -146,7 +146,7 @@ class DeadZoneLaw(Modifier):
     about 4 times that.
 
     Args:
-        base: the law to wrap. width: the zone's half-width on |sigma|_rms [rad/s].
+        base: the law to wrap. width: the zone's half-width on rms(sigma) [rad/s].
 
     """
 
@@ -163,7 +163,7 @@ class DeadZoneLaw(Modifier):
         self._factor = 1.0
 
     def observe_sigma(self, sigma: np.ndarray) -> None:
-        """Take |sigma|_rms for the next update."""
+        """Take rms(sigma) for the next update."""
         size = float(np.sqrt(np.mean(np.square(sigma)))) if np.size(sigma) else 0.0
         self._factor = max(0.0, 1.0 - self.value / size) if size > 0 else 0.0
         self.base.observe_sigma(sigma)

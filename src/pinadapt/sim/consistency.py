@@ -5,7 +5,7 @@
   estimated pseudo-inertia J [kg m^2, lengths in m]; a body is consistent at a sample when
   it is >= 0 (J >= 0: positive mass, triangle inequalities; 0 for massless frames), up to
   a rounding tolerance of 1e-12 times the body's largest eigenvalue.
-- ``relative_parameter_change`` (N,): max_i |theta_i(t) - theta_i(0)| / l_i over every
+- ``relative_parameter_change`` (N,): ``max_i |theta_i(t) - theta_i(0)| / l_i`` over every
   estimated parameter, l_i its own scale
   (:meth:`~pinadapt.controller.AdaptiveController.parameter_scales`): 1 = a change of one
   body's own mass, moment or inertia.

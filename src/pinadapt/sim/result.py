@@ -38,7 +38,7 @@ class Result:
         friction_estimate: beta_hat used at each sample (N+1, 2 nv).
         pseudo_inertia_eigenvalue: smallest eigenvalue of each body's estimated
             pseudo-inertia (N+1, nbodies) [kg m^2]; >= 0 when consistent. None if not computed.
-        relative_parameter_change: max_i |theta_i - theta_i(0)| / l_i (N+1,); None if not
+        relative_parameter_change: ``max_i |theta_i - theta_i(0)| / l_i`` (N+1,); None if not
             computed (see :mod:`pinadapt.sim.consistency`).
         completed: True when the run reached its duration.
         message: why it stopped early ("" when completed).

@@ -22,7 +22,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
-from robot_matrix import ROOT, sources
+from robot_matrix import select
 
 LAWS = ("slotine-li", "natural")
 
@@ -115,11 +115,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--json", type=Path, help="write every row here")
     args = parser.parse_args(argv)
-    folders = args.urdfs or [ROOT / "tests" / "data" / "urdfs"]
-    items = sources([f for f in folders if f.is_dir()])
-    if args.only:
-        keys = args.only.split(",")
-        items = [i for i in items if any(k in i[0] for k in keys)]
+    items = select(args.urdfs, args.only)
     start = time.perf_counter()
     n = len(items)
     with ProcessPoolExecutor(args.jobs) as pool:

@@ -49,6 +49,18 @@ def sources(folders: list[Path]) -> list[tuple[str, str]]:
     return found
 
 
+def select(folders: list[Path] | None, only: str | None) -> list[tuple[str, str]]:
+    """The robots of the matrix: :func:`sources` of ``folders`` (default the test URDFs),
+    those whose label contains one of the comma-separated ``only`` keys when given.
+    """
+    folders = folders or [ROOT / "tests" / "data" / "urdfs"]
+    items = sources([f for f in folders if f.is_dir()])
+    if only:
+        keys = only.split(",")
+        items = [i for i in items if any(k in i[0] for k in keys)]
+    return items
+
+
 def measure(
     item: tuple[str, str], duration: float, margin: float | None = None, plant: str = "pinocchio"
 ) -> dict:
@@ -183,11 +195,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path, help="write every row here")
     parser.add_argument("--readme", type=Path, help="write the table into this README")
     args = parser.parse_args(argv)
-    folders = args.urdfs or [ROOT / "tests" / "data" / "urdfs"]
-    items = sources([f for f in folders if f.is_dir()])
-    if args.only:
-        keys = args.only.split(",")
-        items = [i for i in items if any(k in i[0] for k in keys)]
+    items = select(args.urdfs, args.only)
     start = time.perf_counter()
     rows = []
     with ProcessPoolExecutor(args.jobs) as pool:

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
-import scipy.linalg
 
 from ..errors import InputError
 from .regressor import Regressor
@@ -63,6 +62,8 @@ class BaseParameters:
         self.regressor = regressor
         self.standard_names = list(regressor.parameter_names())
         self.samples, self.seed, self.tolerance = samples, seed, tolerance
+        import scipy.linalg  # here, not at import: it costs a third of a second
+
         W = stacked_regressor(regressor, model, samples, np.random.default_rng(seed))
         p = W.shape[1]
         norms = np.linalg.norm(W, axis=0)

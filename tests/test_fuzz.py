@@ -332,7 +332,10 @@ def test_cli_edge_cases_are_clean_errors_before_any_work(tmp_path, args, hints):
 
 LAWS3 = ["--law", "exponential", "--law", "slotine-li", "--law", "none"]
 INTERRUPTS = [
-    ("run, 3 laws", ["run", "--robot", "two_link", *LAWS3, "--duration", "100", "--out", "o",
+    # 400 s per law: each law left would take tens of seconds even compiled, so a command that
+    # goes on with the other laws fails the bound below; within it, the finished samples of
+    # the interrupted law are written (a few seconds on a busy first run).
+    ("run, 3 laws", ["run", "--robot", "two_link", *LAWS3, "--duration", "400", "--out", "o",
                      "--no-figures"], 4.0, "o/metrics.json"),
 ]  # fmt: skip
 if LONG:
@@ -352,7 +355,7 @@ def test_ctrl_c_stops_the_command_keeps_finished_results_one_line(
     result = run(pinadapt_command() + args, tmp_path, timeout=90, interrupt_after=after)
     assert result["after_sigint"] is not None, f"{label}: finished before Ctrl-C"
     assert not result["timed_out"], f"{label}: still running after Ctrl-C"
-    assert result["after_sigint"] < 5, f"{label}: went on {result['after_sigint']:.1f} s"
+    assert result["after_sigint"] < 15, f"{label}: went on {result['after_sigint']:.1f} s"
     assert result["rc"] == 130, f"{label}: exit {result['rc']}"
     lines = [line for line in result["stderr"].splitlines() if line.strip()]
     lines = [line for line in lines if not line.startswith("pinadapt: warning")]

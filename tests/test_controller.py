@@ -6,7 +6,7 @@ import pytest
 import pinadapt
 from helpers import random_state
 from pinadapt import EstimatorOverflowError, InputError
-from pinadapt.controller import AdaptiveController
+from pinadapt.controller import AdaptiveController, InertiaScaledGain
 from pinadapt.laws import ExponentialLaw, SlotineLiLaw
 from pinadapt.studies import paper
 
@@ -129,6 +129,49 @@ def test_step_rejects_bad_input(two_link):
     with pytest.raises(InputError, match="dt must be a positive number"):
         ctrl.step(z, z, z, z, z, 0.0)
     np.testing.assert_array_equal(ctrl.parameter_estimate, two_link.parameters())
+
+
+@pytest.mark.filterwarnings("error::RuntimeWarning")
+@pytest.mark.parametrize(
+    "name, options",
+    [
+        ("two_link", {"K": 10, "Lambda": 5}),
+        ("two_link", {"K": 10, "Lambda": 5, "regressor": paper.TwoLinkPaperRegressor()}),
+        ("ur5", {"K": InertiaScaledGain(50.0), "Lambda": 5}),
+        ("panda", {"K": np.eye(9) + 0.1, "Lambda": np.eye(9) + 0.1, "sign_width": 0.1}),
+        ("double_pendulum_continuous", {"K": 10, "Lambda": 5}),
+        ("talos_arm", {"K": 10, "Lambda": 5, "law": "slotine-li"}),
+        ("ur5", {"K": 10, "Lambda": 5, "law": "composite"}),
+    ],
+)
+def test_every_non_finite_input_is_named_and_changes_nothing(name, options, rng):
+    """The Python step leaves the inputs' finiteness to the torque: each input, each entry,
+    NaN or +-inf, must still give the InputError naming it, with the estimates, the
+    prediction and the time unchanged, and the next step as if it had not been tried.
+    """
+    robot = pinadapt.load_robot(name)
+    options = dict(options)
+    law = options.pop("law", "exponential")
+    ctrl = AdaptiveController(robot, law, compiled=False, **options)
+    twin = AdaptiveController(robot, law, compiled=False, **options)
+    q, dq, _, _ = random_state(robot, rng)
+    good = [q, 0.3 * dq, robot.integrate(q, 0.1 * rng.standard_normal(robot.nv))]
+    good += list(0.3 * rng.standard_normal((2, robot.nv)))
+    names = ["q", "dq", "q_des", "dq_des", "ddq_des"]
+    for _ in range(2):
+        np.testing.assert_array_equal(ctrl.step(*good, 1e-3), twin.step(*good, 1e-3))
+    for which, name in enumerate(names):
+        for entry in range(good[which].size):
+            for bad in (np.nan, np.inf, -np.inf):
+                inputs = [x.copy() for x in good]
+                inputs[which][entry] = bad
+                message = rf"^{name} has non-finite entries at \[{entry}\]"
+                with pytest.raises(InputError, match=message):
+                    ctrl.step(*inputs, 1e-3)
+    assert ctrl.time == twin.time
+    np.testing.assert_array_equal(ctrl.estimator.estimate, twin.estimator.estimate)
+    np.testing.assert_array_equal(ctrl.step(*good, 1e-3), twin.step(*good, 1e-3))
+    np.testing.assert_array_equal(ctrl.estimator.estimate, twin.estimator.estimate)
 
 
 @pytest.mark.filterwarnings("error")

@@ -20,13 +20,19 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
 from .compiled import choose, make_period, unavailable_reason, warn_unavailable, write_back
-from .errors import CompiledUnavailableError, EstimatorOverflowError, InputError, SimulationError
+from .errors import (
+    CompiledUnavailableError,
+    EstimatorOverflowError,
+    InputError,
+    SimulationError,
+)
 from .laws import AdaptationScaling, EstimationLaw, ParameterLayout, make_law, stack
 from .model.filtered import FilteredRegressor
 from .model.friction import sign
@@ -151,13 +157,14 @@ class AdaptiveController:
         self._Y = self._Yx[:, :p]
         flat = self._Yx.reshape(-1)
         stride = p + 2 * nv + 1
-        self._Yx_dq_r = flat[p::stride][:nv]  # views of the two diagonals
+        self._dq_r = flat[p::stride][:nv]  # dq_r is computed on its diagonal, in place
         self._Yx_sign = flat[p + nv :: stride][:nv]
         self._p = p
         self._model = robot.model
         self._Lambda_diagonal = diagonal_of(self.Lambda)
         self._K_diagonal = diagonal_of(self.K)
-        self._de, self._dq_r, self._ddq_r, self._sigma, self._scratch = np.empty((5, nv))
+        self._de, self._ddq_r, self._sigma, self._scratch = np.empty((4, nv))
+        self._shapes = ((robot.nq,), (nv,))  # of q and of the other inputs of step
         if scaling is not None and scaling.scales.shape != (p + 2 * nv,):
             raise InputError(
                 f"scaling has {scaling.scales.shape} scales, the controller {p + 2 * nv} "
@@ -282,8 +289,42 @@ class AdaptiveController:
                 return self._period.step_checked(q, dq, q_des, dq_des, ddq_des, dt)
             except TypeError:  # not float arrays (a list, a string): the Python checks below
                 pass
+        if not self._plain(q, dq, q_des, dq_des, ddq_des, dt):
+            return self.step_unchecked(*self._checked_inputs(q, dq, q_des, dq_des, ddq_des, dt))
+        robot = self.robot
+        try:
+            q, q_des = robot.normalized(q, "q"), robot.normalized(q_des, "q_des")
+            return self.step_unchecked(q, dq, q_des, dq_des, ddq_des, dt)
+        except Exception:  # perhaps from a non-finite input or a zero (cos, sin) pair: named
+            self._checked_inputs(q, dq, q_des, dq_des, ddq_des, dt)
+            raise
+
+    def _plain(self, q, dq, q_des, dq_des, ddq_des, dt) -> bool:
+        """Whether the inputs of :meth:`step` are float arrays of their shapes and dt a
+        positive float: then they go to :meth:`step_unchecked` as they are.
+
+        Their finiteness is left to the torque: every input reaches it (q, q_des, dq and
+        dq_des through K sigma with K positive definite, ddq_des through the regressor's
+        acceleration), so a non-finite one makes the torque non-finite, and the step stops
+        before anything changes (or a regressor of its own refuses it); :meth:`_checked_inputs`
+        then names the input.
+        """
+        shape_q, shape_v = self._shapes
+        try:
+            return (
+                q.dtype is dq.dtype is q_des.dtype is dq_des.dtype is ddq_des.dtype is _FLOAT
+                and q.shape == q_des.shape == shape_q
+                and dq.shape == dq_des.shape == ddq_des.shape == shape_v
+                and isinstance(dt, float)
+                and 0.0 < dt < math.inf
+            )
+        except AttributeError:  # not arrays
+            return False
+
+    def _checked_inputs(self, q, dq, q_des, dq_des, ddq_des, dt) -> tuple:
+        """The inputs of :meth:`step` checked one by one (InputError naming the first bad one)."""
         robot, nv = self.robot, self.robot.nv
-        return self.step_unchecked(
+        return (
             robot.configuration(q, "q"),
             vector(dq, nv, "dq"),
             robot.configuration(q_des, "q_des"),
@@ -318,23 +359,23 @@ class AdaptiveController:
         if self._period is not None:
             return self._period.step(q, dq, q_des, dq_des, ddq_des, dt)
         de, dq_r, ddq_r, sigma = self._de, self._dq_r, self._ddq_r, self._sigma
-        with np.errstate(over="ignore", invalid="ignore"):  # a non-finite tau is refused below
+        estimator = self._estimator
+        # Non-finite numbers are refused below (the torque, then the estimate): no warnings.
+        with np.errstate(over="ignore", invalid="ignore"):
             error = pin.difference(self._model, q, q_des)
             np.subtract(dq_des, dq, out=de)
             if self._Lambda_diagonal is not None:
                 np.multiply(self._Lambda_diagonal, error, out=dq_r)
                 np.multiply(self._Lambda_diagonal, de, out=ddq_r)
             else:
-                np.dot(self.Lambda, error, out=dq_r)
+                dq_r[:] = np.dot(self.Lambda, error)  # (a strided view: not an out of dot)
                 np.dot(self.Lambda, de, out=ddq_r)
             dq_r += dq_des
             ddq_r += ddq_des
             np.subtract(dq_r, dq, out=sigma)
 
             self.regressor(q, dq, dq_r, ddq_r, out=self._Y)
-            np.copyto(self._Yx_dq_r, dq_r)
             sign(dq_r, self.sign_width, out=self._Yx_sign)
-            estimator = self._estimator
             tau = self._Yx @ estimator.estimate
             if self.K_schedule is not None:
                 M = pin.crba(self._model, self._data, q)
@@ -345,17 +386,16 @@ class AdaptiveController:
                 tau += np.multiply(self._K_diagonal, sigma, out=self._scratch)
             else:
                 tau += np.dot(self.K, sigma, out=self._scratch)
-        if not np.isfinite(tau).all():
-            raise SimulationError(self._why_not_finite(tau, dq), self.time)
-        if self.prediction is not None:  # the torque of the period that just ended
-            estimator.observe(*self.prediction.update(q, dq, self._torque, dt))
-            self._torque = tau
-        try:
-            estimator.observe_sigma(sigma)
-            with np.errstate(over="ignore", invalid="ignore"):  # checked just below
+            if not np.isfinite(tau).all():
+                raise SimulationError(self._why_not_finite(tau, dq), self.time)
+            if self.prediction is not None:  # the torque of the period that just ended
+                estimator.observe(*self.prediction.update(q, dq, self._torque, dt))
+                self._torque = tau
+            try:
+                estimator.observe_sigma(sigma)
                 estimator.update(sigma @ self._Yx, dt)
-        except EstimatorOverflowError as err:
-            raise err.at(self.time + dt, self._names[int(err.parameter)]) from None
+            except EstimatorOverflowError as err:
+                raise err.at(self.time + dt, self._names[int(err.parameter)]) from None
         if not np.isfinite(estimator.estimate).all():
             bad = int(np.flatnonzero(~np.isfinite(estimator.estimate))[0])
             raise SimulationError(
@@ -365,6 +405,10 @@ class AdaptiveController:
             )
         self._time += dt
         return tau
+
+
+#: The dtype of the arrays :meth:`AdaptiveController.step` passes on without a copy.
+_FLOAT = np.dtype(float)
 
 
 def _largest(x: np.ndarray) -> str:

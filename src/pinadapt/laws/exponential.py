@@ -120,6 +120,7 @@ class ExponentialLaw(EstimationLaw):
                 f"precision (scale {_text(self.scale)}, gamma {_text(self.gamma)})"
             )
         self._c = scale
+        self._two_c = 2.0 * scale
         self._z_per_u = z_per_u
         # Largest exp(z) for which exp(2z) and 2c exp(2z) stay below half the largest double.
         log_max = math.log(np.finfo(float).max)
@@ -127,6 +128,7 @@ class ExponentialLaw(EstimationLaw):
         self._half_limit = math.exp(log_half)
         self._z_cap = log_half + 1.0
         self._z = np.zeros(n)
+        self._z_next = np.zeros(n)  # work array of update
         self._ones = np.ones(n)
         self._publish(self._initial.copy())
 
@@ -137,7 +139,9 @@ class ExponentialLaw(EstimationLaw):
 
     def update(self, u: np.ndarray, dt: float) -> None:
         """Add u dt to s (forward Euler over the period), then apply the closed form (3.23)."""
-        z = self._z + (u * dt) * self._z_per_u
+        z = np.multiply(u, dt, out=self._z_next)
+        z *= self._z_per_u
+        z += self._z
         half = np.minimum(z, self._z_cap)  # keeps exp finite; past the limit anyway
         np.exp(half, out=half)  # exp(-g s / (2c))
         if not self._ones @ half <= self._half_limit:  # a sum: cheap; also true for NaN
@@ -147,9 +151,9 @@ class ExponentialLaw(EstimationLaw):
                 raise EstimatorOverflowError(index, z[index] / self._z_per_u[index])
         estimate = half * half
         np.subtract(half, estimate, out=estimate)
-        estimate *= 2.0 * self._c
+        estimate *= self._two_c
         estimate += self._initial
-        self._z = z
+        self._z, self._z_next = z, self._z
         self._publish(estimate)
 
     def gain_size(self) -> int | None:

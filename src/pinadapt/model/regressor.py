@@ -201,6 +201,7 @@ class SlotineLiRegressor:
 
         """
         Y = np.empty((self.nv, self.n_parameters)) if out is None else out
+        inertial = Y[:, : self.n_inertial] if self.with_armature else Y
         m, d, plus, minus = self.model, self.data, self._v_plus, self._v_minus
         np.add(dq, dq_r, out=plus)
         np.subtract(dq, dq_r, out=minus)
@@ -210,13 +211,13 @@ class SlotineLiRegressor:
             first = pin.computeJointTorqueRegressor(m, d, q, plus, ddq_r)
             first *= 2.0
             second = pin.computeJointTorqueRegressor(m, d, q, minus, ddq_r)
-            np.subtract(first, second, out=Y[:, : self.n_inertial])
+            np.subtract(first, second, out=inertial)
         else:
             inertia = pin.computeJointTorqueRegressor(m, d, q, self._zero, ddq_r)
             coriolis = pin.computeJointTorqueRegressor(m, d, q, plus, self._zero)
             coriolis -= pin.computeJointTorqueRegressor(m, d, q, minus, self._zero)
             coriolis *= 0.25
-            np.add(inertia, coriolis, out=Y[:, : self.n_inertial])
+            np.add(inertia, coriolis, out=inertial)
         if self.with_armature:
             armature = Y[:, self.n_inertial :]
             armature[:] = 0.0

@@ -143,7 +143,12 @@ class Robot:
 
     def configuration(self, q, name: str = "q") -> np.ndarray:
         """``q`` checked as a configuration: shape (nq,), finite, unit cos/sin pairs."""
-        q = vector(q, self.nq, name)
+        return self.normalized(vector(q, self.nq, name), name)
+
+    def normalized(self, q: np.ndarray, name: str = "q") -> np.ndarray:
+        """A finite float ``q`` (nq,) with the (cos, sin) pair of each continuous joint
+        checked (nonzero norm) and scaled to unit norm: ``q`` itself when there is none.
+        """
         for j in self._unbounded_joints:
             pair = q[self.model.idx_qs[j] : self.model.idx_qs[j] + 2]
             if not np.hypot(*pair) > 1e-9:

@@ -19,7 +19,7 @@ from pinadapt.errors import (
 )
 from pinadapt.laws import AdaptationScaling, ExponentialLaw, SlotineLiLaw, StackedLaw
 from pinadapt.studies import paper
-from pinadapt.studies.scenario import Scenario, simulate_scenario
+from pinadapt.studies.scenario import Scenario, build_controllers, build_scenario, simulate_scenario
 
 # CI sets PINADAPT_REQUIRE_COMPILED=1: there a missing extension fails instead of skipping.
 if compiled.unavailable_reason() is not None and os.environ.get("PINADAPT_REQUIRE_COMPILED") != "1":
@@ -100,8 +100,16 @@ def test_random_states_give_the_python_torque(robot, law, rng):
 def test_closed_loop_runs_of_3000_periods_agree(robot, law, monkeypatch):
     """3 s at 1 ms of the default scenario (K(q) = k M(q), gains in each parameter's own
     unit, payload, friction, excitation), compiled controller and plant against the Python
-    ones: torques agree to 1e-12 of the run's largest torque (measured: at most 3.1e-12 N m
-    on 183 N m, two_link), states and estimates to 1e-12.
+    ones.
+
+    Replayed along the Python run's states (no feedback), the compiled controller gives
+    the Python torques to 1e-12 N m in every period (measured: at most 1.3e-13 N m). In the
+    closed loop the two runs' states part by a few ulps (the RK4 stages are combined by a
+    BLAS product in Python and an explicit sum in C++, the controllers' products round
+    differently too), which the gain K(q) = k M(q) [N m s/rad] turns into torque: measured
+    at most 1.65e-12 N m (two_link, Slotine-Li, on 186 N m; either part alone compiled gives
+    the same), below 1e-12 N m on the other robots and laws; tested to 5e-12 N m, states and
+    estimates to 1e-12.
     """
     results = []
     for choice in (True, False):
@@ -109,11 +117,20 @@ def test_closed_loop_runs_of_3000_periods_agree(robot, law, monkeypatch):
         results.append(simulate_scenario(robot, [law], Scenario(duration=3.0))[0][law])
     fast, slow = results
     assert fast.completed and slow.completed and len(fast.t) == 3001
-    scale = 1.0 + np.abs(slow.tau).max()
-    np.testing.assert_allclose(fast.tau, slow.tau, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(fast.tau, slow.tau, rtol=0, atol=5e-12)
     np.testing.assert_allclose(fast.q, slow.q, rtol=0, atol=1e-12)
     np.testing.assert_allclose(fast.parameter_estimate, slow.parameter_estimate, rtol=0, atol=1e-12)
     np.testing.assert_allclose(fast.friction_estimate, slow.friction_estimate, rtol=0, atol=1e-12)
+
+    parts = build_scenario(robot, Scenario(duration=3.0))
+    replay = [build_controllers([law], parts, compiled=choice)[law] for choice in (True, False)]
+    ddq_des = parts.trajectory.sample(slow.t)[2]
+    torques = np.empty((2, *slow.tau.shape))
+    for k, state in enumerate(zip(slow.q, slow.dq, slow.q_des, slow.dq_des, ddq_des, strict=True)):
+        for which, controller in enumerate(replay):
+            torques[which, k] = controller.step_unchecked(*state, 1e-3)
+    np.testing.assert_array_equal(torques[1], slow.tau)  # the Python run itself, again
+    np.testing.assert_allclose(torques[0], torques[1], rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize("sign_width", [None, 0.05])

@@ -6,7 +6,9 @@ extension is installed and loads, the regressor is a
 (exponential, Slotine-Li, none, or a stack of them). Otherwise the Python period runs; a
 missing or broken extension is said once per process, with a
 :class:`~pinadapt.errors.CompiledUnavailableWarning`. The Python period is the reference: the
-two agree to 1e-12 N m (``tests/test_compiled.py``).
+two give the same torque to 1e-12 N m for the same state (``tests/test_compiled.py``); over a
+closed loop of 3000 periods the states part by a few ulps, which the gain K turns into up to
+2e-12 N m (measured).
 """
 
 from __future__ import annotations

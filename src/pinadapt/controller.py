@@ -27,12 +27,7 @@ import numpy as np
 import pinocchio as pin
 
 from .compiled import choose, make_period, unavailable_reason, warn_unavailable, write_back
-from .errors import (
-    CompiledUnavailableError,
-    EstimatorOverflowError,
-    InputError,
-    SimulationError,
-)
+from .errors import CompiledUnavailableError, EstimatorOverflowError, InputError, SimulationError
 from .laws import AdaptationScaling, EstimationLaw, ParameterLayout, make_law, stack
 from .model.filtered import FilteredRegressor
 from .model.friction import sign

@@ -102,3 +102,53 @@ def test_a_run_warns_before_it_starts_when_a_margin_is_exceeded(two_link):
             two_link, [SlotineLiLaw(30.0)], Scenario(duration=0.05, adaptation_margin=0.1)
         )
     assert len(results) == 1
+
+
+def shares_by_hand(designer, trajectory, duration, dt, samples=100):
+    """max_t dt l_i^2 Yx_i' K^-1 Yx_i: each column's margin alone at unit own-unit gain."""
+    scales = designer.parameter_scales()
+    worst = np.zeros(scales.size)
+    for t in np.linspace(0, duration, samples):
+        q, dq, ddq = trajectory(t)
+        Yx = np.hstack((designer.robot.regressor(q, dq, dq, ddq), np.diag(dq), np.diag(np.sign(dq))))
+        worst = np.maximum(worst, np.einsum("ji,ji->i", Yx, np.linalg.solve(designer.gain_at(q), Yx)))
+    return dt * worst * scales**2
+
+
+@pytest.mark.parametrize("name", ["tiago_no_hand", "two_link"])
+def test_the_design_lowers_only_the_columns_far_above_the_rest(name):
+    warnings.simplefilter("ignore")
+    robot = pinadapt.load_robot(name)
+    designer = pinadapt.AdaptiveController(robot, "none", K=InertiaScaledGain(100.0), Lambda=20.0)
+    trajectory = excitation(robot)
+    scaling = design_scaling(designer, trajectory, 2.0, 1e-3, margin=0.2)
+    shares = shares_by_hand(designer, trajectory, 2.0, 1e-3)
+    ceiling = 10.0 * np.quantile(shares, 0.9)
+    if name == "two_link":  # no column stands out: the plain own-unit design
+        assert shares.max() <= ceiling and scaling.weights is None
+    else:  # a near-massless wrist's friction stands decades above the rest
+        assert shares.max() > 100 * ceiling
+        expected = np.minimum(1.0, ceiling / shares)
+        np.testing.assert_allclose(scaling.weights, expected, rtol=1e-9)
+        weighted = shares * scaling.weights
+        assert weighted.max() == pytest.approx(ceiling, rel=1e-9)
+    law = pinadapt.AdaptiveController(
+        robot, SlotineLiLaw(1.0), K=InertiaScaledGain(100.0), Lambda=20.0, scaling=scaling
+    )
+    gain = law.estimator.small_signal_gain()
+    weights = 1.0 if scaling.weights is None else scaling.weights
+    np.testing.assert_allclose(gain, scaling.reference * weights * designer.parameter_scales() ** 2)
+    assert sampled_margins(law, trajectory, 2.0, 1e-3).rho_K == pytest.approx(0.2, rel=1e-9)
+
+
+@pytest.mark.parametrize("gamma", [1.0, 2.0])
+def test_the_natural_law_runs_at_the_design_margin_like_the_gradient_laws(gamma):
+    from pinadapt.studies.scenario import build_controllers, build_scenario, scenario_margins
+
+    scenario = Scenario(duration=1.0)
+    parts = build_scenario(pinadapt.load_robot("finger_edu"), scenario)
+    law = pinadapt.make_law("natural", gamma=gamma)
+    controllers = build_controllers({"natural": law, "slotine-li": SlotineLiLaw(gamma)}, parts)
+    margins = scenario_margins(controllers, parts, scenario)
+    for margin in margins.values():
+        assert margin.rho_K == pytest.approx(gamma * scenario.adaptation_margin, rel=1e-9)

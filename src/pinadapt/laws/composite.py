@@ -23,7 +23,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..validation import gain_matrix, positive_scalar
-from .exponential import check_units, per_parameter
+from .exponential import check_units
 from .law import AdaptationScaling, EstimationLaw, LawOption, register
 
 
@@ -90,8 +90,8 @@ class CompositeLaw(EstimationLaw):
         n = estimate.size
         gain = gain_matrix(self.gamma, n, "Gamma")
         if scaling is not None and self.units == "own":
-            scales = per_parameter(scaling.scales, n, "scaling")
-            gain = scaling.reference * (scales[:, None] * gain * scales[None, :])
+            roots = np.sqrt(scaling.unit_gain(n))
+            gain = roots[:, None] * gain * roots[None, :]
         self.gain = gain
         self._bound = float(np.trace(self.gain)) if self.gain_bound is None else self.gain_bound
         if self.least_squares and np.trace(self.gain) > self._bound:

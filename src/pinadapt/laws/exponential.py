@@ -11,7 +11,7 @@ import numpy as np
 
 from ..errors import EstimatorOverflowError, InputError
 from ..validation import positive_scalar
-from .law import AdaptationScaling, EstimationLaw, LawOption, register
+from .law import AdaptationScaling, EstimationLaw, LawOption, per_parameter, register
 
 #: The ways a law's gains can be read: in each parameter's own unit, or in SI units.
 UNITS = ("own", "si")
@@ -34,16 +34,6 @@ def check_units(units: str) -> str:
     if units not in UNITS:
         raise InputError(f"units must be one of {UNITS}, got {units!r}")
     return units
-
-
-def per_parameter(value: float | np.ndarray, size: int, name: str) -> np.ndarray:
-    """A scalar or (size,) gain as a (size,) array."""
-    array = (
-        np.broadcast_to(np.asarray(value, dtype=float), (size,)) if np.ndim(value) == 0 else value
-    )
-    if np.shape(array) != (size,):
-        raise InputError(f"{name} has shape {np.shape(value)}, the law has {size} parameters")
-    return np.array(array, dtype=float)
 
 
 @register
@@ -107,9 +97,8 @@ class ExponentialLaw(EstimationLaw):
         gain = per_parameter(self.gamma, n, "exponential law gamma")
         scale = per_parameter(self.scale, n, "exponential law scale")
         if scaling is not None and self.units == "own":
-            scales = per_parameter(scaling.scales, n, "scaling")
-            gain = gain * scaling.reference * scales**2
-            extents = scales if scaling.extents is None else scaling.extents
+            gain = gain * scaling.unit_gain(n)
+            extents = scaling.scales if scaling.extents is None else scaling.extents
             scale = scale * per_parameter(extents, n, "scaling extents")
         with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
             # The state is z = -g s / (2c), so that exp(-g s / (2c)) = exp(z).

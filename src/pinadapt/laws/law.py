@@ -17,6 +17,8 @@ from typing import ClassVar
 
 import numpy as np
 
+from ..errors import InputError
+
 
 @dataclass(frozen=True)
 class LawOption:
@@ -66,15 +68,26 @@ class ParameterLayout:
         return ParameterLayout(counts[1] // 10, counts[2], counts[3], counts[0])
 
 
+def per_parameter(value: float | np.ndarray, size: int, name: str) -> np.ndarray:
+    """A scalar or (size,) gain as a (size,) array."""
+    array = (
+        np.broadcast_to(np.asarray(value, dtype=float), (size,)) if np.ndim(value) == 0 else value
+    )
+    if np.shape(array) != (size,):
+        raise InputError(f"{name} has shape {np.shape(value)}, the law has {size} parameters")
+    return np.array(array, dtype=float)
+
+
 @dataclass(frozen=True)
 class AdaptationScaling:
     """Each parameter's own unit, in which a law with ``units="own"`` sets its gains.
 
     With theta_i = scales_i theta'_i, a law run on theta' with gain ``gamma`` (dimensionless)
-    times ``reference`` is, back in SI units, the law with per-parameter gain
-    gamma * reference * scales_i^2. :func:`pinadapt.sim.margins.design_scaling` chooses
-    ``reference`` from the sampled-loop margin of a planned motion. Bounded laws bound each
-    parameter's change by its ``extents`` (the exponential law: + extents_i / 2).
+    times ``reference`` x ``weights_i`` is, back in SI units, the law with per-parameter gain
+    gamma * :meth:`unit_gain`_i = gamma * reference * weights_i * scales_i^2.
+    :func:`pinadapt.sim.margins.design_scaling` chooses ``reference`` and ``weights`` from
+    the sampled-loop margin of a planned motion. Bounded laws bound each parameter's change
+    by its ``extents`` (the exponential law: + extents_i / 2).
 
     Attributes:
         scales: l (n,) > 0, each parameter's magnitude in its own body or joint (kg, kg m,
@@ -83,6 +96,9 @@ class AdaptationScaling:
         extents: (n,) > 0, how far it may move: the robot's total of that kind of
             parameter (a payload can land on any link); None: the scales.
         layout: which entries are bodies, armature and friction (None: unknown).
+        weights: (n,) > 0, each parameter's gain multiple in its own unit, balancing how
+            fast the parameters adapt (:func:`~pinadapt.sim.margins.design_scaling`);
+            None: all 1.
 
     """
 
@@ -90,12 +106,20 @@ class AdaptationScaling:
     reference: float = 1.0
     extents: np.ndarray | None = None
     layout: ParameterLayout | None = None
+    weights: np.ndarray | None = None
+
+    def unit_gain(self, n: int) -> np.ndarray:
+        """The SI gain (n,) of a law at gamma = 1: reference * weights * scales^2."""
+        scales = per_parameter(self.scales, n, "scaling")
+        gain = self.reference * scales**2
+        return gain if self.weights is None else gain * per_parameter(self.weights, n, "weights")
 
     def part(self, piece: slice) -> AdaptationScaling:
         """The scaling of a slice of the parameters."""
         extents = None if self.extents is None else self.extents[piece]
         layout = None if self.layout is None else self.layout.part(piece)
-        return AdaptationScaling(self.scales[piece], self.reference, extents, layout)
+        weights = None if self.weights is None else self.weights[piece]
+        return AdaptationScaling(self.scales[piece], self.reference, extents, layout, weights)
 
 
 #: Every registered law class by name, in the order they registered.
@@ -178,6 +202,14 @@ class EstimationLaw(ABC):
         NotImplementedError.
         """
         raise NotImplementedError(f"{type(self).__name__} has no small-signal gain")
+
+    def design_multiple(self) -> float | None:
+        """None when the law's small-signal gain in own units is gamma gamma_ref diag(l^2),
+        so that its rho_K is gamma x the design margin by construction; else gamma, the
+        multiple of the design the law asks for (its gain follows its state), and the
+        scenario measures its rho_K on the planned motion and rescales gamma_ref to it.
+        """
+        return None
 
     def describe(self) -> str:
         """The law and its gains, for reports."""

@@ -116,7 +116,7 @@ class NaturalLaw(EstimationLaw):
         self._layout = layout
         self._rate = self.gamma * scaling.reference
         start, stop = layout.other, layout.other + 10 * layout.bodies
-        self._gradient = self._rate * scaling.scales**2
+        self._gradient = self.gamma * scaling.unit_gain(estimate.size)
         self._lower = np.full(estimate.size, -np.inf)
         self._lower[stop:] = 0.0
         estimate[stop:] = np.maximum(estimate[stop:], 0.0)
@@ -175,6 +175,12 @@ class NaturalLaw(EstimationLaw):
             rows = slice(start + 10 * b, start + 10 * b + 10)
             gain[rows, rows] = self._rates[b] * block
         return gain
+
+    def design_multiple(self) -> float:
+        """gamma: the body blocks follow J, so the mean-diagonal match above is not the
+        design margin; the scenario rescales gamma_ref so that rho_K = gamma x margin.
+        """
+        return self.gamma
 
     def describe(self) -> str:
         """``"natural (gamma ..., leakage ... /s, own units)"``."""

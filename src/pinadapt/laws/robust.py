@@ -75,6 +75,10 @@ class Modifier(EstimationLaw):
         """The base law's."""
         return self.base.small_signal_gain()
 
+    def design_multiple(self) -> float | None:
+        """The base law's."""
+        return self.base.design_multiple()
+
     def describe(self) -> str:
         """``"<name> <parameter> <value> over <base>"``."""
         return f"{self.name} ({self.parameter} {self.value:g}) over {self.base.describe()}"

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..validation import diagonal_of, gain_diagonal, gain_matrix, positive_scalar
-from .exponential import check_units, per_parameter
+from .exponential import check_units
 from .law import AdaptationScaling, EstimationLaw, LawOption, register
 
 
@@ -49,7 +49,7 @@ class SlotineLiLaw(EstimationLaw):
         n = estimate.size
         scales = None
         if scaling is not None and self.units == "own":
-            scales = per_parameter(scaling.scales, n, "scaling") * np.sqrt(scaling.reference)
+            scales = np.sqrt(scaling.unit_gain(n))
         diagonal = gain_diagonal(self.gamma, n, "Gamma")
         if diagonal is None:  # a full matrix: L Gamma L in own units
             gain = gain_matrix(self.gamma, n, "Gamma")

@@ -76,6 +76,10 @@ class StackedLaw(EstimationLaw):
         for law in self.laws:
             law.observe_sigma(sigma)
 
+    def design_multiple(self) -> float | None:
+        """The first part's that is not None (None when every part matches the design)."""
+        return next((m for law in self.laws if (m := law.design_multiple()) is not None), None)
+
     def small_signal_gain(self) -> np.ndarray:
         """The laws' gains as one block-diagonal (n, n) matrix."""
         n = self.slices[-1].stop

@@ -36,6 +36,10 @@ from .trajectory import Trajectory
 RHO_LIMIT = 1.0
 #: Largest velocity-loop margin mu that is stable.
 MU_LIMIT = 2.0
+#: The design lowers the gain of a parameter whose column alone takes more than this many
+#: times the :data:`OUTLIER_QUANTILE` of the columns' shares of the margin (:func:`design_scaling`).
+OUTLIER_FACTOR = 10.0
+OUTLIER_QUANTILE = 0.9
 
 
 @dataclass(frozen=True)
@@ -193,9 +197,18 @@ def design_scaling(
     samples: int = 100,
     path: PlannedPath | None = None,
 ) -> AdaptationScaling:
-    """Each parameter's own unit (:meth:`AdaptiveController.parameter_scales`) and the
-    reference gain that puts the worst adaptation margin of a unit-gain law in those units
-    (Gamma = diag(l^2) gamma_ref) at ``margin`` along ``trajectory``.
+    """Each parameter's own unit l (:meth:`AdaptiveController.parameter_scales`), a weight
+    w_i <= 1 per parameter and the reference gain that puts the worst adaptation margin of a
+    unit-gain law (Gamma = gamma_ref diag(w l^2)) at ``margin`` along ``trajectory``.
+
+    Column i of the extended regressor alone has the margin r_i = max_t dt l_i^2
+    |K^-1/2 Yx_i|^2 at unit gain (its share of rho_K; it does not depend on the unit of
+    parameter i). Own units leave a few r_i decades above the rest on some robots (the
+    friction of a near-massless wrist joint, where K = K_bandwidth M(q) is tiny): the margin
+    is then spent on them and every other parameter learns slowly. A column whose r_i exceeds
+    :data:`OUTLIER_FACTOR` times the :data:`OUTLIER_QUANTILE` of all r_i gets w_i that brings
+    it down to that ceiling; every other w_i is 1, so robots without such outliers keep the
+    plain own-unit design.
 
     A law with ``units="own"`` and gain gamma then has rho_K = gamma * margin on this motion,
     on any robot: the gain is read in the parameters' own units and its size in margins.
@@ -204,7 +217,14 @@ def design_scaling(
         raise InputError(f"the design margin must be in (0, {RHO_LIMIT:g}), got {margin!r}")
     path = path or PlannedPath.of(controller, trajectory, duration, samples)
     scales = controller.parameter_scales()
-    worst = max(dt * _adaptation(root, A, scales**2)[0] for root, A in path.factors)
-    if not worst > 0:
+    shares = np.max([np.sum(A * A, axis=0) for _, A in path.factors], axis=0) * scales**2
+    if not shares.size or not shares.max() > 0:
         raise InputError("the planned motion does not excite any parameter: no gain to design")
-    return AdaptationScaling(scales, margin / worst, controller.parameter_extents())
+    ceiling = OUTLIER_FACTOR * float(np.quantile(shares, OUTLIER_QUANTILE))
+    weights = None
+    if ceiling > 0 and shares.max() > ceiling:
+        weights = ceiling / np.maximum(shares, ceiling)
+    gain = scales**2 if weights is None else weights * scales**2
+    worst = max(dt * _adaptation(root, A, gain)[0] for root, A in path.factors)
+    extents = controller.parameter_extents()
+    return AdaptationScaling(scales, margin / worst, extents, weights=weights)

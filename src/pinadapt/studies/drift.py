@@ -57,7 +57,8 @@ def simulate_drift(
         dt=scenario.dt,
         adaptation_margin=scenario.adaptation_margin,
     )
-    parts.scaling = build_scenario(robot, design).scaling
+    designed = build_scenario(robot, design)
+    parts.scaling, parts.design_path = designed.scaling, designed.path
     parts.settings["gain_reference"] = parts.scaling.reference
     parts.settings["gains_designed_on"] = "the default scenario's motion"
     controllers = build_controllers(laws, parts, **controller_options)

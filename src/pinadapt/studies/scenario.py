@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -120,6 +120,8 @@ class ScenarioParts:
         scaling: each parameter's own unit and the designed reference gain, for the laws
             whose gains are in own units.
         path: the planned motion as the margins see it (the scenario's regressor and gains).
+        design_path: the motion the adaptation gains were designed on, when not ``path``
+            (the drift study designs on the default motion).
 
     """
 
@@ -132,6 +134,7 @@ class ScenarioParts:
     scaling: AdaptationScaling
     path: PlannedPath
     settings: dict
+    design_path: PlannedPath | None = None
 
 
 def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
@@ -222,6 +225,7 @@ def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
         "excursion": excursion.amplitude.tolist(),
         "limits": list(excursion.notes) or "every joint moves as asked, inside its limits",
         "gain_reference": scaling.reference,
+        "lowered_gains": _lowered(designer, scaling),
         "Lambda": gain_to_json(Lambda),
         "payload_mass": mass,
         "payload_time": payload_time,
@@ -233,6 +237,14 @@ def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
         "locked_joints": locked,
     }
     return ScenarioParts(robot, plant, trajectory, K, Lambda, noise, scaling, path, settings)
+
+
+def _lowered(controller: AdaptiveController, scaling: AdaptationScaling) -> dict[str, float]:
+    """{parameter name: weight} of the parameters whose own-unit gain the design lowered."""
+    if scaling.weights is None:
+        return {}
+    names = controller.parameter_names + controller.friction_names
+    return {names[i]: float(w) for i, w in enumerate(scaling.weights) if w < 1.0}
 
 
 def _trajectory(robot: Robot, scenario: Scenario) -> tuple[Trajectory, Excursion]:
@@ -277,11 +289,34 @@ def build_controllers(
         controller = AdaptiveController(
             parts.robot, law, K=parts.K, Lambda=parts.Lambda, **controller_options
         )
+        controller = _at_design_margin(controller, law, parts, controller_options)
         label = controller.law_name if label is None else label
         if label in controllers:
             raise InputError(f"the laws of a run must differ in name, {label!r} is given twice")
         controllers[label] = controller
     return controllers
+
+
+def _at_design_margin(
+    controller: AdaptiveController, law: str | EstimationLaw, parts: ScenarioParts, options: dict
+) -> AdaptiveController:
+    """``controller``, or when its law's rho_K is not gamma x the design margin by
+    construction (:meth:`~pinadapt.laws.EstimationLaw.design_multiple`), the same law with
+    gamma_ref rescaled so that it is, on the scenario's planned motion (rho_K is linear in
+    gamma_ref).
+    """
+    multiple = controller.estimator.design_multiple()
+    if multiple is None or controller.scaling is None or not _same_path(controller, parts):
+        return controller
+    settings = parts.settings
+    path = parts.design_path or parts.path
+    rho = sampled_margins(controller, parts.trajectory, 0.0, settings["dt"], path=path).rho_K
+    if not rho:
+        return controller
+    scaling = controller.scaling
+    target = multiple * settings["adaptation_margin"]
+    options = options | {"scaling": replace(scaling, reference=scaling.reference * target / rho)}
+    return AdaptiveController(parts.robot, law, K=parts.K, Lambda=parts.Lambda, **options)
 
 
 def scenario_margins(

@@ -152,3 +152,16 @@ def test_the_natural_law_runs_at_the_design_margin_like_the_gradient_laws(gamma)
     margins = scenario_margins(controllers, parts, scenario)
     for margin in margins.values():
         assert margin.rho_K == pytest.approx(gamma * scenario.adaptation_margin, rel=1e-9)
+
+
+def test_check_reports_the_margins_the_lowered_gains_and_fails_past_the_limit(capsys):
+    from pinadapt.cli import main
+
+    warnings.simplefilter("ignore")
+    assert main(["check", "--robot", "tiago_no_hand", "--duration", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "gains lowered" in out and "arm_7_joint.Fv x 0.0" in out
+    assert out.count("rho_K = 0.2 (< 1") == 2  # exponential and slotine-li at the design
+    assert main(["check", "--robot", "two_link", "--duration", "2", "--gamma", "6"]) == 1
+    out = capsys.readouterr().out
+    assert "gains lowered" not in out and "rho_K = 1.2 (< 1" in out

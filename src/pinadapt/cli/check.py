@@ -42,6 +42,12 @@ def main(args: argparse.Namespace) -> int:
     margins = scenario_margins(controllers, parts, scenario)
     print(f"{robot!r}, dt = {scenario.dt:g} s, {scenario.trajectory} for {scenario.duration:g} s")
     print(f"K = {parts.settings['K']}, gain reference {parts.scaling.reference:.4g} (own units)")
+    lowered = parts.settings["lowered_gains"]
+    if lowered:
+        print(
+            "gains lowered (columns far above the rest of the margin): "
+            + ", ".join(f"{name} x {weight:.3g}" for name, weight in lowered.items())
+        )
     limits = parts.settings["limits"]
     print("motion: " + (limits if isinstance(limits, str) else "; ".join(limits)))
     exceeded = False

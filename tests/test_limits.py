@@ -71,3 +71,34 @@ def test_joints_that_move_no_mass_are_held_for_the_run(write_urdf):
     )
     assert settings["locked_joints"] == ["joint3"]
     assert results["slotine-li"].completed and results["slotine-li"].q.shape[1] == 2
+
+
+def test_a_joint_is_held_when_a_link_and_a_fixed_joint_share_a_name(write_urdf):
+    """URDF lets a link and a joint share a name (two Pinocchio frames of one name, which
+    buildReducedModel cannot look up): the held model is the full one at q0 for that joint,
+    and both frames keep their names."""
+    import pinocchio as pin
+
+    text = chain_urdf(["revolute", "revolute", "revolute"])
+    start = text.index('<link name="link3">')
+    end = text.index("</link>", start) + len("</link>")
+    tip = (
+        '<link name="link3"/>\n  <joint name="tip" type="fixed"><parent link="link2"/>'
+        '<child link="tip"/><origin xyz="0 0 0.3"/></joint>\n  <link name="tip"/>'
+    )
+    text = text[:start] + tip + text[end:]
+    robot = pinadapt.load_robot(write_urdf(text))
+    names = [frame.name for frame in robot.model.frames]
+    assert names.count("tip") == 2
+    held = robot.with_locked_joints(["joint3"])
+    assert [frame.name for frame in held.model.frames].count("tip") == 2
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        q = rng.uniform(-1, 1, 2)
+        full = np.concatenate((q, robot.q0[2:]))
+        M_full = pin.crba(robot.model, robot.model.createData(), full)[:2, :2]
+        M_held = pin.crba(held.model, held.model.createData(), q)
+        np.testing.assert_allclose(np.triu(M_held), np.triu(M_full), rtol=1e-12, atol=1e-15)
+        g_full = pin.computeGeneralizedGravity(robot.model, robot.model.createData(), full)
+        g_held = pin.computeGeneralizedGravity(held.model, held.model.createData(), q)
+        np.testing.assert_allclose(g_held, g_full[:2], rtol=1e-12, atol=1e-12)

@@ -213,10 +213,21 @@ class Robot:
         if unknown:
             raise InputError(f"{self.name} has no joints {unknown}; joints: {self.joint_names}")
         ids = [model.getJointId(n) for n in names]
+        # A link and a fixed joint may share a name (two frames of one name), which
+        # buildReducedModel cannot look up: reduce with the later ones renamed, then rename back.
+        unique, renamed, seen = model.copy(), {}, set()
+        for i, frame in enumerate(model.frames):
+            if frame.name in seen and frame.type != pin.FrameType.JOINT:
+                renamed[f"{frame.name}\x00{i}"] = frame.name
+                unique.frames[i].name = f"{frame.name}\x00{i}"
+            seen.add(frame.name)
         try:
-            reduced = pin.buildReducedModel(model, ids, self.q0)
-        except (ValueError, RuntimeError) as err:  # e.g. two frames of one name
+            reduced = pin.buildReducedModel(unique, ids, self.q0)
+        except (ValueError, RuntimeError) as err:
             raise InputError(f"{self.name}: cannot hold joints {names} at q0: {err}") from None
+        for i in range(len(reduced.frames)):
+            if reduced.frames[i].name in renamed:
+                reduced.frames[i].name = renamed[reduced.frames[i].name]
         kept = [
             i
             for j in range(1, model.njoints)

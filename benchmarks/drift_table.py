@@ -1,0 +1,53 @@
+"""The drift study's table: each law's largest relative parameter change up to given times
+and its fraction of physically consistent samples, read from the series a drift run wrote.
+
+    pinadapt run --robot two_link --drift --law slotine-li --law exponential --law leak \
+        --law dead-zone --law projection --law natural --law leak:base=exponential --out DIR
+    python benchmarks/drift_table.py DIR [DIR ...] [--times 15,30,45,60]
+
+One markdown row per law, one column pair per DIR (its robot); a law that stopped early
+shows where it stopped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+
+def law_rows(folder: Path, times: list[float]) -> tuple[str, dict[str, str]]:
+    """(robot, {law: "change at each time / consistent fraction"}) of one drift run."""
+    cells, robot = {}, folder.name
+    for path in sorted(folder.glob("timeseries-*.npz")):
+        data = np.load(path)
+        meta = json.loads(str(data["meta"]))
+        robot = meta["info"]["robot"]
+        t, change = data["t"], data["relative_parameter_change"]
+        eigen = data["pseudo_inertia_eigenvalue"]
+        upto = [f"{change[t <= s].max():.3g}" if t[-1] >= s else "-" for s in times]
+        consistent = float(np.mean(np.all(eigen > 0, axis=1))) if eigen.size else 1.0
+        stopped = "" if meta["completed"] else f" (stopped at {t[-1]:.3g} s)"
+        cells[meta["info"]["law"]] = f"{' / '.join(upto)}{stopped} | {100 * consistent:.3g} %"
+    return robot, cells
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("folders", type=Path, nargs="+")
+    parser.add_argument("--times", default="15,30,45,60", help="comma-separated times [s]")
+    args = parser.parse_args()
+    times = [float(x) for x in args.times.split(",")]
+    runs = [law_rows(folder, times) for folder in args.folders]
+    when = "/".join(f"{s:g}" for s in times)
+    header = "| law | " + " | ".join(f"{robot} change {when} s | consistent" for robot, _ in runs)
+    print(header + " |")
+    print("|---" * (1 + 2 * len(runs)) + "|")
+    for law in runs[0][1]:
+        print(f"| {law} | " + " | ".join(cells.get(law, "- | -") for _, cells in runs) + " |")
+
+
+if __name__ == "__main__":
+    main()

@@ -83,15 +83,15 @@ def test_a_joint_is_held_when_a_link_and_a_fixed_joint_share_a_name(write_urdf):
     start = text.index('<link name="link3">')
     end = text.index("</link>", start) + len("</link>")
     tip = (
-        '<link name="link3"/>\n  <joint name="tip" type="fixed"><parent link="link2"/>'
+        '<link name="link3"/>\n  <joint name="link3" type="fixed"><parent link="link3"/>'
         '<child link="tip"/><origin xyz="0 0 0.3"/></joint>\n  <link name="tip"/>'
     )
     text = text[:start] + tip + text[end:]
     robot = pinadapt.load_robot(write_urdf(text))
     names = [frame.name for frame in robot.model.frames]
-    assert names.count("tip") == 2
+    assert names.count("link3") == 2
     held = robot.with_locked_joints(["joint3"])
-    assert [frame.name for frame in held.model.frames].count("tip") == 2
+    assert [frame.name for frame in held.model.frames].count("link3") == 2
     rng = np.random.default_rng(3)
     for _ in range(3):
         q = rng.uniform(-1, 1, 2)

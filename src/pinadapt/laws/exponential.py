@@ -103,13 +103,13 @@ class ExponentialLaw(EstimationLaw):
         with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
             # The state is z = -g s / (2c), so that exp(-g s / (2c)) = exp(z).
             z_per_u = -0.5 * gain / scale
+            self._two_c = 2.0 * scale  # inf past 9e307: the estimate is then refused
         if not (np.isfinite(scale).all() and np.isfinite(z_per_u).all() and scale.min() > 0):
             raise InputError(
                 "exponential law scale or gamma, in the parameters' own units, leaves double "
                 f"precision (scale {_text(self.scale)}, gamma {_text(self.gamma)})"
             )
         self._c = scale
-        self._two_c = 2.0 * scale
         self._z_per_u = z_per_u
         # Largest exp(z) for which exp(2z) and 2c exp(2z) stay below half the largest double.
         log_max = math.log(np.finfo(float).max)

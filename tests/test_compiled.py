@@ -104,11 +104,11 @@ def test_closed_loop_runs_of_3000_periods_agree(robot, law, monkeypatch):
 
     Replayed along the Python run's states (no feedback), the compiled controller gives
     the Python torques to 1e-12 N m in every period (measured: at most 1.3e-13 N m). In the
-    closed loop the two runs' states part by a few ulps (the RK4 stages are combined by a
-    BLAS product in Python and an explicit sum in C++, the controllers' products round
-    differently too), which the gain K(q) = k M(q) [N m s/rad] turns into torque: measured
-    at most 1.65e-12 N m (two_link, Slotine-Li, on 186 N m; either part alone compiled gives
-    the same), below 1e-12 N m on the other robots and laws; tested to 5e-12 N m, states and
+    closed loop the two runs' states part by a few ulps (the Python side sums with OpenBLAS:
+    the torque, the adaptation input, the RK4 stage combination; the C++ side with Eigen, in
+    another order), which the gain K(q) = k M(q) [N m s/rad] turns into torque: measured at
+    most 2.8e-12 N m (two_link, Slotine-Li, on 186 N m), below 1e-12 N m on the other
+    robots and laws (``benchmarks/agreement.py``); tested to 1e-11 N m, states and
     estimates to 1e-12.
     """
     results = []
@@ -117,7 +117,7 @@ def test_closed_loop_runs_of_3000_periods_agree(robot, law, monkeypatch):
         results.append(simulate_scenario(robot, [law], Scenario(duration=3.0))[0][law])
     fast, slow = results
     assert fast.completed and slow.completed and len(fast.t) == 3001
-    np.testing.assert_allclose(fast.tau, slow.tau, rtol=0, atol=5e-12)
+    np.testing.assert_allclose(fast.tau, slow.tau, rtol=0, atol=1e-11)
     np.testing.assert_allclose(fast.q, slow.q, rtol=0, atol=1e-12)
     np.testing.assert_allclose(fast.parameter_estimate, slow.parameter_estimate, rtol=0, atol=1e-12)
     np.testing.assert_allclose(fast.friction_estimate, slow.friction_estimate, rtol=0, atol=1e-12)

@@ -8,7 +8,7 @@ missing or broken extension is said once per process, with a
 :class:`~pinadapt.errors.CompiledUnavailableWarning`. The Python period is the reference: the
 two give the same torque to 1e-12 N m for the same state (``tests/test_compiled.py``); over a
 closed loop of 3000 periods the states part by a few ulps, which the gain K turns into up to
-2e-12 N m (measured).
+3e-12 N m (measured by ``benchmarks/agreement.py``).
 """
 
 from __future__ import annotations

@@ -71,7 +71,10 @@ class NaturalLaw(EstimationLaw):
 
     Args:
         gamma: positive scalar, times the designed gamma_ref (dimensionless).
-        rate: leakage rate rho >= 0 toward the initial estimate [1/s].
+        rate: leakage rate rho >= 0 toward the initial estimate [1/s]. The default 1/s is
+            the lowest of 0.2, 0.5, 1 with which the 60 s drift study completes on two_link
+            and UR5 at the default design (with 0.2 the estimate leaves double precision at
+            6 s on two_link and 30 s on UR5; with 0.5 at 28 s on two_link).
 
     """
 
@@ -82,11 +85,11 @@ class NaturalLaw(EstimationLaw):
     )
     options = (
         LawOption("gamma", 1.0, "1", "gain, times gamma_ref (own units)"),
-        LawOption("rate", 0.2, "1/s", "leakage toward the prior, in the same metric (0: none)"),
+        LawOption("rate", 1.0, "1/s", "leakage toward the prior, in the same metric (0: none)"),
     )
     physically_consistent = True
 
-    def __init__(self, gamma: float = 1.0, rate: float = 0.2):
+    def __init__(self, gamma: float = 1.0, rate: float = 1.0):
         self.gamma = positive_scalar(gamma, "natural law gamma")
         self.rate = float(rate)
         if not (np.isfinite(self.rate) and self.rate >= 0):

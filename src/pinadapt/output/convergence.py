@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .figures import new_figure
+from .figures import convergence, new_figure
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -17,31 +17,14 @@ if TYPE_CHECKING:
 
 def convergence_figure(study: Identification) -> Figure:
     """Relative base-parameter error, excitation level and prediction error over time, for
-    each online law, with the offline least-squares error as a line.
+    each online law (:func:`pinadapt.output.figures.convergence`), with the offline
+    least-squares error as a line.
     """
-    fig, axes = new_figure(3, 1, height=2.4, sharex=True)
-    error_ax, excitation_ax, prediction_ax = axes[:, 0]
-    summary = study.summary()["methods"]
-    for method, diagnostics in study.diagnostics.items():
-        t = study.results[method].t
-        error_ax.semilogy(t, diagnostics["relative_error_base"], label=method)
-        excitation_ax.semilogy(
-            diagnostics["excitation_time"],
-            np.maximum(diagnostics["excitation"], 1e-12),
-            "o-",
-            label=method,
-            markersize=3,
-        )
-        prediction_ax.semilogy(t, np.maximum(diagnostics["prediction_error"], 1e-12), label=method)
-    offline = summary["least-squares"]["relative_error_base"]
+    fig = convergence(study.results)
+    error_ax = fig.axes[0]
+    offline = study.summary()["methods"]["least-squares"]["relative_error_base"]
     error_ax.axhline(offline, color="k", linestyle="--", label="least squares (offline)")
-    error_ax.set_ylabel("||pi_b^ - pi_b|| / ||pi_b||")
-    excitation_ax.set_ylabel("min eig of window\nsum Y_b'Y_b dt [s]")
-    prediction_ax.set_ylabel("||tau_f - W theta^|| [N m]")
-    prediction_ax.set_xlabel("t [s]")
-    for ax in axes[:, 0]:
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize="small")
+    error_ax.legend(fontsize="small")
     s = study.settings
     error_ax.set_title(
         f"{study.robot.name}: mass scale {s.mass_scale:g}, "

@@ -279,6 +279,42 @@ def consistency(results: Mapping[str, Result]) -> Figure:
     return fig
 
 
+def convergence(results: Mapping[str, Result]) -> Figure:
+    """Per run with convergence diagnostics (:mod:`pinadapt.sim.convergence`): the relative
+    base-parameter error, the windowed excitation level and the prediction error over time
+    (log scales; a run whose parametrisation has no base coordinates shows its excitation
+    only).
+    """
+    fig, axes = new_figure(3, 1, height=2.4, sharex=True)
+    error_ax, excitation_ax, prediction_ax = axes[:, 0]
+    floor = 1e-12  # log axes: zero shown at the floor
+    for label, result in results.items():
+        if result.excitation is None:
+            continue
+        if result.relative_error_base is not None:
+            error_ax.semilogy(result.t, np.maximum(result.relative_error_base, floor), label=label)
+        if len(result.excitation):
+            excitation_ax.semilogy(
+                result.excitation_time,
+                np.maximum(result.excitation, floor),
+                "o-",
+                markersize=3,
+                label=label,
+            )
+        if result.prediction_error is not None:
+            prediction_ax.semilogy(result.t, np.maximum(result.prediction_error, floor), label=label)
+    error_ax.set_ylabel("||π_b^ - π_b|| / ||π_b||")
+    excitation_ax.set_ylabel("min eig of window\nΣ W_b'W_b dt [s]")
+    prediction_ax.set_ylabel("||τ_f - W θ^|| [N m]")
+    prediction_ax.set_xlabel("time [s]")
+    for ax in axes[:, 0]:
+        ax.grid(alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(loc="best", fontsize="small")
+    fig.suptitle(f"Do the estimates converge?{_gains_of(results)}")
+    return fig
+
+
 def save_figures(
     results: Mapping[str, Result],
     out: Path,
@@ -302,6 +338,8 @@ def save_figures(
         for r in results.values()
     ):
         figures["consistency"] = consistency(results)
+    if any(r.excitation is not None for r in results.values()):
+        figures["convergence"] = convergence(results)
     if friction_names:
         figures["friction-estimates"] = friction_comparison(results, friction_names, true_friction)
     paths = []

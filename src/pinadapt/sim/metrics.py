@@ -58,7 +58,8 @@ def summary(result: Result) -> dict[str, list[float | None] | float | None]:
     """The measures of a run as lists per joint (:data:`MEASURES`, the paper's Table 5 and
     the RMS), plus the scalar ``effort_integral`` and, when the run has its diagnostics,
     ``consistent_fraction`` and ``max_relative_parameter_change``
-    (:mod:`pinadapt.sim.consistency`).
+    (:mod:`pinadapt.sim.consistency`), and when it has its convergence diagnostics
+    (:mod:`pinadapt.sim.convergence`) the scalars of :func:`convergence_summary`.
 
     A measure that is undefined is None (JSON null), never NaN: every one for a run with no
     sample, the RMS for a single sample (no time elapsed), any value that overflows.
@@ -67,8 +68,10 @@ def summary(result: Result) -> dict[str, list[float | None] | float | None]:
     nv = error.shape[1] if error.ndim == 2 else 0
     undefined: list[float | None] = [None] * nv
     if t.size == 0:
-        return {**{name: undefined for name in MEASURES}, "effort_integral": None} | _physics(
-            result
+        return (
+            {**{name: undefined for name in MEASURES}, "effort_integral": None}
+            | _physics(result)
+            | convergence_summary(result)
         )
     with np.errstate(over="ignore", invalid="ignore"):
         measures: dict[str, list[float | None] | float | None] = {
@@ -78,8 +81,11 @@ def summary(result: Result) -> dict[str, list[float | None] | float | None]:
             "effort_norm_sampled": _finite(effort_norm_sampled(tau)),
         }
         integral = effort_integral(t, tau)
-    return {**measures, "effort_integral": integral if np.isfinite(integral) else None} | _physics(
-        result
+    integral_or_none = integral if np.isfinite(integral) else None
+    return (
+        {**measures, "effort_integral": integral_or_none}
+        | _physics(result)
+        | convergence_summary(result)
     )
 
 
@@ -95,6 +101,46 @@ def _physics(result: Result) -> dict[str, float | None]:
     if change is not None:
         measures["max_relative_parameter_change"] = float(change.max()) if change.size else None
     return measures
+
+
+def convergence_summary(result: Result) -> dict[str, float | None]:
+    """The convergence diagnostics of a run as scalars (empty for a run without them); None
+    where undefined (a parametrisation without base coordinates, no full window, no sample):
+
+    - ``initial_relative_error_base``, ``final_relative_error_base`` [1]:
+      ||pi_b_hat - pi_b|| / ||pi_b|| at the first and the last sample;
+    - ``final_relative_error_friction`` [1]: ||beta_hat - beta|| / ||beta|| at the last
+      sample, beta = [Fv; Fc] of the plant (None when the plant has no friction);
+    - ``min_excitation``, ``final_excitation`` [s]: the smallest and the last of the
+      windowed excitation levels;
+    - ``final_prediction_error`` [N m]: the RMS of ||tau_f - W theta_hat|| over the last
+      excitation window (the last tenth of the run).
+    """
+    levels = getattr(result, "excitation", None)
+    if levels is None:
+        return {}
+    error = result.relative_error_base
+    prediction = result.prediction_error
+    truth = np.asarray(result.info.get("true_friction", []), dtype=float)
+    friction = None
+    if len(result.friction_estimate) and truth.size and np.linalg.norm(truth) > 0:
+        friction = np.linalg.norm(result.friction_estimate[-1] - truth) / np.linalg.norm(truth)
+    final_prediction = None
+    if prediction is not None and len(result.excitation_time) and len(result.t) > 1:
+        dt = result.t[1] - result.t[0]
+        last = max(1, int(round((result.excitation_time[0] - result.t[0]) / dt)) + 1)
+        final_prediction = np.sqrt(np.mean(np.square(prediction[-last:])))
+    values = {
+        "initial_relative_error_base": error[0] if error is not None and len(error) else None,
+        "final_relative_error_base": error[-1] if error is not None and len(error) else None,
+        "final_relative_error_friction": friction,
+        "min_excitation": np.min(levels) if len(levels) else None,
+        "final_excitation": levels[-1] if len(levels) else None,
+        "final_prediction_error": final_prediction,
+    }
+    return {
+        name: float(v) if v is not None and np.isfinite(v) else None for name, v in values.items()
+    }
 
 
 def _finite(values: np.ndarray) -> list[float | None]:

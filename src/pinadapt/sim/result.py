@@ -24,6 +24,8 @@ SERIES = (
 #: Series derived from the estimates after the run (:mod:`pinadapt.sim.consistency`);
 #: written to .npz when present.
 DIAGNOSTICS = ("pseudo_inertia_eigenvalue", "relative_parameter_change")
+#: Convergence diagnostics (:mod:`pinadapt.sim.convergence`); written to .npz when present.
+CONVERGENCE = ("relative_error_base", "prediction_error", "excitation_time", "excitation")
 
 
 @dataclass
@@ -40,6 +42,10 @@ class Result:
             pseudo-inertia (N+1, nbodies) [kg m^2]; >= 0 when consistent. None if not computed.
         relative_parameter_change: ``max_i |theta_i - theta_i(0)| / l_i`` (N+1,); None if not
             computed (see :mod:`pinadapt.sim.consistency`).
+        relative_error_base: ||pi_b_hat - pi_b|| / ||pi_b|| against the plant (N+1,);
+            prediction_error: ||tau_f - W theta_hat|| (N+1,) [N m]; excitation_time (M,)
+            [s] and excitation (M,) [s]: the windowed excitation level. None if not computed
+            or undefined for the law's parametrisation (:mod:`pinadapt.sim.convergence`).
         completed: True when the run reached its duration.
         message: why it stopped early ("" when completed).
         stopped_at: simulated time [s] of the failure, or None.
@@ -60,6 +66,10 @@ class Result:
     friction_estimate: np.ndarray
     pseudo_inertia_eigenvalue: np.ndarray | None = None
     relative_parameter_change: np.ndarray | None = None
+    relative_error_base: np.ndarray | None = None
+    prediction_error: np.ndarray | None = None
+    excitation_time: np.ndarray | None = None
+    excitation: np.ndarray | None = None
     completed: bool = True
     message: str = ""
     stopped_at: float | None = None
@@ -86,7 +96,8 @@ class Result:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         arrays = {name: getattr(self, name) for name in SERIES}
-        arrays |= {n: getattr(self, n) for n in DIAGNOSTICS if getattr(self, n) is not None}
+        optional = DIAGNOSTICS + CONVERGENCE
+        arrays |= {n: getattr(self, n) for n in optional if getattr(self, n) is not None}
         meta = {
             "completed": self.completed,
             "message": self.message,
@@ -102,6 +113,6 @@ class Result:
         """Read a file written by :meth:`to_npz`."""
         with np.load(path) as data:
             arrays = {name: data[name] for name in SERIES}
-            arrays |= {name: data[name] for name in DIAGNOSTICS if name in data}
+            arrays |= {name: data[name] for name in DIAGNOSTICS + CONVERGENCE if name in data}
             meta = json.loads(str(data["meta"]))
         return cls(**arrays, **meta)

@@ -19,6 +19,7 @@ from ..errors import MarginWarning
 from ..laws import EstimationLaw
 from ..model.robot import Robot
 from ..sim.closed_loop import simulate
+from ..sim.convergence import attach_convergence
 from ..sim.result import Result
 from .scenario import Scenario, build_controllers, build_scenario, scenario_margins
 
@@ -67,8 +68,17 @@ def simulate_drift(
             warnings.warn(f"{robot.name}, law {label}: {line}", MarginWarning, stacklevel=2)
     parts.settings["margins"] = {label: margin.to_dict() for label, margin in margins.items()}
     results = {
-        label: simulate(
-            parts.plant, controller, parts.trajectory, scenario.duration, scenario.dt, parts.noise
+        label: attach_convergence(
+            simulate(
+                parts.plant,
+                controller,
+                parts.trajectory,
+                scenario.duration,
+                scenario.dt,
+                parts.noise,
+            ),
+            parts.plant,
+            controller,
         )
         for label, controller in controllers.items()
     }

@@ -1,6 +1,6 @@
-"""Offline identification from a recorded run, and the convergence of online estimates.
+"""Offline identification from a recorded run.
 
-Both use the filtered, acceleration-free regressor of :mod:`pinadapt.model.filtered` over
+It uses the filtered, acceleration-free regressor of :mod:`pinadapt.model.filtered` over
 the recorded q, dq, tau: W_k theta = tau_f,k with theta = [pi_b; Fv; Fc] (base inertial
 parameters, then friction). Offline, theta is the weighted least-squares solution over all
 samples (Gautier & Khalil: a first ordinary solve, then each joint's rows weighted by the
@@ -16,12 +16,13 @@ import numpy as np
 
 from ..errors import InputError
 from ..model.base_parameters import BaseParameters
-from ..model.filtered import FilteredRegressor
 from ..model.robot import Robot
+from ..sim.convergence import BANDWIDTH, filtered_chunks
+from ..sim.convergence import relative_error as relative_error
 from ..sim.result import Result
 
-#: Bandwidth [1/s] of the offline filters.
-OFFLINE_BANDWIDTH = 20.0
+#: Bandwidth [1/s] of the offline filters (the run diagnostics' own).
+OFFLINE_BANDWIDTH = BANDWIDTH
 
 
 @dataclass
@@ -65,21 +66,12 @@ def filtered_data(
     robot: Robot, base: BaseParameters, recording: Recording, bandwidth: float = OFFLINE_BANDWIDTH
 ) -> tuple[np.ndarray, np.ndarray]:
     """W (N, nv, r + 2 nv) and tau_f (N, nv) at every sample of ``recording``."""
-    n = len(recording.q)
-    if not (len(recording.dq) == len(recording.tau) == n) or n < 2:
-        raise InputError(
-            f"q, dq, tau must have the same number (>= 2) of rows, got "
-            f"{len(recording.q)}, {len(recording.dq)}, {len(recording.tau)}"
+    chunks = list(
+        filtered_chunks(
+            robot, base, recording.q, recording.dq, recording.tau, recording.dt, bandwidth
         )
-    filters = FilteredRegressor(robot.model, base.regressor_of(), bandwidth)
-    W = np.empty((n, robot.nv, base.rank + 2 * robot.nv))
-    tau_f = np.empty((n, robot.nv))
-    previous = np.zeros(robot.nv)
-    for k in range(n):
-        Wk, tk = filters.update(recording.q[k], recording.dq[k], previous, recording.dt)
-        W[k], tau_f[k] = Wk, tk
-        previous = recording.tau[k]
-    return W, tau_f
+    )
+    return np.concatenate([W for W, _ in chunks]), np.concatenate([tau for _, tau in chunks])
 
 
 def least_squares(W: np.ndarray, tau_f: np.ndarray, skip: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -97,48 +89,3 @@ def least_squares(W: np.ndarray, tau_f: np.ndarray, skip: int = 0) -> tuple[np.n
     weights = np.tile(1.0 / std, len(W))
     theta = np.linalg.lstsq(A * weights[:, None] / scale, b * weights, rcond=None)[0] / scale
     return theta, (tau_f - W @ theta).std(axis=0)
-
-
-def relative_error(estimate: np.ndarray, truth: np.ndarray) -> np.ndarray:
-    """||estimate - truth|| / ||truth|| over the last axis."""
-    return np.linalg.norm(estimate - truth, axis=-1) / np.linalg.norm(truth)
-
-
-def convergence(
-    W: np.ndarray,
-    tau_f: np.ndarray,
-    t: np.ndarray,
-    estimates: np.ndarray,
-    truth: np.ndarray,
-    window: float = 2.0,
-) -> dict[str, np.ndarray]:
-    """Diagnostics of online estimates theta_hat(t) (N, r + 2 nv) against the truth.
-
-    The truth (r + 2 nv,) is base parameters then friction. Returned:
-
-    - ``relative_error_base`` (N,): ||pi_b_hat - pi_b|| / ||pi_b||;
-    - ``prediction_error`` (N,) [N m]: ||tau_f - W theta_hat||;
-    - ``excitation_time`` (M,) [s] and ``excitation`` (M,) [s]: the smallest eigenvalue of
-      sum W_b' W_b dt over each window of ``window`` [s], W_b the base-parameter columns of
-      W divided by their RMS over the run (so that it does not depend on units: a column
-      as strong as its average over the whole window contributes ``window``).
-    """
-    r = truth.size - 2 * W.shape[1]
-    error = relative_error(estimates[:, :r], truth[:r])
-    prediction = np.linalg.norm(tau_f - np.einsum("kij,kj->ki", W, estimates), axis=1)
-    dt = float(t[1] - t[0])
-    per_window = max(1, int(round(window / dt)))
-    Wb = W[:, :, :r]
-    rms = np.linalg.norm(Wb.reshape(-1, r), axis=0) / np.sqrt(len(t))
-    rms[rms == 0] = 1.0
-    ends, levels = [], []
-    for start in range(0, len(t) - per_window + 1, per_window):
-        block = Wb[start : start + per_window].reshape(-1, r) / rms
-        levels.append(np.linalg.eigvalsh(block.T @ block * dt)[0])
-        ends.append(t[start + per_window - 1])
-    return {
-        "relative_error_base": error,
-        "prediction_error": prediction,
-        "excitation_time": np.array(ends),
-        "excitation": np.array(levels),
-    }

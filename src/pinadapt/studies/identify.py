@@ -5,7 +5,9 @@ An optimised Fourier excitation (:mod:`.excitation`) is tracked by the composite
 inertias differ from the controller's model (``mass_scale``) and whose friction is
 unknown; the composite run's recording (with the measurement noise drawn again) is then
 identified offline by weighted least squares (:mod:`.identification`). Every estimate is
-compared with the plant's true base parameters and friction.
+compared with the plant's true base parameters and friction. Each run's convergence
+diagnostics (:mod:`pinadapt.sim.convergence`) are computed on that noisy recording, the
+data the offline fit sees (a plain ``pinadapt run`` computes them on the true states).
 """
 
 from __future__ import annotations
@@ -18,15 +20,10 @@ from ..controller import AdaptiveController
 from ..laws import CompositeLaw, SlotineLiLaw
 from ..model.robot import Robot
 from ..sim.closed_loop import MeasurementNoise, simulate
+from ..sim.convergence import WINDOWS, convergence, relative_error
 from ..sim.result import Result
 from .excitation import Excitation, optimise_excitation
-from .identification import (
-    Recording,
-    convergence,
-    filtered_data,
-    least_squares,
-    relative_error,
-)
+from .identification import Recording, filtered_data, least_squares
 from .scenario import Scenario, build_scenario
 from .settings import setting
 
@@ -60,7 +57,7 @@ class Identification:
     truth: np.ndarray
     results: dict[str, Result]
     estimates: dict[str, np.ndarray]
-    diagnostics: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    diagnostics: dict[str, dict[str, np.ndarray | None]] = field(default_factory=dict)
 
     def summary(self) -> dict:
         """The JSON-ready document: counts, condition number, one entry per method."""
@@ -148,8 +145,10 @@ def identify(robot: Robot, settings: IdentificationSettings | None = None) -> Id
         W, tau_f = filtered_data(robot, base, recorded, settings.bandwidth)
         estimates_t = np.hstack([res.parameter_estimate, res.friction_estimate])
         diagnostics[method] = convergence(
-            W, tau_f, res.t, estimates_t, truth, window=settings.duration / 10
+            [(W, tau_f)], res.t, estimates_t, truth[: base.rank], window=settings.duration / WINDOWS
         )
+        for name, series in diagnostics[method].items():  # as in every run, on measured data
+            setattr(res, name, series)
         if method == "composite":  # offline, on the composite run's data
             skip = int(round(5.0 / (settings.bandwidth * scenario.dt)))  # 5 time constants
             estimates["least-squares"] = least_squares(W, tau_f, skip=skip)[0]

@@ -21,6 +21,7 @@ from ..laws import AdaptationScaling, EstimationLaw
 from ..model.friction import JointFriction
 from ..model.robot import Robot
 from ..sim.closed_loop import MeasurementNoise, simulate
+from ..sim.convergence import attach_convergence
 from ..sim.limits import Excursion, fit_excursion
 from ..sim.margins import Margins, PlannedPath, design_scaling, sampled_margins
 from ..sim.perturbations import Payload, SineDisturbance
@@ -330,8 +331,10 @@ def simulate_scenario(
 
     Returns:
         ({label: Result}, settings) where settings says what every default became, and the
-        margins of each law (``settings["margins"]``). After Ctrl-C the last Result is
-        ``interrupted`` and the laws after it are not run.
+        margins of each law (``settings["margins"]``). Each Result has its convergence
+        diagnostics (:mod:`pinadapt.sim.convergence`, computed after the run). After Ctrl-C
+        the last Result is ``interrupted`` (without diagnostics) and the laws after it are
+        not run.
 
     """
     scenario = scenario or Scenario()
@@ -344,8 +347,17 @@ def simulate_scenario(
     parts.settings["margins"] = {label: margin.to_dict() for label, margin in margins.items()}
     results = {}
     for label, controller in controllers.items():
-        results[label] = simulate(
-            parts.plant, controller, parts.trajectory, scenario.duration, scenario.dt, parts.noise
+        results[label] = attach_convergence(
+            simulate(
+                parts.plant,
+                controller,
+                parts.trajectory,
+                scenario.duration,
+                scenario.dt,
+                parts.noise,
+            ),
+            parts.plant,
+            controller,
         )
         if results[label].interrupted:  # Ctrl-C stops every law, not only this one
             break

@@ -185,7 +185,8 @@ def _batch_terms(model: pin.Model, regressor: Regressor):
     columns = None
     standard = regressor
     if isinstance(regressor, BaseRegressor):
-        standard, columns = regressor.base_parameters.regressor, regressor.base_parameters.independent
+        base = regressor.base_parameters
+        standard, columns = base.regressor, base.independent
     if not isinstance(standard, SlotineLiRegressor):
         filters = FilteredRegressor(model, regressor, 1.0)
 

@@ -302,7 +302,8 @@ def convergence(results: Mapping[str, Result]) -> Figure:
                 label=label,
             )
         if result.prediction_error is not None:
-            prediction_ax.semilogy(result.t, np.maximum(result.prediction_error, floor), label=label)
+            prediction = np.maximum(result.prediction_error, floor)
+            prediction_ax.semilogy(result.t, prediction, label=label)
     error_ax.set_ylabel("||π_b^ - π_b|| / ||π_b||")
     excitation_ax.set_ylabel("min eig of window\nΣ W_b'W_b dt [s]")
     prediction_ax.set_ylabel("||τ_f - W θ^|| [N m]")

@@ -104,8 +104,10 @@ def _physics(result: Result) -> dict[str, float | None]:
 
 
 def convergence_summary(result: Result) -> dict[str, float | None]:
-    """The convergence diagnostics of a run as scalars (empty for a run without them); None
-    where undefined (a parametrisation without base coordinates, no full window, no sample):
+    """The convergence diagnostics of a run as scalars (empty for a run without them).
+
+    Each is None where undefined (a parametrisation without base coordinates, no full
+    window, no sample):
 
     - ``initial_relative_error_base``, ``final_relative_error_base`` [1]:
       ||pi_b_hat - pi_b|| / ||pi_b|| at the first and the last sample;
@@ -126,9 +128,10 @@ def convergence_summary(result: Result) -> dict[str, float | None]:
     if len(result.friction_estimate) and truth.size and np.linalg.norm(truth) > 0:
         friction = np.linalg.norm(result.friction_estimate[-1] - truth) / np.linalg.norm(truth)
     final_prediction = None
-    if prediction is not None and len(result.excitation_time) and len(result.t) > 1:
+    ends = result.excitation_time
+    if prediction is not None and ends is not None and len(ends) and len(result.t) > 1:
         dt = result.t[1] - result.t[0]
-        last = max(1, int(round((result.excitation_time[0] - result.t[0]) / dt)) + 1)
+        last = max(1, int(round((ends[0] - result.t[0]) / dt)) + 1)
         final_prediction = np.sqrt(np.mean(np.square(prediction[-last:])))
     values = {
         "initial_relative_error_base": error[0] if error is not None and len(error) else None,

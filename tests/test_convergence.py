@@ -1,0 +1,181 @@
+"""The convergence diagnostics every run records (pinadapt.sim.convergence)."""
+
+import json
+
+import numpy as np
+import pytest
+
+import pinadapt
+from pinadapt.cli import main
+from pinadapt.laws import CompositeLaw
+from pinadapt.model.filtered import FilteredRegressor, filtered_series
+from pinadapt.studies.paper import TwoLinkPaperRegressor
+from pinadapt.studies.scenario import Scenario, build_scenario, simulate_scenario
+
+
+def _online(model, regressor, q, dq, tau, dt, bandwidth):
+    """The filters of the controller, one update per sample."""
+    filters = FilteredRegressor(model, regressor, bandwidth)
+    W, tau_f, previous = [], [], np.zeros(regressor.nv)
+    for k in range(len(q)):
+        Wk, tk = filters.update(q[k], dq[k], previous, dt)
+        W.append(Wk.copy())
+        tau_f.append(tk.copy())
+        previous = tau[k]
+    return np.array(W), np.array(tau_f)
+
+
+@pytest.mark.parametrize("which", ["standard", "base", "paper"])
+def test_batch_filters_equal_the_online_filters(two_link, ur5, rng, which):
+    """Any chunk size: the same W, tau_f as FilteredRegressor.update at every sample."""
+    robot = two_link if which == "paper" else ur5
+    regressor = {
+        "standard": robot.dynamics_regressor,
+        "base": robot.base_parameters().regressor_of(),
+        "paper": TwoLinkPaperRegressor(),
+    }[which]
+    n = 230
+    q = np.array([robot.integrate(robot.q0, 0.5 * rng.standard_normal(robot.nv)) for _ in range(n)])
+    dq, tau = rng.standard_normal((2, n, robot.nv))
+    dq[7] = 0.0  # at rest: no difference along dq
+    expected = _online(robot.model, regressor, q, dq, tau, 2e-3, 15.0)
+    for chunk in (n, 61):
+        blocks = list(filtered_series(robot.model, regressor, q, dq, tau, 2e-3, 15.0, chunk))
+        W = np.concatenate([b[0] for b in blocks])
+        tau_f = np.concatenate([b[1] for b in blocks])
+        np.testing.assert_allclose(W, expected[0], rtol=0, atol=1e-12 * np.abs(W).max())
+        np.testing.assert_allclose(tau_f, expected[1], rtol=0, atol=1e-14)
+
+
+def test_run_diagnostics_agree_with_an_independent_computation(two_link):
+    """Relative error from the estimates, the base map and the true robot built by hand (mass
+    scale, then the payload from its time); excitation from the online filters' regressor
+    stacked over each window."""
+    robot = two_link
+    scenario = Scenario(duration=1.0, mass_scale=1.5, payload_mass=0.7, payload_time=0.4)
+    results, settings = simulate_scenario(robot, ["slotine-li"], scenario)
+    result = results["slotine-li"]
+    base = robot.base_parameters()
+    before = robot.with_scaled_inertia(1.5)
+    after = before.with_payload(0.7, settings["payload_link"])
+    t = result.t
+    truth = np.where(
+        (t >= 0.4 - 1e-12)[:, None],
+        base.base(after.parameters()),
+        base.base(before.parameters()),
+    )
+    estimate = result.parameter_estimate @ base.to_base.T
+    expected = np.linalg.norm(estimate - truth, axis=1) / np.linalg.norm(truth, axis=1)
+    np.testing.assert_allclose(result.relative_error_base, expected, rtol=1e-12)
+    assert result.relative_error_base[0] == pytest.approx(0.5 / 1.5, rel=1e-12)  # pi vs 1.5 pi
+
+    W, tau_f = _online(
+        robot.model, base.regressor_of(), result.q, result.dq, result.tau_applied, 1e-3, 20.0
+    )
+    Wb = W[:, :, : base.rank].reshape(len(t), -1)
+    rms = np.sqrt((W[:, :, : base.rank] ** 2).sum(axis=(0, 1)) / len(t))
+    per_window = 100  # duration / 10 windows, dt = 1 ms
+    levels = []
+    for w in range(10):
+        rows = W[w * per_window : (w + 1) * per_window, :, : base.rank].reshape(-1, base.rank)
+        rows = rows / rms
+        levels.append(np.linalg.eigvalsh(rows.T @ rows * 1e-3)[0])
+    assert Wb.shape[0] == 1001 and len(result.excitation) == 10
+    # Round-off of an eigenvalue is eps times the largest (<= r x the window length).
+    np.testing.assert_allclose(result.excitation, levels, rtol=1e-8, atol=1e-14)
+    np.testing.assert_allclose(result.excitation_time, 0.1 * np.arange(1, 11) - 1e-3, atol=1e-12)
+    theta = np.hstack((estimate, result.friction_estimate))
+    prediction = np.linalg.norm(tau_f - np.einsum("kij,kj->ki", W, theta), axis=1)
+    np.testing.assert_allclose(result.prediction_error, prediction, rtol=1e-8, atol=1e-12)
+    metrics = result.metrics()
+    assert metrics["final_relative_error_base"] == pytest.approx(expected[-1], rel=1e-12)
+    assert metrics["min_excitation"] == pytest.approx(min(levels), rel=1e-8)
+    rms_last = np.sqrt(np.mean(prediction[-100:] ** 2))
+    assert metrics["final_prediction_error"] == pytest.approx(rms_last, rel=1e-8)
+
+
+def test_the_true_parameters_predict_the_filtered_torque(two_link):
+    """Estimates held at the plant's own parameters and friction: relative error 0, and the
+    prediction error only the filters' O(dt^2) trapezoid (below 1e-4 of the torque)."""
+    robot = two_link
+    scenario = Scenario(duration=1.0, payload_mass=0.0, viscous=[0.4, 0.3], coulomb=[0.2, 0.1])
+    parts = build_scenario(robot, scenario)
+    truth = parts.plant.friction.parameters
+    results, _ = simulate_scenario(robot, ["none"], scenario, initial_friction=truth)
+    result = results["none"]
+    assert np.abs(result.relative_error_base).max() < 1e-14
+    torque = np.abs(result.tau_applied).max()
+    assert result.prediction_error.max() < 1e-4 * torque
+    assert result.metrics()["final_relative_error_friction"] < 1e-14
+
+
+def test_composite_error_falls_at_least_as_fast_as_one_over_t(two_link):
+    """Least-squares composite law in base coordinates, noise-free, mass scale 1.5: from
+    1/3 at t = 0 the recorded error falls below 5 % by 2 s, and from 2 s to 6 s at least
+    as fast as the 1/t of a least-squares gain on a persistently excited regressor
+    (measured: 0.040 at 2 s, 0.0022 at 4 s)."""
+    base = two_link.base_parameters()
+    results, _ = simulate_scenario(
+        two_link,
+        {"composite": CompositeLaw(gamma=100.0, least_squares=True)},
+        Scenario(duration=6.0, mass_scale=1.5, payload_mass=0.0),
+        regressor=base.regressor_of(),
+        scaling=None,
+    )
+    error = results["composite"].relative_error_base
+    assert error[0] == pytest.approx(1 / 3, rel=1e-12)
+    e2, e6 = error[2000], error[6000]
+    assert e2 < 0.05
+    assert e6 <= e2 * 2.0 / 6.0
+
+
+def test_metrics_are_strict_json_and_the_figure_is_written(tmp_path):
+    """pinadapt run: every law's metrics carry the convergence scalars, no NaN anywhere, the
+    series in the .npz, the figure among the PNGs."""
+    out = tmp_path / "run"
+    status = main(
+        ["run", "--robot", "two_link", "--law", "composite", "--law", "none"]
+        + ["--duration", "0.5", "--out", str(out)]
+    )
+    assert status == 0
+
+    def refuse(constant):
+        raise AssertionError(f"{constant} in metrics.json")
+
+    document = json.loads((out / "metrics.json").read_text(), parse_constant=refuse)
+    for law in ("composite", "none"):
+        case = document["cases"][law]
+        for key in (
+            "initial_relative_error_base",
+            "final_relative_error_base",
+            "final_relative_error_friction",
+            "min_excitation",
+            "final_excitation",
+            "final_prediction_error",
+        ):
+            assert isinstance(case[key], float), (law, key)
+        with np.load(out / f"timeseries-{law}.npz") as data:
+            assert data["relative_error_base"].shape == data["t"].shape
+            assert data["excitation"].shape == (10,)
+        loaded = pinadapt.Result.from_npz(out / f"timeseries-{law}.npz")
+        assert loaded.metrics()["min_excitation"] == case["min_excitation"]
+    assert (out / "convergence.png").exists()
+
+
+def test_a_parametrisation_without_base_coordinates_has_null_errors(two_link):
+    """The paper's 6 parameters: relative and prediction errors undefined (None, JSON null),
+    the excitation (the motion's) still there."""
+    results, _ = simulate_scenario(
+        two_link,
+        ["none"],
+        Scenario(duration=0.3, payload_mass=0.0),
+        regressor=TwoLinkPaperRegressor(),
+        scaling=None,
+    )
+    result = results["none"]
+    assert result.relative_error_base is None and result.prediction_error is None
+    metrics = result.metrics()
+    assert metrics["final_relative_error_base"] is None
+    assert metrics["final_prediction_error"] is None
+    assert metrics["min_excitation"] > 0
+    json.dumps(metrics, allow_nan=False)

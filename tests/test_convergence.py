@@ -113,7 +113,7 @@ def test_composite_error_falls_at_least_as_fast_as_one_over_t(two_link):
     """Least-squares composite law in base coordinates, noise-free, mass scale 1.5: from
     1/3 at t = 0 the recorded error falls below 5 % by 2 s, and from 2 s to 6 s at least
     as fast as the 1/t of a least-squares gain on a persistently excited regressor
-    (measured: 0.040 at 2 s, 0.0022 at 4 s)."""
+    (measured: 0.040 at 2 s, 0.0022 at 4 s, then level near 0.25 %: 0.0025 at 6 s)."""
     base = two_link.base_parameters()
     results, _ = simulate_scenario(
         two_link,

@@ -110,8 +110,12 @@ def shares_by_hand(designer, trajectory, duration, dt, samples=100):
     worst = np.zeros(scales.size)
     for t in np.linspace(0, duration, samples):
         q, dq, ddq = trajectory(t)
-        Yx = np.hstack((designer.robot.regressor(q, dq, dq, ddq), np.diag(dq), np.diag(np.sign(dq))))
-        worst = np.maximum(worst, np.einsum("ji,ji->i", Yx, np.linalg.solve(designer.gain_at(q), Yx)))
+        Yx = np.hstack(
+            (designer.robot.regressor(q, dq, dq, ddq), np.diag(dq), np.diag(np.sign(dq)))
+        )
+        worst = np.maximum(
+            worst, np.einsum("ji,ji->i", Yx, np.linalg.solve(designer.gain_at(q), Yx))
+        )
     return dt * worst * scales**2
 
 

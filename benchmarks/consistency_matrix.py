@@ -14,15 +14,13 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import sys
 import time
 import warnings
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
-from robot_matrix import select
+from robot_matrix import measure_all, select
 
 LAWS = ("slotine-li", "natural")
 
@@ -116,14 +114,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path, help="write every row here")
     args = parser.parse_args(argv)
     items = select(args.urdfs, args.only)
-    start = time.perf_counter()
-    n = len(items)
-    with ProcessPoolExecutor(args.jobs) as pool:
-        rows = list(pool.map(measure, items, [args.duration] * n, [args.drift_duration] * n))
+    rows = measure_all(items, args.jobs, args.json, measure, args.duration, args.drift_duration)
     print(markdown(rows))
-    print(f"\n{len(rows)} robots in {time.perf_counter() - start:.0f} s", file=sys.stderr)
-    if args.json:
-        args.json.write_text(json.dumps(rows, indent=1) + "\n")
     return 0
 
 

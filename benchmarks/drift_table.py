@@ -30,7 +30,9 @@ def law_rows(folder: Path, times: list[float]) -> tuple[str, dict[str, str]]:
         upto = [f"{change[t <= s].max():.3g}" if t[-1] >= s else "-" for s in times]
         consistent = float(np.mean(np.all(eigen > 0, axis=1))) if eigen.size else 1.0
         stopped = "" if meta["completed"] else f" (stopped at {t[-1]:.3g} s)"
-        cells[path.stem.removeprefix("timeseries-")] = f"{' / '.join(upto)}{stopped} | {100 * consistent:.3g} %"
+        cells[path.stem.removeprefix("timeseries-")] = (
+            f"{' / '.join(upto)}{stopped} | {100 * consistent:.3g} %"
+        )
     return robot, cells
 
 

@@ -173,6 +173,36 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def measure_all(
+    items: list[tuple[str, str]], jobs: int, json_path: Path | None, measure_one, *options
+) -> list[dict]:
+    """``measure_one(item, *options)`` for every robot on ``jobs`` processes, in the order of
+    ``items``; each finished row is reported on stderr and written to ``json_path`` at once.
+    """
+    start = time.perf_counter()
+    rows: list[dict] = []
+    with ProcessPoolExecutor(jobs) as pool:
+        futures = [pool.submit(measure_one, item, *options) for item in items]
+        for future in as_completed(futures):
+            row = future.result()
+            rows.append(row)
+            verdict = {True: "passes", False: "fails"}.get(row.get("passes"), "done")
+            print(
+                f"{row['robot']}: {verdict} ({row.get('seconds', 0)} s)",
+                file=sys.stderr,
+                flush=True,
+            )
+            if json_path:  # every finished row is on disk
+                json_path.parent.mkdir(parents=True, exist_ok=True)
+                json_path.write_text(json.dumps(rows, indent=1) + "\n")
+    order = [label for label, _ in items]
+    rows.sort(key=lambda row: order.index(row["robot"]))
+    print(f"\n{len(rows)} robots in {time.perf_counter() - start:.0f} s", file=sys.stderr)
+    if json_path:
+        json_path.write_text(json.dumps(rows, indent=1) + "\n")
+    return rows
+
+
 def write_readme(path: Path, table: str, plant: str = "pinocchio") -> None:
     text = path.read_text()
     name = "robot-matrix" if plant == "pinocchio" else f"robot-matrix-{plant}"
@@ -196,31 +226,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--readme", type=Path, help="write the table into this README")
     args = parser.parse_args(argv)
     items = select(args.urdfs, args.only)
-    start = time.perf_counter()
-    rows = []
-    with ProcessPoolExecutor(args.jobs) as pool:
-        futures = [
-            pool.submit(measure, item, args.duration, args.margin, args.plant) for item in items
-        ]
-        for future in as_completed(futures):
-            row = future.result()
-            rows.append(row)
-            print(
-                f"{row['robot']}: {'passes' if row.get('passes') else 'fails'} "
-                f"({row.get('seconds', 0)} s)",
-                file=sys.stderr,
-                flush=True,
-            )
-            if args.json:  # every finished row is on disk
-                args.json.parent.mkdir(parents=True, exist_ok=True)
-                args.json.write_text(json.dumps(rows, indent=1) + "\n")
-    order = [label for label, _ in items]
-    rows.sort(key=lambda row: order.index(row["robot"]))
+    rows = measure_all(items, args.jobs, args.json, measure, args.duration, args.margin, args.plant)
     table = markdown(rows)
     print(table)
-    print(f"\n{len(rows)} robots in {time.perf_counter() - start:.0f} s", file=sys.stderr)
-    if args.json:
-        args.json.write_text(json.dumps(rows, indent=1) + "\n")
     if args.readme:
         write_readme(args.readme, table, args.plant)
     return 0

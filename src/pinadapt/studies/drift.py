@@ -11,17 +11,13 @@ user running both would have), not designed on this poor motion, which would rai
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
 
-from ..errors import MarginWarning
 from ..laws import EstimationLaw
 from ..model.robot import Robot
-from ..sim.closed_loop import simulate
-from ..sim.convergence import attach_convergence
 from ..sim.result import Result
-from .scenario import Scenario, build_controllers, build_scenario, scenario_margins
+from .scenario import Scenario, build_scenario, simulate_parts
 
 #: The drift scenario (see the module's docstring).
 DRIFT = Scenario(
@@ -62,25 +58,4 @@ def simulate_drift(
     parts.scaling, parts.design_path = designed.scaling, designed.path
     parts.settings["gain_reference"] = parts.scaling.reference
     parts.settings["gains_designed_on"] = "the default scenario's motion"
-    controllers = build_controllers(laws, parts, **controller_options)
-    margins = scenario_margins(controllers, parts, scenario)
-    for label, margin in margins.items():
-        for line in margin.advice():
-            warnings.warn(f"{robot.name}, law {label}: {line}", MarginWarning, stacklevel=2)
-    parts.settings["margins"] = {label: margin.to_dict() for label, margin in margins.items()}
-    results = {
-        label: attach_convergence(
-            simulate(
-                parts.plant,
-                controller,
-                parts.trajectory,
-                scenario.duration,
-                scenario.dt,
-                parts.noise,
-            ),
-            parts.plant,
-            controller,
-        )
-        for label, controller in controllers.items()
-    }
-    return results, parts.settings
+    return simulate_parts(parts, laws, scenario, **controller_options)

@@ -373,7 +373,18 @@ def simulate_scenario(
 
     """
     scenario = scenario or Scenario()
-    parts = build_scenario(robot, scenario)
+    return simulate_parts(build_scenario(robot, scenario), laws, scenario, **controller_options)
+
+
+def simulate_parts(
+    parts: ScenarioParts,
+    laws: Sequence[str | EstimationLaw] | Mapping[str, str | EstimationLaw],
+    scenario: Scenario,
+    **controller_options,
+) -> tuple[dict[str, Result], dict]:
+    """Run ``scenario`` made concrete as ``parts`` once per law (warning first where a
+    margin is exceeded), as :func:`simulate_scenario` does after :func:`build_scenario`.
+    """
     controllers = build_controllers(laws, parts, **controller_options)
     margins = scenario_margins(controllers, parts, scenario)
     for label, margin in margins.items():

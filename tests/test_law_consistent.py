@@ -86,6 +86,32 @@ def test_every_body_stays_consistent_for_any_input_and_step(seed):
     assert np.isfinite(law.estimate).all()
 
 
+@pytest.mark.parametrize("step", [0.03, 0.5, 40.0])
+def test_a_long_step_is_shortened_along_its_geodesic(step):
+    """J+ = F exp(A) F' with every eigenvalue of A at most STEP_LIMIT in size: a step below
+    it is the exact geodesic step, a longer one the same direction scaled down to it."""
+    from pinadapt.laws.natural import STEP_LIMIT
+
+    rng = np.random.default_rng(int(step * 10))
+    pi = random_bodies(rng, 3).reshape(-1)
+    law = NaturalLaw(rate=0.0)
+    law.reset(pi, scaling_for(pi, 0))
+    F = law._factor.copy()
+    dt = 1e-3
+    u = input_for(law, step / dt, rng)
+    U = pseudo.dual(u.reshape(-1, 10))
+    A = (law._rates * dt)[:, None, None] * (np.swapaxes(F, -1, -2) @ U @ F)
+    law.update(u, dt)
+    J_new = pseudo.pseudo_inertia(law.estimate.reshape(-1, 10))
+    inverse = np.linalg.inv(F)
+    exponent = inverse @ J_new @ np.swapaxes(inverse, -1, -2)  # exp(A shortened)
+    for b in range(3):
+        w, V = np.linalg.eigh(A[b])
+        expected = w * min(1.0, STEP_LIMIT / np.abs(w).max())
+        np.testing.assert_allclose(exponent[b], (V * np.exp(expected)) @ V.T, rtol=1e-9, atol=1e-12)
+    assert consistent_by_pinocchio(law.estimate)
+
+
 def test_small_steps_follow_the_continuous_law_and_its_gain():
     rng = np.random.default_rng(1)
     pi = random_bodies(rng, 2).reshape(-1)

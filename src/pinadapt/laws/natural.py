@@ -14,9 +14,10 @@ from .law import AdaptationScaling, EstimationLaw, LawOption, ParameterLayout, r
 #: Least smallest eigenvalue of a body's normalised pseudo-inertia at the start; a body
 #: below it (a massless frame, a point mass, an inconsistent URDF) is lifted to it.
 START_FLOOR = 1e-4
-#: Largest exponent of one step (the largest absolute eigenvalue of gamma_b dt F' U F); past it
-#: the estimate would leave double precision within a few periods: EstimatorOverflowError.
-EXPONENT_LIMIT = 50.0
+#: Longest step of one period: the largest absolute eigenvalue of a body's exponent
+#: gamma_b dt F' U F (a change of log J). A longer step is shortened to it along the same
+#: geodesic (see :class:`NaturalLaw`).
+STEP_LIMIT = 0.1
 
 
 @register
@@ -48,7 +49,13 @@ class NaturalLaw(EstimationLaw):
     of a positive definite matrix, so it is positive definite for any step size, input or
     period: the guarantee does not depend on dt (it is J^(1/2) exp(.) J^(1/2) written with
     any square root F of J). The factor F is kept, never recomputed, so no Cholesky can
-    fail on an ill-conditioned J.
+    fail on an ill-conditioned J. A step whose exponent has an eigenvalue beyond
+    :data:`STEP_LIMIT` (J would change by more than e^0.1 in one period) is shortened to it
+    along the same geodesic (w scaled down): still a congruence, so still consistent. In
+    normal tracking the steps are far shorter; the limit acts when the multiplicative law
+    runs away (a payload many times a light link's mass: dm/dt = gamma m^2 u reaches
+    infinity in finite time), and it bounds J's growth to e^(STEP_LIMIT / dt) per second
+    instead of a blow-up within a few periods.
 
     Leakage toward the prior J0 (rate rho [1/s], 0 for the pure law) in the same metric:
     the natural gradient of the divergence D(J0||J) is J (J^-1 - J^-1 J0 J^-1) J = J - J0,
@@ -154,13 +161,14 @@ class NaturalLaw(EstimationLaw):
                 G = np.linalg.solve(F, self._prior_factor)
                 A += (self.rate * dt) * (G @ np.swapaxes(G, -1, -2) - np.eye(4))
             w, V = np.linalg.eigh(A)
-            if not np.all(np.abs(w) < EXPONENT_LIMIT):  # also catches NaN
-                body = int(np.flatnonzero(~np.all(np.abs(w) < EXPONENT_LIMIT, axis=1))[0])
+            longest = np.max(np.abs(w), axis=1)
+            if not np.all(np.isfinite(longest)):
+                body = int(np.flatnonzero(~np.isfinite(longest))[0])
                 raise SimulationError(
                     f"natural law: the step of body {body} (parameters {start + 10 * body}..) "
-                    f"has exponent {np.max(np.abs(w[body])):.3g} >= {EXPONENT_LIMIT:g}: the "
-                    "estimate would leave double precision (lower the gain)"
+                    "is not finite: the input u = Y' sigma left double precision"
                 )
+            w *= (STEP_LIMIT / np.maximum(longest, STEP_LIMIT))[:, None]
             F = (F @ V) * np.exp(0.5 * w)[:, None, :]
             J = F @ np.swapaxes(F, -1, -2)
             self._factor = F

@@ -8,6 +8,8 @@ Python process that imported pinadapt and the tests once: the mutated function's
 object replaces the original (`function.__code__`), then the tests that call that
 function (found by one traced run of TEST_FILES) run with `-x`. A mutant is
 killed when a test fails or it exceeds the timeout (20 s + 5 x its tests' traced time).
+The Python control period and plant run (PINADAPT_COMPILED=0): the optional compiled
+extension would otherwise replace the mutated code.
 
 Equivalent mutants that no test can kill are listed, each with its reason, in
 tools/mutation_skip.txt (key: `path::qualname::mutation`); they are not counted.
@@ -44,28 +46,39 @@ CORE = [
     "pinadapt/model/urdf.py",
     "pinadapt/model/building.py",
     "pinadapt/model/xmltree.py",
+    "pinadapt/model/base_parameters.py",
+    "pinadapt/model/filtered.py",
     "pinadapt/laws/law.py",
     "pinadapt/laws/exponential.py",
     "pinadapt/laws/slotine_li.py",
     "pinadapt/laws/stacked.py",
     "pinadapt/laws/composite.py",
+    "pinadapt/laws/fixed.py",
+    "pinadapt/laws/natural.py",
+    "pinadapt/laws/pseudo_inertia.py",
+    "pinadapt/laws/robust.py",
     "pinadapt/controller.py",
     "pinadapt/sim/plant.py",
     "pinadapt/sim/closed_loop.py",
     "pinadapt/sim/metrics.py",
+    "pinadapt/sim/margins.py",
 ]
 TEST_FILES = [
     "test_regressor.py",
+    "test_base_parameters.py",
     "test_robot.py",
     "test_robot_errors.py",
     "test_urdf_loader.py",
     "test_laws.py",
     "test_units.py",
     "test_composite.py",
+    "test_law_consistent.py",
+    "test_law_robust.py",
     "test_controller.py",
     "test_plant.py",
     "test_simulate.py",
     "test_metrics.py",
+    "test_margins.py",
 ]
 
 BINOPS = {
@@ -100,6 +113,7 @@ class Mutant:
     line: int
     label: str
     code: types.CodeType
+    accessor: str = "fget"  # a property's fget or fset (both carry the property's qualname)
 
     @property
     def key(self) -> str:
@@ -170,16 +184,25 @@ def functions(tree: ast.Module):
     yield from walk(tree.body, "")
 
 
-def find_code(code: types.CodeType, qualname: str) -> types.CodeType | None:
-    """The code object named qualname inside a compiled module."""
+def accessor(func: ast.AST) -> str:
+    """"fset" for a property's setter (`@name.setter`), "fget" otherwise."""
+    for decorator in func.decorator_list:  # type: ignore[attr-defined]
+        if isinstance(decorator, ast.Attribute) and decorator.attr == "setter":
+            return "fset"
+    return "fget"
+
+
+def find_codes(code: types.CodeType, qualname: str) -> list[types.CodeType]:
+    """The code objects named qualname inside a compiled module, in source order (a
+    property's getter and setter share one qualname).
+    """
+    found = []
     for const in code.co_consts:
         if isinstance(const, types.CodeType):
             if const.co_qualname == qualname:
-                return const
-            found = find_code(const, qualname)
-            if found is not None:
-                return found
-    return None
+                found.append(const)
+            found.extend(find_codes(const, qualname))
+    return found
 
 
 def mutants(path: str) -> list[Mutant]:
@@ -188,32 +211,38 @@ def mutants(path: str) -> list[Mutant]:
     source = file.read_text()
     tree = ast.parse(source)
     out = []
-    for qualname, func in functions(tree):
+    named = list(functions(tree))
+    for position, (qualname, func) in enumerate(named):
+        same = [q for q, _ in named[:position]].count(qualname)  # a setter after its getter
         for index, (node, label, how) in enumerate(list(sites(func))):
             mutated = copy.deepcopy(tree)
-            target = [n for q, f in functions(mutated) if q == qualname for n in [f]][0]
+            target = list(functions(mutated))[position][1]
             mutated_node = list(sites(target))[index][0]
             apply(mutated_node, how)
             ast.fix_missing_locations(mutated)
             try:
-                code = find_code(compile(mutated, str(file), "exec"), qualname)
+                codes = find_codes(compile(mutated, str(file), "exec"), qualname)
             except (SyntaxError, ValueError):
                 continue
-            if code is not None:
+            if len(codes) > same:
                 line = node.lineno  # type: ignore[attr-defined]
-                out.append(Mutant(path, qualname, line, f"L{line} {label}", code))
+                role = accessor(func)
+                name = f"L{line} {label}"
+                out.append(Mutant(path, qualname, line, name, codes[same], role))
     return out
 
 
-def live_function(module: types.ModuleType, qualname: str):
-    """The function object behind qualname in an imported module (unwrapping decorators)."""
+def live_function(module: types.ModuleType, qualname: str, role: str = "fget"):
+    """The function object behind qualname in an imported module (unwrapping decorators;
+    role picks a property's getter or setter).
+    """
     obj = module
     for part in qualname.split("."):
         obj = vars(obj)[part] if isinstance(obj, type) else getattr(obj, part)
         if isinstance(obj, (staticmethod, classmethod)):
             obj = obj.__func__
         elif isinstance(obj, property):
-            obj = obj.fget
+            obj = getattr(obj, role)
     while hasattr(obj, "__wrapped__"):
         obj = obj.__wrapped__
     return obj
@@ -324,7 +353,7 @@ def campaign(path: str, record: dict, skips: dict[str, str], verbose: bool):
             if verbose:
                 print(f"  survived (no test calls it) {mutant.key}", flush=True)
             continue
-        function = live_function(module, mutant.qualname)
+        function = live_function(module, mutant.qualname, mutant.accessor)
         timeout = 20.0 + 5 * sum(record["durations"].get(test, 1.0) for test in tests)
 
         def job(function=function, mutant=mutant, tests=tests):
@@ -351,7 +380,13 @@ def main(argv: list[str]) -> int:
     skips = load_skips()
     import pytest  # noqa: F401  (imported once, shared by every forked run)
 
-    import pinadapt  # noqa: F401
+    # The Python period and plant are what is mutated: the compiled extension, when installed,
+    # would run instead and hide every mutant of the Python code it replaces.
+    os.environ["PINADAPT_COMPILED"] = "0"
+    import pinadapt.compiled
+
+    if pinadapt.compiled.default is not False:
+        raise SystemExit("PINADAPT_COMPILED=0 did not select the Python period")
 
     for name in ["conftest", "helpers", *test_files]:  # imported once, not once per mutant
         importlib.import_module(name.removesuffix(".py"))

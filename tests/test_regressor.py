@@ -160,3 +160,48 @@ def test_two_call_form_equals_three_call_form_and_reference(robot, rng):
 def test_regressor_calls_must_be_two_or_three(two_link):
     with pytest.raises(pinadapt.InputError, match="calls must be 2 or 3"):
         pinadapt.model.regressor.SlotineLiRegressor(two_link.model, calls=4)
+
+
+
+def _scales_from_parameters(pi, n_bodies):
+    """l per body from its dynamic parameters alone: m, m r (x3), m r^2 (x6) with
+    r^2 = (I_xx + I_yy + I_zz) / (2 m) about the joint origin, m >= 1e-3 mean mass, r >= 1 cm."""
+    body = pi[: 10 * n_bodies].reshape(n_bodies, 10)
+    mass = np.maximum(body[:, 0], 1e-3 * body[:, 0].mean())
+    radius = np.maximum(np.sqrt((body[:, 4] + body[:, 6] + body[:, 9]) / (2 * mass)), 0.01)
+    return np.column_stack([mass] + 3 * [mass * radius] + 6 * [mass * radius**2]).reshape(-1)
+
+
+def _centred_chain(masses, inertias):
+    """A chain whose centres of mass sit at the joint origins (I_o = I_c)."""
+    urdf = chain_urdf(["revolute", "prismatic", "revolute"], masses=masses, inertias=inertias)
+    return urdf.replace('xyz="0.1 0.05 0.2"', 'xyz="0 0 0"')
+
+
+def test_parameter_scales_are_mass_and_radius_of_gyration(write_urdf):
+    """Centres of mass at the joint origins, so that r^2 = tr(I) / (2 m) has one reading."""
+    inertias = [(0.02, 0.03, 0.04), (0.5, 0.6, 0.7), (0.001, 0.002, 0.002)]
+    robot = pinadapt.load_robot(write_urdf(_centred_chain([2.0, 7.0, 0.5], inertias)))
+    scales = robot.dynamics_regressor.parameter_scales()
+    np.testing.assert_allclose(scales, _scales_from_parameters(robot.parameters(), 3), rtol=1e-12)
+    assert scales[10:20] == pytest.approx([7.0] + 3 * [7.0 * (1.8 / 14) ** 0.5] + 6 * [0.9])
+
+
+def test_parameter_scales_floor_a_light_body_and_a_point_mass(write_urdf):
+    """A 1 ug link beside 10 kg ones takes 1e-3 x the mean mass; a near point mass takes
+    r = 1 cm."""
+    inertias = [(0.02, 0.03, 0.04), (1e-12, 1e-12, 1e-12), (1e-9, 1e-9, 1e-9)]
+    robot = pinadapt.load_robot(write_urdf(_centred_chain([10.0, 1e-6, 10.0], inertias)))
+    scales = robot.dynamics_regressor.parameter_scales()
+    floor = 1e-3 * (10.0 + 1e-6 + 10.0) / 3
+    assert scales[10:20] == pytest.approx([floor] + 3 * [floor * 0.01] + 6 * [floor * 1e-4])
+    assert scales[20:30] == pytest.approx([10.0] + 3 * [0.1] + 6 * [1e-3])
+    np.testing.assert_allclose(scales, _scales_from_parameters(robot.parameters(), 3), rtol=1e-12)
+
+
+def test_armature_scale_is_its_own_value_or_the_smallest_other():
+    robot = pinadapt.load_robot("talos_arm")  # six joints with armature 0.1, one with none
+    armature = robot.model.armature
+    assert (armature == 0).any() and (armature > 0).any()
+    scales = robot.dynamics_regressor.parameter_scales()[-robot.nv :]
+    np.testing.assert_allclose(scales, np.where(armature > 0, armature, armature[armature > 0].min()))

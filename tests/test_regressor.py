@@ -205,3 +205,28 @@ def test_armature_scale_is_its_own_value_or_the_smallest_other():
     assert (armature == 0).any() and (armature > 0).any()
     scales = robot.dynamics_regressor.parameter_scales()[-robot.nv :]
     np.testing.assert_allclose(scales, np.where(armature > 0, armature, armature[armature > 0].min()))
+
+
+@pytest.mark.parametrize("name", ["ur5", "talos_arm"])
+def test_parameter_extents_are_the_robots_totals_per_field(name):
+    """Each body's entry is the sum over bodies of that field's scale; armature: the sum."""
+    regressor = pinadapt.load_robot(name).dynamics_regressor
+    scales, extents = regressor.parameter_scales(), regressor.parameter_extents()
+    n = regressor.n_inertial
+    for body in range(n // 10):
+        for field in range(10):
+            assert extents[10 * body + field] == pytest.approx(scales[field:n:10].sum())
+    np.testing.assert_allclose(extents[n:], scales[n:].sum())
+    assert extents.shape == scales.shape
+
+
+def test_joint_friction_from_the_urdf_and_into_a_given_array(write_urdf):
+    robot = pinadapt.load_robot(
+        write_urdf(chain_urdf(["revolute", "prismatic"], damping=0.3, friction=0.2))
+    )
+    friction = pinadapt.JointFriction.from_robot(robot, sign_width=0.1)
+    np.testing.assert_allclose(friction.parameters, [0.3, 0.3, 0.2, 0.2])
+    dq = np.array([0.05, -2.0])
+    out = np.full(2, np.nan)
+    assert friction.torque(dq, out=out) is out
+    np.testing.assert_allclose(out, 0.3 * dq + 0.2 * np.tanh(dq / 0.1), rtol=1e-14)

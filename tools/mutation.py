@@ -348,13 +348,18 @@ def campaign(path: str, record: dict, skips: dict[str, str], verbose: bool):
         if mutant.key in skips:
             continue
         total += 1
-        tests = covering_tests(record["calls"], path, mutant.qualname)
+        # Quickest first: with -x a killed mutant stops at its first failing test.
+        durations = record["durations"]
+        tests = sorted(
+            covering_tests(record["calls"], path, mutant.qualname),
+            key=lambda test: durations.get(test, 1.0),
+        )
         if not tests:
             if verbose:
                 print(f"  survived (no test calls it) {mutant.key}", flush=True)
             continue
         function = live_function(module, mutant.qualname, mutant.accessor)
-        timeout = 20.0 + 5 * sum(record["durations"].get(test, 1.0) for test in tests)
+        timeout = 20.0 + 5 * sum(durations.get(test, 1.0) for test in tests)
 
         def job(function=function, mutant=mutant, tests=tests):
             function.__code__ = mutant.code

@@ -229,3 +229,14 @@ def test_can_share_only_same_scalar_gains():
     assert not ExponentialLaw(2.0).can_share(ExponentialLaw(2.0, units="si"))
     assert not ExponentialLaw(np.ones(2)).can_share(ExponentialLaw(np.ones(2)))
     assert not ExponentialLaw().can_share(SlotineLiLaw())
+
+
+def test_fixed_laws_share_and_hold_a_float_copy():
+    assert FixedLaw().can_share(FixedLaw())
+    assert not FixedLaw().can_share(SlotineLiLaw())
+    assert isinstance(stack([FixedLaw(), FixedLaw()], [3, 2]), FixedLaw)
+    law, initial = FixedLaw(), np.array([1, 2])
+    law.reset(initial)
+    initial[0] = 7
+    assert law.estimate.dtype == float and law.estimate.tolist() == [1.0, 2.0]
+    np.testing.assert_array_equal(law.small_signal_gain(), [0.0, 0.0])

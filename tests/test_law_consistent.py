@@ -205,3 +205,44 @@ def test_layout_of_a_slice_and_natural_law_without_friction_adaptation(two_link)
     assert results["natural"].completed
     assert results["natural"].metrics()["consistent_fraction"] == 1.0
     np.testing.assert_array_equal(results["natural"].friction_estimate, 0.0)
+
+
+def test_entries_outside_the_bodies_follow_the_projected_gradient(rng):
+    """other (2), one body, friction (2): x+ = x + dt (gamma gamma_ref l^2 u - rho (x - x0)),
+    friction clipped at 0, the others not; the body stays consistent."""
+    body = random_bodies(rng, 1)[0]
+    x0 = np.concatenate(([0.5, -0.3], body, [0.1, 0.02]))
+    scales = np.concatenate(([2.0, 0.5], scaling_for(body, 1).scales[:10], [3.0, 0.7]))
+    layout = ParameterLayout(bodies=1, friction=2, other=2)
+    gamma, reference, rho, dt = 1.5, 0.4, 0.3, 0.01
+    law = NaturalLaw(gamma=gamma, rate=rho)
+    with pytest.raises(InputError, match="layout for 14"):
+        law.reset(x0[:-1], AdaptationScaling(scales[:-1], reference, None, layout))
+    law.reset(x0, AdaptationScaling(scales, reference, None, layout))
+    gain = gamma * reference * scales**2
+    outside = np.r_[0:2, 12:14]
+    x = x0.copy()
+    for u in (rng.normal(size=14), np.r_[-3.0, 2.0, np.zeros(10), -40.0, 1.0]):
+        law.update(u, dt)
+        expected = x + dt * (gain * u - rho * (x - x0))
+        expected[12:] = np.maximum(expected[12:], 0.0)
+        np.testing.assert_allclose(law.estimate[outside], expected[outside], rtol=1e-13)
+        x = law.estimate.copy()
+    assert law.estimate[12] == 0.0 and law.estimate[1] < 0  # friction clipped, other not
+    assert consistent_by_pinocchio(law.estimate[2:12])
+
+
+def test_natural_law_rate_zero_is_allowed_nan_is_not_and_integer_starts_are_read_as_floats(rng):
+    body = random_bodies(rng, 1)[0]
+    scaling = AdaptationScaling(scaling_for(body, 0).scales[:10], 1.0, None, ParameterLayout(1))
+    with pytest.raises(InputError, match="rate"):
+        NaturalLaw(rate=float("nan"))
+    pure, floats = NaturalLaw(rate=0.0), NaturalLaw(rate=0.0)
+    rounded = np.round(body * 1000)  # in grams and g m^2 (lifted if rounding broke it)
+    pure.reset(rounded.astype(int), scaling)
+    floats.reset(rounded, scaling)
+    np.testing.assert_array_equal(pure.estimate, floats.estimate)
+    assert pure.estimate.dtype == float
+    assert pure.describe() == "natural (gamma 1, leakage 0/s, own units)"
+    assert pure.can_share(NaturalLaw(rate=0.0))
+    assert not pure.can_share(NaturalLaw()) and not pure.can_share(NaturalLaw(2.0, 0.0))

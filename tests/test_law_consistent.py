@@ -135,6 +135,9 @@ def test_massless_and_inconsistent_bodies_start_lifted_and_stay_consistent():
     np.testing.assert_array_equal(law.estimate[:10], good)  # consistent bodies untouched
     assert consistent_by_pinocchio(law.estimate)
     assert law.estimate[10] == pytest.approx(1e-4 * good[0], rel=1e-6)  # lifted, tiny
+    # J = 1e-4 diag(m r^2, m r^2, m r^2, m) in the body's scales: I = 2e-4 m r^2 on the diagonal
+    lifted, moment = law.estimate[10:20], 2e-4 * scales.scales[14]
+    np.testing.assert_allclose(lifted[1:], [0, 0, 0, moment, 0, moment, 0, 0, moment], atol=1e-15)
     for _ in range(200):
         law.update(input_for(law, 0.05 / 1e-3, rng), 1e-3)
         assert consistent_by_pinocchio(law.estimate)
@@ -246,3 +249,18 @@ def test_natural_law_rate_zero_is_allowed_nan_is_not_and_integer_starts_are_read
     assert pure.describe() == "natural (gamma 1, leakage 0/s, own units)"
     assert pure.can_share(NaturalLaw(rate=0.0))
     assert not pure.can_share(NaturalLaw()) and not pure.can_share(NaturalLaw(2.0, 0.0))
+
+
+def test_each_body_gain_has_mean_own_unit_diagonal_gamma_gamma_ref(rng):
+    """The rate of each body is set so that mean(diag(L^-1 G_b L^-1)) = gamma gamma_ref."""
+    bodies = random_bodies(rng, 3).reshape(-1)
+    scaling = scaling_for(bodies, 1)
+    scaling = AdaptationScaling(scaling.scales, 0.7, None, scaling.layout)
+    law = NaturalLaw(gamma=2.5)
+    law.reset(np.concatenate((bodies, [0.1, 0.2])), scaling)
+    gain = law.small_signal_gain()
+    for b in range(3):
+        rows = slice(10 * b, 10 * b + 10)
+        own = np.diag(gain[rows, rows]) / scaling.scales[rows] ** 2
+        assert own.mean() == pytest.approx(2.5 * 0.7, rel=1e-12)
+    np.testing.assert_allclose(np.diag(gain)[30:], 2.5 * 0.7 * scaling.scales[30:] ** 2)

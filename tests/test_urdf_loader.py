@@ -18,7 +18,7 @@ from helpers import chain_urdf
 from pinadapt import InputError, PinadaptWarning, URDFError
 from pinadapt.model.building import MAX_DOF, captured_output
 from pinadapt.model.files import MAX_FILE_BYTES
-from pinadapt.model.urdf import MAX_LINKS
+from pinadapt.model.urdf import MAX_LINKS, read_urdf
 
 DATA = Path(__file__).parent / "data" / "urdfs"
 BASE = chain_urdf(["revolute", "revolute"])
@@ -522,3 +522,28 @@ def test_robot_without_name_warns(write_urdf):
     with pytest.warns(PinadaptWarning, match="<robot> has no name: called 'robot'"):
         robot = pinadapt.load_robot(write_urdf(BASE.replace(' name="test_arm"', "")))
     assert robot.model.name == "robot"
+
+
+def _warnings_of(text):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        read_urdf("arm.urdf", text)
+    return [str(w.message) for w in caught]
+
+
+def test_padded_numbers_and_mimics_are_counted_in_the_warning():
+    one = BASE.replace(MASS, '<mass value=" 2.0"/>', 1)
+    assert any("1 number with spaces around it, read" in m for m in _warnings_of(one))
+    two = one.replace(IXX, 'ixx="0.02 "', 1)
+    assert any("2 numbers with spaces around them, read" in m for m in _warnings_of(two))
+    three = two.replace(MASS, '<mass value="2.0 "/>', 1)
+    (said,) = [m for m in _warnings_of(three) if "spaces around" in m]
+    assert said.startswith("arm.urdf: 3 numbers") and "; ..." not in said and said.count(";") == 2
+    four = three.replace('iyy="0.03"', 'iyy=" 0.03"', 1)
+    (said,) = [m for m in _warnings_of(four) if "spaces around" in m]
+    assert said.startswith("arm.urdf: 4 numbers") and said.count(";") == 3 and "; ... (" in said
+    mimic = '<mimic joint="joint1"/>'
+    one = BASE.replace(DYNAMICS, DYNAMICS + mimic, 2).replace(DYNAMICS + mimic, DYNAMICS, 1)
+    both = BASE.replace(DYNAMICS, DYNAMICS + mimic)
+    assert any("<mimic> of joint 'joint2' ignored" in m for m in _warnings_of(one))
+    assert any("<mimic> of joints 'joint1', 'joint2' ignored" in m for m in _warnings_of(both))

@@ -264,3 +264,23 @@ def test_each_body_gain_has_mean_own_unit_diagonal_gamma_gamma_ref(rng):
         own = np.diag(gain[rows, rows]) / scaling.scales[rows] ** 2
         assert own.mean() == pytest.approx(2.5 * 0.7, rel=1e-12)
     np.testing.assert_allclose(np.diag(gain)[30:], 2.5 * 0.7 * scaling.scales[30:] ** 2)
+
+
+def test_pseudo_inertia_works_on_stacks_symmetrises_and_gives_the_smallest_eigenvalue():
+    rng = np.random.default_rng(5)
+    bodies = random_bodies(rng, 6).reshape(2, 3, 10)
+    J = pseudo.pseudo_inertia(bodies)
+    assert J.shape == (2, 3, 4, 4)
+    reference = [pin.PseudoInertia.FromDynamicParameters(b).toMatrix() for b in bodies[1]]
+    np.testing.assert_allclose(J[1], reference, atol=1e-12)
+    skew = rng.normal(size=(2, 3, 4, 4))
+    skew -= np.swapaxes(skew, -1, -2)
+    np.testing.assert_allclose(pseudo.parameters(J + skew), bodies, atol=1e-12)
+    U = pseudo.dual(rng.normal(size=(2, 3, 10)))
+    np.testing.assert_array_equal(U, np.swapaxes(U, -1, -2))
+    smallest = pseudo.smallest_eigenvalue(bodies)
+    np.testing.assert_allclose(smallest, np.linalg.eigvalsh(J)[..., 0], rtol=1e-12)
+    assert (smallest > 0).all()
+    point = pin.Inertia(2.0, np.array([0.1, -0.2, 0.3]), np.zeros((3, 3))).toDynamicParameters()
+    assert pseudo.smallest_eigenvalue(point) == pytest.approx(0.0, abs=1e-12)
+    assert pseudo.smallest_eigenvalue(point + np.r_[np.zeros(4), 1e-3, 0, 1e-3, 0, 0, 1e-3]) > 0

@@ -284,3 +284,20 @@ def test_pseudo_inertia_works_on_stacks_symmetrises_and_gives_the_smallest_eigen
     point = pin.Inertia(2.0, np.array([0.1, -0.2, 0.3]), np.zeros((3, 3))).toDynamicParameters()
     assert pseudo.smallest_eigenvalue(point) == pytest.approx(0.0, abs=1e-12)
     assert pseudo.smallest_eigenvalue(point + np.r_[np.zeros(4), 1e-3, 0, 1e-3, 0, 0, 1e-3]) > 0
+
+
+def test_body_leakage_holds_the_prior_and_pulls_back_at_its_rate(rng):
+    """u = 0: J = J0 stays; away from it, one step moves J by -rho dt (J - J0) to first order."""
+    body = random_bodies(rng, 1)[0]
+    scaling = AdaptationScaling(scaling_for(body, 0).scales[:10], 1.0, None, ParameterLayout(1))
+    law, rho, dt = NaturalLaw(rate=0.5), 0.5, 1e-3
+    law.reset(body, scaling)
+    for _ in range(20):
+        law.update(np.zeros(10), dt)
+    np.testing.assert_allclose(law.estimate, body, rtol=1e-12, atol=1e-14)
+    law.update(input_for(law, 0.3, rng), 1.0)  # far from the prior
+    J = pseudo.pseudo_inertia(law.estimate)
+    law.update(np.zeros(10), dt)
+    step = pseudo.pseudo_inertia(law.estimate) - J
+    expected = -rho * dt * (J - pseudo.pseudo_inertia(body))
+    np.testing.assert_allclose(step, expected, atol=1e-3 * np.abs(expected).max())

@@ -162,7 +162,6 @@ def test_regressor_calls_must_be_two_or_three(two_link):
         pinadapt.model.regressor.SlotineLiRegressor(two_link.model, calls=4)
 
 
-
 def _scales_from_parameters(pi, n_bodies):
     """l per body from its dynamic parameters alone: m, m r (x3), m r^2 (x6) with
     r^2 = (I_xx + I_yy + I_zz) / (2 m) about the joint origin, m >= 1e-3 mean mass, r >= 1 cm."""
@@ -204,7 +203,9 @@ def test_armature_scale_is_its_own_value_or_the_smallest_other():
     armature = robot.model.armature
     assert (armature == 0).any() and (armature > 0).any()
     scales = robot.dynamics_regressor.parameter_scales()[-robot.nv :]
-    np.testing.assert_allclose(scales, np.where(armature > 0, armature, armature[armature > 0].min()))
+    np.testing.assert_allclose(
+        scales, np.where(armature > 0, armature, armature[armature > 0].min())
+    )
 
 
 @pytest.mark.parametrize("name", ["ur5", "talos_arm"])

@@ -547,3 +547,11 @@ def test_padded_numbers_and_mimics_are_counted_in_the_warning():
     both = BASE.replace(DYNAMICS, DYNAMICS + mimic)
     assert any("<mimic> of joint 'joint2' ignored" in m for m in _warnings_of(one))
     assert any("<mimic> of joints 'joint1', 'joint2' ignored" in m for m in _warnings_of(both))
+
+
+def test_the_largest_magnitude_itself_is_accepted():
+    at = BASE.replace(DYNAMICS, '<dynamics damping="1e9" friction="0.0"/>', 1)
+    assert read_urdf("arm.urdf", at).joints[0].damping == 1e9
+    beyond = BASE.replace(DYNAMICS, '<dynamics damping="1.000001e9" friction="0.0"/>', 1)
+    with pytest.raises(URDFError, match="'1.000001e9' exceeds the largest magnitude"):
+        read_urdf("arm.urdf", beyond)

@@ -7,7 +7,7 @@ import pytest
 import pinadapt
 from helpers import chain_urdf, full_mass_matrix, random_state
 from pinadapt.model.friction import friction_regressor, sign
-from pinadapt.model.regressor import INERTIAL_FIELDS
+from pinadapt.model.regressor import INERTIAL_FIELDS, SlotineLiRegressor
 
 ROBOTS_BY_KIND = {
     "two_link": "two_link",
@@ -198,14 +198,11 @@ def test_parameter_scales_floor_a_light_body_and_a_point_mass(write_urdf):
     np.testing.assert_allclose(scales, _scales_from_parameters(robot.parameters(), 3), rtol=1e-12)
 
 
-def test_armature_scale_is_its_own_value_or_the_smallest_other():
-    robot = pinadapt.load_robot("talos_arm")  # six joints with armature 0.1, one with none
-    armature = robot.model.armature
-    assert (armature == 0).any() and (armature > 0).any()
-    scales = robot.dynamics_regressor.parameter_scales()[-robot.nv :]
-    np.testing.assert_allclose(
-        scales, np.where(armature > 0, armature, armature[armature > 0].min())
-    )
+def test_armature_scale_is_its_own_value_or_the_smallest_other(ur5):
+    model = ur5.model.copy()
+    model.armature = np.array([0.2, 0.5, 2.0, 0.0, 0.0, 3.0])
+    scales = SlotineLiRegressor(model).parameter_scales()[-6:]
+    np.testing.assert_array_equal(scales, [0.2, 0.5, 2.0, 0.2, 0.2, 3.0])
 
 
 @pytest.mark.parametrize("name", ["ur5", "talos_arm"])

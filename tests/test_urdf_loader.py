@@ -555,3 +555,15 @@ def test_the_largest_magnitude_itself_is_accepted():
     beyond = BASE.replace(DYNAMICS, '<dynamics damping="1.000001e9" friction="0.0"/>', 1)
     with pytest.raises(URDFError, match="'1.000001e9' exceeds the largest magnitude"):
         read_urdf("arm.urdf", beyond)
+
+
+def test_an_origin_with_only_xyz_or_only_rpy_defaults_the_other_to_zero(write_urdf):
+    text = BASE.replace(ORIGIN, '<origin rpy="0 0 0.5"/>', 1).replace(
+        '<origin xyz="0 0 0.3" rpy="0 0 0"/>', '<origin xyz="0 0 0.3"/>', 1
+    )
+    model = pinadapt.load_robot(write_urdf(text)).model
+    first, second = model.jointPlacements[1], model.jointPlacements[2]
+    np.testing.assert_allclose(first.translation, np.zeros(3))
+    np.testing.assert_allclose(first.rotation, pin.rpy.rpyToMatrix(0, 0, 0.5), atol=1e-15)
+    np.testing.assert_allclose(second.translation, [0, 0, 0.3])
+    np.testing.assert_allclose(second.rotation, np.eye(3))

@@ -138,6 +138,11 @@ def test_massless_and_inconsistent_bodies_start_lifted_and_stay_consistent():
     # J = 1e-4 diag(m r^2, m r^2, m r^2, m) in the body's scales: I = 2e-4 m r^2 on the diagonal
     lifted, moment = law.estimate[10:20], 2e-4 * scales.scales[14]
     np.testing.assert_allclose(lifted[1:], [0, 0, 0, moment, 0, moment, 0, 0, moment], atol=1e-15)
+    # the inconsistent body: lifted until D J D, D = diag(1 / sqrt(m r^2) x3, 1 / sqrt(m)),
+    # has smallest eigenvalue 1e-4 exactly
+    d = 1 / np.sqrt(np.r_[3 * [scales.scales[24]], scales.scales[20]])
+    J = pseudo.pseudo_inertia(law.estimate[20:30])
+    assert np.linalg.eigvalsh(d[:, None] * J * d[None, :])[0] == pytest.approx(1e-4, rel=1e-6)
     for _ in range(200):
         law.update(input_for(law, 0.05 / 1e-3, rng), 1e-3)
         assert consistent_by_pinocchio(law.estimate)

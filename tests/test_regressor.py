@@ -228,3 +228,9 @@ def test_joint_friction_from_the_urdf_and_into_a_given_array(write_urdf):
     out = np.full(2, np.nan)
     assert friction.torque(dq, out=out) is out
     np.testing.assert_allclose(out, 0.3 * dq + 0.2 * np.tanh(dq / 0.1), rtol=1e-14)
+    for width, expected in ((None, np.sign(dq)), (0.1, np.tanh(dq / 0.1))):
+        into = np.full(2, np.nan)
+        assert sign(dq, width, out=into) is into
+        np.testing.assert_allclose(into, expected, rtol=1e-15)
+    frictionless = pinadapt.JointFriction([0.0, 0.0], [0.0, 0.0])  # zero is allowed
+    np.testing.assert_array_equal(frictionless.torque(dq), [0.0, 0.0])

@@ -61,6 +61,12 @@ BROKEN = [
     ("mass 1e400", sub(MASS, '<mass value="1e400"/>'), LINK1, "'1e400' overflows double"),
     ("mass missing", sub(MASS, ""), LINK1, "has no <mass> element"),
     ("mass no value", sub(MASS, "<mass/>"), LINK1, "<mass> has no value"),
+    (
+        "inertia missing",
+        sub('<inertia ixx="0.02" ixy="0" ixz="0" iyy="0.03" iyz="0" izz="0.04"/>', ""),
+        LINK1,
+        "has no <inertia> element",
+    ),
     ("ixx 1e308", sub(IXX, 'ixx="1e308"'), LINK1, "'1e308' exceeds"),
     ("ixx missing", sub(IXX, ""), LINK1, "<inertia> lacks ixx"),
     ("inertia not psd", sub(IXX, 'ixx="-0.5"'), LINK1, "not positive \\(semi-\\)definite"),
@@ -567,3 +573,12 @@ def test_an_origin_with_only_xyz_or_only_rpy_defaults_the_other_to_zero(write_ur
     np.testing.assert_allclose(first.rotation, pin.rpy.rpyToMatrix(0, 0, 0.5), atol=1e-15)
     np.testing.assert_allclose(second.translation, [0, 0, 0.3])
     np.testing.assert_allclose(second.rotation, np.eye(3))
+
+
+def test_odd_moments_warn_only_on_bodies_that_can_have_them():
+    """A massless rod (one zero moment) still gets the massless warning; a body with a
+    negative moment gets no triangle warning here (the building refuses it)."""
+    rod = BASE.replace(MASS, '<mass value="0"/>', 1).replace(IXX, 'ixx="0"', 1)
+    assert any("mass 0 kg with a nonzero inertia" in m for m in _warnings_of(rod))
+    negative = BASE.replace(IXX, 'ixx="-0.5"', 1)
+    assert not any("triangle" in m for m in _warnings_of(negative))

@@ -185,3 +185,27 @@ def test_run_drift_from_the_command_line(tmp_path, capsys):
     assert code == 0
     out = capsys.readouterr().out
     assert "leak (rate 0.2) over slotine-li (Gamma 0.5" in out and "consistent at" in out
+
+
+def test_modifiers_report_their_base_laws_gains():
+    gamma = np.array([1.0, 2.0, 3.0])
+    for law in (LeakLaw(SlotineLiLaw(gamma)), DeadZoneLaw(SlotineLiLaw(gamma))):
+        assert law.gain_size() == 3
+        law.reset(np.zeros(3))
+        np.testing.assert_array_equal(law.small_signal_gain(), gamma)
+    assert LeakLaw().gain_size() is None  # a scalar gamma fits any size
+
+
+def test_a_modifier_that_changes_nothing_is_its_base_law(rng):
+    from pinadapt.laws.robust import Modifier
+
+    class Same(Modifier):
+        name = "same-for-test"
+
+    law, base = Same(SlotineLiLaw(2.0)), SlotineLiLaw(2.0)
+    law.reset(np.ones(3))
+    base.reset(np.ones(3))
+    for u in rng.normal(size=(5, 3)):
+        law.update(u, 0.01)
+        base.update(u, 0.01)
+    np.testing.assert_array_equal(law.estimate, base.estimate)

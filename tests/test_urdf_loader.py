@@ -582,3 +582,21 @@ def test_odd_moments_warn_only_on_bodies_that_can_have_them():
     assert any("mass 0 kg with a nonzero inertia" in m for m in _warnings_of(rod))
     negative = BASE.replace(IXX, 'ixx="-0.5"', 1)
     assert not any("triangle" in m for m in _warnings_of(negative))
+
+
+def test_inertia_warnings_give_the_moments_to_nine_decimals_and_only_when_due():
+    """(0.0123456789123, 0.05, 0.07) breaks the triangle inequality with m0 != m1; a
+    massless link with an all-zero inertia (a frame) is not odd."""
+    odd = BASE.replace(IXX, 'ixx="0.0123456789123"', 1).replace('izz="0.04"', 'izz="0.07"', 1)
+    odd = odd.replace('iyy="0.03"', 'iyy="0.05"', 1)
+    (said,) = [m for m in _warnings_of(odd) if "triangle" in m]
+    assert "principal moments [0.012345679, 0.05, 0.07] kg m^2" in said
+    rod = BASE.replace(MASS, '<mass value="0"/>', 1).replace(IXX, 'ixx="0.0123456789123"', 1)
+    (said,) = [m for m in _warnings_of(rod) if "mass 0 kg" in m]
+    assert "(principal moments [0.012345679, 0.03, 0.04] kg m^2)" in said
+    frame = BASE.replace(MASS, '<mass value="0"/>', 1).replace(
+        '<inertia ixx="0.02" ixy="0" ixz="0" iyy="0.03" iyz="0" izz="0.04"/>',
+        '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>',
+        1,
+    )
+    assert _warnings_of(frame) == []

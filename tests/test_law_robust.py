@@ -209,3 +209,42 @@ def test_a_modifier_that_changes_nothing_is_its_base_law(rng):
         law.update(u, 0.01)
         base.update(u, 0.01)
     np.testing.assert_array_equal(law.estimate, base.estimate)
+
+
+def test_leakage_over_slotine_li_is_forward_euler_of_its_rate(rng):
+    """theta+ = theta + dt (Gamma u - rate (theta - theta0)), Gamma per parameter."""
+    gamma, rate, dt = np.array([0.5, 2.0, 4.0]), 3.0, 0.01
+    law = LeakLaw(SlotineLiLaw(gamma), rate=rate)
+    theta0 = np.array([1.0, -1.0, 0.5])
+    law.reset(theta0)
+    theta = theta0.copy()
+    for u in rng.normal(size=(4, 3)):
+        law.update(u, dt)
+        theta = theta + dt * (gamma * u - rate * (theta - theta0))
+        np.testing.assert_allclose(law.estimate, theta, rtol=1e-13)
+
+
+def test_dead_zone_adapts_fully_until_told_sigma_and_not_at_all_at_zero_sigma():
+    law, plain = DeadZoneLaw(width=0.1), SlotineLiLaw()
+    law.reset(np.zeros(2))
+    plain.reset(np.zeros(2))
+    u = np.array([1.0, -2.0])
+    law.update(u, 0.1)
+    plain.update(u, 0.1)
+    np.testing.assert_array_equal(law.estimate, plain.estimate)
+    law.observe_sigma(np.zeros(2))
+    law.update(u, 0.1)
+    np.testing.assert_array_equal(law.estimate, plain.estimate)
+
+
+def test_projection_box_without_scaling_and_over_a_stack():
+    law = ProjectionLaw(bound=0.5)
+    law.reset(np.array([0.2, -4.0]))  # half-width 0.5 max(|theta0|, 1)
+    np.testing.assert_allclose(law.lower, [-0.3, -6.0])
+    np.testing.assert_allclose(law.upper, [0.7, -2.0])
+    from pinadapt.laws import StackedLaw
+
+    stacked = ProjectionLaw(StackedLaw([SlotineLiLaw(2.0), ExponentialLaw()], [2, 2]))
+    stacked.reset(np.zeros(4))  # its gain is an (n, n) diagonal matrix: elementwise
+    stacked.update(np.full(4, 1e3), 1.0)
+    assert np.all(stacked.estimate <= stacked.upper) and stacked.estimate[0] == 0.0

@@ -600,3 +600,11 @@ def test_inertia_warnings_give_the_moments_to_nine_decimals_and_only_when_due():
         1,
     )
     assert _warnings_of(frame) == []
+
+
+def test_a_fixed_joint_is_described_with_its_documented_defaults():
+    text = chain_urdf(["revolute", "fixed"], damping=0.5, friction=0.25)
+    fixed = read_urdf("arm.urdf", text).joints[1]
+    assert fixed.type == "fixed" and fixed.axis == (1.0, 0.0, 0.0)
+    assert (fixed.lower, fixed.upper, fixed.effort, fixed.velocity) == (None, None, np.inf, np.inf)
+    assert (fixed.damping, fixed.friction) == (0.0, 0.0)  # its <dynamics> moves nothing

@@ -248,3 +248,12 @@ def test_projection_box_without_scaling_and_over_a_stack():
     stacked.reset(np.zeros(4))  # its gain is an (n, n) diagonal matrix: elementwise
     stacked.update(np.full(4, 1e3), 1.0)
     assert np.all(stacked.estimate <= stacked.upper) and stacked.estimate[0] == 0.0
+
+
+def test_projection_accepts_a_start_on_its_bounds():
+    law = ProjectionLaw(lower=[0.0, -1.0], upper=[1.0, 0.0])
+    law.reset(np.array([0.0, 0.0]))  # on the lower bound of one, the upper of the other
+    law.update(np.array([-1.0, 1.0]), 0.1)  # pushed outward: stays on the bounds
+    np.testing.assert_array_equal(law.estimate, [0.0, 0.0])
+    with pytest.raises(InputError, match="outside the projection's box"):
+        ProjectionLaw(lower=[0.0, -1.0], upper=[1.0, 0.0]).reset(np.array([0.0, 0.1]))

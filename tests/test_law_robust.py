@@ -255,5 +255,19 @@ def test_projection_accepts_a_start_on_its_bounds():
     law.reset(np.array([0.0, 0.0]))  # on the lower bound of one, the upper of the other
     law.update(np.array([-1.0, 1.0]), 0.1)  # pushed outward: stays on the bounds
     np.testing.assert_array_equal(law.estimate, [0.0, 0.0])
+    law.update(np.array([2.0, -2.0]), 0.5)  # lands exactly on the other bounds: taken
+    np.testing.assert_array_equal(law.estimate, [1.0, -1.0])
     with pytest.raises(InputError, match="outside the projection's box"):
         ProjectionLaw(lower=[0.0, -1.0], upper=[1.0, 0.0]).reset(np.array([0.0, 0.1]))
+
+
+def test_projection_freezes_an_entry_whose_trial_step_overflows():
+    """Over the exponential law, an input of -1e6 overflows its entry: that entry is frozen
+    (kept), the others move as the base law alone moves them."""
+    law, plain = ProjectionLaw(ExponentialLaw(), bound=1e3), ExponentialLaw()
+    law.reset(np.zeros(3))
+    plain.reset(np.zeros(3))
+    law.update(np.array([1.0, -1e6, 2.0]), 1.0)
+    plain.update(np.array([1.0, 0.0, 2.0]), 1.0)
+    np.testing.assert_array_equal(law.estimate, plain.estimate)
+    assert law.estimate[1] == 0.0

@@ -608,3 +608,10 @@ def test_a_fixed_joint_is_described_with_its_documented_defaults():
     assert fixed.type == "fixed" and fixed.axis == (1.0, 0.0, 0.0)
     assert (fixed.lower, fixed.upper, fixed.effort, fixed.velocity) == (None, None, np.inf, np.inf)
     assert (fixed.damping, fixed.friction) == (0.0, 0.0)  # its <dynamics> moves nothing
+
+
+def test_position_limits_may_exceed_the_largest_magnitude():
+    """lower="-1e16" upper="1e16" (how many URDFs write an unlimited revolute joint) load."""
+    text = BASE.replace(LIMIT, '<limit lower="-1e16" upper="1e16"', 1)
+    joint = read_urdf("arm.urdf", text).joints[0]
+    assert (joint.lower, joint.upper) == (-1e16, 1e16)

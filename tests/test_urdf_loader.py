@@ -615,3 +615,15 @@ def test_position_limits_may_exceed_the_largest_magnitude():
     text = BASE.replace(LIMIT, '<limit lower="-1e16" upper="1e16"', 1)
     joint = read_urdf("arm.urdf", text).joints[0]
     assert (joint.lower, joint.upper) == (-1e16, 1e16)
+
+
+def test_limit_defaults_large_efforts_and_the_line_of_a_negative_one():
+    """lower and upper default to 0 (the URDF spec); effort and velocity have no magnitude
+    bound; a negative effort is refused naming the <limit>'s own line."""
+    bare = BASE.replace('<limit lower="-2" upper="2" effort="100"', '<limit effort="1e12"', 1)
+    joint = read_urdf("arm.urdf", bare).joints[0]
+    assert (joint.lower, joint.upper, joint.effort, joint.velocity) == (0.0, 0.0, 1e12, 5.0)
+    negative = BASE.replace('effort="100"', 'effort="-1"', 1)
+    line = negative[: negative.index('effort="-1"')].count("\n") + 1
+    with pytest.raises(URDFError, match=rf"<limit effort> must be >= 0, got -1.0 \(line {line}\)"):
+        read_urdf("arm.urdf", negative)

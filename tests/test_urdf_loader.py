@@ -627,3 +627,9 @@ def test_limit_defaults_large_efforts_and_the_line_of_a_negative_one():
     line = negative[: negative.index('effort="-1"')].count("\n") + 1
     with pytest.raises(URDFError, match=rf"<limit effort> must be >= 0, got -1.0 \(line {line}\)"):
         read_urdf("arm.urdf", negative)
+
+
+def test_a_huge_axis_is_normalised_without_overflow():
+    text = BASE.replace(AXIS, '<axis xyz="1e300 0 -1e300"/>', 1)
+    axis = read_urdf("arm.urdf", text).joints[0].axis
+    np.testing.assert_allclose(axis, [2**-0.5, 0.0, -(2**-0.5)], rtol=1e-15)

@@ -264,3 +264,8 @@ def test_scaling_must_cover_the_parameters_and_the_friction(two_link):
     with pytest.raises(InputError, match=r"scaling has \(5,\) scales, the controller 24 "):
         AdaptiveController(two_link, K=1, Lambda=1, scaling=AdaptationScaling(np.ones(5)))
     AdaptiveController(two_link, K=1, Lambda=1, scaling=AdaptationScaling(np.ones(24)))
+
+
+def test_the_python_period_says_it_is_not_compiled(two_link):
+    ctrl = AdaptiveController(two_link, "exponential", K=105, Lambda=110, compiled=False)
+    assert ctrl.compiled is False

@@ -633,3 +633,13 @@ def test_a_huge_axis_is_normalised_without_overflow():
     text = BASE.replace(AXIS, '<axis xyz="1e300 0 -1e300"/>', 1)
     axis = read_urdf("arm.urdf", text).joints[0].axis
     np.testing.assert_allclose(axis, [2**-0.5, 0.0, -(2**-0.5)], rtol=1e-15)
+
+
+def test_a_urdf_warning_points_at_the_callers_line(write_urdf):
+    path = write_urdf(BASE.replace(MASS, '<mass value=" 2.0"/>', 1))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        line = sys._getframe().f_lineno + 1
+        pinadapt.load_robot(path)
+    (padded,) = [w for w in caught if "spaces around" in str(w.message)]
+    assert (padded.filename, padded.lineno) == (__file__, line)

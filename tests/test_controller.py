@@ -269,3 +269,15 @@ def test_scaling_must_cover_the_parameters_and_the_friction(two_link):
 def test_the_python_period_says_it_is_not_compiled(two_link):
     ctrl = AdaptiveController(two_link, "exponential", K=105, Lambda=110, compiled=False)
     assert ctrl.compiled is False
+
+
+def test_parameter_layout_of_pinocchios_and_of_an_own_regressor(two_link):
+    from pinadapt.laws import ParameterLayout
+
+    talos = pinadapt.load_robot("talos_arm")  # 7 joints, armature, 8 bodies
+    layout = AdaptiveController(talos, "exponential", K=1.0, Lambda=1.0).parameter_layout()
+    assert layout == ParameterLayout(bodies=talos.model.njoints - 1, armature=7, friction=14)
+    own = AdaptiveController(
+        two_link, "exponential", K=1.0, Lambda=1.0, regressor=paper.TwoLinkPaperRegressor()
+    )
+    assert own.parameter_layout() == ParameterLayout(friction=4, other=len(paper.PARAMETER_NAMES))

@@ -643,3 +643,12 @@ def test_a_urdf_warning_points_at_the_callers_line(write_urdf):
         pinadapt.load_robot(path)
     (padded,) = [w for w in caught if "spaces around" in str(w.message)]
     assert (padded.filename, padded.lineno) == (__file__, line)
+
+
+def test_tree_errors_list_at_most_five_links():
+    """Seven links beside the chain: eight roots, five of them named."""
+    extra = "".join(f'  <link name="loose{i}"/>\n' for i in range(7))
+    with pytest.raises(
+        URDFError, match=r"found 8: \['base', 'loose0', 'loose1', 'loose2', 'loose3'\]$"
+    ):
+        read_urdf("arm.urdf", BASE.replace("</robot>", extra + "</robot>"))

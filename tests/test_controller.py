@@ -281,3 +281,12 @@ def test_parameter_layout_of_pinocchios_and_of_an_own_regressor(two_link):
         two_link, "exponential", K=1.0, Lambda=1.0, regressor=paper.TwoLinkPaperRegressor()
     )
     assert own.parameter_layout() == ParameterLayout(friction=4, other=len(paper.PARAMETER_NAMES))
+
+
+def test_parameter_extents_end_with_the_robots_total_friction_scales(ur5):
+    ctrl = AdaptiveController(ur5, "exponential", K=1.0, Lambda=1.0)
+    extents, friction = ctrl.parameter_extents(), ur5.friction_scales()
+    p = len(ctrl.parameter_names)
+    np.testing.assert_array_equal(extents[:p], ur5.dynamics_regressor.parameter_extents())
+    np.testing.assert_allclose(extents[p : p + 6], friction[:6].sum())
+    np.testing.assert_allclose(extents[p + 6 :], friction[6:].sum())

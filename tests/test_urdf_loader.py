@@ -652,3 +652,16 @@ def test_tree_errors_list_at_most_five_links():
         URDFError, match=r"found 8: \['base', 'loose0', 'loose1', 'loose2', 'loose3'\]$"
     ):
         read_urdf("arm.urdf", BASE.replace("</robot>", extra + "</robot>"))
+
+
+def test_links_in_a_loop_beside_the_tree_are_named_as_not_connected():
+    """A ring of seven links beside the tree: not connected, the first five (sorted) named."""
+    ring = "".join(
+        f'  <link name="r{i}"/>\n  <joint name="j{i}" type="fixed"><parent link="r{i}"/>'
+        f'<child link="r{(i + 1) % 7}"/></joint>\n'
+        for i in range(7)
+    )
+    with pytest.raises(
+        URDFError, match=r"not connected to the root 'base': \['r0', 'r1', 'r2', 'r3', 'r4'\]$"
+    ):
+        read_urdf("arm.urdf", BASE.replace("</robot>", ring + "</robot>"))

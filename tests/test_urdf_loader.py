@@ -665,3 +665,11 @@ def test_links_in_a_loop_beside_the_tree_are_named_as_not_connected():
         URDFError, match=r"not connected to the root 'base': \['r0', 'r1', 'r2', 'r3', 'r4'\]$"
     ):
         read_urdf("arm.urdf", BASE.replace("</robot>", ring + "</robot>"))
+
+
+def test_inertia_tolerance_is_relative_above_one_kg_m2():
+    from pinadapt.model.urdf import inertia_tolerance
+
+    assert inertia_tolerance(np.array([0.1, 0.2, 0.3])) == 1e-9
+    assert inertia_tolerance(np.array([0.0, 1.5, 1.5])) == pytest.approx(1.5e-9, rel=1e-15)
+    assert inertia_tolerance(np.array([0.0, 1.0, 10.0])) == pytest.approx(1e-8, rel=1e-15)

@@ -290,3 +290,38 @@ def test_parameter_extents_end_with_the_robots_total_friction_scales(ur5):
     np.testing.assert_array_equal(extents[:p], ur5.dynamics_regressor.parameter_extents())
     np.testing.assert_allclose(extents[p : p + 6], friction[:6].sum())
     np.testing.assert_allclose(extents[p + 6 :], friction[6:].sum())
+
+
+def test_a_torque_that_is_not_finite_says_which_term_overflowed(two_link):
+    """Estimates of 1e300 against ddq_des 1e10: the model term; K = 1e308 times sigma = 10:
+    the feedback. Each message names the joint and the sizes (Python period)."""
+    p = two_link.n_parameters
+    q0, zero = two_link.q0, np.zeros(2)
+    huge = AdaptiveController(
+        two_link,
+        "exponential",
+        K=1.0,
+        Lambda=1.0,
+        initial_parameters=np.full(p, 1e300),
+        compiled=False,
+    )
+    with pytest.raises(
+        pinadapt.SimulationError,
+        match=r"joint 'joint1' is not finite: the model "
+        r"term .* ddq_r = ddq_des \+ Lambda de up to 1e\+10, .* up to 1e\+300\)",
+    ):
+        huge.step(q0, np.ones(2), q0, zero, np.full(2, 1e10), 1e-3)
+    stiff = AdaptiveController(
+        two_link,
+        "exponential",
+        K=1e308,
+        Lambda=1.0,
+        initial_parameters=np.zeros(p),
+        compiled=False,
+    )
+    with pytest.raises(
+        pinadapt.SimulationError,
+        match=r"joint 'joint1' is not finite: the "
+        r"feedback K sigma overflows \(K up to 1e\+308, sigma = dq_r - dq up to 10\)",
+    ):
+        stiff.step(q0, zero, q0 + 10, zero, zero, 1e-3)

@@ -325,3 +325,19 @@ def test_a_torque_that_is_not_finite_says_which_term_overflowed(two_link):
         r"feedback K sigma overflows \(K up to 1e\+308, sigma = dq_r - dq up to 10\)",
     ):
         stiff.step(q0, zero, q0 + 10, zero, zero, 1e-3)
+
+
+def test_an_estimate_leaving_double_precision_is_named_with_the_time(two_link):
+    """Gamma = 1e308 and dt = 1 s: the first estimate that is no longer finite is named, at
+    the end of the period."""
+    ctrl = AdaptiveController(two_link, SlotineLiLaw(1e308), K=1.0, Lambda=1.0, compiled=False)
+    q0, zero = two_link.q0, np.zeros(2)
+    with pytest.raises(pinadapt.SimulationError) as info:
+        ctrl.step(q0, zero, q0 + 1, zero, zero, 1.0)
+    theta = np.concatenate((ctrl.parameter_estimate, ctrl.friction_estimate))
+    first = (ctrl.parameter_names + ctrl.friction_names)[np.flatnonzero(~np.isfinite(theta))[0]]
+    assert str(info.value) == (
+        f"t = 1 s: the estimate of {first!r} left double precision (the adaptation gain is too "
+        "large)"
+    )
+    assert np.isfinite(theta).sum() > 0  # not every entry: the first is named

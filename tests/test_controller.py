@@ -341,3 +341,11 @@ def test_an_estimate_leaving_double_precision_is_named_with_the_time(two_link):
         "large)"
     )
     assert np.isfinite(theta).sum() > 0  # not every entry: the first is named
+
+
+def test_describe_a_one_joint_robot(write_urdf):
+    from helpers import chain_urdf
+
+    robot = pinadapt.load_robot(write_urdf(chain_urdf(["revolute"])))
+    ctrl = AdaptiveController(robot, "slotine-li", K=5.0, Lambda=[7.0], adapt_friction=False)
+    assert ctrl.describe().endswith("friction not adapted, K = 5, Lambda = 7")

@@ -185,7 +185,7 @@ def functions(tree: ast.Module):
 
 
 def accessor(func: ast.AST) -> str:
-    """"fset" for a property's setter (`@name.setter`), "fget" otherwise."""
+    """A property setter (`@name.setter`) is its "fset", any other function "fget"."""
     for decorator in func.decorator_list:  # type: ignore[attr-defined]
         if isinstance(decorator, ast.Attribute) and decorator.attr == "setter":
             return "fset"

@@ -349,3 +349,16 @@ def test_describe_a_one_joint_robot(write_urdf):
     robot = pinadapt.load_robot(write_urdf(chain_urdf(["revolute"])))
     ctrl = AdaptiveController(robot, "slotine-li", K=5.0, Lambda=[7.0], adapt_friction=False)
     assert ctrl.describe().endswith("friction not adapted, K = 5, Lambda = 7")
+
+
+def test_a_scaling_without_layout_gets_the_controllers(two_link):
+    from pinadapt.laws import AdaptationScaling, ParameterLayout
+
+    n = two_link.n_parameters + 4
+    ctrl = AdaptiveController(two_link, K=1.0, Lambda=1.0, scaling=AdaptationScaling(np.ones(n)))
+    assert ctrl.scaling.layout == ctrl.parameter_layout() == ParameterLayout(2, 0, 4)
+    given = ParameterLayout(other=n)
+    kept = AdaptiveController(
+        two_link, K=1.0, Lambda=1.0, scaling=AdaptationScaling(np.ones(n), layout=given)
+    )
+    assert kept.scaling.layout is given

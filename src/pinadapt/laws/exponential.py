@@ -11,7 +11,7 @@ import numpy as np
 
 from ..errors import EstimatorOverflowError, InputError
 from ..validation import positive_scalar
-from .law import AdaptationScaling, EstimationLaw, LawOption, register
+from .law import AdaptationScaling, EstimationLaw, LawOption, per_parameter, register
 
 #: The ways a law's gains can be read: in each parameter's own unit, or in SI units.
 UNITS = ("own", "si")
@@ -34,16 +34,6 @@ def check_units(units: str) -> str:
     if units not in UNITS:
         raise InputError(f"units must be one of {UNITS}, got {units!r}")
     return units
-
-
-def per_parameter(value: float | np.ndarray, size: int, name: str) -> np.ndarray:
-    """A scalar or (size,) gain as a (size,) array."""
-    array = (
-        np.broadcast_to(np.asarray(value, dtype=float), (size,)) if np.ndim(value) == 0 else value
-    )
-    if np.shape(array) != (size,):
-        raise InputError(f"{name} has shape {np.shape(value)}, the law has {size} parameters")
-    return np.array(array, dtype=float)
 
 
 @register
@@ -107,13 +97,13 @@ class ExponentialLaw(EstimationLaw):
         gain = per_parameter(self.gamma, n, "exponential law gamma")
         scale = per_parameter(self.scale, n, "exponential law scale")
         if scaling is not None and self.units == "own":
-            scales = per_parameter(scaling.scales, n, "scaling")
-            gain = gain * scaling.reference * scales**2
-            extents = scales if scaling.extents is None else scaling.extents
+            gain = gain * scaling.unit_gain(n)
+            extents = scaling.scales if scaling.extents is None else scaling.extents
             scale = scale * per_parameter(extents, n, "scaling extents")
         with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
             # The state is z = -g s / (2c), so that exp(-g s / (2c)) = exp(z).
             z_per_u = -0.5 * gain / scale
+            self._two_c = 2.0 * scale  # inf past 9e307: the estimate is then refused
         if not (np.isfinite(scale).all() and np.isfinite(z_per_u).all() and scale.min() > 0):
             raise InputError(
                 "exponential law scale or gamma, in the parameters' own units, leaves double "
@@ -127,6 +117,7 @@ class ExponentialLaw(EstimationLaw):
         self._half_limit = math.exp(log_half)
         self._z_cap = log_half + 1.0
         self._z = np.zeros(n)
+        self._z_next = np.zeros(n)  # work array of update
         self._ones = np.ones(n)
         self._publish(self._initial.copy())
 
@@ -137,7 +128,9 @@ class ExponentialLaw(EstimationLaw):
 
     def update(self, u: np.ndarray, dt: float) -> None:
         """Add u dt to s (forward Euler over the period), then apply the closed form (3.23)."""
-        z = self._z + (u * dt) * self._z_per_u
+        z = np.multiply(u, dt, out=self._z_next)
+        z *= self._z_per_u
+        z += self._z
         half = np.minimum(z, self._z_cap)  # keeps exp finite; past the limit anyway
         np.exp(half, out=half)  # exp(-g s / (2c))
         if not self._ones @ half <= self._half_limit:  # a sum: cheap; also true for NaN
@@ -147,9 +140,9 @@ class ExponentialLaw(EstimationLaw):
                 raise EstimatorOverflowError(index, z[index] / self._z_per_u[index])
         estimate = half * half
         np.subtract(half, estimate, out=estimate)
-        estimate *= 2.0 * self._c
+        estimate *= self._two_c
         estimate += self._initial
-        self._z = z
+        self._z, self._z_next = z, self._z
         self._publish(estimate)
 
     def gain_size(self) -> int | None:

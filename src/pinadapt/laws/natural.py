@@ -14,9 +14,10 @@ from .law import AdaptationScaling, EstimationLaw, LawOption, ParameterLayout, r
 #: Least smallest eigenvalue of a body's normalised pseudo-inertia at the start; a body
 #: below it (a massless frame, a point mass, an inconsistent URDF) is lifted to it.
 START_FLOOR = 1e-4
-#: Largest exponent of one step (the largest absolute eigenvalue of gamma_b dt F' U F); past it
-#: the estimate would leave double precision within a few periods: EstimatorOverflowError.
-EXPONENT_LIMIT = 50.0
+#: Longest step of one period: the largest absolute eigenvalue of a body's exponent
+#: gamma_b dt F' U F (a change of log J). A longer step is shortened to it along the same
+#: geodesic (see :class:`NaturalLaw`).
+STEP_LIMIT = 0.1
 
 
 @register
@@ -48,7 +49,13 @@ class NaturalLaw(EstimationLaw):
     of a positive definite matrix, so it is positive definite for any step size, input or
     period: the guarantee does not depend on dt (it is J^(1/2) exp(.) J^(1/2) written with
     any square root F of J). The factor F is kept, never recomputed, so no Cholesky can
-    fail on an ill-conditioned J.
+    fail on an ill-conditioned J. A step whose exponent has an eigenvalue beyond
+    :data:`STEP_LIMIT` (J would change by more than e^0.1 in one period) is shortened to it
+    along the same geodesic (w scaled down): still a congruence, so still consistent. In
+    normal tracking the steps are far shorter; the limit acts when the multiplicative law
+    runs away (a payload many times a light link's mass: dm/dt = gamma m^2 u reaches
+    infinity in finite time), and it bounds J's growth to e^(STEP_LIMIT / dt) per second
+    instead of a blow-up within a few periods.
 
     Leakage toward the prior J0 (rate rho [1/s], 0 for the pure law) in the same metric:
     the natural gradient of the divergence D(J0||J) is J (J^-1 - J^-1 J0 J^-1) J = J - J0,
@@ -71,7 +78,10 @@ class NaturalLaw(EstimationLaw):
 
     Args:
         gamma: positive scalar, times the designed gamma_ref (dimensionless).
-        rate: leakage rate rho >= 0 toward the initial estimate [1/s].
+        rate: leakage rate rho >= 0 toward the initial estimate [1/s]. The default 1/s is
+            the lowest of 0.2, 0.5, 1 with which the 60 s drift study completes on two_link
+            and UR5 at the default design (with 0.2 the estimate leaves double precision at
+            6 s on two_link and 30 s on UR5; with 0.5 at 28 s on two_link).
 
     """
 
@@ -82,11 +92,11 @@ class NaturalLaw(EstimationLaw):
     )
     options = (
         LawOption("gamma", 1.0, "1", "gain, times gamma_ref (own units)"),
-        LawOption("rate", 0.2, "1/s", "leakage toward the prior, in the same metric (0: none)"),
+        LawOption("rate", 1.0, "1/s", "leakage toward the prior, in the same metric (0: none)"),
     )
     physically_consistent = True
 
-    def __init__(self, gamma: float = 1.0, rate: float = 0.2):
+    def __init__(self, gamma: float = 1.0, rate: float = 1.0):
         self.gamma = positive_scalar(gamma, "natural law gamma")
         self.rate = float(rate)
         if not (np.isfinite(self.rate) and self.rate >= 0):
@@ -116,7 +126,7 @@ class NaturalLaw(EstimationLaw):
         self._layout = layout
         self._rate = self.gamma * scaling.reference
         start, stop = layout.other, layout.other + 10 * layout.bodies
-        self._gradient = self._rate * scaling.scales**2
+        self._gradient = self.gamma * scaling.unit_gain(estimate.size)
         self._lower = np.full(estimate.size, -np.inf)
         self._lower[stop:] = 0.0
         estimate[stop:] = np.maximum(estimate[stop:], 0.0)
@@ -151,13 +161,14 @@ class NaturalLaw(EstimationLaw):
                 G = np.linalg.solve(F, self._prior_factor)
                 A += (self.rate * dt) * (G @ np.swapaxes(G, -1, -2) - np.eye(4))
             w, V = np.linalg.eigh(A)
-            if not np.all(np.abs(w) < EXPONENT_LIMIT):  # also catches NaN
-                body = int(np.flatnonzero(~np.all(np.abs(w) < EXPONENT_LIMIT, axis=1))[0])
+            longest = np.max(np.abs(w), axis=1)
+            if not np.all(np.isfinite(longest)):
+                body = int(np.flatnonzero(~np.isfinite(longest))[0])
                 raise SimulationError(
                     f"natural law: the step of body {body} (parameters {start + 10 * body}..) "
-                    f"has exponent {np.max(np.abs(w[body])):.3g} >= {EXPONENT_LIMIT:g}: the "
-                    "estimate would leave double precision (lower the gain)"
+                    "is not finite: the input u = Y' sigma left double precision"
                 )
+            w *= (STEP_LIMIT / np.maximum(longest, STEP_LIMIT))[:, None]
             F = (F @ V) * np.exp(0.5 * w)[:, None, :]
             J = F @ np.swapaxes(F, -1, -2)
             self._factor = F
@@ -175,6 +186,12 @@ class NaturalLaw(EstimationLaw):
             rows = slice(start + 10 * b, start + 10 * b + 10)
             gain[rows, rows] = self._rates[b] * block
         return gain
+
+    def design_multiple(self) -> float:
+        """gamma: the body blocks follow J, so the mean-diagonal match above is not the
+        design margin; the scenario rescales gamma_ref so that rho_K = gamma x margin.
+        """
+        return self.gamma
 
     def describe(self) -> str:
         """``"natural (gamma ..., leakage ... /s, own units)"``."""

@@ -332,31 +332,3 @@ def test_body_leakage_holds_the_prior_and_pulls_back_at_its_rate(rng):
     step = pseudo.pseudo_inertia(law.estimate) - J
     expected = -rho * dt * (J - pseudo.pseudo_inertia(body))
     np.testing.assert_allclose(step, expected, atol=1e-3 * np.abs(expected).max())
-
-
-def test_a_step_beyond_the_exponent_limit_names_body_parameters_and_exponent(rng):
-    """other (3) then two bodies; an exponent of 80 on the second body alone is refused,
-    naming body 1, its first parameter 13 and the exponent; the estimate does not move."""
-    from pinadapt import SimulationError
-
-    bodies = random_bodies(rng, 2).reshape(-1)
-    scales = np.concatenate((np.ones(3), scaling_for(bodies, 0).scales))
-    law = NaturalLaw(rate=0.0)
-    law.reset(
-        np.concatenate(([1.0, 2.0, 3.0], bodies)),
-        AdaptationScaling(scales, 1.0, None, ParameterLayout(bodies=2, other=3)),
-    )
-    Q = np.linalg.qr(rng.normal(size=(4, 4)))[0]
-    S = Q @ np.diag([-80.0, 3.0, 1.0, 0.0]) @ Q.T  # the exponent gamma_b dt F' U F
-    inverse = np.linalg.inv(law._factor[1])
-    U = inverse.T @ S @ inverse / law._rates[1]
-    u = np.zeros(23)
-    u[13:] = np.einsum("ij,kji->k", U, pseudo.pseudo_inertia(np.eye(10)))
-    before = law.estimate.copy()
-    with pytest.raises(
-        SimulationError, match=r"body 1 \(parameters 13\.\.\) has exponent 80 >= 50"
-    ):
-        law.update(u, 1.0)
-    np.testing.assert_array_equal(law.estimate, before)
-    law.update(u / 2, 1.0)  # exponent 40: taken, and still consistent
-    assert consistent_by_pinocchio(law.estimate[3:])

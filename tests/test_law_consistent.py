@@ -161,6 +161,14 @@ def test_massless_and_inconsistent_bodies_start_lifted_and_stay_consistent():
     np.testing.assert_array_equal(law.estimate[:10], good)  # consistent bodies untouched
     assert consistent_by_pinocchio(law.estimate)
     assert law.estimate[10] == pytest.approx(1e-4 * good[0], rel=1e-6)  # lifted, tiny
+    # J = 1e-4 diag(m r^2, m r^2, m r^2, m) in the body's scales: I = 2e-4 m r^2 on the diagonal
+    lifted, moment = law.estimate[10:20], 2e-4 * scales.scales[14]
+    np.testing.assert_allclose(lifted[1:], [0, 0, 0, moment, 0, moment, 0, 0, moment], atol=1e-15)
+    # the inconsistent body: lifted until D J D, D = diag(1 / sqrt(m r^2) x3, 1 / sqrt(m)),
+    # has smallest eigenvalue 1e-4 exactly
+    d = 1 / np.sqrt(np.r_[3 * [scales.scales[24]], scales.scales[20]])
+    J = pseudo.pseudo_inertia(law.estimate[20:30])
+    assert np.linalg.eigvalsh(d[:, None] * J * d[None, :])[0] == pytest.approx(1e-4, rel=1e-6)
     for _ in range(200):
         law.update(input_for(law, 0.05 / 1e-3, rng), 1e-3)
         assert consistent_by_pinocchio(law.estimate)
@@ -231,3 +239,96 @@ def test_layout_of_a_slice_and_natural_law_without_friction_adaptation(two_link)
     assert results["natural"].completed
     assert results["natural"].metrics()["consistent_fraction"] == 1.0
     np.testing.assert_array_equal(results["natural"].friction_estimate, 0.0)
+
+
+def test_entries_outside_the_bodies_follow_the_projected_gradient(rng):
+    """other (2), one body, friction (2): x+ = x + dt (gamma gamma_ref l^2 u - rho (x - x0)),
+    friction clipped at 0, the others not; the body stays consistent."""
+    body = random_bodies(rng, 1)[0]
+    x0 = np.concatenate(([0.5, -0.3], body, [0.1, 0.02]))
+    scales = np.concatenate(([2.0, 0.5], scaling_for(body, 1).scales[:10], [3.0, 0.7]))
+    layout = ParameterLayout(bodies=1, friction=2, other=2)
+    gamma, reference, rho, dt = 1.5, 0.4, 0.3, 0.01
+    law = NaturalLaw(gamma=gamma, rate=rho)
+    with pytest.raises(InputError, match="layout for 14"):
+        law.reset(x0[:-1], AdaptationScaling(scales[:-1], reference, None, layout))
+    law.reset(x0, AdaptationScaling(scales, reference, None, layout))
+    gain = gamma * reference * scales**2
+    outside = np.r_[0:2, 12:14]
+    x = x0.copy()
+    for u in (rng.normal(size=14), np.r_[-3.0, 2.0, np.zeros(10), -40.0, 1.0]):
+        law.update(u, dt)
+        expected = x + dt * (gain * u - rho * (x - x0))
+        expected[12:] = np.maximum(expected[12:], 0.0)
+        np.testing.assert_allclose(law.estimate[outside], expected[outside], rtol=1e-13)
+        x = law.estimate.copy()
+    assert law.estimate[12] == 0.0 and law.estimate[1] < 0  # friction clipped, other not
+    assert consistent_by_pinocchio(law.estimate[2:12])
+
+
+def test_natural_law_rate_zero_is_allowed_nan_is_not_and_integer_starts_are_read_as_floats(rng):
+    body = random_bodies(rng, 1)[0]
+    scaling = AdaptationScaling(scaling_for(body, 0).scales[:10], 1.0, None, ParameterLayout(1))
+    with pytest.raises(InputError, match="rate"):
+        NaturalLaw(rate=float("nan"))
+    pure, floats = NaturalLaw(rate=0.0), NaturalLaw(rate=0.0)
+    rounded = np.round(body * 1000)  # in grams and g m^2 (lifted if rounding broke it)
+    pure.reset(rounded.astype(int), scaling)
+    floats.reset(rounded, scaling)
+    np.testing.assert_array_equal(pure.estimate, floats.estimate)
+    assert pure.estimate.dtype == float
+    assert pure.describe() == "natural (gamma 1, leakage 0/s, own units)"
+    assert pure.can_share(NaturalLaw(rate=0.0))
+    assert not pure.can_share(NaturalLaw()) and not pure.can_share(NaturalLaw(2.0, 0.0))
+
+
+def test_each_body_gain_has_mean_own_unit_diagonal_gamma_gamma_ref(rng):
+    """The rate of each body is set so that mean(diag(L^-1 G_b L^-1)) = gamma gamma_ref."""
+    bodies = random_bodies(rng, 3).reshape(-1)
+    scaling = scaling_for(bodies, 1)
+    scaling = AdaptationScaling(scaling.scales, 0.7, None, scaling.layout)
+    law = NaturalLaw(gamma=2.5)
+    law.reset(np.concatenate((bodies, [0.1, 0.2])), scaling)
+    gain = law.small_signal_gain()
+    for b in range(3):
+        rows = slice(10 * b, 10 * b + 10)
+        own = np.diag(gain[rows, rows]) / scaling.scales[rows] ** 2
+        assert own.mean() == pytest.approx(2.5 * 0.7, rel=1e-12)
+    np.testing.assert_allclose(np.diag(gain)[30:], 2.5 * 0.7 * scaling.scales[30:] ** 2)
+
+
+def test_pseudo_inertia_works_on_stacks_symmetrises_and_gives_the_smallest_eigenvalue():
+    rng = np.random.default_rng(5)
+    bodies = random_bodies(rng, 6).reshape(2, 3, 10)
+    J = pseudo.pseudo_inertia(bodies)
+    assert J.shape == (2, 3, 4, 4)
+    reference = [pin.PseudoInertia.FromDynamicParameters(b).toMatrix() for b in bodies[1]]
+    np.testing.assert_allclose(J[1], reference, atol=1e-12)
+    skew = rng.normal(size=(2, 3, 4, 4))
+    skew -= np.swapaxes(skew, -1, -2)
+    np.testing.assert_allclose(pseudo.parameters(J + skew), bodies, atol=1e-12)
+    U = pseudo.dual(rng.normal(size=(2, 3, 10)))
+    np.testing.assert_array_equal(U, np.swapaxes(U, -1, -2))
+    smallest = pseudo.smallest_eigenvalue(bodies)
+    np.testing.assert_allclose(smallest, np.linalg.eigvalsh(J)[..., 0], rtol=1e-12)
+    assert (smallest > 0).all()
+    point = pin.Inertia(2.0, np.array([0.1, -0.2, 0.3]), np.zeros((3, 3))).toDynamicParameters()
+    assert pseudo.smallest_eigenvalue(point) == pytest.approx(0.0, abs=1e-12)
+    assert pseudo.smallest_eigenvalue(point + np.r_[np.zeros(4), 1e-3, 0, 1e-3, 0, 0, 1e-3]) > 0
+
+
+def test_body_leakage_holds_the_prior_and_pulls_back_at_its_rate(rng):
+    """u = 0: J = J0 stays; away from it, one step moves J by -rho dt (J - J0) to first order."""
+    body = random_bodies(rng, 1)[0]
+    scaling = AdaptationScaling(scaling_for(body, 0).scales[:10], 1.0, None, ParameterLayout(1))
+    law, rho, dt = NaturalLaw(rate=0.5), 0.5, 1e-3
+    law.reset(body, scaling)
+    for _ in range(20):
+        law.update(np.zeros(10), dt)
+    np.testing.assert_allclose(law.estimate, body, rtol=1e-12, atol=1e-14)
+    law.update(input_for(law, 0.3, rng), 1.0)  # far from the prior
+    J = pseudo.pseudo_inertia(law.estimate)
+    law.update(np.zeros(10), dt)
+    step = pseudo.pseudo_inertia(law.estimate) - J
+    expected = -rho * dt * (J - pseudo.pseudo_inertia(body))
+    np.testing.assert_allclose(step, expected, atol=1e-3 * np.abs(expected).max())

@@ -185,3 +185,89 @@ def test_run_drift_from_the_command_line(tmp_path, capsys):
     assert code == 0
     out = capsys.readouterr().out
     assert "leak (rate 0.2) over slotine-li (Gamma 0.5" in out and "consistent at" in out
+
+
+def test_modifiers_report_their_base_laws_gains():
+    gamma = np.array([1.0, 2.0, 3.0])
+    for law in (LeakLaw(SlotineLiLaw(gamma)), DeadZoneLaw(SlotineLiLaw(gamma))):
+        assert law.gain_size() == 3
+        law.reset(np.zeros(3))
+        np.testing.assert_array_equal(law.small_signal_gain(), gamma)
+    assert LeakLaw().gain_size() is None  # a scalar gamma fits any size
+
+
+def test_a_modifier_that_changes_nothing_is_its_base_law(rng):
+    from pinadapt.laws.robust import Modifier
+
+    class Same(Modifier):
+        name = "same-for-test"
+
+    law, base = Same(SlotineLiLaw(2.0)), SlotineLiLaw(2.0)
+    law.reset(np.ones(3))
+    base.reset(np.ones(3))
+    for u in rng.normal(size=(5, 3)):
+        law.update(u, 0.01)
+        base.update(u, 0.01)
+    np.testing.assert_array_equal(law.estimate, base.estimate)
+
+
+def test_leakage_over_slotine_li_is_forward_euler_of_its_rate(rng):
+    """theta+ = theta + dt (Gamma u - rate (theta - theta0)), Gamma per parameter."""
+    gamma, rate, dt = np.array([0.5, 2.0, 4.0]), 3.0, 0.01
+    law = LeakLaw(SlotineLiLaw(gamma), rate=rate)
+    theta0 = np.array([1.0, -1.0, 0.5])
+    law.reset(theta0)
+    theta = theta0.copy()
+    for u in rng.normal(size=(4, 3)):
+        law.update(u, dt)
+        theta = theta + dt * (gamma * u - rate * (theta - theta0))
+        np.testing.assert_allclose(law.estimate, theta, rtol=1e-13)
+
+
+def test_dead_zone_adapts_fully_until_told_sigma_and_not_at_all_at_zero_sigma():
+    law, plain = DeadZoneLaw(width=0.1), SlotineLiLaw()
+    law.reset(np.zeros(2))
+    plain.reset(np.zeros(2))
+    u = np.array([1.0, -2.0])
+    law.update(u, 0.1)
+    plain.update(u, 0.1)
+    np.testing.assert_array_equal(law.estimate, plain.estimate)
+    law.observe_sigma(np.zeros(2))
+    law.update(u, 0.1)
+    np.testing.assert_array_equal(law.estimate, plain.estimate)
+
+
+def test_projection_box_without_scaling_and_over_a_stack():
+    law = ProjectionLaw(bound=0.5)
+    law.reset(np.array([0.2, -4.0]))  # half-width 0.5 max(|theta0|, 1)
+    np.testing.assert_allclose(law.lower, [-0.3, -6.0])
+    np.testing.assert_allclose(law.upper, [0.7, -2.0])
+    from pinadapt.laws import StackedLaw
+
+    stacked = ProjectionLaw(StackedLaw([SlotineLiLaw(2.0), ExponentialLaw()], [2, 2]))
+    stacked.reset(np.zeros(4))  # its gain is an (n, n) diagonal matrix: elementwise
+    stacked.update(np.full(4, 1e3), 1.0)
+    assert np.all(stacked.estimate <= stacked.upper) and stacked.estimate[0] == 0.0
+
+
+def test_projection_accepts_a_start_on_its_bounds():
+    law = ProjectionLaw(lower=[0.0, -1.0], upper=[1.0, 0.0])
+    law.reset(np.array([0.0, 0.0]))  # on the lower bound of one, the upper of the other
+    law.update(np.array([-1.0, 1.0]), 0.1)  # pushed outward: stays on the bounds
+    np.testing.assert_array_equal(law.estimate, [0.0, 0.0])
+    law.update(np.array([2.0, -2.0]), 0.5)  # lands exactly on the other bounds: taken
+    np.testing.assert_array_equal(law.estimate, [1.0, -1.0])
+    with pytest.raises(InputError, match="outside the projection's box"):
+        ProjectionLaw(lower=[0.0, -1.0], upper=[1.0, 0.0]).reset(np.array([0.0, 0.1]))
+
+
+def test_projection_freezes_an_entry_whose_trial_step_overflows():
+    """Over the exponential law, an input of -1e6 overflows its entry: that entry is frozen
+    (kept), the others move as the base law alone moves them."""
+    law, plain = ProjectionLaw(ExponentialLaw(), bound=1e3), ExponentialLaw()
+    law.reset(np.zeros(3))
+    plain.reset(np.zeros(3))
+    law.update(np.array([1.0, -1e6, 2.0]), 1.0)
+    plain.update(np.array([1.0, 0.0, 2.0]), 1.0)
+    np.testing.assert_array_equal(law.estimate, plain.estimate)
+    assert law.estimate[1] == 0.0

@@ -18,7 +18,7 @@ from helpers import chain_urdf
 from pinadapt import InputError, PinadaptWarning, URDFError
 from pinadapt.model.building import MAX_DOF, captured_output
 from pinadapt.model.files import MAX_FILE_BYTES
-from pinadapt.model.urdf import MAX_LINKS
+from pinadapt.model.urdf import MAX_LINKS, read_urdf
 
 DATA = Path(__file__).parent / "data" / "urdfs"
 BASE = chain_urdf(["revolute", "revolute"])
@@ -61,6 +61,12 @@ BROKEN = [
     ("mass 1e400", sub(MASS, '<mass value="1e400"/>'), LINK1, "'1e400' overflows double"),
     ("mass missing", sub(MASS, ""), LINK1, "has no <mass> element"),
     ("mass no value", sub(MASS, "<mass/>"), LINK1, "<mass> has no value"),
+    (
+        "inertia missing",
+        sub('<inertia ixx="0.02" ixy="0" ixz="0" iyy="0.03" iyz="0" izz="0.04"/>', ""),
+        LINK1,
+        "has no <inertia> element",
+    ),
     ("ixx 1e308", sub(IXX, 'ixx="1e308"'), LINK1, "'1e308' exceeds"),
     ("ixx missing", sub(IXX, ""), LINK1, "<inertia> lacks ixx"),
     ("inertia not psd", sub(IXX, 'ixx="-0.5"'), LINK1, "not positive \\(semi-\\)definite"),
@@ -522,3 +528,148 @@ def test_robot_without_name_warns(write_urdf):
     with pytest.warns(PinadaptWarning, match="<robot> has no name: called 'robot'"):
         robot = pinadapt.load_robot(write_urdf(BASE.replace(' name="test_arm"', "")))
     assert robot.model.name == "robot"
+
+
+def _warnings_of(text):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        read_urdf("arm.urdf", text)
+    return [str(w.message) for w in caught]
+
+
+def test_padded_numbers_and_mimics_are_counted_in_the_warning():
+    one = BASE.replace(MASS, '<mass value=" 2.0"/>', 1)
+    assert any("1 number with spaces around it, read" in m for m in _warnings_of(one))
+    two = one.replace(IXX, 'ixx="0.02 "', 1)
+    assert any("2 numbers with spaces around them, read" in m for m in _warnings_of(two))
+    three = two.replace(MASS, '<mass value="2.0 "/>', 1)
+    (said,) = [m for m in _warnings_of(three) if "spaces around" in m]
+    assert said.startswith("arm.urdf: 3 numbers") and "; ..." not in said and said.count(";") == 2
+    four = three.replace('iyy="0.03"', 'iyy=" 0.03"', 1)
+    (said,) = [m for m in _warnings_of(four) if "spaces around" in m]
+    assert said.startswith("arm.urdf: 4 numbers") and said.count(";") == 3 and "; ... (" in said
+    mimic = '<mimic joint="joint1"/>'
+    one = BASE.replace(DYNAMICS, DYNAMICS + mimic, 2).replace(DYNAMICS + mimic, DYNAMICS, 1)
+    both = BASE.replace(DYNAMICS, DYNAMICS + mimic)
+    assert any("<mimic> of joint 'joint2' ignored" in m for m in _warnings_of(one))
+    assert any("<mimic> of joints 'joint1', 'joint2' ignored" in m for m in _warnings_of(both))
+
+
+def test_the_largest_magnitude_itself_is_accepted():
+    at = BASE.replace(DYNAMICS, '<dynamics damping="1e9" friction="0.0"/>', 1)
+    assert read_urdf("arm.urdf", at).joints[0].damping == 1e9
+    beyond = BASE.replace(DYNAMICS, '<dynamics damping="1.000001e9" friction="0.0"/>', 1)
+    with pytest.raises(URDFError, match="'1.000001e9' exceeds the largest magnitude"):
+        read_urdf("arm.urdf", beyond)
+
+
+def test_an_origin_with_only_xyz_or_only_rpy_defaults_the_other_to_zero(write_urdf):
+    text = BASE.replace(ORIGIN, '<origin rpy="0 0 0.5"/>', 1).replace(
+        '<origin xyz="0 0 0.3" rpy="0 0 0"/>', '<origin xyz="0 0 0.3"/>', 1
+    )
+    model = pinadapt.load_robot(write_urdf(text)).model
+    first, second = model.jointPlacements[1], model.jointPlacements[2]
+    np.testing.assert_allclose(first.translation, np.zeros(3))
+    np.testing.assert_allclose(first.rotation, pin.rpy.rpyToMatrix(0, 0, 0.5), atol=1e-15)
+    np.testing.assert_allclose(second.translation, [0, 0, 0.3])
+    np.testing.assert_allclose(second.rotation, np.eye(3))
+
+
+def test_odd_moments_warn_only_on_bodies_that_can_have_them():
+    """A massless rod (one zero moment) still gets the massless warning; a body with a
+    negative moment gets no triangle warning here (the building refuses it)."""
+    rod = BASE.replace(MASS, '<mass value="0"/>', 1).replace(IXX, 'ixx="0"', 1)
+    assert any("mass 0 kg with a nonzero inertia" in m for m in _warnings_of(rod))
+    negative = BASE.replace(IXX, 'ixx="-0.5"', 1)
+    assert not any("triangle" in m for m in _warnings_of(negative))
+
+
+def test_inertia_warnings_give_the_moments_to_nine_decimals_and_only_when_due():
+    """(0.0123456789123, 0.05, 0.07) breaks the triangle inequality with m0 != m1; a
+    massless link with an all-zero inertia (a frame) is not odd."""
+    odd = BASE.replace(IXX, 'ixx="0.0123456789123"', 1).replace('izz="0.04"', 'izz="0.07"', 1)
+    odd = odd.replace('iyy="0.03"', 'iyy="0.05"', 1)
+    (said,) = [m for m in _warnings_of(odd) if "triangle" in m]
+    assert "principal moments [0.012345679, 0.05, 0.07] kg m^2" in said
+    rod = BASE.replace(MASS, '<mass value="0"/>', 1).replace(IXX, 'ixx="0.0123456789123"', 1)
+    (said,) = [m for m in _warnings_of(rod) if "mass 0 kg" in m]
+    assert "(principal moments [0.012345679, 0.03, 0.04] kg m^2)" in said
+    frame = BASE.replace(MASS, '<mass value="0"/>', 1).replace(
+        '<inertia ixx="0.02" ixy="0" ixz="0" iyy="0.03" iyz="0" izz="0.04"/>',
+        '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>',
+        1,
+    )
+    assert _warnings_of(frame) == []
+
+
+def test_a_fixed_joint_is_described_with_its_documented_defaults():
+    text = chain_urdf(["revolute", "fixed"], damping=0.5, friction=0.25)
+    fixed = read_urdf("arm.urdf", text).joints[1]
+    assert fixed.type == "fixed" and fixed.axis == (1.0, 0.0, 0.0)
+    assert (fixed.lower, fixed.upper, fixed.effort, fixed.velocity) == (None, None, np.inf, np.inf)
+    assert (fixed.damping, fixed.friction) == (0.0, 0.0)  # its <dynamics> moves nothing
+
+
+def test_position_limits_may_exceed_the_largest_magnitude():
+    """lower="-1e16" upper="1e16" (how many URDFs write an unlimited revolute joint) load."""
+    text = BASE.replace(LIMIT, '<limit lower="-1e16" upper="1e16"', 1)
+    joint = read_urdf("arm.urdf", text).joints[0]
+    assert (joint.lower, joint.upper) == (-1e16, 1e16)
+
+
+def test_limit_defaults_large_efforts_and_the_line_of_a_negative_one():
+    """lower and upper default to 0 (the URDF spec); effort and velocity have no magnitude
+    bound; a negative effort is refused naming the <limit>'s own line."""
+    bare = BASE.replace('<limit lower="-2" upper="2" effort="100"', '<limit effort="1e12"', 1)
+    joint = read_urdf("arm.urdf", bare).joints[0]
+    assert (joint.lower, joint.upper, joint.effort, joint.velocity) == (0.0, 0.0, 1e12, 5.0)
+    negative = BASE.replace('effort="100"', 'effort="-1"', 1)
+    line = negative[: negative.index('effort="-1"')].count("\n") + 1
+    with pytest.raises(URDFError, match=rf"<limit effort> must be >= 0, got -1.0 \(line {line}\)"):
+        read_urdf("arm.urdf", negative)
+
+
+def test_a_huge_axis_is_normalised_without_overflow():
+    text = BASE.replace(AXIS, '<axis xyz="1e300 0 -1e300"/>', 1)
+    axis = read_urdf("arm.urdf", text).joints[0].axis
+    np.testing.assert_allclose(axis, [2**-0.5, 0.0, -(2**-0.5)], rtol=1e-15)
+
+
+def test_a_urdf_warning_points_at_the_callers_line(write_urdf):
+    path = write_urdf(BASE.replace(MASS, '<mass value=" 2.0"/>', 1))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        line = sys._getframe().f_lineno + 1
+        pinadapt.load_robot(path)
+    (padded,) = [w for w in caught if "spaces around" in str(w.message)]
+    assert (padded.filename, padded.lineno) == (__file__, line)
+
+
+def test_tree_errors_list_at_most_five_links():
+    """Seven links beside the chain: eight roots, five of them named."""
+    extra = "".join(f'  <link name="loose{i}"/>\n' for i in range(7))
+    with pytest.raises(
+        URDFError, match=r"found 8: \['base', 'loose0', 'loose1', 'loose2', 'loose3'\]$"
+    ):
+        read_urdf("arm.urdf", BASE.replace("</robot>", extra + "</robot>"))
+
+
+def test_links_in_a_loop_beside_the_tree_are_named_as_not_connected():
+    """A ring of seven links beside the tree: not connected, the first five (sorted) named."""
+    ring = "".join(
+        f'  <link name="r{i}"/>\n  <joint name="j{i}" type="fixed"><parent link="r{i}"/>'
+        f'<child link="r{(i + 1) % 7}"/></joint>\n'
+        for i in range(7)
+    )
+    with pytest.raises(
+        URDFError, match=r"not connected to the root 'base': \['r0', 'r1', 'r2', 'r3', 'r4'\]$"
+    ):
+        read_urdf("arm.urdf", BASE.replace("</robot>", ring + "</robot>"))
+
+
+def test_inertia_tolerance_is_relative_above_one_kg_m2():
+    from pinadapt.model.urdf import inertia_tolerance
+
+    assert inertia_tolerance(np.array([0.1, 0.2, 0.3])) == 1e-9
+    assert inertia_tolerance(np.array([0.0, 1.5, 1.5])) == pytest.approx(1.5e-9, rel=1e-15)
+    assert inertia_tolerance(np.array([0.0, 1.0, 10.0])) == pytest.approx(1e-8, rel=1e-15)

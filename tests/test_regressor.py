@@ -234,3 +234,17 @@ def test_joint_friction_from_the_urdf_and_into_a_given_array(write_urdf):
         np.testing.assert_allclose(into, expected, rtol=1e-15)
     frictionless = pinadapt.JointFriction([0.0, 0.0], [0.0, 0.0])  # zero is allowed
     np.testing.assert_array_equal(frictionless.torque(dq), [0.0, 0.0])
+
+
+def test_parameter_scales_of_an_offset_body_count_half_the_parallel_axis_shift(ur5):
+    """r^2 = tr(I_c) / (2 m) + |c|^2 / 2, as the docstring says, on UR5's off-centre bodies."""
+    scales = ur5.dynamics_regressor.parameter_scales()
+    for j in range(1, ur5.model.njoints):
+        body = ur5.model.inertias[j]
+        m, c = body.mass, body.lever
+        r2 = max(np.trace(body.inertia) / (2 * m) + c @ c / 2, 0.01**2)
+        block = scales[10 * (j - 1) : 10 * j]
+        assert block[0] == pytest.approx(m)
+        assert block[1] == pytest.approx(m * np.sqrt(r2), rel=1e-12)
+        assert block[4] == pytest.approx(m * r2, rel=1e-12)
+    assert any(np.linalg.norm(ur5.model.inertias[j].lever) > 0.05 for j in range(1, 7))

@@ -62,6 +62,7 @@ CORE = [
     "pinadapt/sim/closed_loop.py",
     "pinadapt/sim/metrics.py",
     "pinadapt/sim/margins.py",
+    "pinadapt/sim/convergence.py",
 ]
 TEST_FILES = [
     "test_regressor.py",
@@ -79,6 +80,7 @@ TEST_FILES = [
     "test_simulate.py",
     "test_metrics.py",
     "test_margins.py",
+    "test_convergence.py",
 ]
 
 BINOPS = {

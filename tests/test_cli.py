@@ -176,3 +176,29 @@ def test_run_rejects_bad_options_in_one_line(args, message, capsys):
     assert main(["run", "--robot", "ur5", "--duration", "0.1", *args]) == 2
     err = capsys.readouterr().err
     assert re.search(message, err) and err.count("\n") == 1
+
+
+CTRL_C_DURING_IMPORT = """
+import builtins, os, signal, sys
+import pinadapt.cli
+assert "pinocchio" not in sys.modules, "pinadapt.cli must start without Pinocchio"
+real_import = builtins.__import__
+def ctrl_c_at_pinocchio(name, *args, **kwargs):
+    if name == "pinocchio":
+        os.kill(os.getpid(), signal.SIGINT)  # as a terminal's Ctrl-C while Pinocchio loads
+    return real_import(name, *args, **kwargs)
+builtins.__import__ = ctrl_c_at_pinocchio
+sys.exit(pinadapt.cli.main(["robots"]))
+"""
+
+
+def test_ctrl_c_while_the_command_starts_prints_one_line_and_exits_130():
+    import subprocess
+    import sys
+
+    done = subprocess.run(
+        [sys.executable, "-c", CTRL_C_DURING_IMPORT], capture_output=True, text=True, timeout=60
+    )
+    assert done.returncode == 130, done.stderr
+    assert done.stderr.strip().splitlines() == ["pinadapt: interrupted (Ctrl-C)"]
+    assert done.stdout == ""

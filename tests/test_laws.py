@@ -4,7 +4,15 @@ import numpy as np
 import pytest
 
 from pinadapt import EstimatorOverflowError, InputError
-from pinadapt.laws import ExponentialLaw, FixedLaw, SlotineLiLaw, StackedLaw, make_law, stack
+from pinadapt.laws import (
+    AdaptationScaling,
+    ExponentialLaw,
+    FixedLaw,
+    SlotineLiLaw,
+    StackedLaw,
+    make_law,
+    stack,
+)
 
 
 def run(law, initial, inputs, dt):
@@ -75,7 +83,35 @@ def test_exponential_overflow_raises_and_keeps_the_last_finite_state():
         law.update(np.array([0.0, -20.0, 0.0]), 1.0)
     assert info.value.parameter == 1
     assert info.value.integral == pytest.approx(-720.0)
+    assert info.value.limit == pytest.approx(-708.4, abs=0.05)  # c = g = 1, the docstring's
+    assert "s < -708.396" in str(info.value)
     np.testing.assert_array_equal(law.estimate, before)
+
+
+@pytest.mark.parametrize("scale", [1e300, 1e306, 4e307])
+def test_exponential_overflow_names_the_limit_its_scale_sets(scale):
+    """The limit moves with c: at c = 1e306 the estimate leaves double precision near s = 0,
+    not at the -709 of c = 1, and the message says so."""
+    law = ExponentialLaw(scale=scale, units="si")
+    law.reset(np.zeros(1))
+    limit = 2 * 0.5 * (np.log(np.finfo(float).max) - np.log(4.0) - np.log(scale)) * -scale
+    with pytest.raises(EstimatorOverflowError) as info:
+        law.update(np.array([1.001 * limit]), 1.0)
+    assert info.value.limit == pytest.approx(limit, rel=1e-12)
+    assert f"s < {limit:.6g}" in str(info.value)
+    law.update(np.array([0.999 * limit]), 1.0)  # just inside: finite
+    assert np.isfinite(law.estimate).all()
+
+
+def test_exponential_scale_leaving_double_precision_is_refused_naming_the_scale():
+    cases = [
+        (ExponentialLaw(1e308), None),
+        (ExponentialLaw(1e300), AdaptationScaling(np.full(2, 1e8), 1.0)),
+    ]
+    for law, scaling in cases:
+        with pytest.raises(InputError, match="scale .* too large"):
+            law.reset(np.zeros(2), scaling)
+    ExponentialLaw(4e307).reset(np.zeros(2))  # just below c = max / 4: accepted
 
 
 def test_exponential_estimate_overflowing_before_exp_itself_is_caught():

@@ -131,6 +131,17 @@ def test_smooth_sign_tends_to_sign_and_is_odd():
     assert sign(np.array([0.5]), 0.5)[0] == pytest.approx(np.tanh(1.0))
 
 
+@pytest.mark.parametrize("width", [1e-320, 1e-300, 1e-3, 1.0, 1e308])
+def test_smooth_sign_equals_tanh_without_overflow_for_any_width(width):
+    """tanh(x / width), even where x / width overflows (a subnormal width): no warning."""
+    x = np.array([-1e300, -2.5, -1e-310, 0.0, 3e-321, 0.7, 1e308])
+    with np.errstate(over="raise", invalid="raise", divide="raise"):
+        got = sign(x, width)
+    with np.errstate(over="ignore"):
+        want = np.tanh(x / width)
+    np.testing.assert_array_equal(got, want)
+
+
 def test_parameters_follow_pinocchio_order(two_link):
     p = two_link.parameters()
     assert p.shape == (20,)

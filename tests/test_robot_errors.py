@@ -8,10 +8,29 @@ import pytest
 import pinadapt
 from helpers import chain_urdf
 from pinadapt import InputError, PinadaptError, UnknownRobotError, URDFError
+from pinadapt.model.files import two_link_urdf
 
 
 def load_text(write_urdf, text):
     return pinadapt.load_robot(write_urdf(text))
+
+
+@pytest.mark.parametrize(
+    "source", ["http://example.com/arm.urdf", "https:/x/arm.urdf", "package://arm/arm.urdf"]
+)
+def test_url_is_refused_saying_urls_are_not_fetched(source):
+    with pytest.raises(URDFError) as info:
+        pinadapt.load_robot(source)
+    message = str(info.value)
+    assert message.startswith(source + ":")  # the text as given, not Path's "http:/"
+    assert "URLs are not fetched" in message
+
+
+def test_local_path_that_looks_like_a_url_still_loads(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "http:").mkdir()
+    (tmp_path / "http:" / "arm.urdf").write_bytes(two_link_urdf().read_bytes())
+    assert pinadapt.load_robot("http://arm.urdf").nv == 2
 
 
 def test_missing_file_names_the_path(tmp_path):
@@ -197,3 +216,15 @@ def test_every_error_is_a_pinadapt_error():
         pinadapt.MissingExtraError,
     ):
         assert issubclass(cls, PinadaptError)
+
+
+def test_bytes_that_are_not_utf8_are_named_with_their_line(tmp_path):
+    text = two_link_urdf().read_bytes().replace(b"<robot", b"<!-- caf\xe9 -->\n<robot", 1)
+    path = tmp_path / "latin.urdf"
+    path.write_bytes(text)
+    line = text[: text.index(b"\xe9")].count(b"\n") + 1
+    with pytest.raises(URDFError, match=rf"byte 0xe9 at line {line} is not UTF-8"):
+        pinadapt.load_robot(path)
+    declared = text.replace(b'<?xml version="1.0"?>', b'<?xml version="1.0" encoding="latin-1"?>')
+    path.write_bytes(declared)
+    assert b"latin-1" in declared and pinadapt.load_robot(path).nv == 2

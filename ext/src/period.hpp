@@ -29,6 +29,7 @@ struct EstimatorOverflow {
   std::string parameter;
   double integral;
   double time;
+  double limit;  // the integral at which this parameter's estimate leaves double precision
 };
 
 // The estimation law on a slice [start, start + size) of theta = [pi_hat; beta_hat].

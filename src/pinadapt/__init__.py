@@ -8,7 +8,9 @@ metrics), :mod:`pinadapt.studies` (scenarios, the paper, sweeps), :mod:`pinadapt
 public names.
 """
 
-from .controller import AdaptiveController
+import importlib
+from typing import TYPE_CHECKING
+
 from .errors import (
     EngineMismatchError,
     EstimatorOverflowError,
@@ -25,22 +27,84 @@ from .errors import (
     URDFError,
     URDFWarning,
 )
-from .laws import EstimationLaw, ExponentialLaw, FixedLaw, SlotineLiLaw, make_law
-from .model import JointFriction, Regressor, Robot, SlotineLiRegressor, load_robot, robot_names
-from .sim import (
-    MeasurementNoise,
-    Payload,
-    Plant,
-    PolynomialTrajectory,
-    Result,
-    SineDisturbance,
-    SineExcitation,
-    Trajectory,
-    cubic,
-    quintic,
-    simulate,
+
+if TYPE_CHECKING:
+    from .controller import AdaptiveController
+    from .laws import EstimationLaw, ExponentialLaw, FixedLaw, SlotineLiLaw, make_law
+    from .model import JointFriction, Regressor, Robot, SlotineLiRegressor, load_robot, robot_names
+    from .sim import (
+        MeasurementNoise,
+        Payload,
+        Plant,
+        PolynomialTrajectory,
+        Result,
+        SineDisturbance,
+        SineExcitation,
+        Trajectory,
+        cubic,
+        quintic,
+        simulate,
+    )
+    from .studies import Scenario, simulate_scenario
+
+#: Where each re-exported name lives: imported on first use (PEP 562), so that
+#: ``import pinadapt`` (and the ``pinadapt`` command's start, which must answer Ctrl-C with
+#: one line) does not wait for Pinocchio.
+_LAZY = {
+    "AdaptiveController": ".controller",
+    "EstimationLaw": ".laws",
+    "ExponentialLaw": ".laws",
+    "FixedLaw": ".laws",
+    "SlotineLiLaw": ".laws",
+    "make_law": ".laws",
+    "JointFriction": ".model",
+    "Regressor": ".model",
+    "Robot": ".model",
+    "SlotineLiRegressor": ".model",
+    "load_robot": ".model",
+    "robot_names": ".model",
+    "MeasurementNoise": ".sim",
+    "Payload": ".sim",
+    "Plant": ".sim",
+    "PolynomialTrajectory": ".sim",
+    "Result": ".sim",
+    "SineDisturbance": ".sim",
+    "SineExcitation": ".sim",
+    "Trajectory": ".sim",
+    "cubic": ".sim",
+    "quintic": ".sim",
+    "simulate": ".sim",
+    "Scenario": ".studies",
+    "simulate_scenario": ".studies",
+}
+_SUBPACKAGES = (
+    "cli",
+    "compiled",
+    "controller",
+    "laws",
+    "model",
+    "output",
+    "sim",
+    "studies",
+    "validation",
 )
-from .studies import Scenario, simulate_scenario
+
+
+def __getattr__(name: str):
+    """A re-exported name or a subpackage, imported when first asked for."""
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name], __name__), name)
+    elif name in _SUBPACKAGES:
+        value = importlib.import_module(f".{name}", __name__)
+    else:
+        raise AttributeError(f"module 'pinadapt' has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__) | set(_SUBPACKAGES))
+
 
 __version__ = "0.2.0"
 

@@ -89,22 +89,35 @@ class EstimatorOverflowError(SimulationError):
     Attributes:
         parameter: name (or index) of the first parameter whose integral overflowed.
         integral: the value of its running integral s.
+        limit: the integral at which this parameter's estimate leaves double precision (it
+            depends on its scale c and gain g), or None when not known.
 
     """
 
-    def __init__(self, parameter: str | int, integral: float, time: float | None = None):
+    def __init__(
+        self,
+        parameter: str | int,
+        integral: float,
+        time: float | None = None,
+        limit: float | None = None,
+    ):
         self.parameter = parameter
         self.integral = float(integral)
+        self.limit = None if limit is None else float(limit)
+        where = (
+            "(exp(-s) overflows for s < -709)"
+            if self.limit is None
+            else f"(with this parameter's scale and gain, for s < {self.limit:.6g})"
+        )
         super().__init__(
             f"exponential law overflow for parameter {parameter!r}: at running integral "
-            f"s = {integral:.6g} the estimate exceeds double precision (exp(-s) overflows "
-            "for s < -709)",
+            f"s = {integral:.6g} the estimate exceeds double precision {where}",
             time,
         )
 
     def at(self, time: float, parameter: str) -> EstimatorOverflowError:
         """The same error, told with the simulated time and the parameter's name."""
-        return EstimatorOverflowError(parameter, self.integral, time)
+        return EstimatorOverflowError(parameter, self.integral, time, self.limit)
 
 
 class EngineMismatchError(PinadaptError, RuntimeError):

@@ -124,6 +124,14 @@ class ExponentialLaw(EstimationLaw):
         # Largest exp(z) for which exp(2z) and 2c exp(2z) stay below half the largest double.
         log_max = math.log(np.finfo(float).max)
         log_half = 0.5 * (log_max - math.log(4.0) - math.log(max(1.0, scale.max())))
+        if log_half <= 0.0:  # no room even at s = 0: the first update would overflow
+            raise InputError(
+                f"exponential law scale {_text(self.scale)} is too large: it makes "
+                f"c = {scale.max():.6g} (the scale x the scaling's extents, SI units), and "
+                "the estimate initial + 2c (exp(-g s/2c) - exp(-g s/c)) leaves double "
+                f"precision at once for c above {np.finfo(float).max / 4:.6g}"
+            )
+        self._log_half = log_half
         self._half_limit = math.exp(log_half)
         self._z_cap = log_half + 1.0
         self._z = np.zeros(n)
@@ -144,7 +152,8 @@ class ExponentialLaw(EstimationLaw):
             bad = ~(half <= self._half_limit)
             if bad.any():
                 index = int(np.flatnonzero(bad)[0])
-                raise EstimatorOverflowError(index, z[index] / self._z_per_u[index])
+                per_u = self._z_per_u[index]
+                raise EstimatorOverflowError(index, z[index] / per_u, limit=self._log_half / per_u)
         estimate = half * half
         np.subtract(half, estimate, out=estimate)
         estimate *= 2.0 * self._c

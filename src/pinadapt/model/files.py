@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import errno
 import os
+import re
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -59,12 +60,17 @@ def robot_names() -> list[str]:
     return [TWO_LINK, *sorted(fixed)]
 
 
+#: A URL or URI such as ``http://...``, ``file:/...``, ``package://...`` (not ``C:/``).
+_URL = re.compile(r"([A-Za-z][A-Za-z0-9+.-]+):/")
+
+
 def locate(source: str | Path) -> RobotFiles:
     """Resolve ``source``: an existing path, ``"two_link"``, or an example-robot-data name.
 
     Raises:
         InputError: ``source`` is not a string or a path.
         UnknownRobotError: a name that is none of these, or a floating-base robot's name.
+        URDFError: a URL (``http://``, ``file://``, ...) that is not a local path.
 
     """
     if not isinstance(source, (str, os.PathLike)):
@@ -76,6 +82,14 @@ def locate(source: str | Path) -> RobotFiles:
         raise InputError(f"the robot path must be text, got {type(text).__name__}")
     if text == TWO_LINK:
         return RobotFiles(TWO_LINK, two_link_urdf(), package_dirs=(str(two_link_urdf().parent),))
+    url = _URL.match(text)
+    if url and not os.path.lexists(text):
+        raise URDFError(
+            text,
+            f"file not found, and it looks like a URL ({url.group(1)}:/...): pinadapt reads "
+            "local files only (URLs are not fetched; package:// is resolved only inside a "
+            "URDF): download the file and give its path",
+        )
     path = Path(text)
     if path.suffix.lower() == ".urdf" or os.path.lexists(text) or "/" in text:
         return RobotFiles(path.stem, path, package_dirs=_package_dirs_for(path))

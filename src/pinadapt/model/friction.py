@@ -67,7 +67,12 @@ def sign(x: np.ndarray, width: float | None = None, out: np.ndarray | None = Non
     """
     if width is None:
         return np.sign(x, out=out)
-    return np.tanh(np.asarray(x) / width, out=out)
+    # tanh is 1.0 in double precision beyond 20: clipping there first is exact and keeps
+    # x / width from overflowing for a tiny (even subnormal) width.
+    bound = 20.0 * width
+    y = np.clip(np.asarray(x, dtype=float), -bound, bound, out=out)
+    np.divide(y, width, out=y)
+    return np.tanh(y, out=y)
 
 
 def friction_regressor(dq_r: np.ndarray, sign_width: float | None = None) -> np.ndarray:

@@ -8,6 +8,7 @@ model it would build is not the one the text means (and they allow "billion laug
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from xml.parsers import expat
 
@@ -103,6 +104,26 @@ def parse_xml(data: bytes, max_top: tuple[str, int, str] | None = None) -> XMLDo
     try:
         parser.Parse(data, True)
     except expat.ExpatError as err:
-        raise XMLRefused(f"malformed XML: {err}") from None
+        raise XMLRefused(f"malformed XML: {err}{_encoding_hint(data, err)}") from None
     undeclared = {p: line for p, line in used.items() if p not in declared}
     return XMLDocument(roots[0], undeclared)
+
+
+def _encoding_hint(data: bytes, err: expat.ExpatError) -> str:
+    """Why expat found an invalid token, when the cause is bytes that are not UTF-8 in a
+    file that declares no other encoding.
+    """
+    if err.code != expat.errors.codes[expat.errors.XML_ERROR_INVALID_TOKEN]:
+        return ""
+    head = data[:200].lower()
+    if b"encoding=" in head and not re.search(rb"encoding=[\"']utf-?8[\"']", head):
+        return ""
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError as bad:
+        line = data.count(b"\n", 0, bad.start) + 1
+        return (
+            f" (byte {data[bad.start]:#04x} at line {line} is not UTF-8: save the file as "
+            "UTF-8 or declare its encoding)"
+        )
+    return ""

@@ -10,7 +10,7 @@ COMPILED := $(VENV)/.compiled
 EXT_SOURCES := ext/CMakeLists.txt ext/pyproject.toml ext/pinadapt_compiled/__init__.py \
 	$(wildcard ext/src/*.cpp ext/src/*.hpp)
 
-.PHONY: demo test fuzz lint docs dist-check compiled robot-matrix mutation weak-tests clean
+.PHONY: demo test fuzz fuzz-campaign lint docs dist-check compiled robot-matrix mutation weak-tests clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -48,6 +48,14 @@ test: $(COMPILED)
 # listed robot loaded (each case in its own subprocess with a timeout; tens of minutes).
 fuzz: $(STAMP)
 	PINADAPT_FUZZ_PROFILE=long $(BIN)/python -m pytest tests/test_fuzz.py -x -q
+
+# The fuzz campaign of issue 10 (tools/fuzz_campaign/): 1,360 cases (URDF mutants of two_link and
+# UR5, API calls, CLI options, Ctrl-C), each in its own subprocess, counted per outcome and per
+# failure class into .cache/fuzz_campaign/results-long.{jsonl,md} (about 40 min on one core).
+# FAMILY=urdf-value for one family.
+fuzz-campaign: $(STAMP)
+	nice -n 10 $(BIN)/python tools/fuzz_campaign/harness.py --profile long --jobs 1 \
+		$(if $(FAMILY),--family $(FAMILY))
 
 # Mutation testing of the core (tools/mutation.py): one line per module, then the total;
 # MODULES=controller for one module.

@@ -320,3 +320,28 @@ def test_missing_extension_falls_back_once_with_a_warning(monkeypatch, two_link)
         AdaptiveController(two_link, K=10, Lambda=5)  # said once only
     with pytest.raises(CompiledUnavailableError, match="not installed"):
         AdaptiveController(two_link, K=10, Lambda=5, compiled=True)
+
+
+@pytest.mark.parametrize(
+    "options, state, named",
+    [
+        ({"K": 1e308}, {}, "K up to 1e+308"),
+        ({"initial_parameters": [1e308] * 20}, {}, "estimates pi_hat"),
+        ({}, {"dq": [1e308, 1e308]}, "dq up to 1e+308"),
+        ({}, {"ddq_des": [1e308, 0.0]}, "ddq_des + Lambda de up to 1e+308"),
+    ],
+)
+def test_a_torque_leaving_double_precision_is_diagnosed_alike(two_link, options, state, named):
+    """The compiled period's non-finite torque names the term and its inputs, word for word
+    as the Python period does (not a generic "estimates or state too large")."""
+    options = {"K": 105.0, "Lambda": 110.0, **options}
+    messages = []
+    for controller in pair(two_link, "exponential", **options):
+        inputs = dict(q=two_link.q0, dq=np.zeros(2), q_des=two_link.q0 + 0.1)
+        inputs.update(dq_des=np.zeros(2), ddq_des=np.zeros(2))
+        inputs.update({k: np.array(v) for k, v in state.items()})
+        with pytest.raises(pinadapt.SimulationError) as info:
+            controller.step(**inputs, dt=1e-3)
+        messages.append(str(info.value))
+    assert messages[0] == messages[1]
+    assert named in messages[0] and "joint 'joint1'" in messages[0]

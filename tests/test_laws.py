@@ -265,3 +265,27 @@ def test_can_share_only_same_scalar_gains():
     assert not ExponentialLaw(2.0).can_share(ExponentialLaw(2.0, units="si"))
     assert not ExponentialLaw(np.ones(2)).can_share(ExponentialLaw(np.ones(2)))
     assert not ExponentialLaw().can_share(SlotineLiLaw())
+
+
+@pytest.mark.parametrize(
+    "law",
+    [
+        SlotineLiLaw(1e308),
+        SlotineLiLaw(np.full(2, 1e308)),
+        SlotineLiLaw(np.diag([1e308, 1.0])),
+        ExponentialLaw(gamma=1e308),
+    ],
+)
+def test_gain_leaving_double_precision_in_own_units_is_refused_without_warnings(law):
+    """gamma x l^2 overflows: an InputError naming the gain at reset (RuntimeWarnings are
+    errors in this suite), not an infinite estimate later."""
+    with pytest.raises(InputError, match="(?i)gamma.*double precision"):
+        law.reset(np.zeros(2), AdaptationScaling(np.full(2, 10.0), 1.0))
+    law.reset(np.zeros(2))  # in SI units the same gain is finite: accepted
+
+
+def test_non_finite_gain_matrix_is_named_on_one_line_with_its_entry():
+    gamma = np.diag([1.0] * 9 + [np.nan])
+    with pytest.raises(InputError) as info:
+        SlotineLiLaw(gamma).reset(np.zeros(10))
+    assert str(info.value) == "Gamma has non-finite entries (shape (10, 10); at [9, 9]: nan)"

@@ -37,7 +37,7 @@ void translate_simulation(const pinadapt::SimulationError& e) {
 
 void translate_overflow(const pinadapt::EstimatorOverflow& e) {
   bp::object cls = error_class("EstimatorOverflowError");
-  raise(cls, cls(e.parameter, e.integral, e.time, e.limit));
+  raise(cls, cls(e.parameter, e.integral, e.time, e.limit, e.dt));
 }
 
 Period* make_period(const pinocchio::Model& model, int calls, bool armature, const Matrix& K,

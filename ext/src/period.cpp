@@ -221,7 +221,7 @@ void Period::update(double dt) {
       const double half = std::exp(std::min(z, s.z_cap));
       if (!(half <= s.half_limit))  // also true for NaN; the running integral is z / z_per_u
         throw EstimatorOverflow{names_[s.start + i], z / s.z_per_u[i], time_ + dt,
-                                std::log(s.half_limit) / s.z_per_u[i]};
+                                std::log(s.half_limit) / s.z_per_u[i], dt};
       s.z_next[i] = z;
       theta_next_[s.start + i] = (half - half * half) * s.two_c[i] + initial_[s.start + i];
     }

@@ -30,6 +30,7 @@ struct EstimatorOverflow {
   double integral;
   double time;
   double limit;  // the integral at which this parameter's estimate leaves double precision
+  double dt;     // the period whose step took it there
 };
 
 // The estimation law on a slice [start, start + size) of theta = [pi_hat; beta_hat].

@@ -282,6 +282,8 @@ class AdaptiveController:
                 return self._period.step_checked(q, dq, q_des, dq_des, ddq_des, dt)
             except TypeError:  # not float arrays (a list, a string): the Python checks below
                 pass
+            except SimulationError as err:
+                raise self._diagnosed(err, q, dq, q_des, dq_des, ddq_des) from None
         robot, nv = self.robot, self.robot.nv
         return self.step_unchecked(
             robot.configuration(q, "q"),
@@ -292,19 +294,19 @@ class AdaptiveController:
             positive_scalar(dt, "dt"),
         )
 
-    def _why_not_finite(self, tau: np.ndarray, dq: np.ndarray) -> str:
+    def _why_not_finite(self, tau: np.ndarray, dq: np.ndarray, estimate=None) -> str:
         """Which term of the torque left double precision, and how large its inputs are."""
         joint = self.robot.joint_names[int(np.flatnonzero(~np.isfinite(tau))[0])]
+        estimate = self._estimator.estimate if estimate is None else estimate
         with np.errstate(over="ignore", invalid="ignore"):
-            model_term = self._Yx @ self._estimator.estimate
+            model_term = self._Yx @ estimate
         if not np.isfinite(model_term).all():
             return (
                 f"the torque of joint {joint!r} is not finite: the model term "
                 f"Y(q, dq, dq_r, ddq_r) pi_hat overflows (dq up to {_largest(dq)}, "
                 f"dq_r = dq_des + Lambda e up to {_largest(self._dq_r)}, "
                 f"ddq_r = ddq_des + Lambda de up to {_largest(self._ddq_r)}, "
-                f"estimates pi_hat (from initial_parameters) up to "
-                f"{_largest(self._estimator.estimate)})"
+                f"estimates pi_hat (from initial_parameters) up to {_largest(estimate)})"
             )
         return (
             f"the torque of joint {joint!r} is not finite: the feedback K sigma overflows "
@@ -316,37 +318,14 @@ class AdaptiveController:
         (float arrays of the right sizes).
         """
         if self._period is not None:
-            return self._period.step(q, dq, q_des, dq_des, ddq_des, dt)
-        de, dq_r, ddq_r, sigma = self._de, self._dq_r, self._ddq_r, self._sigma
-        with np.errstate(over="ignore", invalid="ignore"):  # a non-finite tau is refused below
-            error = pin.difference(self._model, q, q_des)
-            np.subtract(dq_des, dq, out=de)
-            if self._Lambda_diagonal is not None:
-                np.multiply(self._Lambda_diagonal, error, out=dq_r)
-                np.multiply(self._Lambda_diagonal, de, out=ddq_r)
-            else:
-                np.dot(self.Lambda, error, out=dq_r)
-                np.dot(self.Lambda, de, out=ddq_r)
-            dq_r += dq_des
-            ddq_r += ddq_des
-            np.subtract(dq_r, dq, out=sigma)
-
-            self.regressor(q, dq, dq_r, ddq_r, out=self._Y)
-            np.copyto(self._Yx_dq_r, dq_r)
-            sign(dq_r, self.sign_width, out=self._Yx_sign)
-            estimator = self._estimator
-            tau = self._Yx @ estimator.estimate
-            if self.K_schedule is not None:
-                M = pin.crba(self._model, self._data, q)
-                np.dot(M, sigma, out=self._scratch)
-                self._scratch *= self.K_schedule.bandwidth
-                tau += self._scratch
-            elif self._K_diagonal is not None:
-                tau += np.multiply(self._K_diagonal, sigma, out=self._scratch)
-            else:
-                tau += np.dot(self.K, sigma, out=self._scratch)
+            try:
+                return self._period.step(q, dq, q_des, dq_des, ddq_des, dt)
+            except SimulationError as err:
+                raise self._diagnosed(err, q, dq, q_des, dq_des, ddq_des) from None
+        tau = self._torque(q, dq, q_des, dq_des, ddq_des)
         if not np.isfinite(tau).all():
             raise SimulationError(self._why_not_finite(tau, dq), self.time)
+        sigma, estimator = self._sigma, self._estimator
         if self.prediction is not None:  # the torque of the period that just ended
             estimator.observe(*self.prediction.update(q, dq, self._torque, dt))
             self._torque = tau
@@ -364,6 +343,52 @@ class AdaptiveController:
                 self.time + dt,
             )
         self._time += dt
+        return tau
+
+    def _diagnosed(self, err: SimulationError, q, dq, q_des, dq_des, ddq_des) -> SimulationError:
+        """The compiled period's non-finite torque, told as the Python period tells it (which
+        term overflowed, from which inputs); other errors as they are.
+        """
+        if "torque is not finite" not in str(err):
+            return err
+        estimate = self.estimator.estimate  # brought up to date from the compiled state
+        with np.errstate(over="ignore", invalid="ignore"):
+            tau = self._torque(q, dq, q_des, dq_des, ddq_des, estimate)
+        if np.isfinite(tau).all():
+            return err
+        return SimulationError(self._why_not_finite(tau, dq, estimate), err.time)
+
+    def _torque(self, q, dq, q_des, dq_des, ddq_des, estimate=None) -> np.ndarray:
+        """tau = Y(q, dq, dq_r, ddq_r) theta_hat + K sigma (nv,), possibly not finite; fills
+        the period's buffers (dq_r, ddq_r, sigma, Y).
+        """
+        de, dq_r, ddq_r, sigma = self._de, self._dq_r, self._ddq_r, self._sigma
+        with np.errstate(over="ignore", invalid="ignore"):  # a non-finite tau is refused below
+            error = pin.difference(self._model, q, q_des)
+            np.subtract(dq_des, dq, out=de)
+            if self._Lambda_diagonal is not None:
+                np.multiply(self._Lambda_diagonal, error, out=dq_r)
+                np.multiply(self._Lambda_diagonal, de, out=ddq_r)
+            else:
+                np.dot(self.Lambda, error, out=dq_r)
+                np.dot(self.Lambda, de, out=ddq_r)
+            dq_r += dq_des
+            ddq_r += ddq_des
+            np.subtract(dq_r, dq, out=sigma)
+
+            self.regressor(q, dq, dq_r, ddq_r, out=self._Y)
+            np.copyto(self._Yx_dq_r, dq_r)
+            sign(dq_r, self.sign_width, out=self._Yx_sign)
+            tau = self._Yx @ (self._estimator.estimate if estimate is None else estimate)
+            if self.K_schedule is not None:
+                M = pin.crba(self._model, self._data, q)
+                np.dot(M, sigma, out=self._scratch)
+                self._scratch *= self.K_schedule.bandwidth
+                tau += self._scratch
+            elif self._K_diagonal is not None:
+                tau += np.multiply(self._K_diagonal, sigma, out=self._scratch)
+            else:
+                tau += np.dot(self.K, sigma, out=self._scratch)
         return tau
 
 

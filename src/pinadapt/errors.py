@@ -8,6 +8,8 @@ saying what it assumed.
 
 from __future__ import annotations
 
+import math
+
 
 class PinadaptError(Exception):
     """Root of every error pinadapt raises on purpose."""
@@ -91,6 +93,7 @@ class EstimatorOverflowError(SimulationError):
         integral: the value of its running integral s.
         limit: the integral at which this parameter's estimate leaves double precision (it
             depends on its scale c and gain g), or None when not known.
+        dt: the period [s] whose step u dt took the integral there, or None.
 
     """
 
@@ -100,15 +103,19 @@ class EstimatorOverflowError(SimulationError):
         integral: float,
         time: float | None = None,
         limit: float | None = None,
+        dt: float | None = None,
     ):
         self.parameter = parameter
         self.integral = float(integral)
         self.limit = None if limit is None else float(limit)
+        self.dt = None if dt is None else float(dt)
         where = (
             "(exp(-s) overflows for s < -709)"
             if self.limit is None
             else f"(with this parameter's scale and gain, for s < {self.limit:.6g})"
         )
+        if self.dt is not None and not math.isfinite(self.integral):
+            where += f": the step u dt itself overflowed, with dt = {self.dt:g} s"
         super().__init__(
             f"exponential law overflow for parameter {parameter!r}: at running integral "
             f"s = {integral:.6g} the estimate exceeds double precision {where}",
@@ -117,7 +124,7 @@ class EstimatorOverflowError(SimulationError):
 
     def at(self, time: float, parameter: str) -> EstimatorOverflowError:
         """The same error, told with the simulated time and the parameter's name."""
-        return EstimatorOverflowError(parameter, self.integral, time, self.limit)
+        return EstimatorOverflowError(parameter, self.integral, time, self.limit, self.dt)
 
 
 class EngineMismatchError(PinadaptError, RuntimeError):

@@ -23,7 +23,7 @@ def vector(value, size: int, name: str) -> np.ndarray:
     try:
         array = np.array(value, dtype=float)
     except (TypeError, ValueError, OverflowError):
-        raise InputError(f"{name} must be numbers of shape ({size},), got {value!r}") from None
+        raise InputError(f"{name} must be numbers of shape ({size},), got {shown(value)}") from None
     if array.shape != (size,):
         raise InputError(f"{name} must have shape ({size},), got {array.shape}")
     if not np.isfinite(array).all():
@@ -50,6 +50,12 @@ def positive_scalar(value, name: str) -> float:
     return number
 
 
+def shown(value, limit: int = 120) -> str:
+    """``repr(value)`` on one line, cut to ``limit`` characters (an error message's value)."""
+    text = " ".join(repr(value).split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def gain_matrix(value, size: int, name: str) -> np.ndarray:
     """A positive definite (size, size) gain from a scalar, a (size,) diagonal or a matrix.
 
@@ -61,10 +67,14 @@ def gain_matrix(value, size: int, name: str) -> np.ndarray:
         array = np.array(value, dtype=float)
     except (TypeError, ValueError, OverflowError):
         raise InputError(
-            f"{name} must be a number, ({size},) or ({size}, {size}), got {value!r}"
+            f"{name} must be a number, ({size},) or ({size}, {size}), got {shown(value)}"
         ) from None
     if not np.all(np.isfinite(array)):
-        raise InputError(f"{name} has non-finite entries: {value!r}")
+        where = tuple(int(i) for i in np.argwhere(~np.isfinite(array))[0])
+        raise InputError(
+            f"{name} has non-finite entries (shape {array.shape}; at {list(where)}: "
+            f"{float(array[where])!r})"
+        )
     if array.ndim == 0:
         array = array * np.eye(size)
     elif array.shape == (size,):

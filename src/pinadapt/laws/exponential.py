@@ -106,12 +106,12 @@ class ExponentialLaw(EstimationLaw):
         n = self._initial.size
         gain = per_parameter(self.gamma, n, "exponential law gamma")
         scale = per_parameter(self.scale, n, "exponential law scale")
-        if scaling is not None and self.units == "own":
-            scales = per_parameter(scaling.scales, n, "scaling")
-            gain = gain * scaling.reference * scales**2
-            extents = scales if scaling.extents is None else scaling.extents
-            scale = scale * per_parameter(extents, n, "scaling extents")
-        with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        with np.errstate(over="ignore", divide="ignore", invalid="ignore"):  # checked below
+            if scaling is not None and self.units == "own":
+                scales = per_parameter(scaling.scales, n, "scaling")
+                gain = gain * scaling.reference * scales**2
+                extents = scales if scaling.extents is None else scaling.extents
+                scale = scale * per_parameter(extents, n, "scaling extents")
             # The state is z = -g s / (2c), so that exp(-g s / (2c)) = exp(z).
             z_per_u = -0.5 * gain / scale
         if not (np.isfinite(scale).all() and np.isfinite(z_per_u).all() and scale.min() > 0):
@@ -153,7 +153,9 @@ class ExponentialLaw(EstimationLaw):
             if bad.any():
                 index = int(np.flatnonzero(bad)[0])
                 per_u = self._z_per_u[index]
-                raise EstimatorOverflowError(index, z[index] / per_u, limit=self._log_half / per_u)
+                raise EstimatorOverflowError(
+                    index, z[index] / per_u, limit=self._log_half / per_u, dt=dt
+                )
         estimate = half * half
         np.subtract(half, estimate, out=estimate)
         estimate *= 2.0 * self._c

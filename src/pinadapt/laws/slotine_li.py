@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InputError
 from ..validation import diagonal_of, gain_diagonal, gain_matrix, positive_scalar
 from .exponential import check_units, per_parameter
 from .law import AdaptationScaling, EstimationLaw, LawOption, register
@@ -51,12 +52,22 @@ class SlotineLiLaw(EstimationLaw):
         if scaling is not None and self.units == "own":
             scales = per_parameter(scaling.scales, n, "scaling") * np.sqrt(scaling.reference)
         diagonal = gain_diagonal(self.gamma, n, "Gamma")
-        if diagonal is None:  # a full matrix: L Gamma L in own units
-            gain = gain_matrix(self.gamma, n, "Gamma")
-            self._gain = gain if scales is None else scales[:, None] * gain * scales[None, :]
-            diagonal = diagonal_of(self._gain)
-        elif scales is not None:
-            diagonal = diagonal * scales**2
+        with np.errstate(over="ignore", invalid="ignore"):  # checked below
+            if diagonal is None:  # a full matrix: L Gamma L in own units
+                gain = gain_matrix(self.gamma, n, "Gamma")
+                self._gain = gain if scales is None else scales[:, None] * gain * scales[None, :]
+                scaled = self._gain
+                diagonal = diagonal_of(self._gain) if np.isfinite(scaled).all() else None
+            else:
+                if scales is not None:
+                    diagonal = diagonal * scales**2
+                scaled = diagonal
+        if not np.isfinite(scaled).all():
+            raise InputError(
+                f"Gamma {_text(self.gamma)} in the parameters' own units leaves double "
+                "precision in SI units (Gamma x their scales l^2 x gamma_ref): give a smaller "
+                "Gamma"
+            )
         self._diagonal = diagonal
         self._publish(estimate)
 
@@ -77,9 +88,8 @@ class SlotineLiLaw(EstimationLaw):
 
     def describe(self) -> str:
         """``"slotine-li (Gamma ..., own units)"``."""
-        gain = np.asarray(self.gamma)
-        text = f"{float(gain):g}" if gain.ndim == 0 else f"shape {gain.shape}"
-        return f"{self.name} (Gamma {text}, {'own' if self.units == 'own' else 'SI'} units)"
+        units = "own" if self.units == "own" else "SI"
+        return f"{self.name} (Gamma {_text(self.gamma)}, {units} units)"
 
     def can_share(self, other: EstimationLaw) -> bool:
         """Same law with the same scalar Gamma and units."""
@@ -91,3 +101,8 @@ class SlotineLiLaw(EstimationLaw):
             and float(self.gamma) == float(other.gamma)
             and self.units == other.units
         )
+
+
+def _text(gamma) -> str:
+    gain = np.asarray(gamma)
+    return f"{float(gain):g}" if gain.ndim == 0 else f"shape {gain.shape}"

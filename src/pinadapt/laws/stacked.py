@@ -67,7 +67,7 @@ class StackedLaw(EstimationLaw):
                 for other, state in zip(self.laws, states, strict=True):
                     vars(other).update(state)
                 raise EstimatorOverflowError(
-                    part.start + int(err.parameter), err.integral, limit=err.limit
+                    part.start + int(err.parameter), err.integral, limit=err.limit, dt=err.dt
                 ) from None
         self._publish(np.concatenate([law.estimate for law in self.laws]))
 

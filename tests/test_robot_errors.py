@@ -43,7 +43,7 @@ def test_missing_file_names_the_path(tmp_path):
 def test_a_folder_is_not_a_urdf(tmp_path):
     folder = tmp_path / "robot.urdf"
     folder.mkdir()
-    with pytest.raises(URDFError, match="not a file"):
+    with pytest.raises(URDFError, match="is a folder, not a URDF file"):
         pinadapt.load_robot(folder)
 
 

@@ -162,3 +162,35 @@ def test_row_writer_widens_its_header_and_keeps_every_row(tmp_path):
         {"a": "3", "b": "", "c": "4"},
         {"a": "", "b": "5", "c": ""},
     ]
+
+
+@pytest.mark.parametrize(
+    "option, value, named",
+    [
+        ("--K", "nan", "K"),
+        ("--K", "-1", "K"),
+        ("--Lambda", "0", "Lambda"),
+        ("--robot", "nope", "nope"),
+    ],
+)
+def test_cli_sweep_refuses_a_bad_setting_before_any_run(tmp_path, capsys, option, value, named):
+    out = tmp_path / "s"
+    status = main(
+        ["sweep", option, value, "--duration", "0.05", "--no-progress", "--out", str(out)]
+    )
+    assert status == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and error[0].startswith("pinadapt: error: ") and named in error[0]
+    assert not (out / "sweep.csv").exists()
+
+
+def test_cli_sweep_whose_every_run_fails_still_writes_its_rows_and_figure(tmp_path, capsys):
+    """--friction-scale 1e9: every run is refused (sub-step cap); each is a row, the figure
+    says that no run defined the measure, the command says how many failed."""
+    args = ["sweep", "--friction-scale", "1e9", "--duration", "0.05", "--no-progress"]
+    assert main([*args, "--workers", "1", "--out", str(tmp_path)]) == 0
+    with (tmp_path / "sweep.csv").open() as file:
+        rows = list(csv.DictReader(file))
+    assert len(rows) == 2 and all(r["status"] != "completed" for r in rows)
+    assert (tmp_path / "sweep.png").stat().st_size > 5_000
+    assert "2 stopped early or failed" in capsys.readouterr().out

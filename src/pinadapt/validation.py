@@ -202,13 +202,27 @@ def check_numbers(
     nonnegative: tuple[str, ...] = (),
     finite: tuple[str, ...] = (),
     optional_nonnegative: tuple[str, ...] = (),
+    gains: tuple[str, ...] = (),
 ) -> None:
     """Check the named numeric fields of a settings object (a dataclass's ``__post_init__``).
+
+    ``gains`` are None or a gain as :func:`gain_matrix` takes it: every entry finite, a
+    scalar or a vector's entries > 0 (a matrix's definiteness is checked with its robot).
 
     Raises:
         InputError: naming the first field that is not a finite number of its kind.
 
     """
+    for name in gains:
+        value = getattr(settings, name)
+        if value is None:
+            continue
+        try:
+            array = np.array(value, dtype=float)
+        except (TypeError, ValueError, OverflowError):
+            raise InputError(f"{name} must be a number or numbers, got {shown(value)}") from None
+        if not np.all(np.isfinite(array)) or (array.ndim < 2 and not np.all(array > 0)):
+            raise InputError(f"{name} must be finite and > 0, got {shown(value)}")
     for name in positive:
         number(getattr(settings, name), name, minimum=0.0, strict=True)
     for name in nonnegative:

@@ -2091,7 +2091,7 @@ def cli_cases() -> list[Case]:
                 f"run --robot {r[:30]!r}",
                 ["run", f"--robot={r}", "--duration", "0.05"],
                 exp,
-                [r.strip()[:20] or "robot", "robot"],
+                [r.strip()[:20] or "robot", "robot"] + (["folder"] if r == "{tmp}" else []),
                 setup=files,
                 fast=r == "loop.urdf",
             )

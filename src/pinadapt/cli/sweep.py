@@ -58,6 +58,7 @@ def main(args: argparse.Namespace) -> int:
 
     Returns 130 after Ctrl-C (the finished rows stay in the CSV).
     """
+    from ..model.loading import load_robot
     from ..output.figures import sweep_figure
     from ..output.files import RowWriter
     from ..studies.executors import SweepInterrupted, run_sweep
@@ -76,6 +77,9 @@ def main(args: argparse.Namespace) -> int:
         "seed": list(range(seeds)),
     }
     cases = grid(**values)
+    for robot in dict.fromkeys(values["robot"]):  # a robot that cannot load: before the work
+        if robot is not None:
+            load_robot(robot)
     table = args.out / "sweep.csv"
     writer = RowWriter(table)
     start = time.perf_counter()

@@ -151,7 +151,8 @@ def read_description(path: Path) -> bytes:
     except ValueError as err:  # a NUL byte in the path
         raise URDFError(str(path), f"not a usable path: {err}") from None
     if not path.is_file():
-        raise URDFError(str(path), "not a file")
+        kind = "a folder" if path.is_dir() else "not a regular file (a device, a pipe...)"
+        raise URDFError(str(path), f"is {kind}, not a URDF file")
     if status.st_size > MAX_FILE_BYTES:
         raise URDFError(
             str(path),

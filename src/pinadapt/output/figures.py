@@ -314,7 +314,8 @@ def save_figures(
 
 def sweep_figure(rows: Sequence[Mapping], measure: str = "error_rms_total"):
     """``measure`` of a sweep's rows against the first setting that varies (other than law),
-    one line per law with the min-max band over the other settings.
+    one line per law with the min-max band over the other settings; rows without the
+    measure (runs that failed or stopped before it was defined) are left out.
     """
     # A row holds its settings first, then "status" and the measures.
     keys = list(dict.fromkeys(k for row in rows for k in list(row)[: list(row).index("status")]))
@@ -323,10 +324,14 @@ def sweep_figure(rows: Sequence[Mapping], measure: str = "error_rms_total"):
     ax = axes[0, 0]
     laws = list(dict.fromkeys(r["law"] for r in rows))
     x_key = varying[0] if varying else None
+    drawn = 0
     for i, law in enumerate(laws):
-        mine = [r for r in rows if r["law"] == law]
-        xs = sorted({r[x_key] for r in mine}) if x_key else [0]
+        mine = [r for r in rows if r["law"] == law and r.get(measure) is not None]
+        xs = sorted({r[x_key] for r in mine}) if x_key else ([0] if mine else [])
         values = [[r[measure] for r in mine if x_key is None or r[x_key] == x] for x in xs]
+        if not xs:
+            continue
+        drawn += len(mine)
         mean = [np.mean(v) for v in values]
         ax.plot(xs, mean, "o-", color=f"C{i}", label=law)
         ax.fill_between(
@@ -334,9 +339,12 @@ def sweep_figure(rows: Sequence[Mapping], measure: str = "error_rms_total"):
         )
     ax.set_xlabel(x_key or "case")
     ax.set_ylabel(measure.replace("_", " "))
-    ax.set_yscale("log")
+    if drawn:
+        ax.set_yscale("log")
+        ax.legend()
+    else:
+        ax.text(0.5, 0.5, f"no run defined {measure}", ha="center", transform=ax.transAxes)
     ax.grid(alpha=0.3, which="both")
-    ax.legend()
     others = ", ".join(varying[1:]) or "nothing else"
-    fig.suptitle(f"{measure} over {len(rows)} runs (band: min-max over {others})")
+    fig.suptitle(f"{measure} over {drawn} of {len(rows)} runs (band: min-max over {others})")
     return fig

@@ -103,6 +103,7 @@ class Scenario:
             nonnegative=("friction_scale", "noise_position", "noise_velocity"),
             finite=("amplitude",),
             optional_nonnegative=("payload_mass", "payload_time"),
+            gains=("K", "Lambda"),
         )
         count(self.seed, "seed", minimum=0)
         periods(self.duration, self.dt)

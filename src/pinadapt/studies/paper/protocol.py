@@ -72,6 +72,7 @@ class PaperProtocol:
                 "payload_time",
             ),
             finite=("disturbance_amplitude", "disturbance_frequency"),
+            gains=("K", "Lambda"),
         )
         count(self.seed, "seed", minimum=0)
         periods(self.duration, self.dt)

@@ -499,10 +499,19 @@ def differences(moving: dict, merged: dict, dump: dict) -> list[str]:
             if not _close(joint[key], value):
                 found.append(f"{name}: {key} {joint[key]} for {value}")
         m, c, inertia = merged.get(name, (0.0, np.zeros(3), np.zeros((3, 3))))
-        same = _close(joint["mass"], m) and _close(joint["com"], c)
-        if not (same and _close(joint["inertia"], inertia)):
-            found.append(f"{name}: body mass {joint['mass']} for {m}")
+        have = _dynamic(joint["mass"], joint["com"], joint["inertia"])
+        if not _close(have, _dynamic(m, c, inertia)):
+            found.append(f"{name}: body (mass {joint['mass']}, COM {joint['com']}) for ({m}, {c})")
     return found
+
+
+def _dynamic(mass, com, inertia) -> np.ndarray:
+    """(m, m c, I about the joint origin): what the dynamics see (a massless body's COM
+    does not count)."""
+    c, inertia = np.asarray(com, float), np.asarray(inertia, float)
+    with np.errstate(all="ignore"):
+        about_origin = inertia + mass * (c @ c * np.eye(3) - np.outer(c, c))
+        return np.concatenate(([mass], mass * c, about_origin.ravel()))
 
 
 def judge_urdf(text: str, cwd: Path, hints=()) -> str:

@@ -144,6 +144,7 @@ STRUCTURE = {
 @given(site=st.sampled_from(SCALAR_SITES), value=number_text)
 @example(site=SCALAR_SITES[0], value="1e308")
 @example(site=SCALAR_SITES[5], value="-1")
+@example(site=SCALAR_SITES[0], value="-0")  # a massless body: its COM does not count
 def test_urdf_number_is_clean_error_or_model_equals_file(tmp_path_factory, site, value):
     path, attr, hints = site
     outcome = judge_urdf(mutate(path, attr, value), tmp_path_factory.mktemp("u"), hints)

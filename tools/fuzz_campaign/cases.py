@@ -2278,7 +2278,12 @@ def sigint(cid, title, args, trigger, check=None, timeout=120.0, fast=False):
 
 def _needs(*names, quick=None, later_laws=False):
     def check(tmp: Path, run: dict) -> list[str]:
-        flags = [f"lost:{n}" for n in names if not list(tmp.rglob(n))]
+        # A Ctrl-C that lands before any work (a one-line "interrupted", no output at all)
+        # has nothing to keep; otherwise every named output must be on disk.
+        nothing_started = not run["stdout"].strip() and run["stderr"].strip() == (
+            "pinadapt: interrupted (Ctrl-C)"
+        )
+        flags = [] if nothing_started else [f"lost:{n}" for n in names if not list(tmp.rglob(n))]
         if later_laws:  # the interrupt hit the first law: did the others run to the end anyway?
             lines = [
                 l for l in run["stdout"].splitlines() if l.startswith(("slotine-li:", "none:"))
@@ -2314,9 +2319,9 @@ def sigint_cases() -> list[Case]:
     return [
         sigint(
             "int-sweep-w2-mid",
-            "Ctrl-C in sweep --workers 2 once 3 of 16 runs are done",
+            "Ctrl-C in sweep --workers 2 once 2 of 16 runs are done (the pool reports in pairs)",
             sweep + ["--workers", "2"],
-            {"stderr": " 3/16 "},
+            {"stderr": " 2/16 "},
             _needs("sweep.csv", quick=15),
             fast=True,
         ),

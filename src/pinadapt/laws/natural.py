@@ -71,7 +71,10 @@ class NaturalLaw(EstimationLaw):
 
     Args:
         gamma: positive scalar, times the designed gamma_ref (dimensionless).
-        rate: leakage rate rho >= 0 toward the initial estimate [1/s].
+        rate: leakage rate rho >= 0 toward the initial estimate [1/s]. The default 1/s is
+            the lowest of 0.2, 0.5, 1 with which the 60 s drift study completes on two_link
+            and UR5 at the default design (with 0.2 the estimate leaves double precision at
+            6 s on two_link and 30 s on UR5; with 0.5 at 28 s on two_link).
 
     """
 
@@ -82,11 +85,11 @@ class NaturalLaw(EstimationLaw):
     )
     options = (
         LawOption("gamma", 1.0, "1", "gain, times gamma_ref (own units)"),
-        LawOption("rate", 0.2, "1/s", "leakage toward the prior, in the same metric (0: none)"),
+        LawOption("rate", 1.0, "1/s", "leakage toward the prior, in the same metric (0: none)"),
     )
     physically_consistent = True
 
-    def __init__(self, gamma: float = 1.0, rate: float = 0.2):
+    def __init__(self, gamma: float = 1.0, rate: float = 1.0):
         self.gamma = positive_scalar(gamma, "natural law gamma")
         self.rate = float(rate)
         if not (np.isfinite(self.rate) and self.rate >= 0):
@@ -116,7 +119,7 @@ class NaturalLaw(EstimationLaw):
         self._layout = layout
         self._rate = self.gamma * scaling.reference
         start, stop = layout.other, layout.other + 10 * layout.bodies
-        self._gradient = self._rate * scaling.scales**2
+        self._gradient = self.gamma * scaling.unit_gain(estimate.size)
         self._lower = np.full(estimate.size, -np.inf)
         self._lower[stop:] = 0.0
         estimate[stop:] = np.maximum(estimate[stop:], 0.0)
@@ -175,6 +178,12 @@ class NaturalLaw(EstimationLaw):
             rows = slice(start + 10 * b, start + 10 * b + 10)
             gain[rows, rows] = self._rates[b] * block
         return gain
+
+    def design_multiple(self) -> float:
+        """gamma: the body blocks follow J, so the mean-diagonal match above is not the
+        design margin; the scenario rescales gamma_ref so that rho_K = gamma x margin.
+        """
+        return self.gamma
 
     def describe(self) -> str:
         """``"natural (gamma ..., leakage ... /s, own units)"``."""

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..validation import diagonal_of, gain_diagonal, gain_matrix, positive_scalar
-from .exponential import check_units, per_parameter
+from .exponential import check_units
 from .law import AdaptationScaling, EstimationLaw, LawOption, register
 
 
@@ -50,7 +50,7 @@ class SlotineLiLaw(EstimationLaw):
         n = estimate.size
         scales = None
         if scaling is not None and self.units == "own":
-            scales = per_parameter(scaling.scales, n, "scaling") * np.sqrt(scaling.reference)
+            scales = np.sqrt(scaling.unit_gain(n))
         diagonal = gain_diagonal(self.gamma, n, "Gamma")
         with np.errstate(over="ignore", invalid="ignore"):  # checked below
             if diagonal is None:  # a full matrix: L Gamma L in own units

@@ -322,7 +322,7 @@ class AdaptiveController:
                 return self._period.step(q, dq, q_des, dq_des, ddq_des, dt)
             except SimulationError as err:
                 raise self._diagnosed(err, q, dq, q_des, dq_des, ddq_des) from None
-        tau = self._torque(q, dq, q_des, dq_des, ddq_des)
+        tau = self._model_torque(q, dq, q_des, dq_des, ddq_des)
         if not np.isfinite(tau).all():
             raise SimulationError(self._why_not_finite(tau, dq), self.time)
         sigma, estimator = self._sigma, self._estimator
@@ -353,12 +353,12 @@ class AdaptiveController:
             return err
         estimate = self.estimator.estimate  # brought up to date from the compiled state
         with np.errstate(over="ignore", invalid="ignore"):
-            tau = self._torque(q, dq, q_des, dq_des, ddq_des, estimate)
+            tau = self._model_torque(q, dq, q_des, dq_des, ddq_des, estimate)
         if np.isfinite(tau).all():
             return err
         return SimulationError(self._why_not_finite(tau, dq, estimate), err.time)
 
-    def _torque(self, q, dq, q_des, dq_des, ddq_des, estimate=None) -> np.ndarray:
+    def _model_torque(self, q, dq, q_des, dq_des, ddq_des, estimate=None) -> np.ndarray:
         """tau = Y(q, dq, dq_r, ddq_r) theta_hat + K sigma (nv,), possibly not finite; fills
         the period's buffers (dq_r, ddq_r, sigma, Y).
         """

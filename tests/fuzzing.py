@@ -45,9 +45,25 @@ def _limits() -> None:
     resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
 
 
-def run(argv, cwd, timeout: float = TIMEOUT, interrupt_after: float | None = None) -> dict:
-    """Run ``argv`` in its own process group; with ``interrupt_after`` [s], send Ctrl-C
-    (SIGINT to the group) then. Returns rc, timed_out, stdout, stderr, after_sigint [s].
+def _cpu_seconds(pid: int) -> float:
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return 0.0
+
+
+def run(
+    argv,
+    cwd,
+    timeout: float = TIMEOUT,
+    interrupt_after: float | None = None,
+    interrupt_cpu: float | None = None,
+) -> dict:
+    """Run ``argv`` in its own process group; with ``interrupt_after`` [s] of wall time, or
+    ``interrupt_cpu`` [s] of the command's own CPU time (independent of the machine's load),
+    send Ctrl-C (SIGINT to the group) then. Returns rc, timed_out, stdout, stderr,
+    after_sigint [s].
     """
     env = dict(os.environ, MPLBACKEND="Agg", PYTHONUNBUFFERED="1")
     proc = subprocess.Popen(
@@ -68,6 +84,14 @@ def run(argv, cwd, timeout: float = TIMEOUT, interrupt_after: float | None = Non
             except subprocess.TimeoutExpired:
                 os.killpg(proc.pid, signal.SIGINT)
                 sent = time.monotonic()
+        elif interrupt_cpu is not None:
+            deadline = time.monotonic() + timeout
+            while proc.poll() is None and time.monotonic() < deadline:
+                if _cpu_seconds(proc.pid) >= interrupt_cpu:
+                    os.killpg(proc.pid, signal.SIGINT)
+                    sent = time.monotonic()
+                    break
+                time.sleep(0.02)
         out, err = proc.communicate(timeout=timeout)
         timed_out = False
     except subprocess.TimeoutExpired:
@@ -251,7 +275,7 @@ def judge_api(result, expect: str, hints=()) -> str:
 
 #: A number as the loader reads it: ASCII decimal, surrounding spaces allowed (warned).
 STRICT = re.compile(r"\s*[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\s*\Z", re.ASCII)
-#: Magnitudes the loader refuses.
+#: Magnitudes the loader refuses (masses, inertias, origins, dynamics; not limits or axes).
 LARGEST = 1e9
 
 
@@ -259,23 +283,23 @@ class Invalid(Exception):
     """The file is not one the loader must accept."""
 
 
-def _num(raw, where) -> float:
+def _num(raw, where, bounded: bool = True) -> float:
     if raw is None or not STRICT.match(raw):
         raise Invalid(f"{where}: {raw!r}")
     value = float(raw)
-    if not math.isfinite(value) or abs(value) > LARGEST:
+    if not math.isfinite(value) or (bounded and abs(value) > LARGEST):
         raise Invalid(f"{where}: {raw!r}")
     return value
 
 
-def _vec(el, attr, where) -> np.ndarray:
+def _vec(el, attr, where, bounded: bool = True) -> np.ndarray:
     raw = None if el is None else el.get(attr)
     if raw is None:
         return np.zeros(3)
     tokens = raw.split()
     if len(tokens) != 3:
         raise Invalid(f"{where} {attr}: {raw!r}")
-    return np.array([_num(t, f"{where} {attr}") for t in tokens])
+    return np.array([_num(t, f"{where} {attr}", bounded) for t in tokens])
 
 
 def _rpy(r, p, y) -> np.ndarray:
@@ -346,9 +370,10 @@ def _joint(el, links) -> dict:
         if axes:
             if axes[0].get("xyz") is None:
                 raise Invalid(f"{where}: <axis> without xyz")
-            raw = _vec(axes[0], "xyz", where)
+            raw = _vec(axes[0], "xyz", where, bounded=False)
             if not np.max(np.abs(raw)) > 0:
                 raise Invalid(f"{where}: zero axis")
+            raw = raw / np.max(np.abs(raw))  # no overflow in the norm of 1e308 1e308 0
             axis = raw / np.linalg.norm(raw)
         found = el.findall("limit")
         if len(found) > 1 or (kind != "continuous" and not found):
@@ -357,12 +382,12 @@ def _joint(el, links) -> dict:
             limit = found[0]
             for key in ("effort", "velocity"):
                 if limit.get(key) is not None:
-                    limits[key] = _num(limit.get(key), f"{where} {key}")
+                    limits[key] = _num(limit.get(key), f"{where} {key}", bounded=False)
                     if limits[key] < 0:
                         raise Invalid(f"{where}: negative {key}")
             if kind != "continuous":
-                limits["lower"] = _num(limit.get("lower", "0"), f"{where} lower")
-                limits["upper"] = _num(limit.get("upper", "0"), f"{where} upper")
+                limits["lower"] = _num(limit.get("lower", "0"), f"{where} lower", bounded=False)
+                limits["upper"] = _num(limit.get("upper", "0"), f"{where} upper", bounded=False)
                 if limits["lower"] > limits["upper"]:
                     raise Invalid(f"{where}: lower > upper")
         dynamics = el.findall("dynamics")

@@ -219,9 +219,10 @@ sizes = st.one_of(st.sampled_from([1e9, 1e-12, 0.05, 1e-3]), st.floats())
 @example(duration=1e9, dt=1e-3)
 @example(duration=0.05, dt=1e-12)
 def test_run_size_is_clean_error_or_finite_run(tmp_path_factory, duration, dt):
+    d, h = str(duration), str(dt)  # "inf", "nan" as float("inf"), float("nan")
     code = f"""
     plant, ctrl, traj = paper_case("exponential")
-    out = pinadapt.simulate(plant, ctrl, traj, duration={duration!r}, dt={dt!r})
+    out = pinadapt.simulate(plant, ctrl, traj, duration=float({d!r}), dt=float({h!r}))
     """
     run_ = run_api(code, tmp_path_factory.mktemp("a"))
     outcome = judge_api(run_, "either", ["duration", "dt"])
@@ -284,6 +285,8 @@ def option_clearly_invalid(option: str, value: str) -> bool:
 @settings(FUZZ)
 @given(option=st.sampled_from(RUN_OPTIONS), value=option_value)
 @example(option="--viscous", value="1e9")
+@example(option="--coulomb", value="1e308")  # its diagnostics overflow: None, no warning
+@example(option="--noise-position", value="1e308")  # 2a overflows: refused naming it
 def test_run_option_is_clean_error_or_finite_run(tmp_path_factory, option, value):
     tmp = tmp_path_factory.mktemp("c")
     args = ["run", "--robot", "two_link", "--out", "o", "--no-figures", f"{option}={value}"]
@@ -336,16 +339,19 @@ INTERRUPTS = [
     # 400 s per law: each law left would take tens of seconds even compiled, so a command that
     # goes on with the other laws fails the bound below; within it, the finished samples of
     # the interrupted law are written (a few seconds on a busy first run).
+    # The trigger: (wall seconds, None) or (None, CPU seconds of the command itself).
     ("run, 3 laws", ["run", "--robot", "two_link", *LAWS3, "--duration", "400", "--out", "o",
-                     "--no-figures"], 4.0, "o/metrics.json"),
+                     "--no-figures"], (4.0, None), "o/metrics.json"),
 ]  # fmt: skip
 if LONG:
+    # Sweeps of 16 runs of 40 s (about 2.5 s each compiled): the Ctrl-C lands mid-sweep.
     INTERRUPTS += [
-        ("sweep, 2 workers", ["sweep", "--workers", "2", "--seeds", "8", "--duration", "2",
-                              "--no-progress", "--out", "s"], 12.0, "s/sweep.csv"),
-        ("sweep, 1 worker", ["sweep", "--workers", "1", "--seeds", "8", "--duration", "2",
-                             "--no-progress", "--out", "s"], 8.0, "s/sweep.csv"),
-        ("reproduce", ["reproduce", "--out", "r"], 8.0, "r/metrics.json"),
+        ("sweep, 2 workers", ["sweep", "--workers", "2", "--seeds", "8", "--duration", "40",
+                              "--no-progress", "--out", "s"], (8.0, None), "s/sweep.csv"),
+        ("sweep, 1 worker", ["sweep", "--workers", "1", "--seeds", "8", "--duration", "40",
+                             "--no-progress", "--out", "s"], (8.0, None), "s/sweep.csv"),
+        # reproduce takes ~3 CPU s after its imports: at 2 CPU s, in a case or the figures.
+        ("reproduce", ["reproduce", "--out", "r"], (None, 2.0), "r/metrics.json"),
     ]  # fmt: skip
 
 
@@ -353,7 +359,9 @@ if LONG:
 def test_ctrl_c_stops_the_command_keeps_finished_results_one_line(
     tmp_path, label, args, after, kept
 ):
-    result = run(pinadapt_command() + args, tmp_path, timeout=90, interrupt_after=after)
+    wall, cpu = after
+    command = pinadapt_command() + args
+    result = run(command, tmp_path, timeout=90, interrupt_after=wall, interrupt_cpu=cpu)
     assert result["after_sigint"] is not None, f"{label}: finished before Ctrl-C"
     assert not result["timed_out"], f"{label}: still running after Ctrl-C"
     assert result["after_sigint"] < 15, f"{label}: went on {result['after_sigint']:.1f} s"

@@ -140,11 +140,11 @@ def test_ctrl_c_stops_a_process_pool_sweep_with_its_rows_on_disk(tmp_path):
         process.kill()
     assert process.returncode == 130
     last = err.strip().splitlines()[-1]  # (a warning of pinadapt's may come before it)
-    assert last.startswith("pinadapt sweep: interrupted:") and "Traceback" not in err
+    assert last.startswith("pinadapt: interrupted") and "Traceback" not in err
     with table.open() as file:
         rows = list(csv.DictReader(file))
     assert 2 <= len(rows) < 80 and all(r["status"] and r["error_rms_1"] for r in rows)
-    finished = int(err.split("interrupted: ")[1].split(" of")[0])
+    finished = int(err.split("interrupted (Ctrl-C): ")[1].split(" of")[0])
     assert finished == len(rows)
 
 

@@ -196,6 +196,21 @@ def output_folder(path) -> Path:
     return folder
 
 
+def noise_amplitude(value, name: str) -> float:
+    """A noise amplitude a >= 0 whose draws U(-a, a) stay finite (2a finite).
+
+    Raises:
+        InputError: naming ``name`` and the value.
+
+    """
+    amplitude = number(value, name, minimum=0.0)
+    if not np.isfinite(2.0 * amplitude):
+        raise InputError(
+            f"{name} {amplitude:g} is beyond double precision (noise draws U(-a, a) need 2a finite)"
+        )
+    return amplitude
+
+
 def check_numbers(
     settings,
     positive: tuple[str, ...] = (),

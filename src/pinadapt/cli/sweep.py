@@ -93,7 +93,7 @@ def main(args: argparse.Namespace) -> int:
             chunk_size=args.chunk_size,
         )
     except SweepInterrupted as stop:
-        print(f"pinadapt sweep: {stop}; their rows are in {table}", file=sys.stderr)
+        print(f"pinadapt: {stop}; their rows are in {table}", file=sys.stderr)
         return 130
     finally:
         writer.close()

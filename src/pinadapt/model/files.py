@@ -10,6 +10,7 @@ from importlib import resources
 from pathlib import Path
 
 from ..errors import InputError, UnknownRobotError, URDFError
+from ..validation import shown
 
 #: Largest URDF file read [bytes]; published arm URDFs are below 200 kB.
 MAX_FILE_BYTES = 16 * 1024 * 1024
@@ -74,9 +75,8 @@ def locate(source: str | Path) -> RobotFiles:
 
     """
     if not isinstance(source, (str, os.PathLike)):
-        raise InputError(
-            f"the robot must be a URDF path or a robot name (str), got {type(source).__name__}"
-        )
+        given = "None" if source is None else f"{shown(source, 60)} ({type(source).__name__})"
+        raise InputError(f"the robot must be a URDF path or a robot name (str), got {given}")
     text = os.fspath(source)
     if not isinstance(text, str):
         raise InputError(f"the robot path must be text, got {type(text).__name__}")

@@ -10,7 +10,7 @@ import pinocchio as pin
 
 from ..controller import AdaptiveController
 from ..errors import InputError, Interrupted, PinadaptError
-from ..validation import gain_to_json, number
+from ..validation import gain_to_json, noise_amplitude
 from ..validation import periods as count_periods
 from .consistency import diagnostics
 from .plant import Plant
@@ -32,9 +32,7 @@ class MeasurementNoise:
 
     def __post_init__(self):
         for name in ("position", "velocity"):
-            value = number(getattr(self, name), f"noise {name} amplitude", minimum=0.0)
-            if not np.isfinite(2.0 * value):
-                raise InputError(f"noise {name} amplitude {value:g} is beyond double precision")
+            value = noise_amplitude(getattr(self, name), f"noise {name} amplitude")
             object.__setattr__(self, name, value)
         if isinstance(self.seed, bool) or not isinstance(self.seed, int | np.integer):
             raise InputError(f"noise seed must be a whole number, got {self.seed!r}")

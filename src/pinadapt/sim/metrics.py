@@ -125,14 +125,18 @@ def convergence_summary(result: Result) -> dict[str, float | None]:
     prediction = result.prediction_error
     truth = np.asarray(result.info.get("true_friction", []), dtype=float)
     friction = None
-    if len(result.friction_estimate) and truth.size and np.linalg.norm(truth) > 0:
-        friction = np.linalg.norm(result.friction_estimate[-1] - truth) / np.linalg.norm(truth)
     final_prediction = None
     ends = result.excitation_time
-    if prediction is not None and ends is not None and len(ends) and len(result.t) > 1:
-        dt = result.t[1] - result.t[0]
-        last = max(1, int(round((ends[0] - result.t[0]) / dt)) + 1)
-        final_prediction = np.sqrt(np.mean(np.square(prediction[-last:])))
+    # A measure that overflows is None (below), without a RuntimeWarning on the way.
+    with np.errstate(over="ignore", invalid="ignore"):
+        scale = np.abs(truth).max() if truth.size else 0.0
+        if len(result.friction_estimate) and 0 < scale < np.inf:  # scaled: no overflow
+            off = (result.friction_estimate[-1] - truth) / scale
+            friction = np.linalg.norm(off) / np.linalg.norm(truth / scale)
+        if prediction is not None and ends is not None and len(ends) and len(result.t) > 1:
+            dt = result.t[1] - result.t[0]
+            last = max(1, int(round((ends[0] - result.t[0]) / dt)) + 1)
+            final_prediction = np.sqrt(np.mean(np.square(prediction[-last:])))
     values = {
         "initial_relative_error_base": error[0] if error is not None and len(error) else None,
         "final_relative_error_base": error[-1] if error is not None and len(error) else None,

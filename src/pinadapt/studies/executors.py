@@ -46,7 +46,7 @@ class SweepInterrupted(PinadaptError):
     def __init__(self, rows: dict[int, dict], total: int):
         self.rows = rows
         self.total = total
-        super().__init__(f"interrupted: {len(rows)} of {total} runs finished")
+        super().__init__(f"interrupted (Ctrl-C): {len(rows)} of {total} runs finished")
 
 
 def simulate_chunk(chunk: Sequence[tuple[int, Mapping]]) -> list[tuple[int, dict]]:

@@ -33,6 +33,7 @@ from ..validation import (
     count,
     gain_matrix,
     gain_to_json,
+    noise_amplitude,
     per_joint,
     periods,
     positive_scalar,
@@ -107,6 +108,8 @@ class Scenario:
             gains=("K", "Lambda"),
         )
         count(self.seed, "seed", minimum=0)
+        noise_amplitude(self.noise_position, "noise_position")
+        noise_amplitude(self.noise_velocity, "noise_velocity")
         periods(self.duration, self.dt)
         positive_scalar(self.mass_scale, "mass_scale")
 

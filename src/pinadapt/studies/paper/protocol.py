@@ -23,7 +23,7 @@ from ...sim.perturbations import Payload, SineDisturbance
 from ...sim.plant import PLANTS, make_plant
 from ...sim.result import Result
 from ...sim.trajectory import cubic
-from ...validation import check_numbers, count, periods
+from ...validation import check_numbers, count, noise_amplitude, periods
 from ..settings import setting
 from . import tables
 from .arm import TwoLinkPaperRegressor
@@ -75,6 +75,8 @@ class PaperProtocol:
             gains=("K", "Lambda"),
         )
         count(self.seed, "seed", minimum=0)
+        noise_amplitude(self.noise_position, "noise_position")
+        noise_amplitude(self.noise_velocity, "noise_velocity")
         periods(self.duration, self.dt)
         count(self.substeps, "substeps", minimum=1)
 

@@ -287,6 +287,7 @@ def option_clearly_invalid(option: str, value: str) -> bool:
 @example(option="--viscous", value="1e9")
 @example(option="--coulomb", value="1e308")  # its diagnostics overflow: None, no warning
 @example(option="--noise-position", value="1e308")  # 2a overflows: refused naming it
+@example(option="--friction-scale", value="333212.0")  # above the sub-step cap
 def test_run_option_is_clean_error_or_finite_run(tmp_path_factory, option, value):
     tmp = tmp_path_factory.mktemp("c")
     args = ["run", "--robot", "two_link", "--out", "o", "--no-figures", f"{option}={value}"]
@@ -294,6 +295,8 @@ def test_run_option_is_clean_error_or_finite_run(tmp_path_factory, option, value
         args += ["--duration", "0.05"]
     name = option.strip("-")
     hints = [name, name.replace("-", "_")]
+    if option in ("--viscous", "--coulomb", "--friction-scale"):
+        hints.append("friction of joint")  # the plant names the joint's resulting friction
     expect = "error" if option_clearly_invalid(option, value) else "either"
     outcome = judge_cli(run(pinadapt_command() + args, tmp), expect, hints)
     if outcome == "ok-equal":

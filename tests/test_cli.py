@@ -165,7 +165,7 @@ def test_readme_python_examples_run(tmp_path, monkeypatch):
     [
         (["--viscous", "1,2"], r"viscous must have shape \(6,\), got \(2,\)"),
         (["--K", "1,2"], r"K must be a scalar, shape \(6,\) or \(6, 6\), got \(2,\)"),
-        (["--Lambda", "-3"], "Lambda must be positive definite"),
+        (["--Lambda", "-3"], "Lambda must be finite and > 0"),
         (["--payload-link", "nope"], "no link or frame 'nope' in ur5"),
         (["--duration", "0.0105"], "whole number of periods"),
     ],

@@ -103,6 +103,7 @@ class ExponentialLaw(EstimationLaw):
                 scale = scale * per_parameter(extents, n, "scaling extents")
             # The state is z = -g s / (2c), so that exp(-g s / (2c)) = exp(z).
             z_per_u = -0.5 * gain / scale
+            self._two_c = 2.0 * scale  # inf past 9e307: the estimate is then refused
         if not (np.isfinite(scale).all() and np.isfinite(z_per_u).all() and scale.min() > 0):
             raise InputError(
                 "exponential law scale or gamma, in the parameters' own units, leaves double "
@@ -124,6 +125,7 @@ class ExponentialLaw(EstimationLaw):
         self._half_limit = math.exp(log_half)
         self._z_cap = log_half + 1.0
         self._z = np.zeros(n)
+        self._z_next = np.zeros(n)  # work array of update
         self._ones = np.ones(n)
         self._publish(self._initial.copy())
 
@@ -134,7 +136,9 @@ class ExponentialLaw(EstimationLaw):
 
     def update(self, u: np.ndarray, dt: float) -> None:
         """Add u dt to s (forward Euler over the period), then apply the closed form (3.23)."""
-        z = self._z + (u * dt) * self._z_per_u
+        z = np.multiply(u, dt, out=self._z_next)
+        z *= self._z_per_u
+        z += self._z
         half = np.minimum(z, self._z_cap)  # keeps exp finite; past the limit anyway
         np.exp(half, out=half)  # exp(-g s / (2c))
         if not self._ones @ half <= self._half_limit:  # a sum: cheap; also true for NaN
@@ -147,9 +151,9 @@ class ExponentialLaw(EstimationLaw):
                 )
         estimate = half * half
         np.subtract(half, estimate, out=estimate)
-        estimate *= 2.0 * self._c
+        estimate *= self._two_c
         estimate += self._initial
-        self._z = z
+        self._z, self._z_next = z, self._z
         self._publish(estimate)
 
     def gain_size(self) -> int | None:

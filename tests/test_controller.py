@@ -307,3 +307,101 @@ def test_scaling_must_cover_the_parameters_and_the_friction(two_link):
     with pytest.raises(InputError, match=r"scaling has \(5,\) scales, the controller 24 "):
         AdaptiveController(two_link, K=1, Lambda=1, scaling=AdaptationScaling(np.ones(5)))
     AdaptiveController(two_link, K=1, Lambda=1, scaling=AdaptationScaling(np.ones(24)))
+
+
+def test_the_python_period_says_it_is_not_compiled(two_link):
+    ctrl = AdaptiveController(two_link, "exponential", K=105, Lambda=110, compiled=False)
+    assert ctrl.compiled is False
+
+
+def test_parameter_layout_of_pinocchios_and_of_an_own_regressor(two_link):
+    from pinadapt.laws import ParameterLayout
+
+    talos = pinadapt.load_robot("talos_arm")  # 7 joints, armature, 8 bodies
+    layout = AdaptiveController(talos, "exponential", K=1.0, Lambda=1.0).parameter_layout()
+    assert layout == ParameterLayout(bodies=talos.model.njoints - 1, armature=7, friction=14)
+    own = AdaptiveController(
+        two_link, "exponential", K=1.0, Lambda=1.0, regressor=paper.TwoLinkPaperRegressor()
+    )
+    assert own.parameter_layout() == ParameterLayout(friction=4, other=len(paper.PARAMETER_NAMES))
+
+
+def test_parameter_extents_end_with_the_robots_total_friction_scales(ur5):
+    ctrl = AdaptiveController(ur5, "exponential", K=1.0, Lambda=1.0)
+    extents, friction = ctrl.parameter_extents(), ur5.friction_scales()
+    p = len(ctrl.parameter_names)
+    np.testing.assert_array_equal(extents[:p], ur5.dynamics_regressor.parameter_extents())
+    np.testing.assert_allclose(extents[p : p + 6], friction[:6].sum())
+    np.testing.assert_allclose(extents[p + 6 :], friction[6:].sum())
+
+
+def test_a_torque_that_is_not_finite_says_which_term_overflowed(two_link):
+    """Estimates of 1e300 against ddq_des 1e10: the model term; K = 1e308 times sigma = 10:
+    the feedback. Each message names the joint and the sizes (Python period)."""
+    p = two_link.n_parameters
+    q0, zero = two_link.q0, np.zeros(2)
+    huge = AdaptiveController(
+        two_link,
+        "exponential",
+        K=1.0,
+        Lambda=1.0,
+        initial_parameters=np.full(p, 1e300),
+        compiled=False,
+    )
+    with pytest.raises(
+        pinadapt.SimulationError,
+        match=r"joint 'joint1' is not finite: the model "
+        r"term .* ddq_r = ddq_des \+ Lambda de up to 1e\+10, .* up to 1e\+300\)",
+    ):
+        huge.step(q0, np.ones(2), q0, zero, np.full(2, 1e10), 1e-3)
+    stiff = AdaptiveController(
+        two_link,
+        "exponential",
+        K=1e308,
+        Lambda=1.0,
+        initial_parameters=np.zeros(p),
+        compiled=False,
+    )
+    with pytest.raises(
+        pinadapt.SimulationError,
+        match=r"joint 'joint1' is not finite: the "
+        r"feedback K sigma overflows \(K up to 1e\+308, sigma = dq_r - dq up to 10\)",
+    ):
+        stiff.step(q0, zero, q0 + 10, zero, zero, 1e-3)
+
+
+def test_an_estimate_leaving_double_precision_is_named_with_the_time(two_link):
+    """Gamma = 1e308 and dt = 1 s: the first estimate that is no longer finite is named, at
+    the end of the period."""
+    ctrl = AdaptiveController(two_link, SlotineLiLaw(1e308), K=1.0, Lambda=1.0, compiled=False)
+    q0, zero = two_link.q0, np.zeros(2)
+    with pytest.raises(pinadapt.SimulationError) as info:
+        ctrl.step(q0, zero, q0 + 1, zero, zero, 1.0)
+    theta = np.concatenate((ctrl.parameter_estimate, ctrl.friction_estimate))
+    first = (ctrl.parameter_names + ctrl.friction_names)[np.flatnonzero(~np.isfinite(theta))[0]]
+    assert str(info.value) == (
+        f"t = 1 s: the estimate of {first!r} left double precision (the adaptation gain is too "
+        "large)"
+    )
+    assert np.isfinite(theta).sum() > 0  # not every entry: the first is named
+
+
+def test_describe_a_one_joint_robot(write_urdf):
+    from helpers import chain_urdf
+
+    robot = pinadapt.load_robot(write_urdf(chain_urdf(["revolute"])))
+    ctrl = AdaptiveController(robot, "slotine-li", K=5.0, Lambda=[7.0], adapt_friction=False)
+    assert ctrl.describe().endswith("friction not adapted, K = 5, Lambda = 7")
+
+
+def test_a_scaling_without_layout_gets_the_controllers(two_link):
+    from pinadapt.laws import AdaptationScaling, ParameterLayout
+
+    n = two_link.n_parameters + 4
+    ctrl = AdaptiveController(two_link, K=1.0, Lambda=1.0, scaling=AdaptationScaling(np.ones(n)))
+    assert ctrl.scaling.layout == ctrl.parameter_layout() == ParameterLayout(2, 0, 4)
+    given = ParameterLayout(other=n)
+    kept = AdaptiveController(
+        two_link, K=1.0, Lambda=1.0, scaling=AdaptationScaling(np.ones(n), layout=given)
+    )
+    assert kept.scaling.layout is given

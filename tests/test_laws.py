@@ -289,3 +289,14 @@ def test_non_finite_gain_matrix_is_named_on_one_line_with_its_entry():
     with pytest.raises(InputError) as info:
         SlotineLiLaw(gamma).reset(np.zeros(10))
     assert str(info.value) == "Gamma has non-finite entries (shape (10, 10); at [9, 9]: nan)"
+
+
+def test_fixed_laws_share_and_hold_a_float_copy():
+    assert FixedLaw().can_share(FixedLaw())
+    assert not FixedLaw().can_share(SlotineLiLaw())
+    assert isinstance(stack([FixedLaw(), FixedLaw()], [3, 2]), FixedLaw)
+    law, initial = FixedLaw(), np.array([1, 2])
+    law.reset(initial)
+    initial[0] = 7
+    assert law.estimate.dtype == float and law.estimate.tolist() == [1.0, 2.0]
+    np.testing.assert_array_equal(law.small_signal_gain(), [0.0, 0.0])

@@ -4,7 +4,15 @@ import numpy as np
 import pytest
 
 from pinadapt import EstimatorOverflowError, InputError
-from pinadapt.laws import ExponentialLaw, FixedLaw, SlotineLiLaw, StackedLaw, make_law, stack
+from pinadapt.laws import (
+    AdaptationScaling,
+    ExponentialLaw,
+    FixedLaw,
+    SlotineLiLaw,
+    StackedLaw,
+    make_law,
+    stack,
+)
 
 
 def run(law, initial, inputs, dt):
@@ -75,7 +83,35 @@ def test_exponential_overflow_raises_and_keeps_the_last_finite_state():
         law.update(np.array([0.0, -20.0, 0.0]), 1.0)
     assert info.value.parameter == 1
     assert info.value.integral == pytest.approx(-720.0)
+    assert info.value.limit == pytest.approx(-708.4, abs=0.05)  # c = g = 1, the docstring's
+    assert "s < -708.396" in str(info.value)
     np.testing.assert_array_equal(law.estimate, before)
+
+
+@pytest.mark.parametrize("scale", [1e300, 1e306, 4e307])
+def test_exponential_overflow_names_the_limit_its_scale_sets(scale):
+    """The limit moves with c: at c = 1e306 the estimate leaves double precision near s = 0,
+    not at the -709 of c = 1, and the message says so."""
+    law = ExponentialLaw(scale=scale, units="si")
+    law.reset(np.zeros(1))
+    limit = 2 * 0.5 * (np.log(np.finfo(float).max) - np.log(4.0) - np.log(scale)) * -scale
+    with pytest.raises(EstimatorOverflowError) as info:
+        law.update(np.array([1.001 * limit]), 1.0)
+    assert info.value.limit == pytest.approx(limit, rel=1e-12)
+    assert f"s < {limit:.6g}" in str(info.value)
+    law.update(np.array([0.999 * limit]), 1.0)  # just inside: finite
+    assert np.isfinite(law.estimate).all()
+
+
+def test_exponential_scale_leaving_double_precision_is_refused_naming_the_scale():
+    cases = [
+        (ExponentialLaw(1e308), None),
+        (ExponentialLaw(1e300), AdaptationScaling(np.full(2, 1e8), 1.0)),
+    ]
+    for law, scaling in cases:
+        with pytest.raises(InputError, match="scale .* too large"):
+            law.reset(np.zeros(2), scaling)
+    ExponentialLaw(4e307).reset(np.zeros(2))  # just below c = max / 4: accepted
 
 
 def test_exponential_estimate_overflowing_before_exp_itself_is_caught():
@@ -229,6 +265,30 @@ def test_can_share_only_same_scalar_gains():
     assert not ExponentialLaw(2.0).can_share(ExponentialLaw(2.0, units="si"))
     assert not ExponentialLaw(np.ones(2)).can_share(ExponentialLaw(np.ones(2)))
     assert not ExponentialLaw().can_share(SlotineLiLaw())
+
+
+@pytest.mark.parametrize(
+    "law",
+    [
+        SlotineLiLaw(1e308),
+        SlotineLiLaw(np.full(2, 1e308)),
+        SlotineLiLaw(np.diag([1e308, 1.0])),
+        ExponentialLaw(gamma=1e308),
+    ],
+)
+def test_gain_leaving_double_precision_in_own_units_is_refused_without_warnings(law):
+    """gamma x l^2 overflows: an InputError naming the gain at reset (RuntimeWarnings are
+    errors in this suite), not an infinite estimate later."""
+    with pytest.raises(InputError, match="(?i)gamma.*double precision"):
+        law.reset(np.zeros(2), AdaptationScaling(np.full(2, 10.0), 1.0))
+    law.reset(np.zeros(2))  # in SI units the same gain is finite: accepted
+
+
+def test_non_finite_gain_matrix_is_named_on_one_line_with_its_entry():
+    gamma = np.diag([1.0] * 9 + [np.nan])
+    with pytest.raises(InputError) as info:
+        SlotineLiLaw(gamma).reset(np.zeros(10))
+    assert str(info.value) == "Gamma has non-finite entries (shape (10, 10); at [9, 9]: nan)"
 
 
 def test_fixed_laws_share_and_hold_a_float_copy():

@@ -23,7 +23,7 @@ def vector(value, size: int, name: str) -> np.ndarray:
     try:
         array = np.array(value, dtype=float)
     except (TypeError, ValueError, OverflowError):
-        raise InputError(f"{name} must be numbers of shape ({size},), got {value!r}") from None
+        raise InputError(f"{name} must be numbers of shape ({size},), got {shown(value)}") from None
     if array.shape != (size,):
         raise InputError(f"{name} must have shape ({size},), got {array.shape}")
     if not np.isfinite(array).all():
@@ -50,6 +50,12 @@ def positive_scalar(value, name: str) -> float:
     return number
 
 
+def shown(value, limit: int = 120) -> str:
+    """``repr(value)`` on one line, cut to ``limit`` characters (an error message's value)."""
+    text = " ".join(repr(value).split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def gain_matrix(value, size: int, name: str) -> np.ndarray:
     """A positive definite (size, size) gain from a scalar, a (size,) diagonal or a matrix.
 
@@ -61,10 +67,14 @@ def gain_matrix(value, size: int, name: str) -> np.ndarray:
         array = np.array(value, dtype=float)
     except (TypeError, ValueError, OverflowError):
         raise InputError(
-            f"{name} must be a number, ({size},) or ({size}, {size}), got {value!r}"
+            f"{name} must be a number, ({size},) or ({size}, {size}), got {shown(value)}"
         ) from None
     if not np.all(np.isfinite(array)):
-        raise InputError(f"{name} has non-finite entries: {value!r}")
+        where = tuple(int(i) for i in np.argwhere(~np.isfinite(array))[0])
+        raise InputError(
+            f"{name} has non-finite entries (shape {array.shape}; at {list(where)}: "
+            f"{float(array[where])!r})"
+        )
     if array.ndim == 0:
         array = array * np.eye(size)
     elif array.shape == (size,):
@@ -186,19 +196,48 @@ def output_folder(path) -> Path:
     return folder
 
 
+def noise_amplitude(value, name: str) -> float:
+    """A noise amplitude a >= 0 whose draws U(-a, a) stay finite (2a finite).
+
+    Raises:
+        InputError: naming ``name`` and the value.
+
+    """
+    amplitude = number(value, name, minimum=0.0)
+    if not np.isfinite(2.0 * amplitude):
+        raise InputError(
+            f"{name} {amplitude:g} is beyond double precision (noise draws U(-a, a) need 2a finite)"
+        )
+    return amplitude
+
+
 def check_numbers(
     settings,
     positive: tuple[str, ...] = (),
     nonnegative: tuple[str, ...] = (),
     finite: tuple[str, ...] = (),
     optional_nonnegative: tuple[str, ...] = (),
+    gains: tuple[str, ...] = (),
 ) -> None:
     """Check the named numeric fields of a settings object (a dataclass's ``__post_init__``).
+
+    ``gains`` are None or a gain as :func:`gain_matrix` takes it: every entry finite, a
+    scalar or a vector's entries > 0 (a matrix's definiteness is checked with its robot).
 
     Raises:
         InputError: naming the first field that is not a finite number of its kind.
 
     """
+    for name in gains:
+        value = getattr(settings, name)
+        if value is None:
+            continue
+        try:
+            array = np.array(value, dtype=float)
+        except (TypeError, ValueError, OverflowError):
+            raise InputError(f"{name} must be a number or numbers, got {shown(value)}") from None
+        if not np.all(np.isfinite(array)) or (array.ndim < 2 and not np.all(array > 0)):
+            raise InputError(f"{name} must be finite and > 0, got {shown(value)}")
     for name in positive:
         number(getattr(settings, name), name, minimum=0.0, strict=True)
     for name in nonnegative:

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import errno
 import os
+import re
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
 from ..errors import InputError, UnknownRobotError, URDFError
+from ..validation import shown
 
 #: Largest URDF file read [bytes]; published arm URDFs are below 200 kB.
 MAX_FILE_BYTES = 16 * 1024 * 1024
@@ -59,23 +61,35 @@ def robot_names() -> list[str]:
     return [TWO_LINK, *sorted(fixed)]
 
 
+#: A URL or URI such as ``http://...``, ``file:/...``, ``package://...`` (not ``C:/``).
+_URL = re.compile(r"([A-Za-z][A-Za-z0-9+.-]+):/")
+
+
 def locate(source: str | Path) -> RobotFiles:
     """Resolve ``source``: an existing path, ``"two_link"``, or an example-robot-data name.
 
     Raises:
         InputError: ``source`` is not a string or a path.
         UnknownRobotError: a name that is none of these, or a floating-base robot's name.
+        URDFError: a URL (``http://``, ``file://``, ...) that is not a local path.
 
     """
     if not isinstance(source, (str, os.PathLike)):
-        raise InputError(
-            f"the robot must be a URDF path or a robot name (str), got {type(source).__name__}"
-        )
+        given = "None" if source is None else f"{shown(source, 60)} ({type(source).__name__})"
+        raise InputError(f"the robot must be a URDF path or a robot name (str), got {given}")
     text = os.fspath(source)
     if not isinstance(text, str):
         raise InputError(f"the robot path must be text, got {type(text).__name__}")
     if text == TWO_LINK:
         return RobotFiles(TWO_LINK, two_link_urdf(), package_dirs=(str(two_link_urdf().parent),))
+    url = _URL.match(text)
+    if url and not os.path.lexists(text):
+        raise URDFError(
+            text,
+            f"file not found, and it looks like a URL ({url.group(1)}:/...): pinadapt reads "
+            "local files only (URLs are not fetched; package:// is resolved only inside a "
+            "URDF): download the file and give its path",
+        )
     path = Path(text)
     if path.suffix.lower() == ".urdf" or os.path.lexists(text) or "/" in text:
         return RobotFiles(path.stem, path, package_dirs=_package_dirs_for(path))
@@ -137,7 +151,8 @@ def read_description(path: Path) -> bytes:
     except ValueError as err:  # a NUL byte in the path
         raise URDFError(str(path), f"not a usable path: {err}") from None
     if not path.is_file():
-        raise URDFError(str(path), "not a file")
+        kind = "a folder" if path.is_dir() else "not a regular file (a device, a pipe...)"
+        raise URDFError(str(path), f"is {kind}, not a URDF file")
     if status.st_size > MAX_FILE_BYTES:
         raise URDFError(
             str(path),

@@ -23,7 +23,7 @@ from ...sim.perturbations import Payload, SineDisturbance
 from ...sim.plant import PLANTS, make_plant
 from ...sim.result import Result
 from ...sim.trajectory import cubic
-from ...validation import check_numbers, count, periods
+from ...validation import check_numbers, count, noise_amplitude, periods
 from ..settings import setting
 from . import tables
 from .arm import TwoLinkPaperRegressor
@@ -72,8 +72,11 @@ class PaperProtocol:
                 "payload_time",
             ),
             finite=("disturbance_amplitude", "disturbance_frequency"),
+            gains=("K", "Lambda"),
         )
         count(self.seed, "seed", minimum=0)
+        noise_amplitude(self.noise_position, "noise_position")
+        noise_amplitude(self.noise_velocity, "noise_velocity")
         periods(self.duration, self.dt)
         count(self.substeps, "substeps", minimum=1)
 

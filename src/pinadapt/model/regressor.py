@@ -147,9 +147,9 @@ class SlotineLiRegressor:
         """The magnitude l of each parameter in its own body, (n_parameters,), all > 0.
 
         For a body of mass m, inertia I_c about its centre of mass and centre of mass c in
-        its joint frame, with r^2 = (tr(I_c) + m |c|^2) / (2 m) = tr(I_c) / (2 m) + |c|^2 / 2
+        its joint frame, with ``r^2 = (tr(I_c) + m |c|^2) / (2 m) = tr(I_c) / (2 m) + |c|^2 / 2``
         (a radius of gyration about the joint that counts half the parallel-axis shift; the
-        full shift, tr(I_o) / (2 m), would give r^2 = tr(I_c) / (2 m) + |c|^2):
+        full shift, ``tr(I_o) / (2 m)``, would give ``r^2 = tr(I_c) / (2 m) + |c|^2``):
         l = m [kg] for the mass, m r [kg m] for the first moments, m r^2 [kg m^2] for the
         second moments. These are the units in which the adaptation gains are set
         (:class:`~pinadapt.laws.law.AdaptationScaling`): a gain of 1 in them means the same

@@ -300,3 +300,42 @@ def test_fixed_laws_share_and_hold_a_float_copy():
     initial[0] = 7
     assert law.estimate.dtype == float and law.estimate.tolist() == [1.0, 2.0]
     np.testing.assert_array_equal(law.small_signal_gain(), [0.0, 0.0])
+
+
+def test_per_parameter_gives_floats_and_a_scaling_part_slices_every_field():
+    from pinadapt.laws.law import AdaptationScaling, per_parameter
+
+    assert per_parameter(np.array([1, 2]), 2, "g").dtype == np.float64
+    scaling = AdaptationScaling(
+        np.arange(1.0, 7.0), 2.0, np.arange(10.0, 16.0), weights=np.linspace(0.1, 0.6, 6)
+    )
+    part = scaling.part(slice(2, 5))
+    np.testing.assert_array_equal(part.scales, [3.0, 4.0, 5.0])
+    np.testing.assert_array_equal(part.extents, [12.0, 13.0, 14.0])
+    np.testing.assert_allclose(part.weights, [0.3, 0.4, 0.5])
+    np.testing.assert_allclose(part.unit_gain(3), 2.0 * np.array([0.3, 0.4, 0.5]) * [9, 16, 25])
+    assert AdaptationScaling(np.ones(4)).part(slice(0, 2)).weights is None
+
+
+def test_register_refuses_an_empty_or_taken_name_and_returns_the_class():
+    from pinadapt.laws.law import REGISTRY, EstimationLaw, register
+
+    class Probe(EstimationLaw):
+        name = "probe-law"
+
+        def reset(self, initial, scaling=None):
+            self._publish(np.array(initial, dtype=float))
+
+        def update(self, u, dt):
+            pass
+
+    try:
+        assert register(Probe) is Probe and REGISTRY["probe-law"] is Probe
+        with pytest.raises(ValueError, match="already registered"):
+            register(Probe)
+        Probe.name = ""
+        with pytest.raises(ValueError, match="empty"):
+            register(Probe)
+        assert Probe().can_share(Probe()) is False  # the base class shares nothing
+    finally:
+        REGISTRY.pop("probe-law", None)

@@ -59,3 +59,54 @@ def test_summary_reads_every_measure_and_the_effort_integral(rng):
     np.testing.assert_allclose(summary["error_rms"], metrics.error_rms(t, error))
     np.testing.assert_allclose(summary["effort_norm_sampled"], np.linalg.norm(tau, axis=0))
     assert summary["effort_integral"] == metrics.effort_integral(t, tau)
+
+
+def _run(t, error, tau, **extra):
+    """A stand-in for a Result with only what summary() reads."""
+    from types import SimpleNamespace
+
+    return SimpleNamespace(t=np.asarray(t, float), error=error, tau=tau, info={}, **extra)
+
+
+def test_summary_of_no_sample_one_sample_and_overflow_is_null_not_nan():
+    from pinadapt.sim.metrics import MEASURES, summary
+
+    empty = summary(_run([], np.zeros((0, 3)), np.zeros((0, 3))))
+    assert all(empty[name] == [None] * 3 for name in MEASURES) and empty["effort_integral"] is None
+    one = summary(_run([0.0], np.array([[0.1, -0.2]]), np.array([[1.0, 2.0]])))
+    assert one["error_rms"] == [None, None] and one["max_abs_error"] == [0.1, 0.2]
+    assert one["effort_integral"] == 0.0
+    huge = summary(_run([0.0, 1.0], np.array([[1e200, 0.0], [1e200, 0.0]]), np.ones((2, 2))))
+    assert huge["error_norm_sampled"] == [None, 0.0] and huge["error_rms"][0] is None
+
+
+def test_convergence_summary_against_hand_computations():
+    from pinadapt.sim.metrics import convergence_summary
+
+    t = np.linspace(0.0, 1.0, 101)
+    truth = np.array([2.0, 4.0])
+    estimates = np.array([[0.0, 0.0], [1.0, 5.0]])
+    prediction = np.arange(101.0)
+    run = _run(
+        t,
+        np.zeros((101, 1)),
+        np.zeros((101, 1)),
+        excitation=np.array([3.0, 0.5, 2.0]),
+        excitation_time=np.array([0.1, 0.2, 0.3]),
+        relative_error_base=np.linspace(0.4, 0.1, 101),
+        prediction_error=prediction,
+        friction_estimate=estimates,
+    )
+    run.info["true_friction"] = truth.tolist()
+    out = convergence_summary(run)
+    assert out["initial_relative_error_base"] == pytest.approx(0.4)
+    assert out["final_relative_error_base"] == pytest.approx(0.1)
+    assert out["final_relative_error_friction"] == pytest.approx(
+        np.linalg.norm(estimates[-1] - truth) / np.linalg.norm(truth), rel=1e-12
+    )
+    assert out["min_excitation"] == 0.5 and out["final_excitation"] == 2.0
+    # the RMS over the last window: 0.1 s = 10 periods, 11 samples
+    assert out["final_prediction_error"] == pytest.approx(np.sqrt(np.mean(prediction[-11:] ** 2)))
+    run.info["true_friction"] = [0.0, 0.0]  # a plant without friction: no relative error
+    assert convergence_summary(run)["final_relative_error_friction"] is None
+    assert convergence_summary(_run(t, np.zeros((101, 1)), np.zeros((101, 1)))) == {}

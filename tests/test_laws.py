@@ -339,3 +339,16 @@ def test_register_refuses_an_empty_or_taken_name_and_returns_the_class():
         assert Probe().can_share(Probe()) is False  # the base class shares nothing
     finally:
         REGISTRY.pop("probe-law", None)
+
+
+def test_vector_gains_are_checked_entrywise_and_size_the_law():
+    from pinadapt.laws.exponential import positive_gain
+
+    np.testing.assert_array_equal(positive_gain([1, 2], "g"), [1.0, 2.0])
+    assert positive_gain(np.array([1, 2]), "g").dtype == np.float64
+    for bad in ([1.0, 0.0], [1.0, np.nan], [1.0, -2.0], [np.inf, 1.0]):
+        with pytest.raises(InputError, match="finite and > 0 everywhere"):
+            positive_gain(bad, "g")
+    assert ExponentialLaw(gamma=2.0, scale=3.0).gain_size() is None
+    assert ExponentialLaw(gamma=np.ones(4)).gain_size() == 4
+    assert ExponentialLaw(scale=np.ones(5)).gain_size() == 5

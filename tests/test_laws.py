@@ -352,3 +352,26 @@ def test_vector_gains_are_checked_entrywise_and_size_the_law():
     assert ExponentialLaw(gamma=2.0, scale=3.0).gain_size() is None
     assert ExponentialLaw(gamma=np.ones(4)).gain_size() == 4
     assert ExponentialLaw(scale=np.ones(5)).gain_size() == 5
+
+
+def test_a_stack_runs_each_law_on_its_slice_and_reports_their_gains():
+    from pinadapt.laws.stacked import StackedLaw
+
+    a, b = SlotineLiLaw(2.0, units="si"), SlotineLiLaw(np.array([3.0, 4.0, 5.0]), units="si")
+    law = StackedLaw([a, b], [2, 3])
+    law.reset(np.array([1, 2, 3, 4, 5]))  # integers: the stack works in floats
+    assert law.estimate.dtype == np.float64
+    np.testing.assert_allclose(law.small_signal_gain(), np.diag([2.0, 2.0, 3.0, 4.0, 5.0]))
+    u = np.array([1.0, -1.0, 2.0, 0.5, -0.5])
+    law.update(u, 0.1)
+    # Slotine-Li: d estimate = Gamma u dt, each slice with its own Gamma
+    expected = np.array([1, 2, 3, 4, 5]) + 0.1 * np.array([2, 2, 3, 4, 5]) * u
+    np.testing.assert_allclose(law.estimate, expected)
+    assert law.describe() == f"{a.describe()} + {b.describe()}"
+    assert law.design_multiple() is None
+    natural_first = StackedLaw([make_law("natural", gamma=3.0), SlotineLiLaw()], [10, 2])
+    assert natural_first.design_multiple() == 3.0
+    with pytest.raises(InputError, match="2 laws for 1 slices"):
+        StackedLaw([a, b], [5])
+    with pytest.raises(InputError, match="initial has 4 entries, the slices 5"):
+        law.reset(np.zeros(4))

@@ -169,3 +169,21 @@ def test_check_reports_the_margins_the_lowered_gains_and_fails_past_the_limit(ca
     assert main(["check", "--robot", "two_link", "--duration", "2", "--gamma", "6"]) == 1
     out = capsys.readouterr().out
     assert "gains lowered" not in out and "rho_K = 1.2 (< 1" in out
+
+
+def test_margins_hold_strictly_below_their_limits_and_advise_by_how_much():
+    from pinadapt.sim.margins import Margins
+
+    def margins(rho, mu):
+        return Margins(rho, 1.5, "j2", "j2.m", mu, 0.5, "j1", 1e-3)
+
+    assert margins(0.999, 1.999).ok and margins(None, 1.0).ok
+    assert not margins(1.0, 1.0).ok and not margins(0.5, 2.0).ok
+    assert margins(0.99, 1.99).advice() == [] and margins(None, 1.0).advice() == []
+    (rho_line,) = margins(1.0, 1.0).advice()
+    assert "rho_K = 1 >= 1 at t = 1.5 s (joint j2, parameter j2.m)" in rho_line
+    assert "by 2x" in rho_line  # back to half the limit
+    assert "by 6x" in margins(3.0, 1.0).advice()[0]
+    (mu_line,) = margins(0.1, 2.0).advice()
+    assert mu_line.startswith("velocity-loop margin mu = 2 >= 2 at t = 0.5 s (joint j1)")
+    assert len(margins(1.2, 2.5).advice()) == 2

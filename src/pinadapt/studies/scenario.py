@@ -315,7 +315,9 @@ def _at_design_margin(
         return controller
     settings = parts.settings
     path = parts.design_path or parts.path
-    rho = sampled_margins(controller, parts.trajectory, 0.0, settings["dt"], path=path).rho_K
+    rho = sampled_margins(
+        controller, parts.trajectory, settings["duration"], settings["dt"], path=path
+    ).rho_K
     if not rho:
         return controller
     scaling = controller.scaling

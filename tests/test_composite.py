@@ -152,3 +152,172 @@ def test_composite_options_are_checked():
     law = CompositeLaw(gamma=2.0, least_squares=True, gain_bound=1.0)
     with pytest.raises(pinadapt.InputError, match="gain_bound"):
         law.reset(np.zeros(3))
+
+
+def _spd(rng, n):
+    """A random symmetric positive definite (n, n) matrix."""
+    A = rng.standard_normal((n, n))
+    return A @ A.T + n * np.eye(n)
+
+
+def _one_step(theta, P, u, W, tau, dt, kappa, least_squares, rate=0.0):
+    """The composite step by explicit inverses (the module docstring), independent of the
+    Woodbury form the law uses: (theta+, P+)."""
+    n = theta.size
+    drive = u + kappa * W.T @ (tau - W @ theta)
+    if least_squares:
+        P = np.linalg.inv((1 - rate * dt) * np.linalg.inv(P) + dt * kappa * W.T @ W)
+        return theta + dt * P @ drive, P
+    step = np.linalg.solve(np.eye(n) + dt * kappa * P @ W.T @ W, P @ drive)
+    return theta + dt * step, P
+
+
+@pytest.mark.parametrize("least_squares", [False, True])
+def test_composite_steps_match_the_explicit_inverse_form(rng, least_squares):
+    """A full Gamma, kappa 0.7, a tracking term u != 0 and W, tau changing every step: each
+    step equals the explicit-inverse form (the prediction error read before the update)."""
+    n, m, dt, kappa = 5, 3, 2e-3, 0.7
+    gamma = _spd(rng, n)
+    law = CompositeLaw(gamma=gamma, prediction_gain=kappa, least_squares=least_squares)
+    theta = rng.standard_normal(n)
+    law.reset(theta)
+    P = gamma.copy()
+    for _ in range(20):
+        W, tau, u = rng.standard_normal((m, n)), rng.standard_normal(m), rng.standard_normal(n)
+        law.observe(W, tau)
+        np.testing.assert_allclose(law.prediction_error, tau - W @ theta, atol=1e-12)
+        law.update(u, dt)
+        theta, P = _one_step(theta, P, u, W, tau, dt, kappa, least_squares)
+        np.testing.assert_allclose(law.estimate, theta, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(law.small_signal_gain(), P, rtol=1e-9, atol=1e-12)
+
+
+def test_forgetting_rate_follows_the_trace_of_p(rng):
+    """lambda = lambda_0 (1 - tr P / k_0): P^-1+ = (1 - lambda dt) P^-1 + dt kappa W'W, with
+    tr P read before the step; above the bound (by forgetting) lambda is 0, not negative."""
+    n, m, dt, kappa, lam0, bound = 4, 2, 1e-2, 2.0, 0.8, 10.0
+    law = CompositeLaw(
+        gamma=1.5, prediction_gain=kappa, least_squares=True, forgetting=lam0, gain_bound=bound
+    )
+    theta = np.zeros(n)
+    law.reset(theta)
+    P = 1.5 * np.eye(n)
+    rates = []
+    for _ in range(60):
+        W, tau, u = rng.standard_normal((m, n)), rng.standard_normal(m), rng.standard_normal(n)
+        rate = lam0 * max(0.0, 1 - np.trace(P) / bound)
+        rates.append(rate)
+        law.observe(W, tau)
+        law.update(u, dt)
+        theta, P = _one_step(theta, P, u, W, tau, dt, kappa, True, rate)
+        np.testing.assert_allclose(law.gain, P, rtol=1e-9)
+        np.testing.assert_allclose(law.estimate, theta, rtol=1e-9, atol=1e-12)
+    assert 0.1 < min(rates) and max(rates) < 1  # forgetting acted at every step, lambda < 1
+
+
+def test_forgetting_alone_grows_p_towards_the_bound():
+    """kappa = 0: no data term, P grows by 1 / (1 - lambda dt) per step while tr P < k_0,
+    and the estimate follows P u (the gradient law with the growing gain)."""
+    law = CompositeLaw(
+        gamma=1.0, prediction_gain=0.0, least_squares=True, forgetting=1.0, gain_bound=8.0
+    )
+    law.reset(np.zeros(2))
+    law.observe(np.ones((1, 2)), np.ones(1))
+    u = np.array([1.0, -2.0])
+    law.update(u, 0.1)
+    rate = 1.0 * (1 - 2.0 / 8.0)
+    P = np.eye(2) / (1 - 0.1 * rate)
+    np.testing.assert_allclose(law.gain, P)
+    np.testing.assert_allclose(law.estimate, 0.1 * P @ u)
+
+
+def test_no_prediction_data_is_the_gradient_law(rng):
+    """Before the first observe (or with kappa = 0), a step is theta + dt Gamma u, P fixed."""
+    gamma = _spd(rng, 3)
+    u = rng.standard_normal(3)
+    for options in ({}, {"least_squares": True, "forgetting": 1.0, "gain_bound": 1e3}):
+        law = CompositeLaw(gamma=gamma, **options)
+        law.reset(np.array([1, 1, 1]))  # integers: the law works in floats
+        assert law.estimate.dtype == np.float64
+        assert law.prediction_error.shape == (0,)  # nothing observed yet
+        law.update(u, 0.01)
+        np.testing.assert_allclose(law.estimate, 1 + 0.01 * gamma @ u, rtol=1e-12)
+        np.testing.assert_allclose(law.gain, gamma)
+    law = CompositeLaw(gamma=gamma, prediction_gain=0.0)
+    law.reset(np.ones(3))
+    law.observe(rng.standard_normal((2, 3)), rng.standard_normal(2))
+    law.update(u, 0.01)
+    np.testing.assert_allclose(law.estimate, 1 + 0.01 * gamma @ u, rtol=1e-12)
+
+
+def test_composite_gain_in_own_units():
+    """units "own": Gamma = l^(1/2) gamma l^(1/2) with l = reference * weights * scales^2;
+    units "si" ignores the scaling."""
+    from pinadapt.laws.law import AdaptationScaling
+
+    scaling = AdaptationScaling(np.array([1.0, 2.0, 0.5]), reference=3.0)
+    gamma = np.array([[2.0, 0.5, 0.0], [0.5, 1.0, 0.0], [0.0, 0.0, 4.0]])
+    law = CompositeLaw(gamma=gamma)
+    law.reset(np.zeros(3), scaling)
+    roots = np.sqrt(3.0) * np.array([1.0, 2.0, 0.5])
+    np.testing.assert_allclose(law.gain, np.outer(roots, roots) * gamma)
+    si = CompositeLaw(gamma=gamma, units="si")
+    si.reset(np.zeros(3), scaling)
+    np.testing.assert_allclose(si.gain, gamma)
+    # Own units with least squares: the bound defaults to tr of the scaled gain, not tr gamma.
+    law = CompositeLaw(gamma=gamma, least_squares=True)
+    law.reset(np.zeros(3), scaling)
+    assert law._bound == pytest.approx(np.trace(np.outer(roots, roots) * gamma))
+
+
+def test_composite_reports_itself():
+    law = CompositeLaw(gamma=2.5, prediction_gain=0.5, bandwidth=10.0)
+    assert law.describe() == (
+        "composite (Gamma 2.5, kappa 0.5, a 10 1/s, gradient, own units)"
+    )
+    law = CompositeLaw(gamma=np.ones(3), least_squares=True, forgetting=0.25, units="si")
+    assert law.describe() == (
+        "composite (Gamma shape (3,), kappa 1, a 20 1/s, least squares, lambda_0 0.25 1/s, "
+        "SI units)"
+    )
+    assert CompositeLaw(gamma=2.0).gain_size() is None
+    assert CompositeLaw(gamma=np.ones(4)).gain_size() == 4
+    assert CompositeLaw(gamma=np.eye(3)).gain_size() == 3
+    law.reset(np.zeros(3))
+    gain = law.small_signal_gain()
+    gain[0, 0] = 99.0  # a copy: the law's P is unchanged
+    np.testing.assert_array_equal(law.gain, np.eye(3))
+
+
+def test_composite_can_share_only_with_the_same_options():
+    base = {"gamma": 2.0, "prediction_gain": 0.5, "bandwidth": 10.0, "least_squares": True,
+            "forgetting": 1.0, "gain_bound": 50.0, "units": "own"}
+    law = CompositeLaw(**base)
+    assert law.can_share(CompositeLaw(**base))
+    changed = {"gamma": 3.0, "prediction_gain": 0.6, "bandwidth": 11.0, "least_squares": False,
+               "forgetting": 2.0, "gain_bound": 60.0, "units": "si"}
+    for key, value in changed.items():
+        assert not law.can_share(CompositeLaw(**{**base, key: value})), key
+    assert not law.can_share(pinadapt.SlotineLiLaw(gamma=2.0))
+    vector_gain = {**base, "gamma": np.full(3, 2.0)}
+    assert not CompositeLaw(**vector_gain).can_share(law)
+    assert not law.can_share(CompositeLaw(**vector_gain))
+
+
+def test_composite_option_messages():
+    for name in ("prediction_gain", "forgetting"):
+        CompositeLaw(**{name: 0.0})  # zero is allowed
+        for bad in (-0.5, float("inf"), float("nan")):
+            with pytest.raises(pinadapt.InputError, match=f"{name} must be a number >= 0, got"):
+                CompositeLaw(**{name: bad})
+    with pytest.raises(pinadapt.InputError, match="Gamma"):
+        CompositeLaw(gamma=0.0)
+    with pytest.raises(pinadapt.InputError, match="gain_bound"):
+        CompositeLaw(gain_bound=0.0)
+    with pytest.raises(pinadapt.InputError, match="units"):
+        CompositeLaw(units="imperial")
+    # The bound may equal tr Gamma; below it only least squares objects.
+    CompositeLaw(gamma=2.0, least_squares=True, gain_bound=6.0).reset(np.zeros(3))
+    CompositeLaw(gamma=2.0, gain_bound=1.0).reset(np.zeros(3))
+    with pytest.raises(pinadapt.InputError, match=r"gain_bound 5.9 is below tr Gamma 6"):
+        CompositeLaw(gamma=2.0, least_squares=True, gain_bound=5.9).reset(np.zeros(3))

@@ -375,3 +375,64 @@ def test_a_stack_runs_each_law_on_its_slice_and_reports_their_gains():
         StackedLaw([a, b], [5])
     with pytest.raises(InputError, match="initial has 4 entries, the slices 5"):
         law.reset(np.zeros(4))
+
+
+@pytest.mark.parametrize("composite_first", [True, False])
+def test_a_stack_gives_a_prediction_law_its_columns_and_the_others_share_removed(
+    rng, composite_first
+):
+    """observe(W, tau) on [composite; gradient]: the composite law sees W's own columns and
+    tau - W_other theta_other, so its prediction error is the whole tau - W theta; then each
+    slice steps as its own law would."""
+    from pinadapt.laws import CompositeLaw
+
+    sizes = [3, 2] if composite_first else [2, 3]
+    laws = [CompositeLaw(gamma=2.0, prediction_gain=0.5), SlotineLiLaw(3.0, units="si")]
+    laws = laws if composite_first else laws[::-1]
+    law = StackedLaw(laws, sizes)
+    assert law.prediction_bandwidth == 20.0
+    composite = law.laws[0 if composite_first else 1]
+    own = slice(0, 3) if composite_first else slice(2, 5)
+    theta = rng.standard_normal(5)
+    law.reset(theta)
+    reference = CompositeLaw(gamma=2.0, prediction_gain=0.5)
+    reference.reset(theta[own])
+    W, tau, u = rng.standard_normal((2, 5)), rng.standard_normal(2), rng.standard_normal(5)
+    law.observe(W, tau)
+    np.testing.assert_allclose(composite.prediction_error, tau - W @ theta, atol=1e-12)
+    np.testing.assert_array_equal(composite._W, W[:, own])
+    other = np.ones(5, dtype=bool)
+    other[own] = False
+    reference.observe(W[:, own], tau - W[:, other] @ theta[other])
+    law.update(u, 0.01)
+    reference.update(u[own], 0.01)
+    np.testing.assert_allclose(law.estimate[own], reference.estimate, rtol=1e-12)
+    np.testing.assert_allclose(law.estimate[other], theta[other] + 0.03 * u[other], rtol=1e-12)
+
+
+def test_a_stack_needs_one_prediction_bandwidth():
+    from pinadapt.laws import CompositeLaw
+
+    with pytest.raises(InputError, match=r"one prediction bandwidth, got \[10.0, 20.0\]"):
+        StackedLaw([CompositeLaw(bandwidth=20.0), CompositeLaw(bandwidth=10.0)], [2, 2])
+    same = StackedLaw([CompositeLaw(bandwidth=10.0), CompositeLaw(gamma=2.0, bandwidth=10.0)], [1, 1])
+    assert same.prediction_bandwidth == 10.0
+    assert StackedLaw([SlotineLiLaw(), ExponentialLaw()], [1, 1]).prediction_bandwidth is None
+
+
+def test_a_stack_of_three_checks_the_last_slice_and_publishes_all_three(rng):
+    law = StackedLaw([SlotineLiLaw(1.0), SlotineLiLaw(2.0), SlotineLiLaw(3.0)], [1, 2, 3])
+    with pytest.raises(InputError, match="initial has 3 entries, the slices 6"):
+        law.reset(np.zeros(3))
+    theta, u = rng.standard_normal(6), rng.standard_normal(6)
+    law.reset(theta)
+    law.update(u, 0.1)
+    np.testing.assert_allclose(law.estimate, theta + 0.1 * np.array([1, 2, 2, 3, 3, 3]) * u)
+    np.testing.assert_allclose(np.diag(law.small_signal_gain()), [1, 2, 2, 3, 3, 3])
+
+
+def test_a_stack_of_one_law_is_a_copy_of_it():
+    law = SlotineLiLaw(2.0)
+    alone = stack([law], [3])
+    assert isinstance(alone, SlotineLiLaw) and alone is not law
+    assert alone.describe() == law.describe()

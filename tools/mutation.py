@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import ast
 import copy
+import hashlib
 import importlib
 import json
 import os
@@ -319,6 +320,26 @@ def trace(out: str, test_files: list[str]) -> int:
     return int(status)
 
 
+def traced(test_files: list[str]) -> dict:
+    """The trace of test_files: read from .cache/mutation/ when the sources, the tests and
+    this driver are unchanged since it was recorded, else recorded (and kept) anew.
+    """
+    digest = hashlib.sha256("\n".join(test_files).encode())
+    for file in sorted([*SRC.rglob("*.py"), *(ROOT / "tests").rglob("*.py"), Path(__file__)]):
+        digest.update(str(file.relative_to(ROOT)).encode() + b"\0" + file.read_bytes())
+    cache = ROOT / ".cache" / "mutation" / f"trace-{digest.hexdigest()[:16]}.json"
+    if cache.exists():
+        return json.loads(cache.read_text())
+    cache.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.NamedTemporaryFile(suffix=".json") as tmp:
+        status, _ = in_child(lambda: trace(tmp.name, test_files), 3600)
+        if status != 0:
+            raise SystemExit(f"the clean test run fails (pytest status {status})")
+        record = json.loads(Path(tmp.name).read_text())
+    cache.write_text(json.dumps(record))
+    return record
+
+
 def covering_tests(calls: dict[str, list[str]], path: str, qualname: str) -> list[str]:
     """Tests that call qualname or a function nested in it."""
     tests: set[str] = set()
@@ -398,19 +419,18 @@ def main(argv: list[str]) -> int:
     for name in ["conftest", "helpers", *test_files]:  # imported once, not once per mutant
         importlib.import_module(name.removesuffix(".py"))
     start = time.monotonic()
-    with tempfile.NamedTemporaryFile(suffix=".json") as tmp:
-        status, _ = in_child(lambda: trace(tmp.name, test_files), 3600)
-        if status != 0:
-            raise SystemExit(f"the clean test run fails (pytest status {status})")
-        record = json.loads(Path(tmp.name).read_text())
+    record = traced(test_files)
+    print(f"# trace: {time.monotonic() - start:.0f} s", file=sys.stderr, flush=True)
     all_killed = all_total = 0
     for path in CORE:
         if wanted and not any(w in path for w in wanted):
             continue
+        begun = time.monotonic()
         killed, total = campaign(path, record, skips, verbose)
         all_killed += killed
         all_total += total
         print(f"src/{path}: {killed}/{total} ({100 * killed / max(total, 1):.1f} %)", flush=True)
+        print(f"# src/{path}: {time.monotonic() - begun:.0f} s", file=sys.stderr, flush=True)
     score = 100 * all_killed / max(all_total, 1)
     print(f"total: {all_killed}/{all_total} ({score:.1f} %)")
     print(f"# {time.monotonic() - start:.0f} s", file=sys.stderr)

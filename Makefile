@@ -61,7 +61,7 @@ fuzz-campaign: $(STAMP)
 # MODULES=controller for one module.
 # Not part of `make test`: an estimated hour for the whole core on 2 shared cores
 # (CONTRIBUTING.md). SURVIVORS=1 lists survivors.
-mutation: $(STAMP)
+mutation: $(COMPILED)
 	nice -n 19 $(BIN)/python tools/mutation.py $(if $(SURVIVORS),--survivors) $(MODULES)
 
 # Each bug the mended tests of issue 15 are about, put back: its test must fail (~2 min).

@@ -325,6 +325,9 @@ def test_paper_regressor_and_own_laws_run_in_python():
 
 
 def test_missing_extension_falls_back_once_with_a_warning(monkeypatch, two_link):
+    """compiled=None (the default, whatever PINADAPT_COMPILED says): the Python period with
+    one warning; compiled=True: an error."""
+    monkeypatch.setattr(compiled, "default", None)
     monkeypatch.setitem(sys.modules, "pinadapt_compiled", None)  # import fails
     monkeypatch.setattr(compiled, "_module", None)
     monkeypatch.setattr(compiled, "_reason", None)

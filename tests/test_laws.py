@@ -193,6 +193,7 @@ def test_stacked_law_overflow_names_the_whole_index_and_rolls_back():
     with pytest.raises(EstimatorOverflowError) as info:
         law.update(np.array([1.0, 1.0, 0.0, -800.0]), 1.0)
     assert info.value.parameter == 3
+    assert info.value.limit == pytest.approx(-708.4, abs=0.05) and info.value.dt == 1.0
     np.testing.assert_array_equal(law.estimate, before)
     np.testing.assert_array_equal(law.laws[0].estimate, before[:2])
 
@@ -436,3 +437,38 @@ def test_a_stack_of_one_law_is_a_copy_of_it():
     alone = stack([law], [3])
     assert isinstance(alone, SlotineLiLaw) and alone is not law
     assert alone.describe() == law.describe()
+
+
+def test_exponential_limit_is_reached_not_passed_and_the_error_names_the_period():
+    """c = g = 1: z = -s / 2 and the limit is z = log_half exactly. An integral landing on
+    the limit is still finite and accepted; a step past it is refused, naming its dt."""
+    import math
+
+    log_half = 0.5 * (math.log(np.finfo(float).max) - math.log(4.0))
+    law = ExponentialLaw()
+    law.reset(np.zeros(2))
+    law.update(np.array([0.0, -2.0 * log_half]), 1.0)  # s = -2 log_half: z on the limit
+    assert np.isfinite(law.estimate).all()
+    with pytest.raises(EstimatorOverflowError) as info:
+        law.update(np.array([0.0, -1e-3]), 0.5)
+    assert info.value.parameter == 1 and info.value.dt == 0.5
+
+
+def test_exponential_law_works_in_floats_and_refuses_a_degenerate_scaling_without_warnings():
+    law = ExponentialLaw()
+    law.reset(np.array([1, 2]))  # integers
+    assert law.estimate.dtype == np.float64
+    law.update(np.array([1.0, 1.0]), 0.1)
+    np.testing.assert_allclose(
+        law.estimate, [1, 2] + ExponentialLaw.closed_form_increment(np.full(2, 0.1))
+    )
+    # A zero extent makes c = 0 (a division by zero) and 0 / 0 with a zero scale: refused
+    # with pinadapt's error, no RuntimeWarning (pytest turns those into errors).
+    for scaling in (
+        AdaptationScaling(np.ones(2), 1.0, np.array([1.0, 0.0])),
+        AdaptationScaling(np.array([1.0, 0.0]), 1.0, np.array([1.0, 0.0])),
+    ):
+        with pytest.raises(InputError, match="leaves double precision"):
+            ExponentialLaw().reset(np.zeros(2), scaling)
+    with pytest.raises(InputError, match=r"for c above 4.49423e\+307"):
+        ExponentialLaw(1e308).reset(np.zeros(1))

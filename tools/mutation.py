@@ -6,10 +6,13 @@ boolean flipped, a `not` or unary minus dropped, a keyword argument dropped, a r
 value replaced by None) makes one mutant. A mutant is run in a forked copy of one
 Python process that imported pinadapt and the tests once: the mutated function's code
 object replaces the original (`function.__code__`), then the tests that call that
-function (found by one traced run of TEST_FILES) run with `-x`. A mutant is
+function (found by one traced run of TEST_FILES) run with `-x`, quickest first. A mutant is
 killed when a test fails or it exceeds the timeout (20 s + 5 x its tests' traced time).
-The Python control period and plant run (PINADAPT_COMPILED=0): the optional compiled
-extension would otherwise replace the mutated code.
+The Python control period and plant run by default (PINADAPT_COMPILED=0): the optional
+compiled extension would otherwise replace the mutated code. The branches that drive the
+compiled period are run by tests/test_compiled.py, which asks for it (compiled=True) beside
+the Python one; without the extension built (`make compiled`) they survive.
+The trace is kept in .cache/mutation/, keyed by the sources, the tests and this driver.
 
 Equivalent mutants that no test can kill are listed, each with its reason, in
 tools/mutation_skip.txt (key: `path::qualname::mutation`); they are not counted.
@@ -82,6 +85,7 @@ TEST_FILES = [
     "test_metrics.py",
     "test_margins.py",
     "test_convergence.py",
+    "test_compiled.py",  # the compiled branches of the controller and plant (compiled=True)
 ]
 
 BINOPS = {
@@ -415,6 +419,12 @@ def main(argv: list[str]) -> int:
 
     if pinadapt.compiled.default is not False:
         raise SystemExit("PINADAPT_COMPILED=0 did not select the Python period")
+    if pinadapt.compiled.unavailable_reason() is not None:
+        print(
+            f"# {pinadapt.compiled.unavailable_reason()}: the compiled branches of the controller"
+            " and plant (tests/test_compiled.py, compiled=True) are not run and survive",
+            file=sys.stderr,
+        )
 
     for name in ["conftest", "helpers", *test_files]:  # imported once, not once per mutant
         importlib.import_module(name.removesuffix(".py"))

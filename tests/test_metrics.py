@@ -73,11 +73,25 @@ def test_summary_of_no_sample_one_sample_and_overflow_is_null_not_nan():
 
     empty = summary(_run([], np.zeros((0, 3)), np.zeros((0, 3))))
     assert all(empty[name] == [None] * 3 for name in MEASURES) and empty["effort_integral"] is None
+    flat = summary(_run([], np.zeros(0), np.zeros(0)))  # no sample, no joint axis either
+    assert all(flat[name] == [] for name in MEASURES)
+    # A run that stopped before its first sample, with its (empty) diagnostics: None.
+    physics = {"pseudo_inertia_eigenvalue": np.zeros((0, 2)), "relative_parameter_change": np.zeros(0)}
+    stopped = summary(_run([], np.zeros((0, 2)), np.zeros((0, 2)), **physics))
+    assert stopped["consistent_fraction"] is None
+    assert stopped["max_relative_parameter_change"] is None
+    physics = {"pseudo_inertia_eigenvalue": np.array([[0.1, -0.1], [0.2, 0.0]])}
+    assert summary(_run([0.0, 1.0], np.ones((2, 2)), np.ones((2, 2)), **physics))[
+        "consistent_fraction"
+    ] == 0.5
     one = summary(_run([0.0], np.array([[0.1, -0.2]]), np.array([[1.0, 2.0]])))
     assert one["error_rms"] == [None, None] and one["max_abs_error"] == [0.1, 0.2]
     assert one["effort_integral"] == 0.0
     huge = summary(_run([0.0, 1.0], np.array([[1e200, 0.0], [1e200, 0.0]]), np.ones((2, 2))))
     assert huge["error_norm_sampled"] == [None, 0.0] and huge["error_rms"][0] is None
+    assert huge["error_rms"][1] == 0.0  # two samples: an RMS over one period
+    two = summary(_run([0.0, 0.5], np.array([[1.0], [3.0]]), np.ones((2, 1))))
+    assert two["error_rms"] == [pytest.approx(np.sqrt(5.0))]  # trapezoid (1 + 9) / 2 x 0.5 s, over 0.5 s
 
 
 def test_convergence_summary_against_hand_computations():
@@ -85,7 +99,7 @@ def test_convergence_summary_against_hand_computations():
 
     t = np.linspace(0.0, 1.0, 101)
     truth = np.array([2.0, 4.0])
-    estimates = np.array([[0.0, 0.0], [1.0, 5.0]])
+    estimates = np.array([[0.0, 0.0], [9.0, 9.0], [1.0, 5.0]])  # the last row counts
     prediction = np.arange(101.0)
     run = _run(
         t,
@@ -110,3 +124,41 @@ def test_convergence_summary_against_hand_computations():
     run.info["true_friction"] = [0.0, 0.0]  # a plant without friction: no relative error
     assert convergence_summary(run)["final_relative_error_friction"] is None
     assert convergence_summary(_run(t, np.zeros((101, 1)), np.zeros((101, 1)))) == {}
+    del run.info["true_friction"]  # a result that does not say the plant's friction
+    assert convergence_summary(run)["final_relative_error_friction"] is None
+    one = _run(
+        [0.0],
+        np.zeros((1, 1)),
+        np.zeros((1, 1)),
+        excitation=np.array([1.0]),
+        excitation_time=np.array([0.1]),
+        relative_error_base=np.array([0.3]),
+        prediction_error=np.array([2.0]),
+        friction_estimate=np.zeros((1, 2)),
+    )
+    out = convergence_summary(one)  # one sample: no period, no window
+    assert out["final_prediction_error"] is None and out["final_relative_error_base"] == 0.3
+    # A run that starts at t = 1 s: the window is counted from the first sample.
+    late = _run(
+        1.0 + t,
+        np.zeros((101, 1)),
+        np.zeros((101, 1)),
+        excitation=np.array([1.0]),
+        excitation_time=np.array([1.1]),
+        relative_error_base=None,
+        prediction_error=prediction,
+        friction_estimate=np.zeros((0, 2)),
+    )
+    out = convergence_summary(late)
+    assert out["final_prediction_error"] == pytest.approx(np.sqrt(np.mean(prediction[-11:] ** 2)))
+    assert out["final_relative_error_base"] is None
+    late.t, late.excitation_time, late.prediction_error = np.array([0.0, 0.5]), [0.5], [1.0, 3.0]
+    assert convergence_summary(late)["final_prediction_error"] == pytest.approx(np.sqrt(5.0))
+    late.excitation_time = [0.0]  # a window of no time: the last sample alone
+    assert convergence_summary(late)["final_prediction_error"] == 3.0
+    # Overflowing series give None, without a RuntimeWarning (pytest makes those errors).
+    run.prediction_error = np.full(101, 1e200)
+    run.friction_estimate = np.array([[0.0, 0.0], [1e308, -1e308]])
+    run.info["true_friction"] = [-1e308, 1e308]
+    out = convergence_summary(run)
+    assert out["final_prediction_error"] is None and out["final_relative_error_friction"] is None

@@ -272,9 +272,7 @@ def test_composite_gain_in_own_units():
 
 def test_composite_reports_itself():
     law = CompositeLaw(gamma=2.5, prediction_gain=0.5, bandwidth=10.0)
-    assert law.describe() == (
-        "composite (Gamma 2.5, kappa 0.5, a 10 1/s, gradient, own units)"
-    )
+    assert law.describe() == ("composite (Gamma 2.5, kappa 0.5, a 10 1/s, gradient, own units)")
     law = CompositeLaw(gamma=np.ones(3), least_squares=True, forgetting=0.25, units="si")
     assert law.describe() == (
         "composite (Gamma shape (3,), kappa 1, a 20 1/s, least squares, lambda_0 0.25 1/s, "
@@ -290,12 +288,26 @@ def test_composite_reports_itself():
 
 
 def test_composite_can_share_only_with_the_same_options():
-    base = {"gamma": 2.0, "prediction_gain": 0.5, "bandwidth": 10.0, "least_squares": True,
-            "forgetting": 1.0, "gain_bound": 50.0, "units": "own"}
+    base = {
+        "gamma": 2.0,
+        "prediction_gain": 0.5,
+        "bandwidth": 10.0,
+        "least_squares": True,
+        "forgetting": 1.0,
+        "gain_bound": 50.0,
+        "units": "own",
+    }
     law = CompositeLaw(**base)
     assert law.can_share(CompositeLaw(**base))
-    changed = {"gamma": 3.0, "prediction_gain": 0.6, "bandwidth": 11.0, "least_squares": False,
-               "forgetting": 2.0, "gain_bound": 60.0, "units": "si"}
+    changed = {
+        "gamma": 3.0,
+        "prediction_gain": 0.6,
+        "bandwidth": 11.0,
+        "least_squares": False,
+        "forgetting": 2.0,
+        "gain_bound": 60.0,
+        "units": "si",
+    }
     for key, value in changed.items():
         assert not law.can_share(CompositeLaw(**{**base, key: value})), key
     assert not law.can_share(pinadapt.SlotineLiLaw(gamma=2.0))

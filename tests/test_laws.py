@@ -416,7 +416,9 @@ def test_a_stack_needs_one_prediction_bandwidth():
 
     with pytest.raises(InputError, match=r"one prediction bandwidth, got \[10.0, 20.0\]"):
         StackedLaw([CompositeLaw(bandwidth=20.0), CompositeLaw(bandwidth=10.0)], [2, 2])
-    same = StackedLaw([CompositeLaw(bandwidth=10.0), CompositeLaw(gamma=2.0, bandwidth=10.0)], [1, 1])
+    same = StackedLaw(
+        [CompositeLaw(bandwidth=10.0), CompositeLaw(gamma=2.0, bandwidth=10.0)], [1, 1]
+    )
     assert same.prediction_bandwidth == 10.0
     assert StackedLaw([SlotineLiLaw(), ExponentialLaw()], [1, 1]).prediction_bandwidth is None
 

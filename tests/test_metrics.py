@@ -76,14 +76,20 @@ def test_summary_of_no_sample_one_sample_and_overflow_is_null_not_nan():
     flat = summary(_run([], np.zeros(0), np.zeros(0)))  # no sample, no joint axis either
     assert all(flat[name] == [] for name in MEASURES)
     # A run that stopped before its first sample, with its (empty) diagnostics: None.
-    physics = {"pseudo_inertia_eigenvalue": np.zeros((0, 2)), "relative_parameter_change": np.zeros(0)}
+    physics = {
+        "pseudo_inertia_eigenvalue": np.zeros((0, 2)),
+        "relative_parameter_change": np.zeros(0),
+    }
     stopped = summary(_run([], np.zeros((0, 2)), np.zeros((0, 2)), **physics))
     assert stopped["consistent_fraction"] is None
     assert stopped["max_relative_parameter_change"] is None
     physics = {"pseudo_inertia_eigenvalue": np.array([[0.1, -0.1], [0.2, 0.0]])}
-    assert summary(_run([0.0, 1.0], np.ones((2, 2)), np.ones((2, 2)), **physics))[
-        "consistent_fraction"
-    ] == 0.5
+    assert (
+        summary(_run([0.0, 1.0], np.ones((2, 2)), np.ones((2, 2)), **physics))[
+            "consistent_fraction"
+        ]
+        == 0.5
+    )
     one = summary(_run([0.0], np.array([[0.1, -0.2]]), np.array([[1.0, 2.0]])))
     assert one["error_rms"] == [None, None] and one["max_abs_error"] == [0.1, 0.2]
     assert one["effort_integral"] == 0.0
@@ -91,7 +97,8 @@ def test_summary_of_no_sample_one_sample_and_overflow_is_null_not_nan():
     assert huge["error_norm_sampled"] == [None, 0.0] and huge["error_rms"][0] is None
     assert huge["error_rms"][1] == 0.0  # two samples: an RMS over one period
     two = summary(_run([0.0, 0.5], np.array([[1.0], [3.0]]), np.ones((2, 1))))
-    assert two["error_rms"] == [pytest.approx(np.sqrt(5.0))]  # trapezoid (1 + 9) / 2 x 0.5 s, over 0.5 s
+    # trapezoid: (1 + 9) / 2 x 0.5 s, divided by 0.5 s
+    assert two["error_rms"] == [pytest.approx(np.sqrt(5.0))]
 
 
 def test_convergence_summary_against_hand_computations():

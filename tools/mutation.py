@@ -18,6 +18,7 @@ Equivalent mutants that no test can kill are listed, each with its reason, in
 tools/mutation_skip.txt (key: `path::qualname::mutation`); they are not counted.
 
 Usage: python tools/mutation.py [module-substring ...] [--survivors] [--tests=a.py,b.py]
+(modules in the order given; none: the whole core in CORE's order)
 (--tests: trace only these test files, for a quick look at one module.)
 Prints one line per module, `path: KILLED/TOTAL (SCORE %)`, then `total: ...`.
 """
@@ -432,9 +433,8 @@ def main(argv: list[str]) -> int:
     record = traced(test_files)
     print(f"# trace: {time.monotonic() - start:.0f} s", file=sys.stderr, flush=True)
     all_killed = all_total = 0
-    for path in CORE:
-        if wanted and not any(w in path for w in wanted):
-            continue
+    chosen_paths = [path for w in wanted for path in CORE if w in path] if wanted else CORE
+    for path in dict.fromkeys(chosen_paths):  # in the order asked for, each once
         begun = time.monotonic()
         killed, total = campaign(path, record, skips, verbose)
         all_killed += killed

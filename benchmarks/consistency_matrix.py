@@ -1,13 +1,13 @@
-"""Physical consistency over the robot matrix: the natural law against plain Slotine-Li.
+"""Physical consistency over the robot matrix: the consistent laws against plain Slotine-Li.
 
     python benchmarks/consistency_matrix.py [--urdfs DIR ...] [--only a,b] [--duration 3]
-        [--drift-duration 10] [--jobs 2] [--json FILE]
+        [--drift-duration 10] [--laws slotine-li,natural,barrier] [--jobs 2] [--json FILE]
 
 For each robot of ``benchmarks/robot_matrix.py``: the default scenario (``--duration``)
-and the drift study (``pinadapt.studies.drift.DRIFT`` cut to ``--drift-duration``), each
-with ``slotine-li`` and ``natural``: whether the run completes, the sum over joints of the
-sampled error norm, the fraction of samples at which every body is physically consistent
-and the largest relative parameter change.
+and the drift study (``pinadapt.studies.drift.DRIFT`` cut to ``--drift-duration``; 0: not
+run), each with ``--laws`` (the first is the reference of the ratios): whether the run
+completes, the sum over joints of the sampled error norm, the fraction of samples at which
+every body is physically consistent and the largest relative parameter change.
 """
 
 from __future__ import annotations
@@ -22,10 +22,12 @@ from pathlib import Path
 import numpy as np
 from robot_matrix import measure_all, select
 
-LAWS = ("slotine-li", "natural")
+LAWS = ("slotine-li", "natural", "barrier")
 
 
-def measure(item: tuple[str, str], duration: float, drift_duration: float) -> dict:
+def measure(
+    item: tuple[str, str], duration: float, drift_duration: float, laws: tuple[str, ...] = LAWS
+) -> dict:
     """One robot's row."""
     import pinadapt
     from pinadapt.studies.drift import DRIFT, simulate_drift
@@ -43,11 +45,13 @@ def measure(item: tuple[str, str], duration: float, drift_duration: float) -> di
     row["load"] = "ok"
     row["nq/nv"] = f"{robot.nq}/{robot.nv}"
     studies = {
-        "default": lambda: simulate_scenario(robot, list(LAWS), Scenario(duration=duration)),
+        "default": lambda: simulate_scenario(robot, list(laws), Scenario(duration=duration)),
         "drift": lambda: simulate_drift(
-            robot, list(LAWS), dataclasses.replace(DRIFT, duration=drift_duration)
+            robot, list(laws), dataclasses.replace(DRIFT, duration=drift_duration)
         ),
     }
+    if not drift_duration:
+        del studies["drift"]
     for study, run in studies.items():
         try:
             results, _ = run()
@@ -75,28 +79,37 @@ def _cell(entry: dict) -> str:
 
 
 def markdown(rows: list[dict]) -> str:
-    """One line per robot: error / consistent fraction, per study and law."""
-    lines = [
-        "| robot | nq/nv | default: slotine-li | default: natural | ratio | "
-        "drift: slotine-li | drift: natural |",
-        "|---|---|---|---|---|---|---|",
-    ]
+    """One line per robot: error / consistent fraction per study and law, and each law's
+    error ratio to the first law's in the default scenario.
+    """
+    laws = next(
+        (list(r["default"]) for r in rows if "error" not in r.get("default", {"error": 0})), []
+    )
+    studies = [s for s in ("default", "drift") if any(s in r for r in rows)]
+    header = [f"{study}: {law}" for study in studies for law in laws]
+    header[len(laws) : len(laws)] = [f"ratio {law}" for law in laws[1:]]
+    lines = ["| robot | nq/nv | " + " | ".join(header) + " |", "|---" * (len(header) + 2) + "|"]
+    blank = " |" * len(header)
     for row in rows:
         if row["load"] != "ok":
-            lines.append(f"| {row['robot']} | - | does not load | | | | |")
+            lines.append(f"| {row['robot']} | - | does not load |{blank[2:]}")
             continue
-        default, drift = row["default"], row["drift"]
-        if "error" in default or "error" in drift:
-            reason = (default.get("error") or drift.get("error"))[:80].replace("|", "/")
-            lines.append(f"| {row['robot']} | {row['nq/nv']} | {reason} | | | | |")
+        failed = [row[s]["error"] for s in studies if "error" in row[s]]
+        if failed:
+            reason = failed[0][:80].replace("|", "/")
+            lines.append(f"| {row['robot']} | {row['nq/nv']} | {reason} |{blank[2:]}")
             continue
-        both = default["slotine-li"]["completed"] and default["natural"]["completed"]
-        ratio = default["natural"]["error"] / default["slotine-li"]["error"] if both else None
-        lines.append(
-            f"| {row['robot']} | {row['nq/nv']} | {_cell(default['slotine-li'])} | "
-            f"{_cell(default['natural'])} | {'-' if ratio is None else f'{ratio:.2f}'} | "
-            f"{_cell(drift['slotine-li'])} | {_cell(drift['natural'])} |"
-        )
+        default = row["default"]
+        reference = default[laws[0]]
+        ratios = [
+            f"{default[law]['error'] / reference['error']:.2f}"
+            if reference["completed"] and default[law]["completed"]
+            else "-"
+            for law in laws[1:]
+        ]
+        cells = [_cell(row[study][law]) for study in studies for law in laws]
+        cells[len(laws) : len(laws)] = ratios
+        lines.append(f"| {row['robot']} | {row['nq/nv']} | " + " | ".join(cells) + " |")
     lines.append("")
     lines.append(
         "cells: sum over joints of the sampled error norm / fraction of consistent samples"
@@ -110,11 +123,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--only", help="comma-separated robot labels (substring match)")
     parser.add_argument("--duration", type=float, default=3.0)
     parser.add_argument("--drift-duration", type=float, default=10.0)
+    parser.add_argument("--laws", default=",".join(LAWS), help="comma-separated; first: reference")
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--json", type=Path, help="write every row here")
     args = parser.parse_args(argv)
     items = select(args.urdfs, args.only)
-    rows = measure_all(items, args.jobs, args.json, measure, args.duration, args.drift_duration)
+    laws = tuple(args.laws.split(","))
+    rows = measure_all(
+        items, args.jobs, args.json, measure, args.duration, args.drift_duration, laws
+    )
     print(markdown(rows))
     return 0
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 from ..errors import InputError
+from .barrier import BarrierLaw
 from .composite import CompositeLaw
 from .exponential import ExponentialLaw, PrintedExponentialLaw
 from .fixed import FixedLaw
@@ -29,6 +30,7 @@ from .stacked import StackedLaw, stack
 __all__ = [
     "REGISTRY",
     "AdaptationScaling",
+    "BarrierLaw",
     "CompositeLaw",
     "DeadZoneLaw",
     "EstimationLaw",

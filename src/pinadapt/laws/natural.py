@@ -132,7 +132,7 @@ class NaturalLaw(EstimationLaw):
         estimate[stop:] = np.maximum(estimate[stop:], 0.0)
         body_scales = scaling.scales[start:stop].reshape(-1, 10)
         J = pseudo.pseudo_inertia(estimate[start:stop].reshape(-1, 10))
-        J = _lifted(J, body_scales[:, 0], body_scales[:, 4] / body_scales[:, 0])
+        J = pseudo.lifted(J, body_scales[:, 0], body_scales[:, 4] / body_scales[:, 0], START_FLOOR)
         self._factor = np.linalg.cholesky(J)
         self._prior_factor = self._factor
         # Each body's rate: the mean own-unit diagonal of its gain block equals gamma gamma_ref
@@ -207,12 +207,3 @@ def _unit_blocks(J: np.ndarray) -> np.ndarray:
     U = pseudo.dual(np.eye(10))  # (10, 4, 4): the dual of each unit input
     columns = pseudo.parameters(J[:, None] @ U[None] @ J[:, None])  # (nb, input, output)
     return np.swapaxes(columns, -1, -2)
-
-
-def _lifted(J: np.ndarray, mass: np.ndarray, radius2: np.ndarray) -> np.ndarray:
-    """J (nb, 4, 4) with each body's normalised smallest eigenvalue at least START_FLOOR."""
-    inverse = np.stack((*(3 * [mass * radius2]), mass), axis=-1)  # D^-2 (nb, 4)
-    d = 1.0 / np.sqrt(inverse)
-    smallest = np.linalg.eigvalsh(d[:, :, None] * J * d[:, None, :])[:, 0]
-    lift = np.maximum(START_FLOOR - smallest, 0.0)
-    return J + (lift[:, None] * inverse)[:, :, None] * np.eye(4)

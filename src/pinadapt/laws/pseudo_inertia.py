@@ -76,3 +76,16 @@ def smallest_eigenvalue(pi: np.ndarray) -> np.ndarray:
     physically consistent body, 0 for a massless frame or a point mass.
     """
     return np.linalg.eigvalsh(pseudo_inertia(pi))[..., 0]
+
+
+def lifted(J: np.ndarray, mass: np.ndarray, radius2: np.ndarray, floor: float) -> np.ndarray:
+    """J (nb, 4, 4) with each body's normalised smallest eigenvalue at least ``floor``: J +
+    (floor - lambda) D^-2 where lambda is the smallest eigenvalue of D J D, D = diag(1 / (r
+    sqrt(m)) x3, 1 / sqrt(m)) from each body's mass scale ``mass`` (nb,) [kg] and squared
+    radius ``radius2`` (nb,) [m^2]; bodies already above it are unchanged.
+    """
+    inverse = np.stack((*(3 * [mass * radius2]), mass), axis=-1)  # D^-2 (nb, 4)
+    d = 1.0 / np.sqrt(inverse)
+    smallest = np.linalg.eigvalsh(d[:, :, None] * J * d[:, None, :])[:, 0]
+    lift = np.maximum(floor - smallest, 0.0)
+    return J + (lift[:, None] * inverse)[:, :, None] * np.eye(4)

@@ -1,0 +1,175 @@
+"""The barrier law: mirror descent on Slotine-Li's quadratic plus a log-det barrier."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from pinadapt import InputError, SimulationError
+from pinadapt.laws import BarrierLaw, SlotineLiLaw, describe_laws, make_law
+from pinadapt.studies.scenario import Scenario, simulate_scenario
+from test_law_consistent import consistent_by_pinocchio, random_bodies, scaling_for
+
+
+def log_det(pi):
+    """sum_b log det J_b by Pinocchio's pseudo-inertia (independent of the law's own)."""
+    total = 0.0
+    for body in pi.reshape(-1, 10):
+        sign, value = np.linalg.slogdet(pin.PseudoInertia.FromDynamicParameters(body).toMatrix())
+        assert sign > 0
+        total += value
+    return total
+
+
+def potential(law, pi):
+    """psi(pi) = pi' Gamma^-1 pi / 2 - beta log det J(pi), for the bodies (no friction)."""
+    n = pi.size
+    return 0.5 * np.sum(pi**2 / law._gain[:n]) - law._beta * log_det(pi)
+
+
+def gradient(law, pi, h=1e-7):
+    """grad psi by central differences, each entry stepped by h times its scale."""
+    out = np.zeros_like(pi)
+    for i in range(pi.size):
+        e = np.zeros_like(pi)
+        e[i] = h * max(abs(pi[i]), 1e-3)
+        out[i] = (potential(law, pi + e) - potential(law, pi - e)) / (2 * e[i])
+    return out
+
+
+def bregman(law, a, b):
+    """D(a || b) = psi(a) - psi(b) - grad psi(b)' (a - b), with psi's gradient in closed form:
+    Gamma^-1 b - beta tr(J(b)^-1 J(e_k)) (J linear in pi: Pinocchio's J of unit vectors).
+    """
+    grad = b / law._gain[: b.size]
+    for k, body in enumerate(b.reshape(-1, 10)):
+        Jinv = np.linalg.inv(pin.PseudoInertia.FromDynamicParameters(body).toMatrix())
+        for i in range(10):
+            unit = pin.PseudoInertia.FromDynamicParameters(np.eye(10)[i]).toMatrix()
+            grad[10 * k + i] -= law._beta * np.trace(Jinv @ unit)
+    return potential(law, a) - potential(law, b) - grad @ (a - b)
+
+
+def barrier_on(rng, nb, barrier=1e-3, nv=0):
+    pi = random_bodies(rng, nb).reshape(-1)
+    law = BarrierLaw(gamma=1.0, barrier=barrier)
+    law.reset(np.concatenate((pi, np.zeros(2 * nv))), scaling_for(pi, nv))
+    return law
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_every_body_stays_consistent_for_inputs_of_any_size(seed):
+    rng = np.random.default_rng(seed)
+    law = barrier_on(rng, int(rng.integers(1, 5)))
+    n = law.estimate.size
+    for size in (1e-2, 1.0, 1e2, 1e4, 1e6):  # own-unit steps from tiny to absurd
+        for _ in range(5):
+            u = rng.normal(size=n) * size * law._gain.size / law._gain / n
+            law.update(u, 1e-3)
+            assert consistent_by_pinocchio(law.estimate)
+
+
+def test_the_step_solves_the_mirror_equation_and_dissipates_the_bregman_divergence():
+    rng = np.random.default_rng(4)
+    law = barrier_on(rng, 2, barrier=1e-2)
+    pi = law.estimate.copy()
+    truth = random_bodies(rng, 2).reshape(-1)
+    u = rng.normal(size=pi.size) * 5.0 / np.sqrt(law._gain)
+    dt = 1e-3
+    law.update(u, dt)
+    after = law.estimate.copy()
+    # grad psi(pi+) - grad psi(pi) = dt u, with psi's gradient by finite differences
+    np.testing.assert_allclose(gradient(law, after) - gradient(law, pi), dt * u, rtol=1e-4)
+    # the discrete Lyapunov identity of mirror descent:
+    # D(pi*||pi+) - D(pi*||pi) = dt u' (pi+ - pi*) - D(pi+||pi), the last term <= 0
+    change = bregman(law, truth, after) - bregman(law, truth, pi)
+    expected = dt * u @ (after - truth) - bregman(law, after, pi)
+    assert bregman(law, after, pi) > 0
+    assert change == pytest.approx(expected, rel=1e-5, abs=1e-12 * abs(dt * u @ truth))
+
+
+def test_the_gain_is_below_slotine_li_and_reaches_it_as_the_barrier_vanishes():
+    rng = np.random.default_rng(5)
+    pi = random_bodies(rng, 3).reshape(-1)
+    scaling = scaling_for(pi, 0)
+    plain = SlotineLiLaw()
+    plain.reset(pi, scaling)
+    Gamma = np.diag(plain.small_signal_gain())
+    for barrier in (1e-1, 1e-3):
+        law = BarrierLaw(barrier=barrier)
+        law.reset(pi, scaling)
+        G = law.small_signal_gain()
+        np.testing.assert_allclose(G, G.T, atol=1e-12 * np.abs(G).max())
+        scale = np.sqrt(np.diag(Gamma))
+        # Gamma - G >= 0 (Loewner), checked in own units
+        gap = (Gamma - G) / np.outer(scale, scale)
+        assert np.linalg.eigvalsh(gap)[0] > -1e-12
+        assert np.linalg.eigvalsh(gap)[-1] > 1e-6  # the barrier slows some direction
+    # thin boxes: the barrier's curvature is up to ~1e6 times the quadratic's in own units
+    law = BarrierLaw(barrier=1e-13)
+    law.reset(pi, scaling)
+    own = (law.small_signal_gain() - Gamma) / np.outer(scale, scale)
+    np.testing.assert_allclose(own, 0.0, atol=1e-5)
+    # a small step is the small-signal gain times u dt
+    u = rng.normal(size=pi.size) / np.sqrt(np.diag(Gamma))
+    law = BarrierLaw(barrier=1e-2)
+    law.reset(pi, scaling)
+    G = law.small_signal_gain()
+    law.update(u, 1e-7)
+    np.testing.assert_allclose(law.estimate - pi, 1e-7 * G @ u, rtol=1e-5, atol=1e-20)
+
+
+def test_friction_stays_non_negative_and_other_entries_follow_the_gradient():
+    rng = np.random.default_rng(6)
+    law = barrier_on(rng, 1, nv=2)
+    gain = law._gain
+    u = np.zeros(14)
+    u[10:] = [-1e9, 2.0, -1e9, 3.0]
+    law.update(u, 1e-3)
+    np.testing.assert_array_equal(law.estimate[10:], [0.0, 2e-3 * gain[11], 0.0, 3e-3 * gain[13]])
+
+
+def test_a_singular_or_inconsistent_start_is_lifted_and_stays_consistent():
+    rng = np.random.default_rng(7)
+    good = random_bodies(rng, 1)[0]
+    bad = good.copy()
+    bad[4] = 10 * (good[6] + good[9])  # triangle inequality broken
+    pi = np.concatenate((good, np.zeros(10), bad))
+    law = BarrierLaw()
+    law.reset(pi, scaling_for(np.concatenate((good, good, good)), 0))
+    np.testing.assert_array_equal(law.estimate[:10], good)
+    assert consistent_by_pinocchio(law.estimate)
+    for _ in range(50):
+        law.update(rng.normal(size=30) * 1e3 / np.sqrt(law._gain), 1e-3)
+        assert consistent_by_pinocchio(law.estimate)
+
+
+def test_options_layout_registry_and_non_finite_inputs():
+    with pytest.raises(InputError, match="layout"):
+        BarrierLaw().reset(np.ones(10))
+    for bad in (0.0, -1.0, np.nan):
+        with pytest.raises(InputError, match="barrier law weight"):
+            BarrierLaw(barrier=bad)
+    with pytest.raises(InputError, match="barrier law gamma"):
+        BarrierLaw(gamma=0.0)
+    law = make_law("barrier", barrier=1e-2)
+    assert isinstance(law, BarrierLaw) and law.barrier == 1e-2
+    assert law.describe() == "barrier (gamma 1, barrier 0.01, own units)"
+    assert law.can_share(BarrierLaw(barrier=1e-2)) and not law.can_share(BarrierLaw())
+    marks = {entry["name"]: entry["physically_consistent"] for entry in describe_laws()}
+    assert marks["barrier"] is True
+    rng = np.random.default_rng(8)
+    law = barrier_on(rng, 1)
+    with pytest.raises(SimulationError, match="not finite"):
+        law.update(np.full(10, np.nan), 1e-3)
+
+
+def test_closed_loop_consistent_and_tracking_like_slotine_li(two_link):
+    results, _ = simulate_scenario(
+        two_link, ["slotine-li", "barrier"], Scenario(duration=1.0, mass_scale=1.3)
+    )
+    barrier, plain = results["barrier"], results["slotine-li"]
+    assert barrier.completed and plain.completed
+    assert barrier.metrics()["consistent_fraction"] == 1.0
+    assert plain.metrics()["consistent_fraction"] < 0.5  # two_link's rods leave at once
+    e_barrier = sum(barrier.metrics()["error_norm_sampled"])
+    assert e_barrier <= 1.2 * sum(plain.metrics()["error_norm_sampled"])

@@ -16,8 +16,9 @@ from .natural import START_FLOOR
 _BASIS = pseudo.pseudo_inertia(np.eye(10))
 #: Newton iterations of one period's mirror step, at most.
 MAX_ITERATIONS = 50
-#: The step is solved when the Newton decrement (dimensionless) is below this.
-TOLERANCE = 1e-10
+#: The step is solved when the Newton decrement (dimensionless) is below this, or when
+#: the Newton step is below rounding (1e-13 of the estimate).
+TOLERANCE = 1e-8
 
 
 @register
@@ -68,11 +69,11 @@ class BarrierLaw(EstimationLaw):
     )
     options = (
         LawOption("gamma", 1.0, "1", "gain, times gamma_ref (own units), as Slotine-Li's"),
-        LawOption("barrier", 1e-3, "1", "weight of the log-det barrier against the quadratic"),
+        LawOption("barrier", 1e-4, "1", "weight of the log-det barrier against the quadratic"),
     )
     physically_consistent = True
 
-    def __init__(self, gamma: float = 1.0, barrier: float = 1e-3):
+    def __init__(self, gamma: float = 1.0, barrier: float = 1e-4):
         self.gamma = positive_scalar(gamma, "barrier law gamma")
         self.barrier = positive_scalar(barrier, "barrier law weight")
         self._layout = ParameterLayout()
@@ -141,9 +142,7 @@ class BarrierLaw(EstimationLaw):
         Slotine-Li step where it is consistent (the solution as epsilon -> 0), else pi.
         """
         beta = self._beta
-        x = pi + (target - inverse_gain * pi + self._beta * _log_det_gradient(pi)) / inverse_gain
-        inside = _consistent(x)
-        x[~inside] = pi[~inside]
+        x = pi.copy()
         for _ in range(MAX_ITERATIONS):
             Jinv = np.linalg.inv(pseudo.pseudo_inertia(x))
             A = Jinv[:, None] @ _BASIS[None]  # (nb, 10, 4, 4): J^-1 dJ/dpi_k
@@ -164,7 +163,8 @@ class BarrierLaw(EstimationLaw):
             # pushed out is not taken (the body keeps its last consistent iterate).
             inside = _consistent(following)
             x[inside] = following[inside]
-            if decrement.max() < TOLERANCE or not inside.any():
+            rounding = np.abs(step).max(axis=1) <= 1e-13 * np.abs(x).max(axis=1)
+            if np.all((decrement < TOLERANCE) | rounding) or not inside.any():
                 break
         return x
 

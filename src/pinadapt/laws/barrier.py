@@ -14,6 +14,7 @@ from .natural import START_FLOOR
 
 #: dJ / d pi_k, the pseudo-inertia of each unit parameter vector, (10, 4, 4).
 _BASIS = pseudo.pseudo_inertia(np.eye(10))
+_DIAGONAL = np.arange(10)
 #: Newton iterations of one period's mirror step, at most.
 MAX_ITERATIONS = 50
 #: The step is solved when the Newton decrement (dimensionless) is below this, or when
@@ -138,17 +139,14 @@ class BarrierLaw(EstimationLaw):
         self._publish(estimate)
 
     def _mirror_step(self, pi: np.ndarray, inverse_gain: np.ndarray, target: np.ndarray):
-        """The x (nb, 10) with grad psi(x) = target, by damped Newton from J(x) > 0: the
-        Slotine-Li step where it is consistent (the solution as epsilon -> 0), else pi.
-        """
+        """The x (nb, 10) with grad psi(x) = target, by damped Newton from pi (J(pi) > 0)."""
         beta = self._beta
-        x = pi.copy()
+        x, J = pi.copy(), _pseudo_inertia(pi)
         for _ in range(MAX_ITERATIONS):
-            Jinv = np.linalg.inv(pseudo.pseudo_inertia(x))
-            A = Jinv[:, None] @ _BASIS[None]  # (nb, 10, 4, 4): J^-1 dJ/dpi_k
+            A = np.linalg.inv(J)[:, None] @ _BASIS[None]  # (nb, 10, 4, 4): J^-1 dJ/dpi_k
             gradient = np.einsum("bkii->bk", A)  # grad log det J
             hessian = beta * np.einsum("bkij,blji->bkl", A, A)
-            hessian[:, range(10), range(10)] += inverse_gain
+            hessian[:, _DIAGONAL, _DIAGONAL] += inverse_gain
             residual = inverse_gain * x - beta * gradient - target
             step = np.linalg.solve(hessian, residual[..., None])[..., 0]
             decrement = np.sqrt(np.maximum(np.einsum("bk,bk->b", step, residual), 0.0) / beta)
@@ -161,8 +159,9 @@ class BarrierLaw(EstimationLaw):
             following = x - step / np.where(decrement > 0.25, 1.0 + decrement, 1.0)[:, None]
             # Every damped iterate is consistent in exact arithmetic; one that rounding
             # pushed out is not taken (the body keeps its last consistent iterate).
-            inside = _consistent(following)
-            x[inside] = following[inside]
+            J_following = _pseudo_inertia(following)
+            inside = _positive_definite(J_following)
+            x[inside], J[inside] = following[inside], J_following[inside]
             rounding = np.abs(step).max(axis=1) <= 1e-13 * np.abs(x).max(axis=1)
             if np.all((decrement < TOLERANCE) | rounding) or not inside.any():
                 break
@@ -176,10 +175,9 @@ class BarrierLaw(EstimationLaw):
         start, bodies = self._layout.other, self._layout.bodies
         if bodies:
             pi = self._estimate[start : start + 10 * bodies].reshape(-1, 10)
-            Jinv = np.linalg.inv(pseudo.pseudo_inertia(pi))
-            A = Jinv[:, None] @ _BASIS[None]
+            A = np.linalg.inv(_pseudo_inertia(pi))[:, None] @ _BASIS[None]
             hessian = self._beta * np.einsum("bkij,blji->bkl", A, A)
-            hessian[:, range(10), range(10)] += 1.0 / self._gain[
+            hessian[:, _DIAGONAL, _DIAGONAL] += 1.0 / self._gain[
                 start : start + 10 * bodies
             ].reshape(-1, 10)
             for b, block in enumerate(np.linalg.inv(hessian)):
@@ -200,15 +198,19 @@ class BarrierLaw(EstimationLaw):
         )
 
 
-def _consistent(pi: np.ndarray) -> np.ndarray:
-    """Whether each body's J(pi) (nb, 10) is positive definite beyond rounding (its
-    smallest eigenvalue above 1e-12 times its largest), (nb,) bool.
+def _pseudo_inertia(pi: np.ndarray) -> np.ndarray:
+    """J(pi) (nb, 4, 4) of pi (nb, 10): J is linear, J(pi) = sum_k pi_k dJ/dpi_k."""
+    return np.tensordot(pi, _BASIS, axes=(1, 0))
+
+
+def _positive_definite(J: np.ndarray) -> np.ndarray:
+    """Whether each J (nb, 4, 4) is positive definite beyond rounding (its smallest
+    eigenvalue above 1e-12 times its largest), (nb,) bool.
     """
-    eigenvalues = np.linalg.eigvalsh(pseudo.pseudo_inertia(pi))
+    eigenvalues = np.linalg.eigvalsh(J)
     return eigenvalues[:, 0] > 1e-12 * eigenvalues[:, -1]
 
 
 def _log_det_gradient(pi: np.ndarray) -> np.ndarray:
     """grad_pi log det J(pi) (nb, 10): tr(J^-1 dJ/dpi_k)."""
-    Jinv = np.linalg.inv(pseudo.pseudo_inertia(pi))
-    return np.einsum("bij,kji->bk", Jinv, _BASIS)
+    return np.einsum("bij,kji->bk", np.linalg.inv(_pseudo_inertia(pi)), _BASIS)

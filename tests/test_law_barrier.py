@@ -173,3 +173,27 @@ def test_closed_loop_consistent_and_tracking_like_slotine_li(two_link):
     assert plain.metrics()["consistent_fraction"] < 0.5  # two_link's rods leave at once
     e_barrier = sum(barrier.metrics()["error_norm_sampled"])
     assert e_barrier <= 1.2 * sum(plain.metrics()["error_norm_sampled"])
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_closed_loop_on_random_chains_with_noise_stays_consistent(seed, write_urdf):
+    import pinadapt
+    from helpers import chain_urdf
+
+    rng = np.random.default_rng(seed)
+    kinds = list(rng.choice(["revolute", "prismatic", "continuous"], size=3))
+    masses = list(rng.uniform(0.05, 5.0, 3))
+    # principal moments near the triangle inequality's edge (thin rods) as well as inside
+    inertias = [
+        tuple(m * rng.uniform(1e-4, 1e-2) * np.r_[1.0, 1.0, rng.uniform(0.01, 1.9)]) for m in masses
+    ]
+    robot = pinadapt.load_robot(write_urdf(chain_urdf(kinds, masses, inertias)))
+    scenario = Scenario(
+        duration=0.5, mass_scale=1.4, noise_position=1e-3, noise_velocity=1e-2, seed=seed
+    )
+    results, _ = simulate_scenario(robot, ["barrier"], scenario)
+    result = results["barrier"]
+    assert result.t[-1] > 0.1
+    assert np.all(result.pseudo_inertia_eigenvalue > 0)
+    for estimate in result.parameter_estimate[:: max(1, len(result.t) // 20)]:
+        assert consistent_by_pinocchio(estimate)

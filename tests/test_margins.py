@@ -187,3 +187,120 @@ def test_margins_hold_strictly_below_their_limits_and_advise_by_how_much():
     (mu_line,) = margins(0.1, 2.0).advice()
     assert mu_line.startswith("velocity-loop margin mu = 2 >= 2 at t = 0.5 s (joint j1)")
     assert len(margins(1.2, 2.5).advice()) == 2
+
+
+def where_rho_by_hand(controller, trajectory, duration, dt, samples):
+    """(t, joint, parameter) of the worst rho_K, from the right eigenvectors w of
+    K^-1 Yx G Yx' (numpy's general eigensolver) and the column shares G_ii Yx_i' K^-1 Yx_i."""
+    gain = controller.estimator.small_signal_gain()
+    gain = np.diag(gain) if gain.ndim == 1 else gain
+    names = controller.parameter_names + controller.friction_names
+    worst = (0.0, None, None, None)
+    for t in np.linspace(0, duration, samples):
+        q, dq, ddq = trajectory(t)
+        Y = controller.robot.regressor(q, dq, dq, ddq)
+        Yx = np.hstack((Y, np.diag(dq), np.diag(np.sign(dq))))
+        K = controller.gain_at(q)
+        values, vectors = np.linalg.eig(np.linalg.solve(K, Yx @ gain @ Yx.T))
+        k = int(np.argmax(values.real))
+        if dt * values[k].real > worst[0]:
+            joint = int(np.argmax(np.abs(vectors[:, k])))
+            share = np.diag(gain) * np.einsum("ji,ji->i", Yx, np.linalg.solve(K, Yx))
+            names_at = (controller.robot.joint_names[joint], names[int(np.argmax(share))])
+            worst = (dt * values[k].real, float(t), *names_at)
+    return worst
+
+
+@pytest.mark.parametrize("name, full", [("two_link", False), ("two_link", True), ("ur5", False)])
+def test_rho_is_reached_where_and_in_the_joint_and_parameter_that_the_eigenvector_says(name, full):
+    """A diagonal (n,) gain and a full (n, n) one, neither proportional to the columns: the
+    time, limiting joint and parameter of rho_K are those of an independent computation."""
+    robot = pinadapt.load_robot(name)
+    rng = np.random.default_rng(7)
+    n = robot.n_parameters + 2 * robot.nv
+    weights = rng.uniform(0.01, 1.0, n)
+    if full:
+        mixing = np.eye(n) + 0.1 * rng.standard_normal((n, n))
+        gain = mixing @ np.diag(weights) @ mixing.T
+    else:
+        gain = weights
+    controller = pinadapt.AdaptiveController(
+        robot, SlotineLiLaw(gain, units="si"), K=InertiaScaledGain(50.0), Lambda=10.0
+    )
+    trajectory = excitation(robot)
+    margins = sampled_margins(controller, trajectory, 2.0, 1e-3, samples=25)
+    rho, t, joint, parameter = where_rho_by_hand(controller, trajectory, 2.0, 1e-3, 25)
+    assert margins.rho_K == pytest.approx(rho, rel=1e-9)
+    assert (margins.rho_time, margins.rho_joint, margins.rho_parameter) == (t, joint, parameter)
+
+
+def test_margins_without_adaptation_or_samples_name_no_time_joint_or_parameter(two_link):
+    """The "none" law: rho_K = 0 at no time, joint or parameter; no sample at all: mu = 0 too."""
+    controller = pinadapt.AdaptiveController(two_link, "none", K=10.0, Lambda=5.0)
+    margins = sampled_margins(controller, excitation(two_link), 1.0, 1e-3, samples=5)
+    assert (margins.rho_K, margins.rho_time, margins.rho_joint, margins.rho_parameter) == (
+        0.0,
+        0.0,
+        "-",
+        "-",
+    )
+    assert margins.mu > 0
+    empty = sampled_margins(controller, excitation(two_link), 1.0, 1e-3, samples=0)
+    assert (empty.mu, empty.mu_time, empty.mu_joint) == (0.0, 0.0, "-")
+
+
+def test_margins_of_a_held_pose_are_reached_at_the_start_and_a_law_without_gain_has_no_rho(
+    two_link,
+):
+    """Holding still, every sample is the same state: the worst margins are first reached
+    at t = 0. A law that cannot linearise (no small-signal gain) has rho_K None, and its
+    margins hold on mu alone."""
+    from pinadapt.sim.trajectory import Trajectory
+
+    class Hold(Trajectory):
+        def tangent(self, times):
+            still = np.zeros((len(times), self.nv))
+            return still, still, still
+
+    hold = Hold(two_link, two_link.q0, two_link.nv)
+    controller = pinadapt.AdaptiveController(
+        two_link, SlotineLiLaw(0.5, units="si"), K=10.0, Lambda=5.0
+    )
+    margins = sampled_margins(controller, hold, 2.0, 1e-3, samples=4)
+    assert margins.rho_K > 0 and margins.mu > 0
+    assert margins.rho_time == 0.0 and margins.mu_time == 0.0
+
+    class NoGain(SlotineLiLaw):
+        def small_signal_gain(self):
+            raise NotImplementedError
+
+    controller = pinadapt.AdaptiveController(two_link, NoGain(), K=10.0, Lambda=5.0)
+    margins = sampled_margins(controller, excitation(two_link), 1.0, 1e-3, samples=5)
+    assert margins.rho_K is None and margins.rho_parameter == "-" and margins.ok
+
+
+def test_the_design_margin_must_lie_strictly_between_0_and_1(two_link):
+    controller = pinadapt.AdaptiveController(two_link, "none", K=10.0, Lambda=5.0)
+    for margin in (0.0, 1.0, -0.1):
+        with pytest.raises(pinadapt.InputError, match=r"design margin must be in \(0, 1\), got"):
+            design_scaling(controller, excitation(two_link), 1.0, 1e-3, margin, samples=3)
+    scaling = design_scaling(controller, excitation(two_link), 1.0, 1e-3, 0.999, samples=3)
+    assert scaling.reference > 0
+
+
+def test_a_motion_that_excites_nothing_has_no_gain_to_design():
+    """Without gravity, holding still makes every column of Yx zero: refused, by name."""
+    import pinocchio as pin
+
+    from pinadapt.sim.trajectory import Trajectory
+
+    class Hold(Trajectory):
+        def tangent(self, times):
+            still = np.zeros((len(times), self.nv))
+            return still, still, still
+
+    robot = pinadapt.load_robot("two_link")  # a copy of its own: its gravity is switched off
+    robot.model.gravity = pin.Motion.Zero()
+    controller = pinadapt.AdaptiveController(robot, "none", K=10.0, Lambda=5.0)
+    with pytest.raises(pinadapt.InputError, match="does not excite any parameter"):
+        design_scaling(controller, Hold(robot, robot.q0, robot.nv), 1.0, 1e-3, 0.5, samples=3)

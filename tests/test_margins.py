@@ -304,3 +304,25 @@ def test_a_motion_that_excites_nothing_has_no_gain_to_design():
     controller = pinadapt.AdaptiveController(robot, "none", K=10.0, Lambda=5.0)
     with pytest.raises(pinadapt.InputError, match="does not excite any parameter"):
         design_scaling(controller, Hold(robot, robot.q0, robot.nv), 1.0, 1e-3, 0.5, samples=3)
+
+
+def test_the_designed_weights_do_not_depend_on_the_size_of_k():
+    """K times 10^6 divides every column's share by 10^6: the same weights (ratios of
+    shares), a reference gain 10^6 times larger."""
+    warnings.simplefilter("ignore")
+    robot = pinadapt.load_robot("tiago_no_hand")
+    trajectory = excitation(robot)
+    scalings = [
+        design_scaling(
+            pinadapt.AdaptiveController(robot, "none", K=InertiaScaledGain(k), Lambda=20.0),
+            trajectory,
+            2.0,
+            1e-3,
+            margin=0.2,
+            samples=20,
+        )
+        for k in (100.0, 1e8)
+    ]
+    assert scalings[0].weights is not None and scalings[0].weights.min() < 1e-2
+    np.testing.assert_allclose(scalings[1].weights, scalings[0].weights, rtol=1e-6)
+    assert scalings[1].reference == pytest.approx(1e6 * scalings[0].reference, rel=1e-6)

@@ -449,7 +449,8 @@ def test_exponential_limit_is_reached_not_passed_and_the_error_names_the_period(
     log_half = 0.5 * (math.log(np.finfo(float).max) - math.log(4.0))
     law = ExponentialLaw()
     law.reset(np.zeros(2))
-    law.update(np.array([0.0, -2.0 * log_half]), 1.0)  # s = -2 log_half: z on the limit
+    # s = -2 log_half: z on the limit, for both (their sum passes it: the entries are checked)
+    law.update(np.full(2, -2.0 * log_half), 1.0)
     assert np.isfinite(law.estimate).all()
     with pytest.raises(EstimatorOverflowError) as info:
         law.update(np.array([0.0, -1e-3]), 0.5)

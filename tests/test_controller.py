@@ -405,3 +405,36 @@ def test_a_scaling_without_layout_gets_the_controllers(two_link):
         two_link, K=1.0, Lambda=1.0, scaling=AdaptationScaling(np.ones(n), layout=given)
     )
     assert kept.scaling.layout is given
+
+
+def test_float_arrays_of_the_wrong_shape_and_bad_periods_are_named_not_broadcast(two_link):
+    """The fast path takes float arrays of the right shapes only: a (1,) array that numpy
+    would broadcast, or a (3,) one, is named; so are dt = 0, < 0 and inf (floats); integer
+    arrays give the float arrays' torque."""
+    args = {
+        "q": np.array([0.1, 0.2]),
+        "dq": np.array([0.3, -0.1]),
+        "q_des": np.array([0.2, 0.1]),
+        "dq_des": np.array([0.0, 0.4]),
+        "ddq_des": np.array([1.0, -1.0]),
+    }
+    ctrl = pinadapt.AdaptiveController(two_link, "slotine-li", K=10.0, Lambda=5.0, compiled=False)
+    before = ctrl.parameter_estimate.copy()
+    for name in args:
+        for shape in ((1,), (3,)):
+            bad = {**args, name: np.full(shape, 0.5)}
+            with pytest.raises(pinadapt.InputError, match=rf"^{name} "):
+                ctrl.step(**bad, dt=1e-3)
+    for dt in (0.0, -1e-3, float("inf")):
+        with pytest.raises(pinadapt.InputError, match="dt"):
+            ctrl.step(**args, dt=dt)
+    np.testing.assert_array_equal(ctrl.parameter_estimate, before)
+    assert np.isfinite(ctrl.step(**args, dt=1e-3)).all()
+    integers = {name: np.round(10 * value).astype(int) for name, value in args.items()}
+    torques = []
+    for values in (integers, {name: value.astype(float) for name, value in integers.items()}):
+        fresh = pinadapt.AdaptiveController(
+            two_link, "slotine-li", K=10.0, Lambda=5.0, compiled=False
+        )
+        torques.append(fresh.step(**values, dt=1e-3))
+    np.testing.assert_array_equal(torques[0], torques[1])

@@ -18,6 +18,7 @@ The same period runs as one C++ call when the optional compiled extension is the
 
 from __future__ import annotations
 
+import contextvars
 import copy
 import dataclasses
 import math
@@ -31,7 +32,7 @@ from .errors import CompiledUnavailableError, EstimatorOverflowError, InputError
 from .laws import AdaptationScaling, EstimationLaw, ParameterLayout, make_law, stack
 from .model.filtered import FilteredRegressor
 from .model.friction import sign
-from .model.regressor import Regressor, SlotineLiRegressor
+from .model.regressor import TWO_CALL_PLUS, Regressor, SlotineLiRegressor
 from .model.robot import Robot
 from .validation import diagonal_of, gain_matrix, positive_scalar, vector
 
@@ -145,21 +146,29 @@ class AdaptiveController:
             f"{j}.Fc" for j in robot.joint_names
         ]
         self._names = self.parameter_names + self.friction_names
-        # Work arrays, reused every period. The extended regressor [Y, diag(dq_r), diag(sgn)]
-        # gives the torque and both adaptation inputs in one product each:
-        # tau = Yx @ [pi_hat; beta_hat] + K sigma, [Y' sigma; Yf' sigma] = sigma @ Yx.
-        self._Yx = np.zeros((nv, p + 2 * nv))
-        self._Y = self._Yx[:, :p]
-        flat = self._Yx.reshape(-1)
-        stride = p + 2 * nv + 1
-        self._dq_r = flat[p::stride][:nv]  # dq_r is computed on its diagonal, in place
-        self._Yx_sign = flat[p + nv :: stride][:nv]
         self._p = p
         self._model = robot.model
-        self._Lambda_diagonal = diagonal_of(self.Lambda)
+        regressor = self.regressor
+        self._two_call = (
+            regressor.from_velocities
+            if type(regressor) is SlotineLiRegressor and regressor.calls == 2
+            else None
+        )
+        self._A, self._K_folded = _reference_map(
+            self.Lambda, self._two_call is not None, None if self.K_schedule else self.K
+        )
         self._K_diagonal = diagonal_of(self.K)
-        self._de, self._ddq_r, self._sigma, self._scratch = np.empty((4, nv))
+        # e = q_des - q: pin.difference is the plain difference when nq = nv (every 1-DOF
+        # joint but the continuous one, whose (cos, sin) pair step checks and scales).
+        self._euclidean = robot.nq == nv
+        self._normalizes = not self._euclidean
+        # The hook costs a call every period: made only for laws that use sigma.
+        self._observes_sigma = (
+            type(self._estimator).observe_sigma is not EstimationLaw.observe_sigma
+        )
+        self._ones_v, self._ones = np.ones(nv), np.ones(p + 2 * nv)
         self._shapes = ((robot.nq,), (nv,))  # of q and of the other inputs of step
+        self._make_buffers()
         if scaling is not None and scaling.scales.shape != (p + 2 * nv,):
             raise InputError(
                 f"scaling has {scaling.scales.shape} scales, the controller {p + 2 * nv} "
@@ -178,6 +187,39 @@ class AdaptiveController:
                 raise CompiledUnavailableError(str(reason))
             if self._period is None and unavailable_reason() is not None:
                 warn_unavailable()
+
+    def _make_buffers(self) -> None:
+        """The work arrays reused every period (views of each other), and the context the
+        Python period runs in; made again, not copied, by copy and pickle.
+
+        The extended regressor Yx = [Y, diag(dq_r), diag(sgn dq_r)] gives the torque and both
+        adaptation inputs in one product each: tau = Yx @ [pi_hat; beta_hat] + K sigma,
+        [Y' sigma; Yf' sigma] = sigma @ Yx. x = [e, de, dq_des, ddq_des, dq] gives the
+        reference signals in one more, y = A x (:func:`_reference_map`).
+        """
+        nv, p = self.robot.nv, self._p
+        self._Yx = np.zeros((nv, p + 2 * nv))
+        self._Y = self._Yx[:, :p]
+        flat = self._Yx.reshape(-1)
+        stride = p + 2 * nv + 1
+        self._Yx_dq_r = flat[p::stride][:nv]
+        self._Yx_sign = flat[p + nv :: stride][:nv]
+        self._x = np.zeros(5 * nv)
+        self._x_e, self._x_de, self._x_rest = self._x[:nv], self._x[nv : 2 * nv], self._x[2 * nv :]
+        self._y = np.zeros(self._A.shape[0])
+        rows = list(self._y.reshape(-1, nv))
+        self._dq_r, self._ddq_r, self._sigma = rows[:3]
+        self._uw = rows[3:5] if self._two_call is not None else None
+        self._K_sigma = rows[-1] if self._K_folded else None
+        self._scratch = np.empty(nv)
+        self._quiet = _quiet_context()
+
+    def __getstate__(self) -> dict:
+        return {k: v for k, v in self.__dict__.items() if k not in _BUFFERS}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._make_buffers()
 
     @property
     def compiled(self) -> bool:
@@ -291,7 +333,8 @@ class AdaptiveController:
             return self.step_unchecked(*self._checked_inputs(q, dq, q_des, dq_des, ddq_des, dt))
         robot = self.robot
         try:
-            q, q_des = robot.normalized(q, "q"), robot.normalized(q_des, "q_des")
+            if self._normalizes:
+                q, q_des = robot.normalized(q, "q"), robot.normalized(q_des, "q_des")
             return self.step_unchecked(q, dq, q_des, dq_des, ddq_des, dt)
         except Exception:  # perhaps from a non-finite input or a zero (cos, sin) pair: named
             self._checked_inputs(q, dq, q_des, dq_des, ddq_des, dt)
@@ -359,22 +402,29 @@ class AdaptiveController:
                 return self._period.step(q, dq, q_des, dq_des, ddq_des, dt)
             except SimulationError as err:
                 raise self._diagnosed(err, q, dq, q_des, dq_des, ddq_des) from None
+        return self._quiet.run(self._python_step, q, dq, q_des, dq_des, ddq_des, dt)
+
+    def _python_step(self, q, dq, q_des, dq_des, ddq_des, dt: float) -> np.ndarray:
+        """The Python period, run in :attr:`_quiet` (over and invalid ignored: non-finite
+        numbers are refused here, the torque first, then the estimate).
+        """
         sigma, estimator = self._sigma, self._estimator
-        # Non-finite numbers are refused below (the torque, then the estimate): no warnings.
-        with np.errstate(over="ignore", invalid="ignore"):
-            tau = self._model_torque(q, dq, q_des, dq_des, ddq_des, estimator.estimate)
-            if not np.isfinite(tau).all():
-                raise SimulationError(self._why_not_finite(tau, dq), self.time)
-            if self.prediction is not None:  # the torque of the period that just ended
-                estimator.observe(*self.prediction.update(q, dq, self._torque, dt))
-                self._torque = tau
-            try:
+        tau = self._model_torque(q, dq, q_des, dq_des, ddq_des, estimator.estimate)
+        # A finite sum means finite entries (inf and NaN propagate); else look at each.
+        if not math.isfinite(tau.dot(self._ones_v)) and not np.isfinite(tau).all():
+            raise SimulationError(self._why_not_finite(tau, dq), self.time)
+        if self.prediction is not None:  # the torque of the period that just ended
+            estimator.observe(*self.prediction.update(q, dq, self._torque, dt))
+            self._torque = tau
+        try:
+            if self._observes_sigma:
                 estimator.observe_sigma(sigma)
-                estimator.update(sigma @ self._Yx, dt)
-            except EstimatorOverflowError as err:
-                raise err.at(self.time + dt, self._names[int(err.parameter)]) from None
-        if not np.isfinite(estimator.estimate).all():
-            bad = int(np.flatnonzero(~np.isfinite(estimator.estimate))[0])
+            estimator.update(sigma.dot(self._Yx), dt)
+        except EstimatorOverflowError as err:
+            raise err.at(self.time + dt, self._names[int(err.parameter)]) from None
+        estimate = estimator.estimate
+        if not math.isfinite(estimate.dot(self._ones)) and not np.isfinite(estimate).all():
+            bad = int(np.flatnonzero(~np.isfinite(estimate))[0])
             raise SimulationError(
                 f"the estimate of {self._names[bad]!r} left double precision (the adaptation "
                 "gain is too large)",
@@ -400,23 +450,25 @@ class AdaptiveController:
         """tau = Y(q, dq, dq_r, ddq_r) theta_hat + K sigma (nv,), possibly not finite (call
         inside an errstate); fills the period's buffers (dq_r, ddq_r, sigma, Y).
         """
-        de, dq_r, ddq_r, sigma = self._de, self._dq_r, self._ddq_r, self._sigma
-        error = pin.difference(self._model, q, q_des)
-        np.subtract(dq_des, dq, out=de)
-        if self._Lambda_diagonal is not None:
-            np.multiply(self._Lambda_diagonal, error, out=dq_r)
-            np.multiply(self._Lambda_diagonal, de, out=ddq_r)
+        # Positional out= and ndarray.dot: on arrays this small, call overhead is the cost.
+        if self._euclidean:
+            np.subtract(q_des, q, self._x_e)
         else:
-            dq_r[:] = np.dot(self.Lambda, error)  # (a strided view: not an out of dot)
-            np.dot(self.Lambda, de, out=ddq_r)
-        dq_r += dq_des
-        ddq_r += ddq_des
-        np.subtract(dq_r, dq, out=sigma)
-
-        self.regressor(q, dq, dq_r, ddq_r, out=self._Y)
+            np.copyto(self._x_e, pin.difference(self._model, q, q_des))
+        np.subtract(dq_des, dq, self._x_de)
+        np.concatenate((dq_des, ddq_des, dq), out=self._x_rest)
+        self._A.dot(self._x, self._y)
+        dq_r, ddq_r, sigma = self._dq_r, self._ddq_r, self._sigma
+        np.copyto(self._Yx_dq_r, dq_r)
+        if self._two_call is not None:
+            self._two_call(q, *self._uw, ddq_r, self._Y)
+        else:
+            self.regressor(q, dq, dq_r, ddq_r, out=self._Y)
         sign(dq_r, self.sign_width, out=self._Yx_sign)
-        tau = self._Yx @ estimate
-        if self.K_schedule is not None:
+        tau = self._Yx.dot(estimate)
+        if self._K_sigma is not None:
+            np.add(tau, self._K_sigma, tau)
+        elif self.K_schedule is not None:
             M = pin.crba(self._model, self._data, q)
             np.dot(M, sigma, out=self._scratch)
             self._scratch *= self.K_schedule.bandwidth
@@ -426,6 +478,58 @@ class AdaptiveController:
         else:
             tau += np.dot(self.K, sigma, out=self._scratch)
         return tau
+
+
+def _reference_map(Lambda: np.ndarray, two_call: bool, K: np.ndarray | None) -> tuple:
+    """A (m nv, 5 nv) with A [e, de, dq_des, ddq_des, dq] = [dq_r, ddq_r, sigma, (u, w),
+    (K sigma)], and whether K sigma is there.
+
+    dq_r = dq_des + Lambda e, ddq_r = ddq_des + Lambda de, sigma = dq_r - dq = de + Lambda e;
+    with ``two_call`` the two-call regressor's u = (dq + dq_r) / (2 sqrt 2) and
+    w = (dq - dq_r) / 2; with a constant K (not None) K sigma = K Lambda e + K de, unless
+    K Lambda leaves double precision (then the caller multiplies K and sigma itself).
+    """
+    nv = len(Lambda)
+    eye, zero = np.eye(nv), np.zeros((nv, nv))
+    c = TWO_CALL_PLUS
+    rows = [
+        [Lambda, zero, eye, zero, zero],
+        [zero, Lambda, zero, eye, zero],
+        [Lambda, eye, zero, zero, zero],
+    ]
+    if two_call:
+        rows += [
+            [c * Lambda, zero, c * eye, zero, c * eye],
+            [-0.5 * Lambda, zero, -0.5 * eye, zero, 0.5 * eye],
+        ]
+    folded = False
+    if K is not None:
+        with np.errstate(over="ignore", invalid="ignore"):
+            K_Lambda = K @ Lambda
+        folded = bool(np.isfinite(K_Lambda).all())
+        if folded:
+            rows.append([K_Lambda, K, zero, zero, zero])
+    return np.block(rows), folded
+
+
+#: What :meth:`AdaptiveController._make_buffers` makes.
+_BUFFERS = frozenset(
+    ("_Yx", "_Y", "_Yx_dq_r", "_Yx_sign", "_x", "_x_e", "_x_de", "_x_rest", "_y", "_dq_r")
+    + ("_ddq_r", "_sigma", "_uw", "_K_sigma", "_scratch", "_quiet")
+)
+
+
+def _quiet_context() -> contextvars.Context:
+    """A context with numpy's default error handling but for overflow and invalid
+    operations, ignored: the Python period runs in it (``Context.run`` costs about 0.05 us,
+    entering ``np.errstate`` about 1 us), and refuses non-finite numbers itself.
+    """
+
+    def make() -> contextvars.Context:
+        with np.errstate(over="ignore", invalid="ignore"):
+            return contextvars.copy_context()
+
+    return contextvars.Context().run(make)
 
 
 #: The dtype of the arrays :meth:`AdaptiveController.step` passes on without a copy.

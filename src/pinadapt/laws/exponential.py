@@ -124,6 +124,8 @@ class ExponentialLaw(EstimationLaw):
         self._log_half = log_half
         self._half_limit = math.exp(log_half)
         self._z_cap = log_half + 1.0
+        self._z_caps = np.full(n, self._z_cap)
+        self._dt, self._z_per_dt = math.nan, z_per_u  # the rate of the last dt (update)
         self._z = np.zeros(n)
         self._z_next = np.zeros(n)  # work array of update
         self._ones = np.ones(n)
@@ -136,12 +138,14 @@ class ExponentialLaw(EstimationLaw):
 
     def update(self, u: np.ndarray, dt: float) -> None:
         """Add u dt to s (forward Euler over the period), then apply the closed form (3.23)."""
-        z = np.multiply(u, dt, out=self._z_next)
-        z *= self._z_per_u
-        z += self._z
-        half = np.minimum(z, self._z_cap)  # keeps exp finite; past the limit anyway
-        np.exp(half, out=half)  # exp(-g s / (2c))
-        if not self._ones @ half <= self._half_limit:  # a sum: cheap; also true for NaN
+        if dt != self._dt:  # z advances by u dt z_per_u: the rate of this dt, kept
+            self._dt, self._z_per_dt = dt, self._z_per_u * dt
+        # Positional out=, ndarray.dot, arrays rather than scalars: cheaper calls.
+        z = np.multiply(u, self._z_per_dt, self._z_next)
+        np.add(z, self._z, z)
+        half = np.minimum(z, self._z_caps)  # keeps exp finite; past the limit anyway
+        np.exp(half, half)  # exp(-g s / (2c))
+        if not half.dot(self._ones) <= self._half_limit:  # a sum: cheap; also true for NaN
             bad = ~(half <= self._half_limit)
             if bad.any():
                 index = int(np.flatnonzero(bad)[0])
@@ -149,10 +153,10 @@ class ExponentialLaw(EstimationLaw):
                 raise EstimatorOverflowError(
                     index, z[index] / per_u, limit=self._log_half / per_u, dt=dt
                 )
-        estimate = half * half
-        np.subtract(half, estimate, out=estimate)
-        estimate *= self._two_c
-        estimate += self._initial
+        estimate = np.multiply(half, half)
+        np.subtract(half, estimate, estimate)
+        np.multiply(estimate, self._two_c, estimate)
+        np.add(estimate, self._initial, estimate)
         self._z, self._z_next = z, self._z
         self._publish(estimate)
 

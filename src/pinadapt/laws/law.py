@@ -181,7 +181,7 @@ class EstimationLaw(ABC):
         return self._estimate
 
     def _publish(self, estimate: np.ndarray) -> None:
-        estimate.flags.writeable = False
+        estimate.setflags(write=False)
         self._estimate = estimate
 
     def observe_sigma(self, sigma: np.ndarray) -> None:  # noqa: B027 (optional hook)

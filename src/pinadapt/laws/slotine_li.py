@@ -4,6 +4,8 @@ own unit.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..errors import InputError
@@ -69,13 +71,19 @@ class SlotineLiLaw(EstimationLaw):
                 "Gamma"
             )
         self._diagonal = diagonal
+        self._dt, self._gain_dt = math.nan, diagonal  # Gamma dt of the last dt (update)
         self._publish(estimate)
 
     def update(self, u: np.ndarray, dt: float) -> None:
         """Estimate += Gamma u dt (exact for u constant over the period)."""
-        step = self._diagonal * u if self._diagonal is not None else self._gain @ u
-        step *= dt
-        step += self._estimate
+        if dt != self._dt:  # Gamma dt, kept for the next period of the same dt
+            self._dt = dt
+            self._gain_dt = (self._diagonal if self._diagonal is not None else self._gain) * dt
+        if self._diagonal is not None:
+            step = np.multiply(self._gain_dt, u)
+        else:
+            step = self._gain_dt.dot(u)
+        np.add(step, self._estimate, step)
         self._publish(step)
 
     def gain_size(self) -> int | None:

@@ -36,7 +36,7 @@ import pinocchio as pin
 from ..errors import InputError
 
 #: 1 / (2 sqrt 2): the scale of dq + dq_r in the two-call form.
-_TWO_CALL_PLUS = 0.5 / np.sqrt(2.0)
+TWO_CALL_PLUS = 0.5 / np.sqrt(2.0)
 
 #: Least mass scale of a body, relative to the mean body mass (massless frames).
 MASS_FLOOR = 1e-3
@@ -203,25 +203,52 @@ class SlotineLiRegressor:
 
         """
         Y = np.empty((self.nv, self.n_parameters)) if out is None else out
-        inertial = Y[:, : self.n_inertial] if self.with_armature else Y
-        m, d, plus, minus = self.model, self.data, self._v_plus, self._v_minus
-        np.add(dq, dq_r, out=plus)
-        np.subtract(dq, dq_r, out=minus)
         if self.calls == 2:
-            plus *= _TWO_CALL_PLUS
-            minus *= 0.5
-            first = pin.computeJointTorqueRegressor(m, d, q, plus, ddq_r)
-            first *= 2.0
-            second = pin.computeJointTorqueRegressor(m, d, q, minus, ddq_r)
-            np.subtract(first, second, out=inertial)
-        else:
-            inertia = pin.computeJointTorqueRegressor(m, d, q, self._zero, ddq_r)
-            coriolis = pin.computeJointTorqueRegressor(m, d, q, plus, self._zero)
-            coriolis -= pin.computeJointTorqueRegressor(m, d, q, minus, self._zero)
-            coriolis *= 0.25
-            np.add(inertia, coriolis, out=inertial)
+            u = np.add(dq, dq_r, out=self._v_plus)
+            u *= TWO_CALL_PLUS
+            w = np.subtract(dq, dq_r, out=self._v_minus)
+            w *= 0.5
+            return self.from_velocities(q, u, w, ddq_r, Y)
+        m, d, inertial = self.model, self.data, self._inertial(Y)
+        plus = np.add(dq, dq_r, out=self._v_plus)
+        minus = np.subtract(dq, dq_r, out=self._v_minus)
+        inertia = pin.computeJointTorqueRegressor(m, d, q, self._zero, ddq_r)
+        coriolis = pin.computeJointTorqueRegressor(m, d, q, plus, self._zero)
+        coriolis -= pin.computeJointTorqueRegressor(m, d, q, minus, self._zero)
+        coriolis *= 0.25
+        np.add(inertia, coriolis, out=inertial)
+        self._armature(Y, ddq_r)
+        return Y
+
+    def from_velocities(
+        self, q: np.ndarray, u: np.ndarray, w: np.ndarray, ddq_r: np.ndarray, out: np.ndarray
+    ) -> np.ndarray:
+        """The two-call form from its velocities, Y = 2 Yt(q, u, ddq_r) - Yt(q, w, ddq_r),
+        written into ``out`` (nv, n_parameters) and returned.
+
+        Args:
+            q: configuration (nq,); ddq_r: reference acceleration (nv,);
+            u: (dq + dq_r) / (2 sqrt 2) (nv,); w: (dq - dq_r) / 2 (nv,), for callers that
+                form them with their other signals (the controller, in one product).
+
+        """
+        m, d = self.model, self.data
+        first = pin.computeJointTorqueRegressor(m, d, q, u, ddq_r)
+        np.add(first, first, first)  # 2 Yt, exactly (cheaper than a scalar product)
+        second = pin.computeJointTorqueRegressor(m, d, q, w, ddq_r)
+        if not self.with_armature:
+            return np.subtract(first, second, out)
+        np.subtract(first, second, self._inertial(out))
+        self._armature(out, ddq_r)
+        return out
+
+    def _inertial(self, Y: np.ndarray) -> np.ndarray:
+        """The columns of Y of the 10 parameters per body."""
+        return Y[:, : self.n_inertial] if self.with_armature else Y
+
+    def _armature(self, Y: np.ndarray, ddq_r: np.ndarray) -> None:
+        """The rotor inertia columns of Y, diag(ddq_r), when the model has armature."""
         if self.with_armature:
             armature = Y[:, self.n_inertial :]
             armature[:] = 0.0
             armature[self._diagonal, self._diagonal] = ddq_r
-        return Y

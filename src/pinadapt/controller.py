@@ -194,7 +194,7 @@ class AdaptiveController:
 
         The extended regressor Yx = [Y, diag(dq_r), diag(sgn dq_r)] gives the torque and both
         adaptation inputs in one product each: tau = Yx @ [pi_hat; beta_hat] + K sigma,
-        [Y' sigma; Yf' sigma] = sigma @ Yx. x = [e, de, dq_des, ddq_des, dq] gives the
+        [Y' sigma; Yf' sigma] = sigma @ Yx. x = [e, dq_des, ddq_des, dq] gives the
         reference signals in one more, y = A x (:func:`_reference_map`).
         """
         nv, p = self.robot.nv, self._p
@@ -204,8 +204,8 @@ class AdaptiveController:
         stride = p + 2 * nv + 1
         self._Yx_dq_r = flat[p::stride][:nv]
         self._Yx_sign = flat[p + nv :: stride][:nv]
-        self._x = np.zeros(5 * nv)
-        self._x_e, self._x_de, self._x_rest = self._x[:nv], self._x[nv : 2 * nv], self._x[2 * nv :]
+        self._x = np.zeros(4 * nv)
+        self._x_e, self._x_rest = self._x[:nv], self._x[nv:]
         self._y = np.zeros(self._A.shape[0])
         rows = list(self._y.reshape(-1, nv))
         self._dq_r, self._ddq_r, self._sigma = rows[:3]
@@ -455,7 +455,6 @@ class AdaptiveController:
             np.subtract(q_des, q, self._x_e)
         else:
             np.copyto(self._x_e, pin.difference(self._model, q, q_des))
-        np.subtract(dq_des, dq, self._x_de)
         np.concatenate((dq_des, ddq_des, dq), out=self._x_rest)
         self._A.dot(self._x, self._y)
         dq_r, ddq_r, sigma = self._dq_r, self._ddq_r, self._sigma
@@ -464,7 +463,10 @@ class AdaptiveController:
             self._two_call(q, *self._uw, ddq_r, self._Y)
         else:
             self.regressor(q, dq, dq_r, ddq_r, out=self._Y)
-        sign(dq_r, self.sign_width, out=self._Yx_sign)
+        if self.sign_width is None:
+            np.sign(dq_r, self._Yx_sign)
+        else:
+            sign(dq_r, self.sign_width, out=self._Yx_sign)
         tau = self._Yx.dot(estimate)
         if self._K_sigma is not None:
             np.add(tau, self._K_sigma, tau)
@@ -481,26 +483,28 @@ class AdaptiveController:
 
 
 def _reference_map(Lambda: np.ndarray, two_call: bool, K: np.ndarray | None) -> tuple:
-    """A (m nv, 5 nv) with A [e, de, dq_des, ddq_des, dq] = [dq_r, ddq_r, sigma, (u, w),
+    """A (m nv, 4 nv) with A [e, dq_des, ddq_des, dq] = [dq_r, ddq_r, sigma, (u, w),
     (K sigma)], and whether K sigma is there.
 
-    dq_r = dq_des + Lambda e, ddq_r = ddq_des + Lambda de, sigma = dq_r - dq = de + Lambda e;
+    dq_r = dq_des + Lambda e, ddq_r = ddq_des + Lambda (dq_des - dq), sigma = dq_r - dq;
     with ``two_call`` the two-call regressor's u = (dq + dq_r) / (2 sqrt 2) and
-    w = (dq - dq_r) / 2; with a constant K (not None) K sigma = K Lambda e + K de, unless
-    K Lambda leaves double precision (then the caller multiplies K and sigma itself).
+    w = (dq - dq_r) / 2; with a constant K (not None) K sigma, unless K Lambda leaves
+    double precision (then the caller multiplies K and sigma itself). e = q_des - q comes
+    in as such (on a tracking path q_des - q is far smaller than q: its own subtraction keeps
+    it exact); the velocity differences round like dq_r - dq does, at the ulp of dq.
     """
     nv = len(Lambda)
     eye, zero = np.eye(nv), np.zeros((nv, nv))
     c = TWO_CALL_PLUS
     rows = [
-        [Lambda, zero, eye, zero, zero],
-        [zero, Lambda, zero, eye, zero],
-        [Lambda, eye, zero, zero, zero],
+        [Lambda, eye, zero, zero],
+        [zero, Lambda, eye, -Lambda],
+        [Lambda, eye, zero, -eye],
     ]
     if two_call:
         rows += [
-            [c * Lambda, zero, c * eye, zero, c * eye],
-            [-0.5 * Lambda, zero, -0.5 * eye, zero, 0.5 * eye],
+            [c * Lambda, c * eye, zero, c * eye],
+            [-0.5 * Lambda, -0.5 * eye, zero, 0.5 * eye],
         ]
     folded = False
     if K is not None:
@@ -508,13 +512,13 @@ def _reference_map(Lambda: np.ndarray, two_call: bool, K: np.ndarray | None) -> 
             K_Lambda = K @ Lambda
         folded = bool(np.isfinite(K_Lambda).all())
         if folded:
-            rows.append([K_Lambda, K, zero, zero, zero])
+            rows.append([K_Lambda, K, zero, -K])
     return np.block(rows), folded
 
 
 #: What :meth:`AdaptiveController._make_buffers` makes.
 _BUFFERS = frozenset(
-    ("_Yx", "_Y", "_Yx_dq_r", "_Yx_sign", "_x", "_x_e", "_x_de", "_x_rest", "_y", "_dq_r")
+    ("_Yx", "_Y", "_Yx_dq_r", "_Yx_sign", "_x", "_x_e", "_x_rest", "_y", "_dq_r")
     + ("_ddq_r", "_sigma", "_uw", "_K_sigma", "_scratch", "_quiet")
 )
 

@@ -305,16 +305,20 @@ def floor_block(model, reg_rows: list[tuple], aba_rows: list[tuple] | None = Non
 
 
 def two_call_floor_block(model, reg_rows: list[tuple]) -> Block:
-    """The two-call floor: the 2 CJTR of the two-call regressor per row, from Python."""
+    """The two-call floor: the 2 CJTR of the two-call regressor per row, from Python (the
+    second on the model without gravity, with zero acceleration).
+    """
     data = model.createData()
-    c_plus = 0.5 / np.sqrt(2.0)
-    rows = [(q, c_plus * vp, 0.5 * vm, ddq_r) for q, _, ddq_r, vp, vm, _, _ in reg_rows]
+    coriolis = model.copy()
+    coriolis.gravity = pin.Motion.Zero()
+    coriolis_data = coriolis.createData()
+    rows = [(q, 0.5 * vp, 0.5 * vm, ddq_r, zero) for q, zero, ddq_r, vp, vm, _, _ in reg_rows]
     pieces = chunks_of(rows)
 
     def run(c):
-        for q, v_plus, v_minus, ddq_r in pieces[c]:
+        for q, v_plus, v_minus, ddq_r, zero in pieces[c]:
             CJTR(model, data, q, v_plus, ddq_r)
-            CJTR(model, data, q, v_minus, ddq_r)
+            CJTR(coriolis, coriolis_data, q, v_minus, zero)
 
     return Block(run, len(reg_rows))
 

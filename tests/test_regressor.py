@@ -152,8 +152,8 @@ def test_parameters_follow_pinocchio_order(two_link):
 
 
 def test_two_call_form_equals_three_call_form_and_reference(robot, rng):
-    """Y = 2 Yt(q, (dq + dq_r)/(2 sqrt 2), ddq_r) - Yt(q, (dq - dq_r)/2, ddq_r) is the
-    three-call polarisation up to rounding, and both give M ddq_r + C dq_r + g.
+    """Y = Yt(q, (dq + dq_r)/2, ddq_r) - Yt0(q, (dq - dq_r)/2, 0) (Yt0 without gravity) is
+    the three-call polarisation up to rounding, and both give M ddq_r + C dq_r + g.
     """
     three = pinadapt.model.regressor.SlotineLiRegressor(robot.model, calls=3)
     worst = 0.0
@@ -165,7 +165,7 @@ def test_two_call_form_equals_three_call_form_and_reference(robot, rng):
         expected = slotine_li_reference(robot, q, dq, dq_r, ddq_r)
         scale = 1.0 + np.abs(expected).max()
         np.testing.assert_allclose(Y3 @ robot.parameters(), expected, atol=1e-11 * scale)
-    assert worst < 1e-13, worst  # measured: at most 1.9e-15 (panda) over 200 states
+    assert worst < 1e-13, worst  # measured: at most 1.1e-15 (talos_arm) over 200 states
 
 
 def test_regressor_calls_must_be_two_or_three(two_link):

@@ -32,7 +32,7 @@ from .errors import CompiledUnavailableError, EstimatorOverflowError, InputError
 from .laws import AdaptationScaling, EstimationLaw, ParameterLayout, make_law, stack
 from .model.filtered import FilteredRegressor
 from .model.friction import sign
-from .model.regressor import TWO_CALL_PLUS, Regressor, SlotineLiRegressor
+from .model.regressor import Regressor, SlotineLiRegressor
 from .model.robot import Robot
 from .validation import diagonal_of, gain_matrix, positive_scalar, vector
 
@@ -487,15 +487,14 @@ def _reference_map(Lambda: np.ndarray, two_call: bool, K: np.ndarray | None) -> 
     (K sigma)], and whether K sigma is there.
 
     dq_r = dq_des + Lambda e, ddq_r = ddq_des + Lambda (dq_des - dq), sigma = dq_r - dq;
-    with ``two_call`` the two-call regressor's u = (dq + dq_r) / (2 sqrt 2) and
-    w = (dq - dq_r) / 2; with a constant K (not None) K sigma, unless K Lambda leaves
-    double precision (then the caller multiplies K and sigma itself). e = q_des - q comes
-    in as such (on a tracking path q_des - q is far smaller than q: its own subtraction keeps
-    it exact); the velocity differences round like dq_r - dq does, at the ulp of dq.
+    with ``two_call`` the two-call regressor's u = (dq + dq_r) / 2 and w = (dq - dq_r) / 2;
+    with a constant K (not None) K sigma, unless K Lambda leaves double precision (then the
+    caller multiplies K and sigma itself). e = q_des - q comes in as such (on a tracking path
+    q_des - q is far smaller than q: its own subtraction keeps it exact); the velocity
+    differences round like dq_r - dq does, at the ulp of dq.
     """
     nv = len(Lambda)
     eye, zero = np.eye(nv), np.zeros((nv, nv))
-    c = TWO_CALL_PLUS
     rows = [
         [Lambda, eye, zero, zero],
         [zero, Lambda, eye, -Lambda],
@@ -503,7 +502,7 @@ def _reference_map(Lambda: np.ndarray, two_call: bool, K: np.ndarray | None) -> 
     ]
     if two_call:
         rows += [
-            [c * Lambda, c * eye, zero, c * eye],
+            [0.5 * Lambda, 0.5 * eye, zero, 0.5 * eye],
             [-0.5 * Lambda, -0.5 * eye, zero, 0.5 * eye],
         ]
     folded = False

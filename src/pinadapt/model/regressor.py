@@ -9,18 +9,21 @@ with C the Christoffel-form Coriolis matrix (Mdot - 2C skew). Pinocchio's
 B(v, w) = C(q, v) w is a symmetric bilinear form in (v, w) (Christoffel symbols). Polarisation
 of B gives the Slotine-Li term from two calls (PAPER-NOTES section 7 has the three-call form
 Yt(q, 0, ddq_r) + (Yt(q, dq + dq_r, 0) - Yt(q, dq - dq_r, 0)) / 4). With
-u = (dq + dq_r) / (2 sqrt 2) and w = (dq - dq_r) / 2,
+u = (dq + dq_r) / 2 and w = (dq - dq_r) / 2,
 
-    2 B(u, u) - B(w, w) = (B(dq, dq) + 2 B(dq, dq_r) + B(dq_r, dq_r)) / 4
-                          - (B(dq, dq) - 2 B(dq, dq_r) + B(dq_r, dq_r)) / 4 = B(dq, dq_r),
+    B(u, u) - B(w, w) = (B(dq, dq) + 2 B(dq, dq_r) + B(dq_r, dq_r)) / 4
+                        - (B(dq, dq) - 2 B(dq, dq_r) + B(dq_r, dq_r)) / 4 = B(dq, dq_r),
 
-and the M a + g parts count 2 - 1 = once, so
+so, with Yt0 the regressor of the same model without gravity (Yt0(q, w, 0) pi = B(w, w)),
 
-    Y = 2 Yt(q, u, ddq_r) - Yt(q, w, ddq_r).
+    Y = Yt(q, u, ddq_r) - Yt0(q, w, 0):
 
-It rounds differently from the three-call form (M a + g is the difference of two calls): the
-two agree to within 2e-15 of ``max |Y|`` (measured on six robots, ``tests/test_regressor.py``);
-``calls=3`` keeps the three-call form.
+M a + g comes from the first call alone, B(dq, dq_r) from the difference (the form
+2 Yt(q, (dq + dq_r) / (2 sqrt 2), ddq_r) - Yt(q, w, ddq_r) needs one more array operation
+and forms M a + g as a difference; the compiled period, for which that costs nothing,
+keeps it). It rounds differently from the three-call form: the two agree to within
+1.1e-15 of ``max |Y|`` (the other two-call form: 1.9e-15; measured over 200 states on each
+of the six robots of ``tests/test_regressor.py``); ``calls=3`` keeps the three-call form.
 
 ``computeJointTorqueRegressor`` leaves out the rotor inertia (``model.armature``) that the
 mass matrix includes; it enters as nv extra parameters with regressor columns diag(ddq_r).
@@ -34,9 +37,6 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError
-
-#: 1 / (2 sqrt 2): the scale of dq + dq_r in the two-call form.
-TWO_CALL_PLUS = 0.5 / np.sqrt(2.0)
 
 #: Least mass scale of a body, relative to the mean body mass (massless frames).
 MASS_FLOOR = 1e-3
@@ -114,6 +114,10 @@ class SlotineLiRegressor:
         self.calls = calls
         self.model = model
         self.data = model.createData()
+        # The same kinematics without gravity, for the second call of the two-call form.
+        self.coriolis_model = model.copy()
+        self.coriolis_model.gravity = pin.Motion.Zero()
+        self.coriolis_data = self.coriolis_model.createData()
         self.nv = model.nv
         self.n_inertial = 10 * (model.njoints - 1)
         self.with_armature = bool(np.any(np.asarray(model.armature) != 0))
@@ -205,7 +209,7 @@ class SlotineLiRegressor:
         Y = np.empty((self.nv, self.n_parameters)) if out is None else out
         if self.calls == 2:
             u = np.add(dq, dq_r, out=self._v_plus)
-            u *= TWO_CALL_PLUS
+            u *= 0.5
             w = np.subtract(dq, dq_r, out=self._v_minus)
             w *= 0.5
             return self.from_velocities(q, u, w, ddq_r, Y)
@@ -223,19 +227,19 @@ class SlotineLiRegressor:
     def from_velocities(
         self, q: np.ndarray, u: np.ndarray, w: np.ndarray, ddq_r: np.ndarray, out: np.ndarray
     ) -> np.ndarray:
-        """The two-call form from its velocities, Y = 2 Yt(q, u, ddq_r) - Yt(q, w, ddq_r),
+        """The two-call form from its velocities, Y = Yt(q, u, ddq_r) - Yt0(q, w, 0),
         written into ``out`` (nv, n_parameters) and returned.
 
         Args:
             q: configuration (nq,); ddq_r: reference acceleration (nv,);
-            u: (dq + dq_r) / (2 sqrt 2) (nv,); w: (dq - dq_r) / 2 (nv,), for callers that
-                form them with their other signals (the controller, in one product).
+            u: (dq + dq_r) / 2 (nv,); w: (dq - dq_r) / 2 (nv,), for callers that form them
+                with their other signals (the controller, in one product).
 
         """
-        m, d = self.model, self.data
-        first = pin.computeJointTorqueRegressor(m, d, q, u, ddq_r)
-        np.add(first, first, first)  # 2 Yt, exactly (cheaper than a scalar product)
-        second = pin.computeJointTorqueRegressor(m, d, q, w, ddq_r)
+        first = pin.computeJointTorqueRegressor(self.model, self.data, q, u, ddq_r)
+        second = pin.computeJointTorqueRegressor(
+            self.coriolis_model, self.coriolis_data, q, w, self._zero
+        )
         if not self.with_armature:
             return np.subtract(first, second, out)
         np.subtract(first, second, self._inertial(out))

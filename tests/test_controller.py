@@ -22,14 +22,20 @@ def reference_torque(robot, q, dq, q_des, dq_des, ddq_des, K, Lambda, pi, beta):
     return Y @ pi + Yf @ beta + K @ sigma, Y, Yf, sigma
 
 
+@pytest.mark.parametrize("compiled", [False, None], ids=["python", "default"])
 @pytest.mark.parametrize("name", ["ur5", "double_pendulum_continuous"])
-def test_step_is_equation_2_5_then_the_estimates_advance(name, rng):
+def test_step_is_equation_2_5_then_the_estimates_advance(name, compiled, rng):
+    """A full K and a full Lambda (the Python period forms dq_r, ddq_r, sigma, the
+    regressor's velocities and K sigma in one product of them)."""
     robot = pinadapt.load_robot(name)
     nv = robot.nv
     A = rng.standard_normal((nv, nv))
     K, Lambda = A @ A.T + nv * np.eye(nv), np.diag(rng.uniform(1, 5, nv))
+    Lambda[0, -1] = Lambda[-1, 0] = 0.3  # not diagonal (still positive definite)
     beta0 = rng.uniform(0, 1, 2 * nv)
-    ctrl = AdaptiveController(robot, SlotineLiLaw(2.0), K=K, Lambda=Lambda, initial_friction=beta0)
+    ctrl = AdaptiveController(
+        robot, SlotineLiLaw(2.0), K=K, Lambda=Lambda, initial_friction=beta0, compiled=compiled
+    )
     q, dq, _, _ = random_state(robot, rng)
     q_des = robot.integrate(q, 0.1 * rng.standard_normal(nv))
     dq_des, ddq_des = rng.standard_normal((2, nv))
@@ -405,3 +411,21 @@ def test_a_scaling_without_layout_gets_the_controllers(two_link):
         two_link, K=1.0, Lambda=1.0, scaling=AdaptationScaling(np.ones(n), layout=given)
     )
     assert kept.scaling.layout is given
+
+
+@pytest.mark.parametrize("copy_of", ["deepcopy", "pickle"])
+def test_a_copied_controller_runs_as_the_original(ur5, copy_of, rng):
+    """Its work arrays are made again (views of each other), not copied one by one."""
+    import copy
+    import pickle
+
+    ctrl = AdaptiveController(ur5, "exponential", K=10.0, Lambda=5.0, compiled=False)
+    q0, zero = ur5.q0, np.zeros(6)
+    ctrl.step(q0, zero, q0 + 0.01, zero, zero, 1e-3)
+    twin = copy.deepcopy(ctrl) if copy_of == "deepcopy" else pickle.loads(pickle.dumps(ctrl))
+    for _ in range(5):
+        q, dq = q0 + 0.1 * rng.standard_normal(6), rng.standard_normal(6)
+        q_des, dq_des, ddq_des = q + 0.01, dq + 0.1, rng.standard_normal(6)
+        tau = ctrl.step(q, dq, q_des, dq_des, ddq_des, 1e-3)
+        np.testing.assert_array_equal(twin.step(q, dq, q_des, dq_des, ddq_des, 1e-3), tau)
+    np.testing.assert_array_equal(twin.estimator.estimate, ctrl.estimator.estimate)

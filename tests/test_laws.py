@@ -114,6 +114,28 @@ def test_exponential_scale_leaving_double_precision_is_refused_naming_the_scale(
     ExponentialLaw(4e307).reset(np.zeros(2))  # just below c = max / 4: accepted
 
 
+@pytest.mark.parametrize("scale", [1e-3, 1.0, 1e10, 1e300, 4e307])
+def test_exponential_estimates_are_finite_when_it_says_so(scale, rng):
+    """finite_estimates (|initial| <= max / 4): whatever the input, update raises
+    EstimatorOverflowError or publishes finite estimates; the controller then skips its own
+    check. Above max / 4 it makes no promise."""
+    big = np.finfo(float).max / 4
+    law = ExponentialLaw(scale=scale, units="si")
+    initial = np.array([big, -big, 0.0, 1.0])
+    law.reset(initial)
+    assert law.finite_estimates
+    for _ in range(300):
+        u = rng.choice([-1.0, 1.0], 4) * 10.0 ** rng.uniform(-3, 308, 4)
+        try:
+            with np.errstate(over="ignore", invalid="ignore"):  # as in the controller
+                law.update(u, 1.0)
+        except EstimatorOverflowError:
+            law.reset(initial)
+        assert np.isfinite(law.estimate).all()
+    law.reset(np.array([1.01 * big]))
+    assert not law.finite_estimates
+
+
 def test_exponential_estimate_overflowing_before_exp_itself_is_caught():
     """At s = -709.5, exp(-s) = 1.35e308 is finite but 2 (exp(-s/2) - exp(-s)) is not."""
     law = ExponentialLaw()

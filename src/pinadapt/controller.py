@@ -244,6 +244,7 @@ class AdaptiveController:
         """Back to the initial estimates and time 0."""
         initial = np.concatenate((self._initial_parameters, self._initial_friction))
         self._estimator.reset(initial, self.scaling)
+        self._checks_estimate = not self._estimator.finite_estimates
         self._time = 0.0
         if self._period is not None:
             self._period.reset()
@@ -423,7 +424,11 @@ class AdaptiveController:
         except EstimatorOverflowError as err:
             raise err.at(self.time + dt, self._names[int(err.parameter)]) from None
         estimate = estimator.estimate
-        if not math.isfinite(estimate.dot(self._ones)) and not np.isfinite(estimate).all():
+        if (
+            self._checks_estimate
+            and not math.isfinite(estimate.dot(self._ones))
+            and not np.isfinite(estimate).all()
+        ):
             bad = int(np.flatnonzero(~np.isfinite(estimate))[0])
             raise SimulationError(
                 f"the estimate of {self._names[bad]!r} left double precision (the adaptation "

@@ -126,6 +126,9 @@ class ExponentialLaw(EstimationLaw):
         self._z_cap = log_half + 1.0
         self._z_caps = np.full(n, self._z_cap)
         self._dt, self._z_per_dt = math.nan, z_per_u  # the rate of the last dt (update)
+        # With exp(z) <= exp(log_half), |2c (exp(z) - exp(2z))| <= max / 2 (see log_half):
+        # every estimate update publishes is finite when |initial| <= max / 4.
+        self.finite_estimates = bool(np.all(np.abs(self._initial) <= np.finfo(float).max / 4))
         self._z = np.zeros(n)
         self._z_next = np.zeros(n)  # work array of update
         self._ones = np.ones(n)

@@ -17,7 +17,9 @@ class FixedLaw(EstimationLaw):
 
     def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
         """Hold ``initial`` (n,) (a scaling changes nothing)."""
-        self._publish(np.array(initial, dtype=float))
+        estimate = np.array(initial, dtype=float)
+        self.finite_estimates = bool(np.isfinite(estimate).all())
+        self._publish(estimate)
 
     def small_signal_gain(self) -> np.ndarray:
         """Zero (n,)."""

@@ -155,6 +155,10 @@ class EstimationLaw(ABC):
     #: Bandwidth a [1/s] of the filters a / (s + a) a law that learns from the prediction
     #: error needs, else None. When set, the controller calls :meth:`observe` every period.
     prediction_bandwidth: float | None = None
+    #: Whether every estimate :meth:`update` publishes is finite (it raises otherwise) for
+    #: the initial estimate of the last :meth:`reset`, which sets it: then a caller need not
+    #: check. False: no such promise.
+    finite_estimates: bool = False
     _estimate: np.ndarray = np.zeros(0)
 
     @abstractmethod

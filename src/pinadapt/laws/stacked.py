@@ -45,6 +45,7 @@ class StackedLaw(EstimationLaw):
             )
         for law, part in zip(self.laws, self.slices, strict=True):
             law.reset(initial[part], None if scaling is None else scaling.part(part))
+        self.finite_estimates = all(law.finite_estimates for law in self.laws)
         self._publish(np.concatenate([law.estimate for law in self.laws]))
 
     def observe(self, regressor: np.ndarray, torque: np.ndarray) -> None:

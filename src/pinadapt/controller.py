@@ -154,9 +154,7 @@ class AdaptiveController:
             if type(regressor) is SlotineLiRegressor and regressor.calls == 2
             else None
         )
-        self._A, self._K_folded = _reference_map(
-            self.Lambda, self._two_call is not None, None if self.K_schedule else self.K
-        )
+        self._A, self._K_folded = _reference_map(self.Lambda, None if self.K_schedule else self.K)
         self._K_diagonal = diagonal_of(self.K)
         # e = q_des - q: pin.difference is the plain difference when nq = nv (every 1-DOF
         # joint but the continuous one, whose (cos, sin) pair step checks and scales).
@@ -209,7 +207,7 @@ class AdaptiveController:
         self._y = np.zeros(self._A.shape[0])
         rows = list(self._y.reshape(-1, nv))
         self._dq_r, self._ddq_r, self._sigma = rows[:3]
-        self._uw = rows[3:5] if self._two_call is not None else None
+        self._u, self._w = rows[3:5]  # the two-call regressor's velocities
         self._K_sigma = rows[-1] if self._K_folded else None
         self._scratch = np.empty(nv)
         self._quiet = _quiet_context()
@@ -465,7 +463,7 @@ class AdaptiveController:
         dq_r, ddq_r, sigma = self._dq_r, self._ddq_r, self._sigma
         np.copyto(self._Yx_dq_r, dq_r)
         if self._two_call is not None:
-            self._two_call(q, *self._uw, ddq_r, self._Y)
+            self._two_call(q, self._u, self._w, ddq_r, self._Y)
         else:
             self.regressor(q, dq, dq_r, ddq_r, out=self._Y)
         if self.sign_width is None:
@@ -487,12 +485,12 @@ class AdaptiveController:
         return tau
 
 
-def _reference_map(Lambda: np.ndarray, two_call: bool, K: np.ndarray | None) -> tuple:
-    """A (m nv, 4 nv) with A [e, dq_des, ddq_des, dq] = [dq_r, ddq_r, sigma, (u, w),
+def _reference_map(Lambda: np.ndarray, K: np.ndarray | None) -> tuple:
+    """A (m nv, 4 nv) with A [e, dq_des, ddq_des, dq] = [dq_r, ddq_r, sigma, u, w,
     (K sigma)], and whether K sigma is there.
 
     dq_r = dq_des + Lambda e, ddq_r = ddq_des + Lambda (dq_des - dq), sigma = dq_r - dq;
-    with ``two_call`` the two-call regressor's u = (dq + dq_r) / 2 and w = (dq - dq_r) / 2;
+    the two-call regressor's u = (dq + dq_r) / 2 and w = (dq - dq_r) / 2;
     with a constant K (not None) K sigma, unless K Lambda leaves double precision (then the
     caller multiplies K and sigma itself). e = q_des - q comes in as such (on a tracking path
     q_des - q is far smaller than q: its own subtraction keeps it exact); the velocity
@@ -504,12 +502,9 @@ def _reference_map(Lambda: np.ndarray, two_call: bool, K: np.ndarray | None) -> 
         [Lambda, eye, zero, zero],
         [zero, Lambda, eye, -Lambda],
         [Lambda, eye, zero, -eye],
+        [0.5 * Lambda, 0.5 * eye, zero, 0.5 * eye],
+        [-0.5 * Lambda, -0.5 * eye, zero, 0.5 * eye],
     ]
-    if two_call:
-        rows += [
-            [0.5 * Lambda, 0.5 * eye, zero, 0.5 * eye],
-            [-0.5 * Lambda, -0.5 * eye, zero, 0.5 * eye],
-        ]
     folded = False
     if K is not None:
         with np.errstate(over="ignore", invalid="ignore"):
@@ -523,7 +518,7 @@ def _reference_map(Lambda: np.ndarray, two_call: bool, K: np.ndarray | None) -> 
 #: What :meth:`AdaptiveController._make_buffers` makes.
 _BUFFERS = frozenset(
     ("_Yx", "_Y", "_Yx_dq_r", "_Yx_sign", "_x", "_x_e", "_x_rest", "_y", "_dq_r")
-    + ("_ddq_r", "_sigma", "_uw", "_K_sigma", "_scratch", "_quiet")
+    + ("_ddq_r", "_sigma", "_u", "_w", "_K_sigma", "_scratch", "_quiet")
 )
 
 

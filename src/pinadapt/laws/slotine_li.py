@@ -71,7 +71,7 @@ class SlotineLiLaw(EstimationLaw):
                 "Gamma"
             )
         self._diagonal = diagonal
-        self._dt, self._gain_dt = math.nan, diagonal  # Gamma dt of the last dt (update)
+        self._dt, self._gain_dt = math.nan, np.zeros(0)  # Gamma dt of the last dt (update)
         self._publish(estimate)
 
     def update(self, u: np.ndarray, dt: float) -> None:

@@ -334,6 +334,8 @@ class AdaptiveController:
         try:
             if self._normalizes:
                 q, q_des = robot.normalized(q, "q"), robot.normalized(q_des, "q_des")
+            if self._period is None:  # step_unchecked's Python period, one call less
+                return self._quiet.run(self._python_step, q, dq, q_des, dq_des, ddq_des, dt)
             return self.step_unchecked(q, dq, q_des, dq_des, ddq_des, dt)
         except Exception:  # perhaps from a non-finite input or a zero (cos, sin) pair: named
             self._checked_inputs(q, dq, q_des, dq_des, ddq_des, dt)

@@ -240,9 +240,12 @@ class SlotineLiRegressor:
         second = pin.computeJointTorqueRegressor(
             self.coriolis_model, self.coriolis_data, q, w, self._zero
         )
+        np.subtract(first, second, first)
+        # out is often a block of a wider array: a copy writes it faster than a ufunc does.
         if not self.with_armature:
-            return np.subtract(first, second, out)
-        np.subtract(first, second, self._inertial(out))
+            np.copyto(out, first)
+            return out
+        np.copyto(self._inertial(out), first)
         self._armature(out, ddq_r)
         return out
 

@@ -376,6 +376,28 @@ def test_a_torque_that_is_not_finite_says_which_term_overflowed(two_link):
         stiff.step(q0, zero, q0 + 10, zero, zero, 1e-3)
 
 
+def test_a_huge_gain_on_huge_equal_velocities_is_no_overflow(two_link):
+    """K = 1e300 and dq = dq_des = 1e10: K sigma = 0 although K dq leaves double precision
+    (the Python period forms K sigma in one product with the other signals)."""
+    K, Lambda = 1e300, 1.0
+    ctrl = AdaptiveController(two_link, "slotine-li", K=K, Lambda=Lambda, compiled=False)
+    q0, zero, fast = two_link.q0, np.zeros(2), np.full(2, 1e10)
+    tau = ctrl.step(q0, fast, q0, fast, zero, 1e-3)
+    expected, *_ = reference_torque(
+        two_link,
+        q0,
+        fast,
+        q0,
+        fast,
+        zero,
+        K * np.eye(2),
+        Lambda * np.eye(2),
+        two_link.parameters(),
+        np.zeros(4),
+    )
+    np.testing.assert_allclose(tau, expected, rtol=1e-12)
+
+
 def test_an_estimate_leaving_double_precision_is_named_with_the_time(two_link):
     """Gamma = 1e308 and dt = 1 s: the first estimate that is no longer finite is named, at
     the end of the period."""

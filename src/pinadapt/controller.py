@@ -412,7 +412,7 @@ class AdaptiveController:
         sigma, estimator = self._sigma, self._estimator
         tau = self._model_torque(q, dq, q_des, dq_des, ddq_des, estimator.estimate)
         # A finite sum means finite entries (inf and NaN propagate); else look at each.
-        if not math.isfinite(tau.dot(self._ones_v)) and not np.isfinite(tau).all():
+        if not math.isfinite(tau.dot(self._ones_v)) and not self._finite(tau, estimator.estimate):
             raise SimulationError(self._why_not_finite(tau, dq), self.time)
         if self.prediction is not None:  # the torque of the period that just ended
             estimator.observe(*self.prediction.update(q, dq, self._torque, dt))
@@ -437,6 +437,18 @@ class AdaptiveController:
             )
         self._time += dt
         return tau
+
+    def _finite(self, tau: np.ndarray, estimate: np.ndarray) -> bool:
+        """Whether the torque (nv,) is finite. K sigma from the product (K Lambda e +
+        K dq_des - K dq) can overflow where K sigma itself does not (K dq beyond double
+        precision, sigma small): then tau is first made again, in place, with K times sigma.
+        """
+        if np.isfinite(tau).all():
+            return True
+        if self._K_sigma is None:
+            return False
+        np.add(self._Yx.dot(estimate), self.K.dot(self._sigma), tau)
+        return bool(np.isfinite(tau).all())
 
     def _diagnosed(self, err: SimulationError, q, dq, q_des, dq_des, ddq_des) -> SimulationError:
         """The compiled period's non-finite torque, told as the Python period tells it (which

@@ -47,9 +47,10 @@ class BarrierLaw(EstimationLaw):
     u. It is found by damped Newton on the self-concordant phi(x) = (psi(x) - x'(grad
     psi(pi) + dt u)) / beta, starting at pi: the step x -= dx / (1 + lambda) (lambda the
     Newton decrement) stays inside the Dikin ellipsoid, hence in J > 0, at every iterate;
-    the first iterate is the linearised step pi + dt H(pi)^-1 u, and two or three reach
-    lambda < :data:`TOLERANCE` in normal tracking. The consistency guarantee therefore does
-    not rest on a tolerance: every iterate is consistent.
+    the first iterate is the linearised step pi + dt H(pi)^-1 u. Once a full step's
+    decrement lambda < 1/4 gives (lambda / (1 - lambda))^2, the bound on the next one, below
+    :data:`TOLERANCE`, the step is solved: two iterations in normal tracking. The
+    consistency guarantee does not rest on the tolerance: every iterate is consistent.
 
     Armature and friction (after the bodies) follow the projected gradient x+ = max(0, x +
     dt Gamma u): rotor inertia and friction stay >= 0. Entries of a regressor of its own
@@ -127,27 +128,31 @@ class BarrierLaw(EstimationLaw):
         if stop > start:
             pi = self._estimate[start:stop].reshape(-1, 10)
             inverse_gain = 1.0 / self._gain[start:stop].reshape(-1, 10)
-            target = inverse_gain * pi - self._beta * _log_det_gradient(pi)
-            target += dt * u[start:stop].reshape(-1, 10)
-            if not np.all(np.isfinite(target)):
-                body = int(np.flatnonzero(~np.isfinite(target).all(axis=1))[0])
+            drive = dt * u[start:stop].reshape(-1, 10)
+            if not np.all(np.isfinite(drive)):
+                body = int(np.flatnonzero(~np.isfinite(drive).all(axis=1))[0])
                 raise SimulationError(
                     f"barrier law: the step of body {body} (parameters {start + 10 * body}..) "
                     "is not finite: the input u = Y' sigma left double precision"
                 )
-            estimate[start:stop] = self._mirror_step(pi, inverse_gain, target).reshape(-1)
+            estimate[start:stop] = self._mirror_step(pi, inverse_gain, drive).reshape(-1)
         self._publish(estimate)
 
-    def _mirror_step(self, pi: np.ndarray, inverse_gain: np.ndarray, target: np.ndarray):
-        """The x (nb, 10) with grad psi(x) = target, by damped Newton from pi (J(pi) > 0)."""
+    def _mirror_step(self, pi: np.ndarray, inverse_gain: np.ndarray, drive: np.ndarray):
+        """The x (nb, 10) with grad psi(x) = grad psi(pi) + drive, by damped Newton from pi
+        (J(pi) > 0).
+        """
         beta = self._beta
         x, J = pi.copy(), _pseudo_inertia(pi)
+        target = None
         for _ in range(MAX_ITERATIONS):
             A = np.linalg.inv(J)[:, None] @ _BASIS[None]  # (nb, 10, 4, 4): J^-1 dJ/dpi_k
-            gradient = np.einsum("bkii->bk", A)  # grad log det J
+            gradient = inverse_gain * x - beta * np.einsum("bkii->bk", A)  # grad psi
+            if target is None:
+                target = gradient + drive
             hessian = beta * np.einsum("bkij,blji->bkl", A, A)
             hessian[:, _DIAGONAL, _DIAGONAL] += inverse_gain
-            residual = inverse_gain * x - beta * gradient - target
+            residual = gradient - target
             step = np.linalg.solve(hessian, residual[..., None])[..., 0]
             decrement = np.sqrt(np.maximum(np.einsum("bk,bk->b", step, residual), 0.0) / beta)
             if not np.all(np.isfinite(decrement)):
@@ -156,14 +161,18 @@ class BarrierLaw(EstimationLaw):
                     f"barrier law: the step of body {body} is not finite: the input "
                     "u = Y' sigma left double precision"
                 )
-            following = x - step / np.where(decrement > 0.25, 1.0 + decrement, 1.0)[:, None]
+            damped = decrement > 0.25
+            following = x - step / np.where(damped, 1.0 + decrement, 1.0)[:, None]
             # Every damped iterate is consistent in exact arithmetic; one that rounding
             # pushed out is not taken (the body keeps its last consistent iterate).
             J_following = _pseudo_inertia(following)
             inside = _positive_definite(J_following)
             x[inside], J[inside] = following[inside], J_following[inside]
+            # after a full step the decrement is at most (lambda / (1 - lambda))^2
+            # (self-concordance): no further iteration is needed once that is below TOLERANCE
+            solved = ~damped & ((decrement / (1.0 - decrement)) ** 2 < TOLERANCE)
             rounding = np.abs(step).max(axis=1) <= 1e-13 * np.abs(x).max(axis=1)
-            if np.all((decrement < TOLERANCE) | rounding) or not inside.any():
+            if np.all(solved | rounding) or not inside.any():
                 break
         return x
 
@@ -209,8 +218,3 @@ def _positive_definite(J: np.ndarray) -> np.ndarray:
     """
     eigenvalues = np.linalg.eigvalsh(J)
     return eigenvalues[:, 0] > 1e-12 * eigenvalues[:, -1]
-
-
-def _log_det_gradient(pi: np.ndarray) -> np.ndarray:
-    """grad_pi log det J(pi) (nb, 10): tr(J^-1 dJ/dpi_k)."""
-    return np.einsum("bij,kji->bk", np.linalg.inv(_pseudo_inertia(pi)), _BASIS)

@@ -151,10 +151,12 @@ def test_options_layout_registry_and_non_finite_inputs():
             BarrierLaw(barrier=bad)
     with pytest.raises(InputError, match="barrier law gamma"):
         BarrierLaw(gamma=0.0)
-    law = make_law("barrier", barrier=1e-2)
-    assert isinstance(law, BarrierLaw) and law.barrier == 1e-2
-    assert law.describe() == "barrier (gamma 1, barrier 0.01, own units)"
-    assert law.can_share(BarrierLaw(barrier=1e-2)) and not law.can_share(BarrierLaw())
+    law = make_law("barrier", barrier=1e-3)
+    assert isinstance(law, BarrierLaw) and law.barrier == 1e-3
+    assert law.describe() == "barrier (gamma 1, barrier 0.001, own units)"
+    assert law.can_share(BarrierLaw(barrier=1e-3)) and not law.can_share(BarrierLaw())
+    assert not law.can_share(BarrierLaw(gamma=2.0, barrier=1e-3))
+    assert law.design_multiple() == 1.0 and BarrierLaw(gamma=3.0).design_multiple() == 3.0
     marks = {entry["name"]: entry["physically_consistent"] for entry in describe_laws()}
     assert marks["barrier"] is True
     rng = np.random.default_rng(8)
@@ -164,10 +166,14 @@ def test_options_layout_registry_and_non_finite_inputs():
 
 
 def test_closed_loop_consistent_and_tracking_like_slotine_li(two_link):
-    results, _ = simulate_scenario(
+    results, settings = simulate_scenario(
         two_link, ["slotine-li", "barrier"], Scenario(duration=1.0, mass_scale=1.3)
     )
     barrier, plain = results["barrier"], results["slotine-li"]
+    # the scenario matched the barrier law's gamma_ref to the design margin, as Slotine-Li's
+    margins = settings["margins"]
+    assert margins["barrier"]["rho_K"] == pytest.approx(settings["adaptation_margin"], rel=1e-9)
+    assert margins["slotine-li"]["rho_K"] == pytest.approx(settings["adaptation_margin"], rel=1e-9)
     assert barrier.completed and plain.completed
     assert barrier.metrics()["consistent_fraction"] == 1.0
     assert plain.metrics()["consistent_fraction"] < 0.5  # two_link's rods leave at once

@@ -61,6 +61,11 @@ class BarrierLaw(EstimationLaw):
     Args:
         gamma: positive scalar, times the designed gamma_ref (dimensionless), as Slotine-Li's.
         barrier: epsilon > 0, the barrier's weight against the quadratic (dimensionless).
+            The default 1e-2, with gamma_ref matched to the design margin
+            (:meth:`design_multiple`), tracked better than 1e-4 or 1 on 7 of 8 arms tried
+            (two_link, ur10, xarm7, talos_arm, tiago_no_hand, finger_edu, kr16, koch); as
+            epsilon grows the law tends to the natural law (psi -> -beta log det J, whose
+            mirror descent is the natural law's dJ/dt = J U J / beta).
 
     """
 
@@ -71,11 +76,11 @@ class BarrierLaw(EstimationLaw):
     )
     options = (
         LawOption("gamma", 1.0, "1", "gain, times gamma_ref (own units), as Slotine-Li's"),
-        LawOption("barrier", 1e-4, "1", "weight of the log-det barrier against the quadratic"),
+        LawOption("barrier", 1e-2, "1", "weight of the log-det barrier against the quadratic"),
     )
     physically_consistent = True
 
-    def __init__(self, gamma: float = 1.0, barrier: float = 1e-4):
+    def __init__(self, gamma: float = 1.0, barrier: float = 1e-2):
         self.gamma = positive_scalar(gamma, "barrier law gamma")
         self.barrier = positive_scalar(barrier, "barrier law weight")
         self._layout = ParameterLayout()
@@ -193,6 +198,13 @@ class BarrierLaw(EstimationLaw):
                 rows = slice(start + 10 * b, start + 10 * b + 10)
                 gain[rows, rows] = block
         return gain
+
+    def design_multiple(self) -> float:
+        """gamma: the gain is below Slotine-Li's where the barrier bends, so the scenario
+        rescales gamma_ref until rho_K on the planned motion is gamma x the design margin,
+        as for the natural law (the weight beta scales with it: epsilon is unchanged).
+        """
+        return self.gamma
 
     def describe(self) -> str:
         """``"barrier (gamma ..., barrier ..., own units)"``."""

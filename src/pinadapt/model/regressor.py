@@ -9,18 +9,21 @@ with C the Christoffel-form Coriolis matrix (Mdot - 2C skew). Pinocchio's
 B(v, w) = C(q, v) w is a symmetric bilinear form in (v, w) (Christoffel symbols). Polarisation
 of B gives the Slotine-Li term from two calls (PAPER-NOTES section 7 has the three-call form
 Yt(q, 0, ddq_r) + (Yt(q, dq + dq_r, 0) - Yt(q, dq - dq_r, 0)) / 4). With
-u = (dq + dq_r) / (2 sqrt 2) and w = (dq - dq_r) / 2,
+u = (dq + dq_r) / 2 and w = (dq - dq_r) / 2,
 
-    2 B(u, u) - B(w, w) = (B(dq, dq) + 2 B(dq, dq_r) + B(dq_r, dq_r)) / 4
-                          - (B(dq, dq) - 2 B(dq, dq_r) + B(dq_r, dq_r)) / 4 = B(dq, dq_r),
+    B(u, u) - B(w, w) = (B(dq, dq) + 2 B(dq, dq_r) + B(dq_r, dq_r)) / 4
+                        - (B(dq, dq) - 2 B(dq, dq_r) + B(dq_r, dq_r)) / 4 = B(dq, dq_r),
 
-and the M a + g parts count 2 - 1 = once, so
+so, with Yt0 the regressor of the same model without gravity (Yt0(q, w, 0) pi = B(w, w)),
 
-    Y = 2 Yt(q, u, ddq_r) - Yt(q, w, ddq_r).
+    Y = Yt(q, u, ddq_r) - Yt0(q, w, 0):
 
-It rounds differently from the three-call form (M a + g is the difference of two calls): the
-two agree to within 2e-15 of ``max |Y|`` (measured on six robots, ``tests/test_regressor.py``);
-``calls=3`` keeps the three-call form.
+M a + g comes from the first call alone, B(dq, dq_r) from the difference (the form
+2 Yt(q, (dq + dq_r) / (2 sqrt 2), ddq_r) - Yt(q, w, ddq_r) needs one more array operation
+and forms M a + g as a difference; the compiled period, for which that costs nothing,
+keeps it). It rounds differently from the three-call form: the two agree to within
+1.1e-15 of ``max |Y|`` (the other two-call form: 1.9e-15; measured over 200 states on each
+of the six robots of ``tests/test_regressor.py``); ``calls=3`` keeps the three-call form.
 
 ``computeJointTorqueRegressor`` leaves out the rotor inertia (``model.armature``) that the
 mass matrix includes; it enters as nv extra parameters with regressor columns diag(ddq_r).
@@ -34,9 +37,6 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError
-
-#: 1 / (2 sqrt 2): the scale of dq + dq_r in the two-call form.
-_TWO_CALL_PLUS = 0.5 / np.sqrt(2.0)
 
 #: Least mass scale of a body, relative to the mean body mass (massless frames).
 MASS_FLOOR = 1e-3
@@ -114,6 +114,10 @@ class SlotineLiRegressor:
         self.calls = calls
         self.model = model
         self.data = model.createData()
+        # The same kinematics without gravity, for the second call of the two-call form.
+        self.coriolis_model = model.copy()
+        self.coriolis_model.gravity = pin.Motion.Zero()
+        self.coriolis_data = self.coriolis_model.createData()
         self.nv = model.nv
         self.n_inertial = 10 * (model.njoints - 1)
         self.with_armature = bool(np.any(np.asarray(model.armature) != 0))
@@ -203,25 +207,55 @@ class SlotineLiRegressor:
 
         """
         Y = np.empty((self.nv, self.n_parameters)) if out is None else out
-        inertial = Y[:, : self.n_inertial] if self.with_armature else Y
-        m, d, plus, minus = self.model, self.data, self._v_plus, self._v_minus
-        np.add(dq, dq_r, out=plus)
-        np.subtract(dq, dq_r, out=minus)
         if self.calls == 2:
-            plus *= _TWO_CALL_PLUS
-            minus *= 0.5
-            first = pin.computeJointTorqueRegressor(m, d, q, plus, ddq_r)
-            first *= 2.0
-            second = pin.computeJointTorqueRegressor(m, d, q, minus, ddq_r)
-            np.subtract(first, second, out=inertial)
-        else:
-            inertia = pin.computeJointTorqueRegressor(m, d, q, self._zero, ddq_r)
-            coriolis = pin.computeJointTorqueRegressor(m, d, q, plus, self._zero)
-            coriolis -= pin.computeJointTorqueRegressor(m, d, q, minus, self._zero)
-            coriolis *= 0.25
-            np.add(inertia, coriolis, out=inertial)
+            u = np.add(dq, dq_r, out=self._v_plus)
+            u *= 0.5
+            w = np.subtract(dq, dq_r, out=self._v_minus)
+            w *= 0.5
+            return self.from_velocities(q, u, w, ddq_r, Y)
+        m, d, inertial = self.model, self.data, self._inertial(Y)
+        plus = np.add(dq, dq_r, out=self._v_plus)
+        minus = np.subtract(dq, dq_r, out=self._v_minus)
+        inertia = pin.computeJointTorqueRegressor(m, d, q, self._zero, ddq_r)
+        coriolis = pin.computeJointTorqueRegressor(m, d, q, plus, self._zero)
+        coriolis -= pin.computeJointTorqueRegressor(m, d, q, minus, self._zero)
+        coriolis *= 0.25
+        np.add(inertia, coriolis, out=inertial)
+        self._armature(Y, ddq_r)
+        return Y
+
+    def from_velocities(
+        self, q: np.ndarray, u: np.ndarray, w: np.ndarray, ddq_r: np.ndarray, out: np.ndarray
+    ) -> np.ndarray:
+        """The two-call form from its velocities, Y = Yt(q, u, ddq_r) - Yt0(q, w, 0),
+        written into ``out`` (nv, n_parameters) and returned.
+
+        Args:
+            q: configuration (nq,); ddq_r: reference acceleration (nv,);
+            u: (dq + dq_r) / 2 (nv,); w: (dq - dq_r) / 2 (nv,), for callers that form them
+                with their other signals (the controller, in one product).
+
+        """
+        first = pin.computeJointTorqueRegressor(self.model, self.data, q, u, ddq_r)
+        second = pin.computeJointTorqueRegressor(
+            self.coriolis_model, self.coriolis_data, q, w, self._zero
+        )
+        np.subtract(first, second, first)
+        # out is often a block of a wider array: a copy writes it faster than a ufunc does.
+        if not self.with_armature:
+            np.copyto(out, first)
+            return out
+        np.copyto(self._inertial(out), first)
+        self._armature(out, ddq_r)
+        return out
+
+    def _inertial(self, Y: np.ndarray) -> np.ndarray:
+        """The columns of Y of the 10 parameters per body."""
+        return Y[:, : self.n_inertial] if self.with_armature else Y
+
+    def _armature(self, Y: np.ndarray, ddq_r: np.ndarray) -> None:
+        """The rotor inertia columns of Y, diag(ddq_r), when the model has armature."""
         if self.with_armature:
             armature = Y[:, self.n_inertial :]
             armature[:] = 0.0
             armature[self._diagonal, self._diagonal] = ddq_r
-        return Y

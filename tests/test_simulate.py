@@ -149,3 +149,37 @@ def test_divergence_and_ctrl_c_keep_partial_results(monkeypatch, where, stop):
     for series in SERIES:
         assert np.all(np.isfinite(getattr(result, series)))
     assert result.status.startswith("stopped at t = ")
+
+
+def test_a_run_starts_on_the_trajectory_or_at_the_given_pair(two_link):
+    """The plant starts at q(0), dq(0) of the trajectory (here moving at t = 0), or at
+    initial_state, a (q, dq) tuple or list; anything else is refused by name."""
+    from pinadapt.sim.trajectory import Trajectory
+
+    class Ramp(Trajectory):  # x = v t + a t^2 / 2: dq(0) = v != 0, q and dq change at once
+        def tangent(self, times):
+            v, a, t = np.array([0.5, -0.3]), np.array([1.0, 2.0]), times[:, None]
+            return v * t + 0.5 * a * t**2, v + a * t, np.tile(a, (len(times), 1))
+
+    ramp = Ramp(two_link, two_link.q0 + 0.1, two_link.nv)
+    plant = Plant(two_link)
+    ctrl = AdaptiveController(two_link, "slotine-li", K=10.0, Lambda=5.0)
+    result = simulate(plant, ctrl, ramp, 0.002)
+    np.testing.assert_array_equal(result.q[0], two_link.q0 + 0.1)
+    np.testing.assert_array_equal(result.dq[0], [0.5, -0.3])
+    start = (two_link.q0, np.array([0.2, 0.0]))
+    for given in (start, list(start)):
+        result = simulate(plant, ctrl, ramp, 0.002, initial_state=given)
+        np.testing.assert_array_equal(result.dq[0], [0.2, 0.0])
+    for bad in (start[:1], (*start, start[1]), np.zeros((2, 2)), "q0"):
+        with pytest.raises(InputError, match="initial_state must be a pair"):
+            simulate(plant, ctrl, ramp, 0.002, initial_state=bad)
+
+
+def test_a_noise_seed_is_a_whole_number_not_a_boolean():
+    for seed in (True, 1.5, "1"):
+        with pytest.raises(InputError, match="noise seed must be a whole number"):
+            MeasurementNoise(0.1, 0.1, seed)
+    with pytest.raises(InputError, match="noise seed must be >= 0, got -1"):
+        MeasurementNoise(seed=-1)
+    assert MeasurementNoise(seed=np.int64(3)).seed == 3

@@ -183,3 +183,14 @@ def test_a_noise_seed_is_a_whole_number_not_a_boolean():
     with pytest.raises(InputError, match="noise seed must be >= 0, got -1"):
         MeasurementNoise(seed=-1)
     assert MeasurementNoise(seed=np.int64(3)).seed == 3
+
+
+def test_the_applied_torque_is_the_commanded_one_clipped_to_the_limits(two_link):
+    trajectory = pinadapt.SineExcitation(two_link.q0, two_link, 0.5, 1.0)
+    ctrl = AdaptiveController(two_link, "slotine-li", K=50.0, Lambda=10.0)
+    limit = np.array([2.0, 1.0])
+    result = simulate(Plant(two_link, torque_limit=limit), ctrl, trajectory, 0.2)
+    assert (np.abs(result.tau) > limit).any()  # the limits act
+    np.testing.assert_array_equal(result.tau_applied, np.clip(result.tau, -limit, limit))
+    free = simulate(Plant(two_link), ctrl, trajectory, 0.05)
+    np.testing.assert_array_equal(free.tau_applied, free.tau)

@@ -143,6 +143,7 @@ def test_divergence_and_ctrl_c_keep_partial_results(monkeypatch, where, stop):
     result = simulate(plant, ctrl, trajectory, 0.2, 1e-3)
     assert not result.completed
     assert ("interrupted" if stop == "ctrl-c" else "diverged") in result.message
+    assert result.interrupted == (stop == "ctrl-c") and result.info["robot"] == "two_link"
     rows = 51 if where == "plant" else 50
     assert result.t.size == rows
     assert result.stopped_at == pytest.approx(0.051 if where == "plant" else 0.050)
@@ -194,3 +195,17 @@ def test_the_applied_torque_is_the_commanded_one_clipped_to_the_limits(two_link)
     np.testing.assert_array_equal(result.tau_applied, np.clip(result.tau, -limit, limit))
     free = simulate(Plant(two_link), ctrl, trajectory, 0.05)
     np.testing.assert_array_equal(free.tau_applied, free.tau)
+
+
+def test_measurement_noise_is_uniform_on_both_sides(two_link):
+    """q + U(-p, p), dq + U(-v, v): offsets of both signs, within the amplitudes."""
+    from pinadapt.sim.closed_loop import _measure
+
+    noise, rng = MeasurementNoise(0.01, 0.2, seed=3), np.random.default_rng(3)
+    q, dq = two_link.q0, np.array([1.0, -1.0])
+    draws = [_measure(two_link, q, dq, noise, rng) for _ in range(200)]
+    dq_offsets = np.array([d - dq for _, d in draws])
+    q_offsets = np.array([two_link.difference(q, m) for m, _ in draws])
+    for offsets, amplitude in ((q_offsets, 0.01), (dq_offsets, 0.2)):
+        assert np.abs(offsets).max() <= amplitude
+        assert offsets.min() < -amplitude / 2 and offsets.max() > amplitude / 2

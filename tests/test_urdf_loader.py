@@ -673,3 +673,20 @@ def test_inertia_tolerance_is_relative_above_one_kg_m2():
     assert inertia_tolerance(np.array([0.1, 0.2, 0.3])) == 1e-9
     assert inertia_tolerance(np.array([0.0, 1.5, 1.5])) == pytest.approx(1.5e-9, rel=1e-15)
     assert inertia_tolerance(np.array([0.0, 1.0, 10.0])) == pytest.approx(1e-8, rel=1e-15)
+
+
+def test_xml_depth_and_top_level_counts_are_limited_exactly():
+    """MAX_XML_DEPTH nested elements parse, one more is refused; max_top (tag, n, name)
+    lets n such children of the root through and refuses the (n + 1)-th, naming it."""
+    from pinadapt.model.xmltree import MAX_XML_DEPTH, XMLRefused, parse_xml
+
+    def nested(depth):
+        return ("<a>" * depth + "</a>" * depth).encode()
+
+    parse_xml(nested(MAX_XML_DEPTH))
+    with pytest.raises(XMLRefused, match=f"nested more than {MAX_XML_DEPTH} deep"):
+        parse_xml(nested(MAX_XML_DEPTH + 1))
+    limit = ("link", 2, "MAX_TEST")
+    parse_xml(b"<robot><link/><joint/><link/></robot>", max_top=limit)
+    with pytest.raises(XMLRefused, match=r"more than 2 <link> elements \(line 1\).*MAX_TEST"):
+        parse_xml(b"<robot><link/><link/><link/></robot>", max_top=limit)

@@ -688,5 +688,10 @@ def test_xml_depth_and_top_level_counts_are_limited_exactly():
         parse_xml(nested(MAX_XML_DEPTH + 1))
     limit = ("link", 2, "MAX_TEST")
     parse_xml(b"<robot><link/><joint/><link/></robot>", max_top=limit)
-    with pytest.raises(XMLRefused, match=r"more than 2 <link> elements \(line 1\).*MAX_TEST"):
+    with pytest.raises(
+        XMLRefused, match=r"more than 2 <link> elements \(line 1\); pinadapt loads at most 2 \(MAX"
+    ):
         parse_xml(b"<robot><link/><link/><link/></robot>", max_top=limit)
+    # Prefixes: declared ones (xmlns:name) are not reported, used undeclared ones are.
+    text = b'<robot xmlns:xacro="x">\n<xacro:macro/><b:thing/></robot>'
+    assert parse_xml(text).undeclared_prefixes == {"b": 2}

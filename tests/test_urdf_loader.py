@@ -695,3 +695,24 @@ def test_xml_depth_and_top_level_counts_are_limited_exactly():
     # Prefixes: declared ones (xmlns:name) are not reported, used undeclared ones are.
     text = b'<robot xmlns:xacro="x">\n<xacro:macro/><b:thing/></robot>'
     assert parse_xml(text).undeclared_prefixes == {"b": 2}
+
+
+def test_bytes_that_are_not_utf8_are_named_unless_another_encoding_is_declared():
+    from pinadapt.model.xmltree import XMLRefused, parse_xml
+
+    latin = '<robot name="caf\xe9">\n<link name="\xe9"/></robot>'.encode("latin-1")
+    with pytest.raises(XMLRefused, match=r"byte 0xe9 at line 1 is not UTF-8: save the file"):
+        parse_xml(latin)
+    with pytest.raises(XMLRefused, match=r"byte 0xe9 at line 2 is not UTF-8"):
+        parse_xml(b"\n" + latin)  # a first line that is empty counts
+    declared = b'<?xml version="1.0" encoding="utf-8"?>\n' + latin
+    with pytest.raises(XMLRefused, match=r"byte 0xe9 at line 2 is not UTF-8"):
+        parse_xml(declared)
+    other = b'<?xml version="1.0" encoding="ISO-8859-1"?>\n' + latin
+    assert parse_xml(other).root.attrib["name"] == "caf\xe9"  # declared: read as such
+    with pytest.raises(XMLRefused) as info:  # malformed, but valid UTF-8: no hint
+        parse_xml("<robot>\n<é\x01/></robot>".encode())
+    assert "not UTF-8" not in str(info.value)
+    with pytest.raises(XMLRefused) as info:  # another error than an invalid token: no hint
+        parse_xml(b"<robot><a></robot>\n<!-- \xe9 -->")  # a mismatched tag comes first
+    assert "not UTF-8" not in str(info.value)

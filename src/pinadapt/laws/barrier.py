@@ -9,7 +9,14 @@ import numpy as np
 from ..errors import InputError, SimulationError
 from ..validation import positive_scalar
 from . import pseudo_inertia as pseudo
-from .law import AdaptationScaling, EstimationLaw, LawOption, ParameterLayout, register
+from .law import (
+    AdaptationScaling,
+    EstimationLaw,
+    LawOption,
+    ParameterLayout,
+    checked_layout,
+    register,
+)
 from .natural import START_FLOOR
 
 #: dJ / d pi_k, the pseudo-inertia of each unit parameter vector, (10, 4, 4).
@@ -90,18 +97,8 @@ class BarrierLaw(EstimationLaw):
 
     def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
         """Start from ``initial`` (n,); needs ``scaling.layout`` to know the bodies."""
-        estimate = np.array(initial, dtype=float)
-        if scaling is None or scaling.layout is None:
-            raise InputError(
-                "the barrier law needs the parameter layout (which entries are bodies): "
-                "give the controller scaling=pinadapt.sim.margins.design_scaling(...)"
-            )
-        layout = scaling.layout
-        if layout.size != estimate.size or scaling.scales.shape != estimate.shape:
-            raise InputError(
-                f"layout for {layout.size} and {scaling.scales.size} scales, "
-                f"the estimate has {estimate.size} parameters"
-            )
+        estimate, layout = checked_layout("barrier", initial, scaling)
+        assert scaling is not None  # checked_layout refuses None
         with np.errstate(over="ignore"):
             self._gain = self.gamma * scaling.unit_gain(estimate.size)
         if not np.all(np.isfinite(self._gain)):

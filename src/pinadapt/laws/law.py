@@ -122,6 +122,31 @@ class AdaptationScaling:
         return AdaptationScaling(self.scales[piece], self.reference, extents, layout, weights)
 
 
+def checked_layout(
+    law: str, initial: np.ndarray, scaling: AdaptationScaling | None
+) -> tuple[np.ndarray, ParameterLayout]:
+    """A float copy of ``initial`` (n,) and ``scaling.layout``, checked against it, for the
+    ``law`` named, which needs to know which entries are bodies.
+
+    Raises:
+        InputError: no layout, or a layout or scales of another size than ``initial``.
+
+    """
+    estimate = np.array(initial, dtype=float)
+    if scaling is None or scaling.layout is None:
+        raise InputError(
+            f"the {law} law needs the parameter layout (which entries are bodies): "
+            "give the controller scaling=pinadapt.sim.margins.design_scaling(...)"
+        )
+    layout = scaling.layout
+    if layout.size != estimate.size or scaling.scales.shape != estimate.shape:
+        raise InputError(
+            f"layout for {layout.size} and {scaling.scales.size} scales, "
+            f"the estimate has {estimate.size} parameters"
+        )
+    return estimate, layout
+
+
 #: Every registered law class by name, in the order they registered.
 REGISTRY: dict[str, type[EstimationLaw]] = {}
 

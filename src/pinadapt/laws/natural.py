@@ -9,7 +9,14 @@ import numpy as np
 from ..errors import InputError, SimulationError
 from ..validation import positive_scalar
 from . import pseudo_inertia as pseudo
-from .law import AdaptationScaling, EstimationLaw, LawOption, ParameterLayout, register
+from .law import (
+    AdaptationScaling,
+    EstimationLaw,
+    LawOption,
+    ParameterLayout,
+    checked_layout,
+    register,
+)
 
 #: Least smallest eigenvalue of a body's normalised pseudo-inertia at the start; a body
 #: below it (a massless frame, a point mass, an inconsistent URDF) is lifted to it.
@@ -111,18 +118,8 @@ class NaturalLaw(EstimationLaw):
 
     def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
         """Start from ``initial`` (n,); needs ``scaling.layout`` to know the bodies."""
-        estimate = np.array(initial, dtype=float)
-        if scaling is None or scaling.layout is None:
-            raise InputError(
-                "the natural law needs the parameter layout (which entries are bodies): "
-                "give the controller scaling=pinadapt.sim.margins.design_scaling(...)"
-            )
-        layout = scaling.layout
-        if layout.size != estimate.size or scaling.scales.shape != estimate.shape:
-            raise InputError(
-                f"layout for {layout.size} and {scaling.scales.size} scales, "
-                f"the estimate has {estimate.size} parameters"
-            )
+        estimate, layout = checked_layout("natural", initial, scaling)
+        assert scaling is not None  # checked_layout refuses None
         self._layout = layout
         self._rate = self.gamma * scaling.reference
         start, stop = layout.other, layout.other + 10 * layout.bodies

@@ -710,9 +710,13 @@ def test_bytes_that_are_not_utf8_are_named_unless_another_encoding_is_declared()
         parse_xml(declared)
     other = b'<?xml version="1.0" encoding="ISO-8859-1"?>\n' + latin
     assert parse_xml(other).root.attrib["name"] == "caf\xe9"  # declared: read as such
-    with pytest.raises(XMLRefused) as info:  # malformed, but valid UTF-8: no hint
-        parse_xml("<robot>\n<é\x01/></robot>".encode())
-    assert "not UTF-8" not in str(info.value)
-    with pytest.raises(XMLRefused) as info:  # another error than an invalid token: no hint
-        parse_xml(b"<robot><a></robot>\n<!-- \xe9 -->")  # a mismatched tag comes first
-    assert "not UTF-8" not in str(info.value)
+    no_hint = [
+        "<robot>\n<é\x01/></robot>".encode(),  # an invalid token, but valid UTF-8
+        b"<robot><a></robot>\n<!-- \xe9 -->",  # a mismatched tag comes first
+        b'<?xml version="1.0" encoding="ISO-8859-1"?>\n<robot>\x01</robot>',  # declared
+    ]
+    for text in no_hint:
+        with pytest.raises(XMLRefused) as info:
+            parse_xml(text)
+        message = str(info.value)
+        assert "not UTF-8" not in message and not message.endswith("None"), message

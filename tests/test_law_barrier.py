@@ -119,13 +119,88 @@ def test_the_gain_is_below_slotine_li_and_reaches_it_as_the_barrier_vanishes():
 
 
 def test_friction_stays_non_negative_and_other_entries_follow_the_gradient():
+    from pinadapt.laws import AdaptationScaling, ParameterLayout
+
     rng = np.random.default_rng(6)
-    law = barrier_on(rng, 1, nv=2)
-    gain = law._gain
-    u = np.zeros(14)
-    u[10:] = [-1e9, 2.0, -1e9, 3.0]
+    body = random_bodies(rng, 1)[0]
+    plain = scaling_for(body, 0)
+    # two entries of a regressor of their own, one body, two joints' friction, scales != 1
+    scales = np.concatenate(([3.0, 0.5], plain.scales, [2.0, 4.0, 0.25, 8.0]))
+    layout = ParameterLayout(bodies=1, friction=4, other=2)
+    law = BarrierLaw(gamma=1.5)
+    law.reset(
+        np.concatenate(([-1.0, 2.0], body, np.zeros(4))),
+        AdaptationScaling(scales, 7.0, None, layout),
+    )
+    gain = 1.5 * 7.0 * scales**2
+    u = np.zeros(16)
+    u[:2] = [-4.0, 5.0]
+    u[12:] = [-1e9, 2.0, -1e9, 3.0]
     law.update(u, 1e-3)
-    np.testing.assert_array_equal(law.estimate[10:], [0.0, 2e-3 * gain[11], 0.0, 3e-3 * gain[13]])
+    # other entries: the plain gradient, negative allowed; friction: projected at 0
+    np.testing.assert_allclose(law.estimate[:2], [-1.0 - 4e-3 * gain[0], 2.0 + 5e-3 * gain[1]])
+    np.testing.assert_allclose(law.estimate[12:], [0.0, 2e-3 * gain[13], 0.0, 3e-3 * gain[15]])
+    np.testing.assert_array_equal(law.estimate[2:12], body)  # no input to the body
+
+
+def test_the_mirror_equation_holds_for_long_damped_steps_too():
+    rng = np.random.default_rng(9)
+    law = barrier_on(rng, 3, barrier=1e-2)
+    for size in (1e1, 1e2, 1e3):  # long steps: the first Newton steps are damped
+        pi = law.estimate.copy()
+        u = rng.normal(size=pi.size) * size / np.sqrt(law._gain)
+        law.update(u, 1e-3)
+        after = law.estimate.copy()
+        assert consistent_by_pinocchio(after)
+        change = closed_form_gradient(law, after) - closed_form_gradient(law, pi)
+        np.testing.assert_allclose(change, 1e-3 * u, rtol=1e-6, atol=1e-8 * np.abs(1e-3 * u).max())
+
+
+def closed_form_gradient(law, pi):
+    """grad psi(pi) = Gamma^-1 pi - beta tr(J^-1 J(e_k)), by Pinocchio's pseudo-inertia."""
+    grad = pi / law._gain[: pi.size]
+    for k, body in enumerate(pi.reshape(-1, 10)):
+        Jinv = np.linalg.inv(pin.PseudoInertia.FromDynamicParameters(body).toMatrix())
+        for i in range(10):
+            unit = pin.PseudoInertia.FromDynamicParameters(np.eye(10)[i]).toMatrix()
+            grad[10 * k + i] -= law._beta * np.trace(Jinv @ unit)
+    return grad
+
+
+def test_a_non_finite_step_names_its_body_and_parameters():
+    rng = np.random.default_rng(10)
+    law = barrier_on(rng, 2)
+    u = np.zeros(20)
+    u[13] = np.nan
+    with pytest.raises(SimulationError, match=r"step of body 1 \(parameters 10\.\.\)"):
+        law.update(u, 1e-3)
+    u[13] = 1e300  # dt u is finite, the Newton step overflows
+    with pytest.raises(SimulationError, match="step of body 1 is not finite"):
+        law.update(u, 1e-3)
+
+
+def test_the_consistency_test_refuses_rounding_level_and_indefinite_bodies():
+    from pinadapt.laws.barrier import _positive_definite
+
+    V = np.linalg.qr(np.random.default_rng(11).normal(size=(4, 4)))[0]
+
+    def J(*eigenvalues):
+        return V @ np.diag(eigenvalues) @ V.T
+
+    stack = np.array(
+        [
+            J(1e-11, 1.0, 2.0, 3.0),
+            J(1e-13, 1.0, 2.0, 3.0),
+            J(-1e-3, 1.0, 2.0, 3.0),
+            J(3e-3, 1e-3, 2.0, 3.0),
+            J(1e-2, 1.0, 2.0, 1e3),
+        ]
+    )
+    np.testing.assert_array_equal(_positive_definite(stack), [True, False, False, True, True])
+    # relative to the largest eigenvalue: 1e-10 passes beside 1, not beside 1e3
+    np.testing.assert_array_equal(
+        _positive_definite(np.array([J(1e-10, 1, 1, 1), J(1e-10, 1, 1, 1e3)])), [True, False]
+    )
 
 
 def test_a_singular_or_inconsistent_start_is_lifted_and_stays_consistent():
@@ -138,6 +213,13 @@ def test_a_singular_or_inconsistent_start_is_lifted_and_stays_consistent():
     law.reset(pi, scaling_for(np.concatenate((good, good, good)), 0))
     np.testing.assert_array_equal(law.estimate[:10], good)
     assert consistent_by_pinocchio(law.estimate)
+    # as the natural law: a massless frame gets J = 1e-4 diag(m r^2 x3, m) in its scales
+    scales = scaling_for(np.concatenate((good, good, good)), 0).scales
+    moment = 2e-4 * scales[14]
+    np.testing.assert_allclose(law.estimate[10], 1e-4 * scales[10], rtol=1e-9)
+    np.testing.assert_allclose(
+        law.estimate[11:20], [0, 0, 0, moment, 0, moment, 0, 0, moment], atol=1e-15
+    )
     for _ in range(50):
         law.update(rng.normal(size=30) * 1e3 / np.sqrt(law._gain), 1e-3)
         assert consistent_by_pinocchio(law.estimate)
@@ -151,6 +233,14 @@ def test_options_layout_registry_and_non_finite_inputs():
             BarrierLaw(barrier=bad)
     with pytest.raises(InputError, match="barrier law gamma"):
         BarrierLaw(gamma=0.0)
+    rng = np.random.default_rng(12)
+    pi = random_bodies(rng, 1).reshape(-1)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # refused, with no overflow warning on the way
+        with pytest.raises(InputError, match="leaves double precision"):
+            BarrierLaw(gamma=1e306).reset(pi, scaling_for(pi * 1e3, 0))
     law = make_law("barrier", barrier=1e-3)
     assert isinstance(law, BarrierLaw) and law.barrier == 1e-3
     assert law.describe() == "barrier (gamma 1, barrier 0.001, own units)"

@@ -57,7 +57,11 @@ class BarrierLaw(EstimationLaw):
     the first iterate is the linearised step pi + dt H(pi)^-1 u. Once a full step's
     decrement lambda < 1/4 gives (lambda / (1 - lambda))^2, the bound on the next one, below
     :data:`TOLERANCE`, the step is solved: two iterations in normal tracking. The
-    consistency guarantee does not rest on the tolerance: every iterate is consistent.
+    consistency guarantee does not rest on the tolerance: every iterate is consistent. A
+    step too long for :data:`MAX_ITERATIONS` (an input far beyond tracking: each damped
+    iteration lowers phi by at least 1/4 - log(5/4) = 0.027) is cut short at the last
+    iterate, which is consistent and has a lower phi than pi, as the natural law
+    shortens its longest steps.
 
     Armature and friction (after the bodies) follow the projected gradient x+ = max(0, x +
     dt Gamma u): rotor inertia and friction stay >= 0. Entries of a regressor of its own

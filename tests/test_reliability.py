@@ -13,8 +13,9 @@ import pinadapt
 from pinadapt import InputError
 from pinadapt.model.friction import JointFriction
 from pinadapt.sim import Plant
-from pinadapt.sim.plant import MAX_SUBSTEPS
+from pinadapt.sim.plant import DIVERGED_SPEED, MAX_SUBSTEPS
 from pinadapt.studies import executors
+from pinadapt.studies.scenario import build_scenario
 from pinadapt.studies.paper import PaperProtocol, build_paper_case
 from pinadapt.validation import MAX_SAMPLES, count, number, output_folder, periods
 
@@ -47,6 +48,33 @@ def test_stiff_friction_is_refused_before_any_work(two_link):
     with pytest.raises(InputError, match="joint1.*sub-steps"):
         pinadapt.simulate(plant, controller, trajectory, duration=3.0)
     assert time.perf_counter() - start < 0.5
+
+
+def test_coulomb_friction_that_chatters_past_divergence_is_refused_naming_it(two_link):
+    dt = 1e-3
+    # the speed one step of exact-sign Coulomb friction gives joint2 per N m: h (M^-1)_22
+    per_newton_metre = dt * np.linalg.inv(two_link.mass_matrix(two_link.q0))[1, 1]
+    for factor, allowed in ((0.9, True), (1.1, False)):
+        coulomb = [0.0, factor * DIVERGED_SPEED / per_newton_metre]
+        plant = Plant(two_link, friction=JointFriction([0.0, 0.0], coulomb))
+        if allowed:
+            assert plant.steps_per_period(dt) == 1
+        else:
+            with pytest.raises(InputError, match=r"Coulomb friction of joint 'joint2' \(Fc = "):
+                plant.steps_per_period(dt)
+    # a scenario's friction beyond double precision: refused before the run, the setting named
+    for changes in ({"coulomb": 1e308}, {"coulomb": 1e300, "viscous": 0.0, "friction_scale": 1e8}):
+        with pytest.raises(InputError, match=r"Coulomb friction of joint.*\(with .*coulomb = 1e"):
+            build_scenario(two_link, pinadapt.Scenario(**changes))
+
+
+def test_a_divergence_the_coulomb_friction_drives_names_it_not_the_gains(two_link):
+    # 1e5 N m on joint2 chatters by about 200 rad/s per 1 ms step: the run diverges early
+    scenario = pinadapt.Scenario(coulomb=1e5, duration=0.05)
+    (result,) = pinadapt.simulate_scenario(two_link, ["exponential"], scenario)[0].values()
+    assert not result.completed and "diverged" in result.message
+    assert "Coulomb friction of joint 'joint2' (Fc = 1e+05" in result.message
+    assert "lower the Coulomb friction" in result.message
 
 
 @pytest.mark.parametrize("duration, dt", [(1e9, 1e-3), (0.05, 1e-12)])

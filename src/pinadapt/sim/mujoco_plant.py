@@ -168,6 +168,8 @@ class MujocoPlant(Plant):
 
     """
 
+    explicit_coulomb = False  # frictionloss: a constraint MuJoCo's solver holds, no chatter
+
     def __init__(
         self,
         robot: Robot,

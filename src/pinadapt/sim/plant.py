@@ -31,10 +31,18 @@ PLANTS = ("pinocchio", "mujoco")
 #: The most RK4 sub-steps per control period. Stiffer friction than that (a decay rate above
 #: MAX_SUBSTEPS / dt) is refused before the run: the work of a period stays bounded.
 MAX_SUBSTEPS = 1000
+#: A divergence message names the Coulomb friction as the cause when the speed it alone gives
+#: a joint in one RK4 step (h Fc_i (M^-1)_ii) is at least this [rad/s or m/s]: a chatter
+#: within two orders of magnitude of DIVERGED_SPEED. From DIVERGED_SPEED on, it is refused.
+CHATTER_NAMED = 1e-2 * DIVERGED_SPEED
 
 
 class Plant:
     """The robot being controlled, integrated over each control period.
+
+    The exact-sign Coulomb friction is integrated explicitly: a joint held at rest by it
+    chatters, its speed changing by up to h Fc_i (M^-1)_ii per RK4 step of h [s]. A period
+    whose chatter would reach :data:`DIVERGED_SPEED` is refused (:meth:`steps_per_period`).
 
     Args:
         robot: the true robot (may differ from the controller's model).
@@ -52,6 +60,10 @@ class Plant:
             for the Python RK4 (the reference). :attr:`compiled` tells which one runs.
 
     """
+
+    #: Whether the Coulomb friction is integrated explicitly (and can chatter); MuJoCo holds
+    #: it as a constraint.
+    explicit_coulomb = True
 
     def __init__(
         self,
@@ -97,6 +109,7 @@ class Plant:
                     "finite (payload mass beyond double precision)"
                 )
         self.max_step = self._stable_step()  # after reset: M(q0) is known to be definite
+        self._coulomb_acceleration = self._coulomb_accelerations()
         self._rk4_compiled = None
         choice = choose(compiled)
         if choice is not False:
@@ -217,22 +230,76 @@ class Plant:
             for _ in range(steps):
                 q, v = self._rk4(robot.model, data, q, v, tau, t, h)
                 t += h
-        self._check_state(q, v, self.t + dt)
+        self._check_state(q, v, self.t + dt, h)
         self.q, self.dq, self.t = q, v, self.t + dt
 
-    def _check_state(self, q: np.ndarray, v: np.ndarray, t: float) -> None:
-        """Raise SimulationError (at time t [s]) if (q, v) is non-finite or too fast."""
+    def _check_state(self, q: np.ndarray, v: np.ndarray, t: float, h: float = 0.0) -> None:
+        """Raise SimulationError (at time t [s]) if (q, v) is non-finite or too fast; ``h``
+        [s] is the RK4 step just taken (0: the Coulomb chatter is not judged).
+        """
         if not (np.abs(v) @ self._ones < DIVERGED_SPEED and math.isfinite(q @ self._ones_q)):
             speed = f"{np.abs(v).max():.3g}" if np.isfinite(v).all() else "a non-finite value"
+            joint, chatter = self._coulomb_chatter(h)
+            if chatter >= CHATTER_NAMED:
+                raise SimulationError(
+                    f"the plant diverged (|dq| up to {speed}): "
+                    f"{self._chatter_text(joint, chatter, h)}: with the exact sign, the joint "
+                    "chatters about rest by that much; lower the Coulomb friction or dt (or K, "
+                    "Lambda or Gamma)",
+                    t,
+                )
             raise SimulationError(
                 f"the plant diverged (|dq| up to {speed}): the gains are too high for the "
                 "control period or the adaptation is unstable; try lower K, Lambda or Gamma",
                 t,
             )
 
+    def _coulomb_accelerations(self) -> np.ndarray:
+        """Fc_i (M^-1)_ii (nv,) [rad/s^2 or m/s^2] at q0, the largest over the payload stages:
+        the acceleration the Coulomb friction alone gives each joint (0 where the engine
+        holds the friction itself, :attr:`explicit_coulomb` False).
+        """
+        worst = np.zeros(self.robot.nv)
+        if not self.explicit_coulomb:
+            return worst
+        with np.errstate(over="ignore", invalid="ignore"):
+            for _, stage in self._stages:
+                root = np.linalg.inv(np.linalg.cholesky(stage.mass_matrix(self.robot.q0)))
+                inverse_diagonal = np.einsum("ij,ij->j", root, root)  # (M^-1)_ii
+                worst = np.fmax(worst, self.friction.coulomb * inverse_diagonal)
+        return worst
+
+    def _coulomb_chatter(self, h: float) -> tuple[int, float]:
+        """(joint index, speed [rad/s or m/s]): the largest h Fc_i (M^-1)_ii, the speed the
+        Coulomb friction alone changes a joint's by in one RK4 step of ``h`` [s].
+        """
+        with np.errstate(over="ignore", invalid="ignore"):
+            chatter = h * self._coulomb_acceleration
+        chatter = np.where(np.isnan(chatter), np.inf, chatter)
+        joint = int(np.argmax(chatter))
+        return joint, float(chatter[joint])
+
+    def _chatter_text(self, joint: int, chatter: float, h: float) -> str:
+        """What the Coulomb friction of ``joint`` does in a step of ``h`` [s], for messages."""
+        size = (
+            f"{chatter:.3g} rad/s or m/s"
+            if math.isfinite(chatter)
+            else "more than double precision holds"
+        )
+        return (
+            f"the Coulomb friction of joint {self.robot.joint_names[joint]!r} (Fc = "
+            f"{self.friction.coulomb[joint]:.3g} N m or N) changes its speed by {size} in one "
+            f"RK4 step of {h:g} s (h Fc (M^-1)_ii at the initial configuration)"
+        )
+
     def steps_per_period(self, dt: float) -> int:
         """RK4 steps in a period of ``dt`` [s]: ``substeps``, or more if the step would
         exceed :attr:`max_step`.
+
+        Raises:
+            InputError: the friction needs more than :data:`MAX_SUBSTEPS` steps, or the
+                Coulomb friction's chatter in one step reaches :data:`DIVERGED_SPEED`.
+
         """
         needed = dt / self.max_step if self.max_step > 0 else math.inf
         if needed > MAX_SUBSTEPS:
@@ -244,7 +311,15 @@ class Plant:
                 f"more than the cap of {MAX_SUBSTEPS}; lower the viscous (or Coulomb) friction "
                 "or dt"
             )
-        return max(self.substeps, math.ceil(needed - 1e-9))
+        steps = max(self.substeps, math.ceil(needed - 1e-9))
+        joint, chatter = self._coulomb_chatter(dt / steps)
+        if not chatter < DIVERGED_SPEED:
+            raise InputError(
+                f"{self.robot.name}: {self._chatter_text(joint, chatter, dt / steps)}, at or "
+                f"beyond the divergence speed of {DIVERGED_SPEED:g}: with the exact sign, the "
+                "joint would chatter about rest by that much; lower the Coulomb friction or dt"
+            )
+        return steps
 
     def _stable_step(self) -> float:
         """The largest RK4 step [s] that the friction's decay rates allow, with margin.

@@ -198,10 +198,9 @@ def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
             disturbance=disturbance,
             torque_limit=scenario.torque_limit,
         )
+        plant.steps_per_period(scenario.dt)  # a friction too stiff for dt: refused here
     except InputError as err:  # say which settings made the plant (they are not in the API's)
-        given = [f"mass_scale = {scenario.mass_scale:g}"] if scenario.mass_scale != 1.0 else []
-        given += [f"payload_mass = {mass:g} kg"] if scenario.payload_mass is not None else []
-        raise InputError(f"{err} (with {', '.join(given)})" if given else str(err)) from None
+        raise InputError(_with_plant_settings(str(err), scenario)) from None
     trajectory, excursion = _trajectory(robot, scenario)
     designer = AdaptiveController(robot, "none", K=K, Lambda=Lambda)
     try:  # gains near the largest double overflow the margins' products: say so, no traceback
@@ -242,6 +241,24 @@ def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
         "locked_joints": locked,
     }
     return ScenarioParts(robot, plant, trajectory, K, Lambda, noise, scaling, path, settings)
+
+
+def _with_plant_settings(message: str, scenario: Scenario) -> str:
+    """``message`` about the plant, followed by the scenario settings that made it."""
+    given = [
+        f"{name} = {value:g}" if isinstance(value, float) else f"{name} = {value!r}"
+        for name, value, default in (
+            ("mass_scale", scenario.mass_scale, 1.0),
+            ("payload_mass", scenario.payload_mass, None),
+            ("friction", scenario.friction, "scaled"),
+            ("viscous", scenario.viscous, None),
+            ("coulomb", scenario.coulomb, None),
+            ("friction_scale", scenario.friction_scale, 1.0),
+            ("dt", scenario.dt, 1e-3),
+        )
+        if value != default
+    ]
+    return f"{message} (with {', '.join(given)})" if given else message
 
 
 def _lowered(controller: AdaptiveController, scaling: AdaptationScaling) -> dict[str, float]:

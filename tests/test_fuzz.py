@@ -285,7 +285,7 @@ def option_clearly_invalid(option: str, value: str) -> bool:
 @settings(FUZZ)
 @given(option=st.sampled_from(RUN_OPTIONS), value=option_value)
 @example(option="--viscous", value="1e9")
-@example(option="--coulomb", value="1e308")  # its diagnostics overflow: None, no warning
+@example(option="--coulomb", value="1e308")  # its one-step chatter overflows: refused, named
 @example(option="--noise-position", value="1e308")  # 2a overflows: refused naming it
 @example(option="--friction-scale", value="333212.0")  # above the sub-step cap
 def test_run_option_is_clean_error_or_finite_run(tmp_path_factory, option, value):

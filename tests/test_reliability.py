@@ -15,8 +15,8 @@ from pinadapt.model.friction import JointFriction
 from pinadapt.sim import Plant
 from pinadapt.sim.plant import DIVERGED_SPEED, MAX_SUBSTEPS
 from pinadapt.studies import executors
-from pinadapt.studies.scenario import build_scenario
 from pinadapt.studies.paper import PaperProtocol, build_paper_case
+from pinadapt.studies.scenario import build_scenario
 from pinadapt.validation import MAX_SAMPLES, count, number, output_folder, periods
 
 

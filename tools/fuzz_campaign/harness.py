@@ -10,8 +10,9 @@
 This is a census, not a test: it counts every case per outcome and per failure class of the
 issue (results and the report in .cache/fuzz_campaign/). The pass/fail suite that keeps the
 classes fixed is tests/test_fuzz.py (fast profile in ``make test``, ``make fuzz``), with its
-own compact judges (tests/fuzzing.py); this campaign keeps the issue's fixed case list, its
-finer classes and an oracle (oracle.py) that also tells a wrong model from a refusable file.
+own compact judges (tests/fuzzing.py); this campaign keeps the issue's fixed case list and
+its finer classes. Both judge a loaded URDF with one oracle, tests/urdf_oracle.py, which
+also tells a wrong model from a refusable file.
 
 The pinadapt under test is the one importable by --python (default: this interpreter).
 Outcome classes (one per case, first that applies in this order):
@@ -31,7 +32,7 @@ Outcome classes (one per case, first that applies in this order):
                      usage + error also counts), a one-line PinadaptError from the API, or a run
                      that stopped early and said so in one well-formed status line
     ok-equal         ran; for a URDF the Pinocchio model equals the independent reading of the
-                     XML (oracle.py), for API/CLI cases every output is finite and well formed
+                     XML (tests/urdf_oracle.py), for API/CLI cases every output is finite and well formed
 """
 
 from __future__ import annotations
@@ -56,6 +57,9 @@ HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
 DEFAULT_PYTHON = sys.executable
 RESULTS = REPO / ".cache" / "fuzz_campaign"
+sys.path.insert(0, str(REPO / "tests"))  # the URDF oracle, shared with the fuzz suite
+from urdf_oracle import PROBE, compare, read  # noqa: E402
+
 MEMORY_LIMIT = 4 * 1024**3
 FILE_LIMIT = 2 * 1024**3
 OUTCOMES = (
@@ -121,47 +125,6 @@ class Case:
 
 # --- the child programs ---------------------------------------------------------------------
 
-PROBE = r"""
-import json, sys
-import numpy as np
-import pinadapt
-path = sys.argv[1]
-try:
-    robot = pinadapt.load_robot(path)
-except pinadapt.PinadaptError as err:
-    print("@@RESULT " + json.dumps({"kind": "pinadapt-error", "type": type(err).__name__, "message": str(err)}))
-    sys.exit(3)
-m = robot.model
-joints, bodies = [], {}
-for j in range(1, m.njoints):
-    jm = m.joints[j]
-    jd = jm.createData()
-    iq, iv = m.idx_qs[j], m.idx_vs[j]
-    q = np.asarray(robot.q0)[iq:iq + m.nqs[j]]
-    jm.calc(jd, q)
-    S = np.asarray(jd.S, dtype=float).ravel().tolist() if m.nvs[j] == 1 else []
-    joints.append(dict(name=m.names[j], shortname=jm.shortname(), S=S, nq=int(m.nqs[j]),
-        placement=np.asarray(m.jointPlacements[j].homogeneous).ravel().tolist(),
-        parent=m.names[m.parents[j]], lower=float(m.lowerPositionLimit[iq]),
-        upper=float(m.upperPositionLimit[iq]), effort=float(m.effortLimit[iv]),
-        velocity=float(m.velocityLimit[iv]), damping=float(m.damping[iv]),
-        friction=float(m.friction[iv])))
-    I = m.inertias[j]
-    bodies[m.names[j]] = dict(mass=float(I.mass), lever=np.asarray(I.lever).tolist(),
-                              inertia=np.asarray(I.inertia).ravel().tolist())
-finite = {}
-try:
-    nv = robot.nv
-    finite["parameters"] = bool(np.isfinite(robot.parameters()).all())
-    Y = robot.regressor(robot.q0, np.zeros(nv), np.ones(nv), np.zeros(nv))
-    finite["regressor"] = bool(np.isfinite(Y).all())
-    finite["mass_matrix"] = bool(np.isfinite(robot.mass_matrix(robot.q0)).all())
-    late = None
-except pinadapt.PinadaptError as err:
-    late = f"{type(err).__name__}: {err}"
-print("@@RESULT " + json.dumps({"kind": "loaded", "joints": joints, "bodies": bodies,
-                                "finite": finite, "late_error": late}))
-"""
 
 API_PRELUDE = r"""
 import json, math, sys
@@ -548,8 +511,6 @@ def classify(case: Case, run: dict, extra_flags: list[str]) -> tuple[str, list[s
 
 
 def _classify_loaded_urdf(case: Case, res: dict, flags: list, noise: list):
-    from oracle import compare, read
-
     reading = read(case.urdf) if case.urdf is not None else case._reading  # type: ignore[attr-defined]
     finite = res.get("finite", {})
     if res.get("late_error"):
@@ -661,8 +622,6 @@ def run_case(case: Case, python: str, workdir: Path, keep: bool = False) -> dict
         if case.kind == "urdf":
             if case.make is not None:
                 path = case.make(tmp)
-                from oracle import read
-
                 case._reading = read(Path(path).read_bytes())  # type: ignore[attr-defined]
                 if case.size == 0:
                     case.size = Path(path).stat().st_size

@@ -1,4 +1,6 @@
-"""An independent reading of what a URDF file means for the dynamics.
+"""An independent reading of what a URDF file means for the dynamics, and its comparison
+with the model pinadapt builds: the one URDF oracle of the fuzz suite (tests/fuzzing.py) and
+of the fuzz campaign (tools/fuzz_campaign/harness.py, which puts tests/ on its path).
 
 No pinadapt, Pinocchio or yourdfpy code is used here: the XML is read with the standard
 library's ElementTree (expat) and every number with a strict grammar. The verdict follows the
@@ -491,6 +493,52 @@ def _add_inertia(a, b):
 
 # --- comparison with a model dump -------------------------------------------------------------
 
+#: The child program that loads ``sys.argv[1]`` with pinadapt and prints ``@@RESULT`` and the
+#: JSON dump :func:`compare` reads (or the PinadaptError that refused the file).
+PROBE = r"""
+import json, sys, warnings
+import numpy as np
+import pinadapt
+warnings.simplefilter("ignore", pinadapt.URDFWarning)  # documented: the file is accepted
+path = sys.argv[1]
+try:
+    robot = pinadapt.load_robot(path)
+except pinadapt.PinadaptError as err:
+    error = {"kind": "pinadapt-error", "type": type(err).__name__, "message": str(err)}
+    print("@@RESULT " + json.dumps(error))
+    sys.exit(3)
+m = robot.model
+joints, bodies = [], {}
+for j in range(1, m.njoints):
+    jm = m.joints[j]
+    jd = jm.createData()
+    iq, iv = m.idx_qs[j], m.idx_vs[j]
+    q = np.asarray(robot.q0)[iq:iq + m.nqs[j]]
+    jm.calc(jd, q)
+    S = np.asarray(jd.S, dtype=float).ravel().tolist() if m.nvs[j] == 1 else []
+    joints.append(dict(name=m.names[j], shortname=jm.shortname(), S=S, nq=int(m.nqs[j]),
+        placement=np.asarray(m.jointPlacements[j].homogeneous).ravel().tolist(),
+        parent=m.names[m.parents[j]], lower=float(m.lowerPositionLimit[iq]),
+        upper=float(m.upperPositionLimit[iq]), effort=float(m.effortLimit[iv]),
+        velocity=float(m.velocityLimit[iv]), damping=float(m.damping[iv]),
+        friction=float(m.friction[iv])))
+    I = m.inertias[j]
+    bodies[m.names[j]] = dict(mass=float(I.mass), lever=np.asarray(I.lever).tolist(),
+                              inertia=np.asarray(I.inertia).ravel().tolist())
+finite = {}
+try:
+    nv = robot.nv
+    finite["parameters"] = bool(np.isfinite(robot.parameters()).all())
+    Y = robot.regressor(robot.q0, np.zeros(nv), np.ones(nv), np.zeros(nv))
+    finite["regressor"] = bool(np.isfinite(Y).all())
+    finite["mass_matrix"] = bool(np.isfinite(robot.mass_matrix(robot.q0)).all())
+    late = None
+except pinadapt.PinadaptError as err:
+    late = f"{type(err).__name__}: {err}"
+print("@@RESULT " + json.dumps({"kind": "loaded", "joints": joints, "bodies": bodies,
+                                "finite": finite, "late_error": late}))
+"""
+
 
 def _kind_of(shortname: str) -> str:
     if "Unbounded" in shortname or shortname.startswith("JointModelRUB"):
@@ -575,9 +623,8 @@ def compare(meaning: Meaning, dump: dict) -> list[str]:
         if not _close(have[0], want_p[0]):
             diffs.append(f"body of {name}: mass {body['mass']!r} for {mass!r}")
         elif not _close(have[1:4], want_p[1:4]):
-            diffs.append(
-                f"body of {name}: COM {np.round(body['lever'], 9).tolist()} for {np.round(lever, 9).tolist()}"
-            )
+            have_com, want_com = np.round(body["lever"], 9).tolist(), np.round(lever, 9).tolist()
+            diffs.append(f"body of {name}: COM {have_com} for {want_com}")
         elif not _close(have[4:], want_p[4:]):
             diffs.append(f"body of {name}: inertia differs")
     return diffs

@@ -312,10 +312,10 @@ class Plant:
                 "or dt"
             )
         steps = max(self.substeps, math.ceil(needed - 1e-9))
-        joint, chatter = self._coulomb_chatter(dt / steps)
+        chattering, chatter = self._coulomb_chatter(dt / steps)
         if not chatter < DIVERGED_SPEED:
             raise InputError(
-                f"{self.robot.name}: {self._chatter_text(joint, chatter, dt / steps)}, at or "
+                f"{self.robot.name}: {self._chatter_text(chattering, chatter, dt / steps)}, at or "
                 f"beyond the divergence speed of {DIVERGED_SPEED:g}: with the exact sign, the "
                 "joint would chatter about rest by that much; lower the Coulomb friction or dt"
             )

@@ -179,3 +179,13 @@ def test_a_parametrisation_without_base_coordinates_has_null_errors(two_link):
     assert metrics["final_prediction_error"] is None
     assert metrics["min_excitation"] > 0
     json.dumps(metrics, allow_nan=False)
+
+
+def test_relative_error_of_huge_parameters_does_not_overflow():
+    # squares of 1e200 overflow: the norms are scaled (RuntimeWarnings are errors here)
+    from pinadapt.sim.convergence import relative_error
+
+    truth = np.array([[3e200, 4e200], [0.0, 1.0]])
+    estimate = np.array([[0.0, 4e200], [0.0, 3.0]])
+    np.testing.assert_allclose(relative_error(estimate, truth), [0.6, 2.0], rtol=1e-15)
+    assert relative_error(np.array([1.7e308]), np.array([-1.7e308])) == [np.inf]

@@ -69,8 +69,21 @@ def filtered_chunks(
 
 
 def relative_error(estimate: np.ndarray, truth: np.ndarray) -> np.ndarray:
-    """||estimate - truth|| / ||truth|| over the last axis (truth (n,) or one per row)."""
-    return np.linalg.norm(estimate - truth, axis=-1) / np.linalg.norm(truth, axis=-1)
+    """||estimate - truth|| / ||truth|| over the last axis (truth (n,) or one per row).
+
+    The norms are taken without overflow in their squares (parameters near 1e154 and beyond,
+    e.g. a huge payload); a difference beyond double precision gives inf.
+    """
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _norm(estimate - truth) / _norm(truth)
+
+
+def _norm(x: np.ndarray) -> np.ndarray:
+    """||x|| over the last axis, scaled by the largest |entry| so that no square overflows."""
+    with np.errstate(invalid="ignore"):
+        scale = np.max(np.abs(x), axis=-1, keepdims=True)
+        scale = np.where(np.isfinite(scale) & (scale > 0), scale, 1.0)
+        return np.linalg.norm(x / scale, axis=-1) * scale[..., 0]
 
 
 def convergence(

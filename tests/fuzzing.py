@@ -194,6 +194,7 @@ def strict_json(path: Path) -> str | None:
 
 API_CHILD = r"""
 import json, math, sys, warnings
+from math import inf, nan  # so that the repr of any float is code: inf, nan
 import numpy as np
 import pinadapt
 from pinadapt.studies.paper import build_paper_case as paper_case

@@ -151,10 +151,12 @@ def test_options_layout_registry_and_non_finite_inputs():
             BarrierLaw(barrier=bad)
     with pytest.raises(InputError, match="barrier law gamma"):
         BarrierLaw(gamma=0.0)
-    law = make_law("barrier", barrier=1e-2)
-    assert isinstance(law, BarrierLaw) and law.barrier == 1e-2
-    assert law.describe() == "barrier (gamma 1, barrier 0.01, own units)"
-    assert law.can_share(BarrierLaw(barrier=1e-2)) and not law.can_share(BarrierLaw())
+    law = make_law("barrier", barrier=1e-3)
+    assert isinstance(law, BarrierLaw) and law.barrier == 1e-3
+    assert law.describe() == "barrier (gamma 1, barrier 0.001, own units)"
+    assert law.can_share(BarrierLaw(barrier=1e-3)) and not law.can_share(BarrierLaw())
+    assert not law.can_share(BarrierLaw(gamma=2.0, barrier=1e-3))
+    assert law.design_multiple() == 1.0 and BarrierLaw(gamma=3.0).design_multiple() == 3.0
     marks = {entry["name"]: entry["physically_consistent"] for entry in describe_laws()}
     assert marks["barrier"] is True
     rng = np.random.default_rng(8)
@@ -164,12 +166,40 @@ def test_options_layout_registry_and_non_finite_inputs():
 
 
 def test_closed_loop_consistent_and_tracking_like_slotine_li(two_link):
-    results, _ = simulate_scenario(
+    results, settings = simulate_scenario(
         two_link, ["slotine-li", "barrier"], Scenario(duration=1.0, mass_scale=1.3)
     )
     barrier, plain = results["barrier"], results["slotine-li"]
+    # the scenario matched the barrier law's gamma_ref to the design margin, as Slotine-Li's
+    margins = settings["margins"]
+    assert margins["barrier"]["rho_K"] == pytest.approx(settings["adaptation_margin"], rel=1e-9)
+    assert margins["slotine-li"]["rho_K"] == pytest.approx(settings["adaptation_margin"], rel=1e-9)
     assert barrier.completed and plain.completed
     assert barrier.metrics()["consistent_fraction"] == 1.0
     assert plain.metrics()["consistent_fraction"] < 0.5  # two_link's rods leave at once
     e_barrier = sum(barrier.metrics()["error_norm_sampled"])
     assert e_barrier <= 1.2 * sum(plain.metrics()["error_norm_sampled"])
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_closed_loop_on_random_chains_with_noise_stays_consistent(seed, write_urdf):
+    import pinadapt
+    from helpers import chain_urdf
+
+    rng = np.random.default_rng(seed)
+    kinds = list(rng.choice(["revolute", "prismatic", "continuous"], size=3))
+    masses = list(rng.uniform(0.05, 5.0, 3))
+    # principal moments near the triangle inequality's edge (thin rods) as well as inside
+    inertias = [
+        tuple(m * rng.uniform(1e-4, 1e-2) * np.r_[1.0, 1.0, rng.uniform(0.01, 1.9)]) for m in masses
+    ]
+    robot = pinadapt.load_robot(write_urdf(chain_urdf(kinds, masses, inertias)))
+    scenario = Scenario(
+        duration=0.5, mass_scale=1.4, noise_position=1e-3, noise_velocity=1e-2, seed=seed
+    )
+    results, _ = simulate_scenario(robot, ["barrier"], scenario)
+    result = results["barrier"]
+    assert result.t[-1] > 0.1
+    assert np.all(result.pseudo_inertia_eigenvalue > 0)
+    for estimate in result.parameter_estimate[:: max(1, len(result.t) // 20)]:
+        assert consistent_by_pinocchio(estimate)

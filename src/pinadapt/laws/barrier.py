@@ -9,7 +9,14 @@ import numpy as np
 from ..errors import InputError, SimulationError
 from ..validation import positive_scalar
 from . import pseudo_inertia as pseudo
-from .law import AdaptationScaling, EstimationLaw, LawOption, ParameterLayout, register
+from .law import (
+    AdaptationScaling,
+    EstimationLaw,
+    LawOption,
+    ParameterLayout,
+    checked_layout,
+    register,
+)
 from .natural import START_FLOOR
 
 #: dJ / d pi_k, the pseudo-inertia of each unit parameter vector, (10, 4, 4).
@@ -50,7 +57,11 @@ class BarrierLaw(EstimationLaw):
     the first iterate is the linearised step pi + dt H(pi)^-1 u. Once a full step's
     decrement lambda < 1/4 gives (lambda / (1 - lambda))^2, the bound on the next one, below
     :data:`TOLERANCE`, the step is solved: two iterations in normal tracking. The
-    consistency guarantee does not rest on the tolerance: every iterate is consistent.
+    consistency guarantee does not rest on the tolerance: every iterate is consistent. A
+    step too long for :data:`MAX_ITERATIONS` (an input far beyond tracking: each damped
+    iteration lowers phi by at least 1/4 - log(5/4) = 0.027) is cut short at the last
+    iterate, which is consistent and has a lower phi than pi, as the natural law
+    shortens its longest steps.
 
     Armature and friction (after the bodies) follow the projected gradient x+ = max(0, x +
     dt Gamma u): rotor inertia and friction stay >= 0. Entries of a regressor of its own
@@ -90,18 +101,8 @@ class BarrierLaw(EstimationLaw):
 
     def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
         """Start from ``initial`` (n,); needs ``scaling.layout`` to know the bodies."""
-        estimate = np.array(initial, dtype=float)
-        if scaling is None or scaling.layout is None:
-            raise InputError(
-                "the barrier law needs the parameter layout (which entries are bodies): "
-                "give the controller scaling=pinadapt.sim.margins.design_scaling(...)"
-            )
-        layout = scaling.layout
-        if layout.size != estimate.size or scaling.scales.shape != estimate.shape:
-            raise InputError(
-                f"layout for {layout.size} and {scaling.scales.size} scales, "
-                f"the estimate has {estimate.size} parameters"
-            )
+        estimate, layout = checked_layout("barrier", initial, scaling)
+        assert scaling is not None  # checked_layout refuses None
         with np.errstate(over="ignore"):
             self._gain = self.gamma * scaling.unit_gain(estimate.size)
         if not np.all(np.isfinite(self._gain)):

@@ -36,17 +36,22 @@ def gradient(law, pi, h=1e-7):
     return out
 
 
-def bregman(law, a, b):
-    """D(a || b) = psi(a) - psi(b) - grad psi(b)' (a - b), with psi's gradient in closed form:
-    Gamma^-1 b - beta tr(J(b)^-1 J(e_k)) (J linear in pi: Pinocchio's J of unit vectors).
+def closed_form_gradient(law, pi):
+    """grad psi(pi) = Gamma^-1 pi - beta tr(J^-1 J(e_k)), by Pinocchio's pseudo-inertia (J
+    is linear in pi: Pinocchio's J of the unit vectors).
     """
-    grad = b / law._gain[: b.size]
-    for k, body in enumerate(b.reshape(-1, 10)):
+    grad = pi / law._gain[: pi.size]
+    for k, body in enumerate(pi.reshape(-1, 10)):
         Jinv = np.linalg.inv(pin.PseudoInertia.FromDynamicParameters(body).toMatrix())
         for i in range(10):
             unit = pin.PseudoInertia.FromDynamicParameters(np.eye(10)[i]).toMatrix()
             grad[10 * k + i] -= law._beta * np.trace(Jinv @ unit)
-    return potential(law, a) - potential(law, b) - grad @ (a - b)
+    return grad
+
+
+def bregman(law, a, b):
+    """D(a || b) = psi(a) - psi(b) - grad psi(b)' (a - b), the gradient in closed form."""
+    return potential(law, a) - potential(law, b) - closed_form_gradient(law, b) @ (a - b)
 
 
 def barrier_on(rng, nb, barrier=1e-3, nv=0):
@@ -154,17 +159,6 @@ def test_the_mirror_equation_holds_for_long_damped_steps_too():
         assert consistent_by_pinocchio(after)
         change = closed_form_gradient(law, after) - closed_form_gradient(law, pi)
         np.testing.assert_allclose(change, 1e-3 * u, rtol=1e-6, atol=1e-8 * np.abs(1e-3 * u).max())
-
-
-def closed_form_gradient(law, pi):
-    """grad psi(pi) = Gamma^-1 pi - beta tr(J^-1 J(e_k)), by Pinocchio's pseudo-inertia."""
-    grad = pi / law._gain[: pi.size]
-    for k, body in enumerate(pi.reshape(-1, 10)):
-        Jinv = np.linalg.inv(pin.PseudoInertia.FromDynamicParameters(body).toMatrix())
-        for i in range(10):
-            unit = pin.PseudoInertia.FromDynamicParameters(np.eye(10)[i]).toMatrix()
-            grad[10 * k + i] -= law._beta * np.trace(Jinv @ unit)
-    return grad
 
 
 def test_a_non_finite_step_names_its_body_and_parameters():

@@ -189,3 +189,47 @@ def test_relative_error_of_huge_parameters_does_not_overflow():
     estimate = np.array([[0.0, 4e200], [0.0, 3.0]])
     np.testing.assert_allclose(relative_error(estimate, truth), [0.6, 2.0], rtol=1e-15)
     assert relative_error(np.array([1.7e308]), np.array([-1.7e308])) == [np.inf]
+
+
+def test_convergence_of_synthetic_chunks_against_a_direct_computation(rng):
+    """Any chunking gives the same diagnostics; each against its definition: windows of
+    `window` s from a run that starts at t = 1 s, a parameter never excited (zero column,
+    scaled by 1), a 1-D truth, tiny parameters (no underflow in the norms)."""
+    from pinadapt.sim.convergence import convergence
+
+    n, nv, r, dt = 23, 2, 3, 0.01
+    t = 1.0 + dt * np.arange(n)
+    W = rng.normal(size=(n, nv, r + 2 * nv)) * np.array([3.0, 0.05, 1.0, 0, 0, 0, 0])
+    tau_f = rng.normal(size=(n, nv))
+    estimates = rng.normal(size=(n, r + 2 * nv)) * 1e-200
+    truth = np.array([1e-200, -2e-200, 3e-200])
+    whole = convergence([(W, tau_f)], t, estimates, truth, window=0.05)
+    pieces = [(W[i : i + 7], tau_f[i : i + 7]) for i in range(0, n, 7)]
+    chunked = convergence(pieces, t, estimates, truth, window=0.05)
+    for key in whole:
+        np.testing.assert_allclose(chunked[key], whole[key], rtol=1e-12, atol=0)
+    per_window, count = 5, n // 5
+    Wb = W[:, :, :r]
+    rms = np.sqrt((Wb**2).sum(axis=(0, 1)) / n)
+    levels = []
+    for w in range(count):
+        rows = Wb[w * per_window : (w + 1) * per_window].reshape(-1, r) / rms
+        levels.append(np.linalg.eigvalsh(rows.T @ rows * dt)[0])
+    np.testing.assert_allclose(whole["excitation"], levels, rtol=1e-10)
+    # a parameter never excited: its column is scaled by 1, its level is 0 (not NaN)
+    W0 = W.copy()
+    W0[:, :, 1] = 0.0
+    zero = convergence([(W0, tau_f)], t, estimates, truth, window=0.05)["excitation"]
+    np.testing.assert_allclose(zero, 0.0, atol=1e-14)
+    np.testing.assert_allclose(whole["excitation_time"], t[per_window - 1 :: per_window][:count])
+    expected = np.linalg.norm(estimates[:, :r] * 1e200 - truth * 1e200, axis=1) / np.linalg.norm(
+        truth * 1e200
+    )
+    np.testing.assert_allclose(whole["relative_error_base"], expected, rtol=1e-12)
+    residual = tau_f - np.einsum("kij,kj->ki", W, estimates)
+    np.testing.assert_allclose(whole["prediction_error"], np.linalg.norm(residual, axis=1))
+    # a window shorter than a period is one sample; estimates without truth: no error
+    single = convergence([(W, tau_f)], t, estimates, None, window=dt / 3)
+    assert len(single["excitation"]) == n and single["relative_error_base"] is None
+    with pytest.raises(pinadapt.InputError, match="cover 14 samples, the run 23"):
+        convergence(pieces[:2], t, estimates, truth, window=0.05)

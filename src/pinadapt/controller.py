@@ -159,7 +159,6 @@ class AdaptiveController:
         # e = q_des - q: pin.difference is the plain difference when nq = nv (every 1-DOF
         # joint but the continuous one, whose (cos, sin) pair step checks and scales).
         self._euclidean = robot.nq == nv
-        self._normalizes = not self._euclidean
         # The hook costs a call every period: made only for laws that use sigma.
         self._observes_sigma = (
             type(self._estimator).observe_sigma is not EstimationLaw.observe_sigma
@@ -332,7 +331,7 @@ class AdaptiveController:
             return self.step_unchecked(*self._checked_inputs(q, dq, q_des, dq_des, ddq_des, dt))
         robot = self.robot
         try:
-            if self._normalizes:
+            if not self._euclidean:
                 q, q_des = robot.normalized(q, "q"), robot.normalized(q_des, "q_des")
             if self._period is None:  # step_unchecked's Python period, one call less
                 return self._quiet.run(self._python_step, q, dq, q_des, dq_des, ddq_des, dt)

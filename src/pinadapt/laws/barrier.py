@@ -156,8 +156,7 @@ class BarrierLaw(EstimationLaw):
             gradient = inverse_gain * x - beta * np.einsum("bkii->bk", A)  # grad psi
             if target is None:
                 target = gradient + drive
-            hessian = beta * np.einsum("bkij,blji->bkl", A, A)
-            hessian[:, _DIAGONAL, _DIAGONAL] += inverse_gain
+            hessian = _hessian(A, beta, inverse_gain)
             residual = gradient - target
             step = np.linalg.solve(hessian, residual[..., None])[..., 0]
             decrement = np.sqrt(np.maximum(np.einsum("bk,bk->b", step, residual), 0.0) / beta)
@@ -191,11 +190,8 @@ class BarrierLaw(EstimationLaw):
         if bodies:
             pi = self._estimate[start : start + 10 * bodies].reshape(-1, 10)
             A = np.linalg.inv(_pseudo_inertia(pi))[:, None] @ _BASIS[None]
-            hessian = self._beta * np.einsum("bkij,blji->bkl", A, A)
-            hessian[:, _DIAGONAL, _DIAGONAL] += 1.0 / self._gain[
-                start : start + 10 * bodies
-            ].reshape(-1, 10)
-            for b, block in enumerate(np.linalg.inv(hessian)):
+            inverse_gain = 1.0 / self._gain[start : start + 10 * bodies].reshape(-1, 10)
+            for b, block in enumerate(np.linalg.inv(_hessian(A, self._beta, inverse_gain))):
                 rows = slice(start + 10 * b, start + 10 * b + 10)
                 gain[rows, rows] = block
         return gain
@@ -218,6 +214,15 @@ class BarrierLaw(EstimationLaw):
             and other.gamma == self.gamma
             and other.barrier == self.barrier
         )
+
+
+def _hessian(A: np.ndarray, beta: float, inverse_gain: np.ndarray) -> np.ndarray:
+    """H = Gamma^-1 + beta P'(J^-1 x J^-1)P per body, (nb, 10, 10), from A = J^-1 dJ/dpi_k
+    (nb, 10, 4, 4) and Gamma^-1's diagonal (nb, 10): the Hessian of psi.
+    """
+    hessian = beta * np.einsum("bkij,blji->bkl", A, A)
+    hessian[:, _DIAGONAL, _DIAGONAL] += inverse_gain
+    return hessian
 
 
 def _pseudo_inertia(pi: np.ndarray) -> np.ndarray:

@@ -44,7 +44,12 @@ def pair(robot, law, **options):
 
 @pytest.fixture(scope="module", params=ROBOTS)
 def robot(request):
-    return pinadapt.load_robot(request.param)
+    robot = pinadapt.load_robot(request.param)
+    if robot.mimic is None:
+        return robot
+    # the compiled period has no mimic form: Panda with its fingers moving independently
+    free = robot.mimic.free
+    return pinadapt.Robot(robot.name, free, robot.files, robot.mimic.configuration(robot.q0))
 
 
 @pytest.mark.parametrize("calls", [2, 3])

@@ -144,7 +144,7 @@ def test_step_rejects_bad_input(two_link):
         ("two_link", {"K": 10, "Lambda": 5}),
         ("two_link", {"K": 10, "Lambda": 5, "regressor": paper.TwoLinkPaperRegressor()}),
         ("ur5", {"K": InertiaScaledGain(50.0), "Lambda": 5}),
-        ("panda", {"K": np.eye(9) + 0.1, "Lambda": np.eye(9) + 0.1, "sign_width": 0.1}),
+        ("panda", {"K": np.eye(8) + 0.1, "Lambda": np.eye(8) + 0.1, "sign_width": 0.1}),
         ("double_pendulum_continuous", {"K": 10, "Lambda": 5}),
         ("talos_arm", {"K": 10, "Lambda": 5, "law": "slotine-li"}),
         ("ur5", {"K": 10, "Lambda": 5, "law": "composite"}),

@@ -61,14 +61,15 @@ def test_mujoco_mass_matrix_and_bias_equal_pinocchio_at_random_states(robots):
     rng = np.random.default_rng(7)
     for robot in robots:
         plant = MujocoPlant(robot)
-        m, d, dofs = plant.mj_model, mujoco.MjData(plant.mj_model), plant.layout.dof
+        # G: MuJoCo's velocity of a Pinocchio velocity (a mimic joint's row: its multiplier)
+        m, d, G = plant.mj_model, mujoco.MjData(plant.mj_model), plant.layout.G
         M = np.zeros((m.nv, m.nv))
         data = robot.model.createData()
         for _ in range(5):
             q = robot.integrate(robot.q0, rng.uniform(-2, 2, robot.nv))
             v = rng.uniform(-2, 2, robot.nv)
             plant.layout.to_qpos(q, d.qpos)
-            d.qvel[dofs] = v
+            d.qvel[:] = G @ v
             mujoco.mj_forward(m, d)
             try:
                 mujoco.mj_fullM(m, d, M)
@@ -76,11 +77,11 @@ def test_mujoco_mass_matrix_and_bias_equal_pinocchio_at_random_states(robots):
                 mujoco.mj_fullM(m, M, d.qM)
             expected = robot.mass_matrix(q)
             np.testing.assert_allclose(
-                M[np.ix_(dofs, dofs)], expected, rtol=0, atol=1e-10 * np.abs(expected).max()
+                G.T @ M @ G, expected, rtol=0, atol=1e-10 * np.abs(expected).max()
             )
             bias = pin.rnea(robot.model, data, q, v, np.zeros(robot.nv))
             np.testing.assert_allclose(
-                d.qfrc_bias[dofs], bias, rtol=0, atol=1e-10 * np.abs(bias).max()
+                G.T @ d.qfrc_bias, bias, rtol=0, atol=1e-10 * np.abs(bias).max()
             )
             np.testing.assert_allclose(plant.layout.from_qpos(d.qpos, robot.nq), q, atol=1e-12)
 

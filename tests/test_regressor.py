@@ -25,13 +25,21 @@ def robot(request):
 
 
 def slotine_li_reference(robot, q, dq, dq_r, ddq_r, model=None):
-    """M ddq_r + C(q, dq) dq_r + g from crba, computeCoriolisMatrix, computeGeneralizedGravity."""
-    model = model or robot.model
+    """M ddq_r + C(q, dq) dq_r + g from crba, computeCoriolisMatrix, computeGeneralizedGravity.
+
+    For mimic joints, on the model without them through G (Pinocchio 4.1's Coriolis matrix
+    of a mimic model is not the Christoffel form: Mdot - 2C is not skew there).
+    """
+    model = model or (robot.model if robot.mimic is None else robot.mimic.free)
+    if robot.mimic is not None:
+        G = robot.mimic.G
+        q, dq, dq_r, ddq_r = robot.mimic.configuration(q), G @ dq, G @ dq_r, G @ ddq_r
     data = model.createData()
     M = full_mass_matrix(model, data, q)
     C = pin.computeCoriolisMatrix(model, data, q, dq)
     g = pin.computeGeneralizedGravity(model, data, q)
-    return M @ ddq_r + C @ dq_r + g
+    tau = M @ ddq_r + C @ dq_r + g
+    return tau if robot.mimic is None else robot.mimic.G.T @ tau
 
 
 def test_regressor_identity_at_random_states(robot, rng):
@@ -46,12 +54,13 @@ def test_regressor_identity_at_random_states(robot, rng):
 
 def test_regressor_is_linear_in_parameters_of_another_model(robot, rng):
     """Y depends only on kinematics: with random inertias, Y @ new parameters == new M, C, g."""
-    model = robot.model.copy()
+    free, q0 = robot.uncoupled()
+    model = free.copy()
     for j in range(1, model.njoints):
         model.inertias[j] = pin.Inertia.Random()
     armature = robot.dynamics_regressor.with_armature
     model.armature = np.abs(rng.standard_normal(model.nv)) if armature else model.armature
-    other = pinadapt.Robot(robot.name, model, robot.files, robot.q0)
+    other = pinadapt.Robot(robot.name, model, robot.files, q0, robot.couplings)
     q, dq, dq_r, ddq_r = random_state(robot, rng)
     Y = robot.regressor(q, dq, dq_r, ddq_r)
     expected = slotine_li_reference(robot, q, dq, dq_r, ddq_r, model=model)
@@ -155,7 +164,7 @@ def test_two_call_form_equals_three_call_form_and_reference(robot, rng):
     """Y = Yt(q, (dq + dq_r)/2, ddq_r) - Yt0(q, (dq - dq_r)/2, 0) (Yt0 without gravity) is
     the three-call polarisation up to rounding, and both give M ddq_r + C dq_r + g.
     """
-    three = pinadapt.model.regressor.SlotineLiRegressor(robot.model, calls=3)
+    three = pinadapt.model.regressor.SlotineLiRegressor(robot.model, calls=3, mimic=robot.mimic)
     worst = 0.0
     for _ in range(20):
         q, dq, dq_r, ddq_r = random_state(robot, rng)

@@ -409,7 +409,7 @@ def test_every_listed_robot_loads_as_its_file_says(name):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PinadaptWarning)
         robot = pinadapt.load_robot(name)
-    assert_model_matches_file(robot.model, robot.files.urdf)
+    assert_model_matches_file(robot.uncoupled()[0], robot.files.urdf)
 
 
 @pytest.mark.parametrize("name", ["two_link", "ur5", "panda", "baxter", "talos_arm"])
@@ -420,7 +420,7 @@ def test_same_model_as_pinocchio_on_clean_files(name):
     with captured_output() as output:
         direct = pin.buildModelFromUrdf(str(robot.files.urdf))
     assert "Error" not in output.text
-    model = robot.model
+    model = robot.uncoupled()[0]  # the joints as the file has them, mimic joints free
     assert list(model.names) == list(direct.names)
     assert [f.name for f in model.frames] == [f.name for f in direct.frames]
     for j in range(model.njoints):
@@ -442,6 +442,35 @@ def test_same_model_as_pinocchio_on_clean_files(name):
         "upperPositionLimit",
     ):
         np.testing.assert_array_equal(getattr(model, field), getattr(direct, field))
+    if robot.mimic is not None:
+        assert_same_dynamics_as_pinocchio_mimic(robot)
+
+
+def assert_same_dynamics_as_pinocchio_mimic(robot, states=5):
+    """The robot's coupled model moves as Pinocchio's own mimic model of the file
+    (``buildModelFromUrdf(mimic=True)``): M(q) and the inverse dynamics at random states,
+    without armature (the SRDF's is not in the file).
+    """
+    with captured_output():
+        direct = pin.buildModelFromUrdf(str(robot.files.urdf), mimic=True)
+    assert (robot.nq, robot.nv) == (direct.nq, direct.nv)
+    assert robot.joint_names == [direct.names[j] for j in range(1, direct.njoints) if direct.nvs[j]]
+    free, q0 = robot.uncoupled()
+    free.armature = np.zeros(free.nv)
+    bare = pinadapt.Robot(robot.name, free, robot.files, q0, robot.couplings)
+    rng = np.random.default_rng(3)
+    for _ in range(states):
+        q = pin.integrate(direct, pin.neutral(direct), rng.uniform(-1, 1, direct.nv))
+        v, a = rng.normal(size=(2, direct.nv))
+        # a fresh Data each call: Pinocchio's mimic CRBA drifts on a reused one
+        np.testing.assert_allclose(
+            bare.mass_matrix(q), pin.crba(direct, direct.createData(), q), rtol=0, atol=1e-12
+        )
+        np.testing.assert_allclose(
+            bare.mass_matrix(q) @ a + bare.mimic.bias(q, v),
+            pin.rnea(direct, direct.createData(), q, v, a),
+            atol=1e-10,
+        )
 
 
 # -- limits and silence, in subprocesses (a crash must fail the test, not kill pytest) -------
@@ -537,7 +566,7 @@ def _warnings_of(text):
     return [str(w.message) for w in caught]
 
 
-def test_padded_numbers_and_mimics_are_counted_in_the_warning():
+def test_padded_numbers_are_counted_in_the_warning():
     one = BASE.replace(MASS, '<mass value=" 2.0"/>', 1)
     assert any("1 number with spaces around it, read" in m for m in _warnings_of(one))
     two = one.replace(IXX, 'ixx="0.02 "', 1)
@@ -548,11 +577,10 @@ def test_padded_numbers_and_mimics_are_counted_in_the_warning():
     four = three.replace('iyy="0.03"', 'iyy=" 0.03"', 1)
     (said,) = [m for m in _warnings_of(four) if "spaces around" in m]
     assert said.startswith("arm.urdf: 4 numbers") and said.count(";") == 3 and "; ... (" in said
+    # a valid <mimic> is modelled (tests/test_mimic.py), so it says nothing
     mimic = '<mimic joint="joint1"/>'
     one = BASE.replace(DYNAMICS, DYNAMICS + mimic, 2).replace(DYNAMICS + mimic, DYNAMICS, 1)
-    both = BASE.replace(DYNAMICS, DYNAMICS + mimic)
-    assert any("<mimic> of joint 'joint2' ignored" in m for m in _warnings_of(one))
-    assert any("<mimic> of joints 'joint1', 'joint2' ignored" in m for m in _warnings_of(both))
+    assert not any("mimic" in m for m in _warnings_of(one))
 
 
 def test_the_largest_magnitude_itself_is_accepted():

@@ -24,6 +24,7 @@ import pinocchio as pin
 from .errors import CompiledUnavailableWarning
 from .laws import EstimationLaw, ExponentialLaw, FixedLaw, SlotineLiLaw, StackedLaw
 from .laws.exponential import PrintedExponentialLaw
+from .model.mimic import has_mimic
 from .model.regressor import SlotineLiRegressor
 
 #: The exponential laws whose update is ExponentialLaw.update (their state is read after reset).
@@ -116,6 +117,8 @@ def make_period(controller: Any) -> tuple[Any | None, str | None]:
     regressor = controller.regressor
     if type(regressor) is not SlotineLiRegressor:
         return None, f"the regressor is a {type(regressor).__name__}, not a SlotineLiRegressor"
+    if regressor.mimic is not None:
+        return None, "the robot has mimic joints (the compiled regressor has no mimic form)"
     segments = _segments(controller.estimator, 0, controller.estimator.estimate.size)
     if segments is None:
         return None, f"the law {controller.estimator.describe()!r} has no compiled form"
@@ -167,6 +170,8 @@ def make_rk4(
     module = load()
     if module is None:
         return None, _reason
+    if any(has_mimic(model) for model in models):
+        return None, "the robot has mimic joints (the compiled RK4 calls ABA, which refuses them)"
     rk4 = module.Rk4Plant(
         models, viscous, coulomb, 0.0 if sign_width is None else sign_width, amplitude, frequency
     )

@@ -279,7 +279,13 @@ class AdaptiveController:
         """K at configuration q (nq,), (nv, nv)."""
         if self.K_schedule is None:
             return self.K
-        return self.K_schedule.bandwidth * np.array(pin.crba(self.robot.model, self._data, q))
+        return self.K_schedule.bandwidth * np.array(self._mass_matrix(q))
+
+    def _mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """M(q) (nv, nv) for the gain schedule (Pinocchio's CRBA, or the mimic form)."""
+        if self.robot.mimic is not None:
+            return self.robot.mimic.mass_matrix(q)
+        return pin.crba(self.robot.model, self._data, q)
 
     @property
     def parameter_estimate(self) -> np.ndarray:
@@ -487,7 +493,7 @@ class AdaptiveController:
         if self._K_sigma is not None:
             np.add(tau, self._K_sigma, tau)
         elif self.K_schedule is not None:
-            M = pin.crba(self._model, self._data, q)
+            M = self._mass_matrix(q)
             np.dot(M, sigma, out=self._scratch)
             self._scratch *= self.K_schedule.bandwidth
             tau += self._scratch

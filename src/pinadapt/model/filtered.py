@@ -196,11 +196,10 @@ def _batch_terms(model: pin.Model, regressor: Regressor):
 
         return generic
 
-    data = model.createData()
     nv, inertial = standard.nv, standard.n_inertial
     zero = np.zeros(nv)
     diagonal = np.arange(nv)
-    regress = pin.computeJointTorqueRegressor
+    regress = standard.joint_torque_regressor  # Pinocchio's Yt, of mimic joints too
 
     def pinocchio(q, dq):
         n = len(q)
@@ -210,12 +209,12 @@ def _batch_terms(model: pin.Model, regressor: Regressor):
         steps = DIFFERENCE_STEP / np.where(speeds > 0, speeds, 1.0)
         for k in range(n):
             qk, vk = q[k], dq[k]
-            A[k, :, :inertial] = regress(model, data, qk, zero, vk)
-            B[k, :, :inertial] = regress(model, data, qk, vk, zero)
+            A[k, :, :inertial] = regress(qk, zero, vk)
+            B[k, :, :inertial] = regress(qk, vk, zero)
             if speeds[k] > 0:
                 step = steps[k] * vk
-                forward = regress(model, data, pin.integrate(model, qk, step), zero, vk)
-                forward -= regress(model, data, pin.integrate(model, qk, -step), zero, vk)
+                forward = regress(pin.integrate(model, qk, step), zero, vk)
+                forward -= regress(pin.integrate(model, qk, -step), zero, vk)
                 forward *= 0.5 / steps[k]
                 B[k, :, :inertial] -= forward
         if standard.with_armature:  # columns diag(dq) in A; constant along dq, so none in B

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from ..errors import URDFError
+from ..errors import URDFError, URDFWarning
 from .building import build_model, captured_output
 from .files import RobotFiles, locate
 from .robot import Robot
@@ -25,7 +26,9 @@ def load_robot(source: str | Path) -> Robot:
     The URDF is read and checked (:func:`pinadapt.model.urdf.read_urdf`), Pinocchio builds
     the model from the checked description, and the model is compared with it
     (:func:`pinadapt.model.building.build_model`). For example-robot-data robots the SRDF
-    adds rotor inertia (armature) and the reference pose used as :attr:`Robot.q0`.
+    adds rotor inertia (armature) and the reference pose used as :attr:`Robot.q0`. A
+    ``<mimic>`` joint moves with its leader (:mod:`pinadapt.model.mimic`): the robot's
+    coordinates are those of the joints that move on their own.
 
     Raises:
         InputError: ``source`` is not a string or a path.
@@ -44,7 +47,10 @@ def load_robot(source: str | Path) -> Robot:
     q0 = pin.neutral(model)
     if files.srdf is not None:
         q0 = _apply_srdf(model, files, q0)
-    return Robot(files.name, model, files, q0)
+    robot = Robot(files.name, model, files, q0, description.couplings)
+    for note in robot.mimic.notes if robot.mimic is not None else ():
+        warnings.warn(f"{description.path}: {note}", URDFWarning, stacklevel=2)
+    return robot
 
 
 def _apply_srdf(model: pin.Model, files: RobotFiles, q0: np.ndarray) -> np.ndarray:

@@ -37,6 +37,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError
+from .mimic import MimicMap, has_mimic
 
 #: Least mass scale of a body, relative to the mean body mass (massless frames).
 MASS_FLOOR = 1e-3
@@ -105,19 +106,29 @@ class SlotineLiRegressor:
             parameter vector; :meth:`parameters` reads its inertias and armature. The rotor
             inertia columns are there when ``model.armature`` has a nonzero entry.
         calls: 2 (default) or 3 calls of ``computeJointTorqueRegressor`` (see the module).
+        mimic: for a model with mimic joints, its :class:`~pinadapt.model.mimic.MimicMap`:
+            each call is then G' Yt(Q q + c, G v, G a) on the model without them.
 
     """
 
-    def __init__(self, model: pin.Model, calls: int = 2):
+    def __init__(self, model: pin.Model, calls: int = 2, mimic: MimicMap | None = None):
         if calls not in (2, 3):
             raise InputError(f"calls must be 2 or 3, got {calls!r}")
+        if mimic is None and has_mimic(model):
+            raise InputError(
+                "the model has mimic joints, which Pinocchio's regressor refuses: give its "
+                "MimicMap (a Robot's dynamics_regressor has it)"
+            )
         self.calls = calls
         self.model = model
-        self.data = model.createData()
+        self.mimic = mimic
+        kinematics = model if mimic is None else mimic.free
+        self.data = kinematics.createData()
         # The same kinematics without gravity, for the second call of the two-call form.
-        self.coriolis_model = model.copy()
+        self.coriolis_model = kinematics.copy()
         self.coriolis_model.gravity = pin.Motion.Zero()
         self.coriolis_data = self.coriolis_model.createData()
+        self._kinematics = kinematics
         self.nv = model.nv
         self.n_inertial = 10 * (model.njoints - 1)
         self.with_armature = bool(np.any(np.asarray(model.armature) != 0))
@@ -213,12 +224,12 @@ class SlotineLiRegressor:
             w = np.subtract(dq, dq_r, out=self._v_minus)
             w *= 0.5
             return self.from_velocities(q, u, w, ddq_r, Y)
-        m, d, inertial = self.model, self.data, self._inertial(Y)
+        inertial = self._inertial(Y)
         plus = np.add(dq, dq_r, out=self._v_plus)
         minus = np.subtract(dq, dq_r, out=self._v_minus)
-        inertia = pin.computeJointTorqueRegressor(m, d, q, self._zero, ddq_r)
-        coriolis = pin.computeJointTorqueRegressor(m, d, q, plus, self._zero)
-        coriolis -= pin.computeJointTorqueRegressor(m, d, q, minus, self._zero)
+        inertia = self.joint_torque_regressor(q, self._zero, ddq_r)
+        coriolis = self.joint_torque_regressor(q, plus, self._zero)
+        coriolis -= self.joint_torque_regressor(q, minus, self._zero)
         coriolis *= 0.25
         np.add(inertia, coriolis, out=inertial)
         self._armature(Y, ddq_r)
@@ -236,11 +247,15 @@ class SlotineLiRegressor:
                 with their other signals (the controller, in one product).
 
         """
-        first = pin.computeJointTorqueRegressor(self.model, self.data, q, u, ddq_r)
-        second = pin.computeJointTorqueRegressor(
-            self.coriolis_model, self.coriolis_data, q, w, self._zero
-        )
-        np.subtract(first, second, first)
+        if self.mimic is None:
+            first = pin.computeJointTorqueRegressor(self.model, self.data, q, u, ddq_r)
+            second = pin.computeJointTorqueRegressor(
+                self.coriolis_model, self.coriolis_data, q, w, self._zero
+            )
+            np.subtract(first, second, first)
+        else:
+            first = self.joint_torque_regressor(q, u, ddq_r)
+            first -= self.joint_torque_regressor(q, w, self._zero, gravity=False)
         # out is often a block of a wider array: a copy writes it faster than a ufunc does.
         if not self.with_armature:
             np.copyto(out, first)
@@ -248,6 +263,24 @@ class SlotineLiRegressor:
         np.copyto(self._inertial(out), first)
         self._armature(out, ddq_r)
         return out
+
+    def joint_torque_regressor(
+        self, q: np.ndarray, v: np.ndarray, a: np.ndarray, gravity: bool = True
+    ) -> np.ndarray:
+        """Pinocchio's Yt(q, v, a) (nv, 10 nbodies): Yt pi = M a + C(q, v) v [+ g(q)], of
+        the model without gravity when not ``gravity``; G' Yt_free(Q q + c, G v, G a) for a
+        model with mimic joints (Pinocchio's regressor refuses them).
+        """
+        model, data = (
+            (self._kinematics, self.data) if gravity else (self.coriolis_model, self.coriolis_data)
+        )
+        if self.mimic is None:
+            return pin.computeJointTorqueRegressor(model, data, q, v, a)
+        mimic = self.mimic
+        free = pin.computeJointTorqueRegressor(
+            model, data, mimic.configuration(q), mimic.velocity(v), mimic.velocity(a)
+        )
+        return mimic.G.T @ free
 
     def _inertial(self, Y: np.ndarray) -> np.ndarray:
         """The columns of Y of the 10 parameters per body."""

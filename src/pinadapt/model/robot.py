@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import pinocchio as pin
 
@@ -10,6 +12,7 @@ from ..validation import positive_scalar, vector
 from .base_parameters import RANK_TOLERANCE, BaseParameters
 from .files import RobotFiles
 from .friction import friction_regressor
+from .mimic import Coupling, MimicMap
 from .regressor import SlotineLiRegressor, dof_names
 
 
@@ -18,26 +21,45 @@ class Robot:
 
     Build it with :func:`load_robot`. Every vector argument is checked for size and finiteness.
 
+    Args:
+        name, files: as the attributes.
+        model: the Pinocchio model with every joint moving on its own.
+        q0: home configuration of ``model``.
+        couplings: its mimic joints (:class:`~pinadapt.model.mimic.Coupling`), each moving
+            with its leader: the robot's coordinates are then those of the joints that move
+            on their own (:class:`~pinadapt.model.mimic.MimicMap`).
+
     Attributes:
         name: short name (``"ur5"``, ``"two_link"``, or the URDF file's stem).
-        model: the ``pinocchio.Model``.
+        model: the ``pinocchio.Model`` (with mimic joints when there are couplings).
         files: where the description came from (:class:`~pinadapt.model.files.RobotFiles`).
         q0: home configuration (nq,): the SRDF reference pose when there is one, else neutral.
+        mimic: the :class:`~pinadapt.model.mimic.MimicMap` of the couplings, or None.
         dynamics_regressor: the unchecked Slotine-Li regressor of the rigid-body dynamics
             (:class:`~pinadapt.model.regressor.SlotineLiRegressor`), for loops whose inputs
             were checked once.
 
     """
 
-    def __init__(self, name: str, model: pin.Model, files: RobotFiles, q0: np.ndarray):
+    def __init__(
+        self,
+        name: str,
+        model: pin.Model,
+        files: RobotFiles,
+        q0: np.ndarray,
+        couplings: Sequence[Coupling] = (),
+    ):
         self.name = name
-        self.model = model
+        self.couplings = tuple(couplings)
+        self.mimic = MimicMap(model, self.couplings) if self.couplings else None
+        self.model = model if self.mimic is None else self.mimic.model
         self.files = files
-        self.q0 = np.array(q0, dtype=float)
-        self.dynamics_regressor = SlotineLiRegressor(model)
-        self._data = model.createData()
+        q0 = np.array(q0, dtype=float)
+        self.q0 = q0 if self.mimic is None else self.mimic.reduced(q0)
+        self.dynamics_regressor = SlotineLiRegressor(self.model, mimic=self.mimic)
+        self._data = self.model.createData()
         self._base_parameters: dict[tuple, BaseParameters] = {}
-        self._unbounded_joints = [j for j in range(1, model.njoints) if model.nqs[j] == 2]
+        self._unbounded_joints = [j for j in range(1, self.model.njoints) if self.model.nqs[j] == 2]
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, nq={self.nq}, nv={self.nv}, parameters={self.n_parameters})"
@@ -168,6 +190,8 @@ class Robot:
 
     def mass_matrix(self, q) -> np.ndarray:
         """Joint-space inertia M(q), full symmetric (nv, nv), armature included."""
+        if self.mimic is not None:
+            return self.mimic.mass_matrix(self.configuration(q))
         M = pin.crba(self.model, self._data, self.configuration(q))
         return np.triu(M) + np.triu(M, 1).T
 
@@ -180,12 +204,20 @@ class Robot:
         frame = self._frame(link)
         if frame.parentJoint == 0:
             raise InputError(f"{link!r} is fixed to the base: a payload there does not move")
-        model = self.model.copy()
+        model, q0 = self.uncoupled()
         lever = frame.placement.act(offset)
         point = pin.Inertia(mass, lever, np.zeros((3, 3)))
         model.inertias[frame.parentJoint] = model.inertias[frame.parentJoint] + point
         _check_finite_inertias(model, f"payload mass {mass:g} kg at offset {offset.tolist()} m")
-        return Robot(self.name, model, self.files, self.q0)
+        return Robot(self.name, model, self.files, q0, self.couplings)
+
+    def uncoupled(self) -> tuple[pin.Model, np.ndarray]:
+        """A copy of the model with every joint moving on its own, and q0 in its
+        coordinates: the model a :class:`Robot` with :attr:`couplings` is built from.
+        """
+        if self.mimic is None:
+            return self.model.copy(), self.q0.copy()
+        return self.mimic.free.copy(), self.mimic.configuration(self.q0)
 
     def _frame(self, link: str) -> pin.Frame:
         """The frame named ``link``: its link (body frame) when a joint or sensor frame has
@@ -211,13 +243,23 @@ class Robot:
 
     def with_locked_joints(self, names: list[str]) -> Robot:
         """A copy with the joints ``names`` fixed at their q0 (``pinocchio.buildReducedModel``);
-        the others keep their limits, damping, friction and armature.
+        the others keep their limits, damping, friction and armature. Holding a mimic
+        joint's leader holds the joint too; a mimic joint is held only with its leader.
         """
-        model = self.model
+        model, q0 = self.uncoupled()
         unknown = [n for n in names if not model.existJointName(n)]
         if unknown:
             raise InputError(f"{self.name} has no joints {unknown}; joints: {self.joint_names}")
-        ids = [model.getJointId(n) for n in names]
+        held = set(names)
+        for coupling in self.couplings:
+            if coupling.follower in held and coupling.leader not in held:
+                raise InputError(
+                    f"{self.name}: joint {coupling.follower!r} moves with {coupling.leader!r} "
+                    f"(<mimic>): hold {coupling.leader!r}, which holds the joints that follow it"
+                )
+        names = list(names) + [c.follower for c in self.couplings if c.leader in held]
+        couplings = [c for c in self.couplings if c.leader not in held]
+        ids = sorted({model.getJointId(n) for n in names})
         # A link and a fixed joint may share a name (two frames of one name), which
         # buildReducedModel cannot look up: reduce with the later ones renamed, then rename back.
         unique, renamed, seen = model.copy(), {}, set()
@@ -227,7 +269,7 @@ class Robot:
                 unique.frames[i].name = f"{frame.name}\x00{i}"
             seen.add(frame.name)
         try:
-            reduced = pin.buildReducedModel(unique, ids, self.q0)
+            reduced = pin.buildReducedModel(unique, ids, q0)
         except (ValueError, RuntimeError) as err:
             raise InputError(f"{self.name}: cannot hold joints {names} at q0: {err}") from None
         for i in range(len(reduced.frames)):
@@ -239,21 +281,21 @@ class Robot:
             if j not in ids
             for i in range(model.idx_qs[j], model.idx_qs[j] + model.nqs[j])
         ]
-        return Robot(self.name, reduced, self.files, self.q0[kept])
+        return Robot(self.name, reduced, self.files, q0[kept], couplings)
 
     def with_scaled_inertia(self, factor: float) -> Robot:
         """A copy whose every body's mass, first and second moments are multiplied by
         ``factor`` > 0 (a uniformly heavier or lighter robot).
         """
         factor = positive_scalar(factor, "inertia scale factor")
-        model = self.model.copy()
+        model, q0 = self.uncoupled()
         for j in range(1, model.njoints):
             inertia = model.inertias[j]
             model.inertias[j] = pin.Inertia(
                 factor * inertia.mass, inertia.lever, factor * inertia.inertia
             )
         _check_finite_inertias(model, f"inertias scaled by {factor:g}")
-        return Robot(self.name, model, self.files, self.q0)
+        return Robot(self.name, model, self.files, q0, self.couplings)
 
     def position_limits(self) -> tuple[np.ndarray, np.ndarray]:
         """(lower, upper) position limit of each degree of freedom, (nv,) each [rad or m];
@@ -300,7 +342,7 @@ class Robot:
         revolute = [
             j
             for j in range(1, model.njoints)
-            if not model.joints[j].shortname().startswith("JointModelP")
+            if model.nvs[j] > 0 and not model.joints[j].shortname().startswith("JointModelP")
         ]
         joint = revolute[-1] if revolute else model.njoints - 1
         for frame in model.frames:

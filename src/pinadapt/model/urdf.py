@@ -23,6 +23,7 @@ import numpy as np
 
 from ..errors import PhysicalConsistencyWarning, URDFError, URDFWarning
 from .files import read_description
+from .mimic import Coupling
 from .xmltree import Element, XMLRefused, parse_xml
 
 #: URDF joint types pinadapt supports (a fixed-base tree of 1-DOF joints).
@@ -84,6 +85,7 @@ class Joint:
         effort: torque/force limit [N m or N], ``inf`` when not given.
         velocity: velocity limit [rad/s or m/s], ``inf`` when not given.
         damping: viscous friction [N m s/rad]; friction: Coulomb friction [N m].
+        mimic: its ``<mimic>`` as written (follower: this joint), or None.
 
     """
 
@@ -100,11 +102,14 @@ class Joint:
     damping: float
     friction: float
     line: int
+    mimic: Coupling | None = None
 
 
 @dataclass(frozen=True)
 class URDFDescription:
-    """A checked URDF: links and joints in file order, and the root link's name."""
+    """A checked URDF: links and joints in file order, the root link's name, and the
+    mimic joints that are modelled as such (each resolved to a leader that follows none).
+    """
 
     path: str
     name: str
@@ -112,6 +117,7 @@ class URDFDescription:
     joints: tuple[Joint, ...]
     root: str
     warnings: tuple[tuple[str, type[Warning]], ...] = ()
+    couplings: tuple[Coupling, ...] = ()
 
     def give_warnings(self) -> None:
         """Give the warnings about this file (what was unusual, what was assumed)."""
@@ -153,12 +159,6 @@ def read_urdf(
     _refuse_xacro(path, root)
     links = [reader.link(e) for e in root.findall("link")]
     joints = [reader.joint(e) for e in root.findall("joint")]
-    if reader.mimics:
-        reader.warn(
-            f"<mimic> of joint{'s' * (len(reader.mimics) > 1)} "
-            f"{', '.join(map(repr, reader.mimics))} ignored: each is an independent joint "
-            "(as in Pinocchio's default model)"
-        )
     if reader.padded:
         reader.warn(
             f"{len(reader.padded)} number{'s' * (len(reader.padded) > 1)} with spaces around "
@@ -171,7 +171,9 @@ def read_urdf(
     if not name:
         reader.warn("<robot> has no name: called 'robot'")
     description = URDFDescription(path, name or "robot", tuple(links), tuple(joints), "")
-    description = replace(_check_tree(description), warnings=tuple(reader.warnings))
+    description = _check_tree(description)
+    couplings = _couplings(reader, description.joints)
+    description = replace(description, couplings=couplings, warnings=tuple(reader.warnings))
     if warn_now:
         description.give_warnings()
     return description
@@ -209,7 +211,6 @@ class _Reader:
 
     def __init__(self, path: str):
         self.path = path
-        self.mimics: list[str] = []  # joints with a <mimic>, told in one warning
         self.padded: list[str] = []  # numbers with spaces around them, told in one warning
         self.warnings: list[tuple[str, type[Warning]]] = []
 
@@ -434,8 +435,7 @@ class _Reader:
                 raise self.refuse(
                     where, f"<dynamics {attr}> must be >= 0, got {value!r}", dynamics.line
                 )
-        if self.one(element, "mimic", where) is not None:
-            self.mimics.append(name)
+        mimic = self.mimic(element, name, where)
         return Joint(
             name,
             kind,
@@ -450,6 +450,25 @@ class _Reader:
             damping,
             friction,
             element.line,
+            mimic,
+        )
+
+    def mimic(self, element: Element, name: str, where: str) -> Coupling | None:
+        mimic = self.one(element, "mimic", where)
+        if mimic is None:
+            return None
+        leader = mimic.attrib.get("joint", "").strip()
+        if not leader:
+            self.warn(
+                f"{where} has a <mimic> without a joint attribute (line {mimic.line}): ignored, "
+                f"{name!r} is an independent joint"
+            )
+            return None
+        return Coupling(
+            name,
+            leader,
+            self.optional_number(mimic, "multiplier", where, 1.0),
+            self.optional_number(mimic, "offset", where, 0.0),
         )
 
     def axis(self, element: Element, where: str) -> tuple[float, float, float]:
@@ -480,6 +499,51 @@ def warn(message: str, category: type[Warning] = URDFWarning) -> None:
     while frame is not None and frame.f_code.co_filename.startswith(package):
         frame, level = frame.f_back, level + 1
     warnings.warn(message, category, stacklevel=level)
+
+
+def _couplings(reader: _Reader, joints: tuple[Joint, ...]) -> tuple[Coupling, ...]:
+    """The ``<mimic>`` couplings that can be modelled, each follower's chain resolved to a
+    leader that follows none (q = a1 (a2 q_l + b2) + b1); the others are warned about and
+    their joints left independent.
+    """
+    by_name = {joint.name: joint for joint in joints}
+    usable: dict[str, Coupling] = {}
+    for joint in joints:
+        mimic = joint.mimic
+        if mimic is None:
+            continue
+        target = by_name.get(mimic.leader)
+        if target is None:
+            reason = f"joint {mimic.leader!r} is not in the file"
+        elif target is joint:
+            reason = "it names the joint itself"
+        elif "fixed" in (joint.type, target.type):
+            reason = f"{'it' if joint.type == 'fixed' else repr(target.name)} is a fixed joint"
+        elif "continuous" in (joint.type, target.type):
+            reason = "Pinocchio couples revolute and prismatic joints, not continuous ones"
+        else:
+            usable[joint.name] = mimic
+            continue
+        reader.warn(
+            f"<mimic> of joint {joint.name!r} (line {joint.line}) ignored: {reason}; "
+            f"{joint.name!r} is an independent joint"
+        )
+    resolved = []
+    for name, mimic in usable.items():
+        a, b, leader, chain = mimic.multiplier, mimic.offset, mimic.leader, [name]
+        while leader in usable and leader not in chain:
+            chain.append(leader)
+            up = usable[leader]
+            a, b, leader = a * up.multiplier, a * up.offset + b, up.leader
+        if leader in chain:
+            reader.warn(
+                f"<mimic> of joint {name!r} (line {by_name[name].line}) ignored: the mimic "
+                f"joints {' -> '.join(map(repr, chain))} -> {leader!r} form a loop; "
+                f"{name!r} is an independent joint"
+            )
+            continue
+        resolved.append(Coupling(name, leader, a, b))
+    return tuple(resolved)
 
 
 def _check_tree(description: URDFDescription) -> URDFDescription:

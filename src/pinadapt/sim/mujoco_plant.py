@@ -5,13 +5,17 @@ What is MuJoCo's and what is Pinocchio's:
 
 - The kinematic tree (body placements, joint axes and types) comes from MuJoCo's URDF
   importer (``mujoco.MjModel.from_xml_string``), with ``<visual>``/``<collision>`` dropped
-  (no meshes are read, so ``package://`` paths do not matter), ``<mimic>`` dropped (the
-  Pinocchio model moves mimic joints independently) and ``inertiafromgeom`` off.
+  (no meshes are read, so ``package://`` paths do not matter), ``<mimic>`` dropped and
+  ``inertiafromgeom`` off. A mimic joint the robot models (:mod:`pinadapt.model.mimic`)
+  becomes a MuJoCo joint equality (q_f = a q_l + b, added with ``MjSpec``) as stiff as
+  MuJoCo allows (time constant 2 sub-steps, impedance 0.9999): a soft constraint, so a
+  follower lags its leader by a little where the internal plant holds it exactly.
 - Masses, centres of mass and inertias are written from the Pinocchio model (each moving
   body gets the inertia of its Pinocchio joint, fixed children included; bodies welded to
   the world get none), so both engines simulate the same robot; the payload event rewrites
-  the loaded body at its time. Armature is ``model.armature``; viscous friction is the
-  joint ``damping``, Coulomb friction is ``frictionloss``.
+  the loaded body at its time. Armature is ``model.armature`` (of every joint, followers
+  included); viscous friction is the joint ``damping``, Coulomb friction is
+  ``frictionloss`` (on the joints that move on their own).
 - At construction M(q) and the bias forces C(q, dq) dq + g(q) of MuJoCo are compared with
   Pinocchio's at a few states; a relative difference above 1e-9 is an
   :class:`~pinadapt.errors.EngineMismatchError` naming the joint and body.
@@ -84,7 +88,7 @@ def mujoco_xml(robot: Robot) -> str:
                 link.remove(element)
     moving = set(robot.model.names)
     for joint in root.iter("joint"):
-        for element in joint.findall("mimic"):  # Pinocchio's model moves them freely
+        for element in joint.findall("mimic"):  # the modelled ones: equalities (_compile)
             joint.remove(element)
         if joint.get("type") != "fixed" and joint.get("name") not in moving:
             joint.set("type", "fixed")  # locked in Pinocchio's model (it moves no mass)
@@ -104,23 +108,47 @@ def mujoco_xml(robot: Robot) -> str:
     return ElementTree.tostring(root, encoding="unicode")
 
 
+def _compile(mujoco, robot: Robot) -> Any:
+    """MuJoCo's model of the robot: :func:`mujoco_xml`, and a joint equality per mimic
+    joint the robot models (q_f = a q_l + b), as stiff as MuJoCo allows.
+    """
+    xml = mujoco_xml(robot)
+    if not robot.couplings:
+        return mujoco.MjModel.from_xml_string(xml)
+    spec = mujoco.MjSpec.from_string(xml)
+    for coupling in robot.couplings:
+        equality = spec.add_equality()
+        equality.type, equality.objtype = mujoco.mjtEq.mjEQ_JOINT, mujoco.mjtObj.mjOBJ_JOINT
+        equality.name1, equality.name2 = coupling.follower, coupling.leader
+        equality.data[:5] = [coupling.offset, coupling.multiplier, 0.0, 0.0, 0.0]
+        equality.solref = [1e-9, 1.0]  # raised to 2 time steps by MuJoCo (its safe limit)
+        equality.solimp = [0.9999, 0.9999, 0.001, 0.5, 2.0]
+    return spec.compile()
+
+
 class _Layout:
-    """Where each Pinocchio joint lives in the MuJoCo model: body, qpos and dof addresses."""
+    """Where each Pinocchio joint lives in the MuJoCo model: body, qpos and dof addresses,
+    and G (mj nv, nv), MuJoCo's velocity of a Pinocchio velocity (a follower's row: a).
+    """
 
     def __init__(self, robot: Robot, mj_model: Any):
         model = robot.model
-        if mj_model.nv != model.nv:
+        free = model if robot.mimic is None else robot.mimic.free
+        if mj_model.nv != free.nv:
             raise EngineMismatchError(
                 f"{robot.name}: MuJoCo's model has {mj_model.nv} degrees of freedom, "
-                f"Pinocchio's {model.nv}"
+                f"Pinocchio's {free.nv}"
             )
         names = [mj_model.joint(i).name for i in range(mj_model.njnt)]
         self.joints, self.bodies, self.continuous = [], [], []
         self.dof = np.empty(model.nv, dtype=int)  # MuJoCo dof of each Pinocchio dof
+        self.G = np.zeros((mj_model.nv, model.nv))
         q_index, qpos_index = [], []  # Pinocchio q index, MuJoCo qpos index (1-dof joints)
+        followers = {c.follower: c for c in robot.mimic.couplings} if robot.mimic else {}
+        self.followers = []  # (MuJoCo qpos, Pinocchio q of the leader, a, b)
         for j in range(1, model.njoints):
             name = model.names[j]
-            if name not in names or model.nvs[j] != 1:
+            if name not in names or free.nvs[j] != 1:
                 raise EngineMismatchError(
                     f"{robot.name}: joint {name!r} has no one-dof counterpart in MuJoCo's "
                     f"model (its joints: {names})"
@@ -128,14 +156,27 @@ class _Layout:
             jid = names.index(name)
             self.joints.append(j)
             self.bodies.append(int(mj_model.jnt_bodyid[jid]))
-            self.dof[model.idx_vs[j]] = mj_model.jnt_dofadr[jid]
             qpos = int(mj_model.jnt_qposadr[jid])
+            if name in followers:
+                coupling = followers[name]
+                leader = model.getJointId(coupling.leader)
+                a, b = coupling.multiplier, coupling.offset
+                self.G[mj_model.jnt_dofadr[jid], model.idx_vs[leader]] = a
+                self.followers.append((qpos, model.idx_qs[leader], a, b))
+                continue
+            self.dof[model.idx_vs[j]] = mj_model.jnt_dofadr[jid]
+            self.G[mj_model.jnt_dofadr[jid], model.idx_vs[j]] = 1.0
             if model.nqs[j] == 2:  # continuous: (cos, sin) in Pinocchio, the angle in MuJoCo
                 self.continuous.append((model.idx_qs[j], qpos))
             else:
                 q_index.append(model.idx_qs[j])
                 qpos_index.append(qpos)
         self.q_index, self.qpos = np.array(q_index, int), np.array(qpos_index, int)
+        # MuJoCo dof of each dof of the model without mimic joints (for the armature)
+        self.free_dof = np.array(
+            [mj_model.jnt_dofadr[names.index(free.names[j])] for j in range(1, free.njoints)],
+            dtype=int,
+        )
 
     def body_name(self, mj_model: Any, dof: int) -> str:
         """Name of the MuJoCo body moved by Pinocchio dof ``dof``."""
@@ -146,6 +187,8 @@ class _Layout:
         out[self.qpos] = q[self.q_index]
         for iq, iqpos in self.continuous:
             out[iqpos] = np.arctan2(q[iq + 1], q[iq])
+        for iqpos, iq, a, b in self.followers:
+            out[iqpos] = a * q[iq] + b
 
     def from_qpos(self, qpos: np.ndarray, nq: int) -> np.ndarray:
         """MuJoCo qpos as a Pinocchio configuration (nq,)."""
@@ -181,7 +224,7 @@ class MujocoPlant(Plant):
     ):
         mujoco = self._mj = _mujoco()
         try:
-            self.mj_model = mujoco.MjModel.from_xml_string(mujoco_xml(robot))
+            self.mj_model = _compile(mujoco, robot)
         except ValueError as err:
             raise EngineMismatchError(
                 f"{robot.name}: MuJoCo cannot compile {robot.files.urdf}: {err}"
@@ -201,9 +244,11 @@ class MujocoPlant(Plant):
             mujoco.mjtDisableBit.mjDSBL_LIMIT
         )
         dofs = self.layout.dof
+        m.dof_damping[:], m.dof_frictionloss[:] = 0.0, 0.0  # a follower's: on its leader
         m.dof_damping[dofs] = self.friction.viscous
         m.dof_frictionloss[dofs] = self.friction.coulomb
-        m.dof_armature[dofs] = np.asarray(robot.model.armature, dtype=float)
+        free = robot.model if robot.mimic is None else robot.mimic.free
+        m.dof_armature[self.layout.free_dof] = np.asarray(free.armature, dtype=float)
         self._use_stage(0)
         self.check_against_pinocchio()
         self.reset(robot.q0, np.zeros(robot.nv))
@@ -251,18 +296,21 @@ class MujocoPlant(Plant):
         ]
         worst = 0.0
         M_mj = np.empty((m.nv, m.nv))
-        dofs = self.layout.dof
+        G = self.layout.G
         for q, v in cases:
             self.layout.to_qpos(q, d.qpos)
-            d.qvel[dofs] = v
+            d.qvel[:] = G @ v
             self._mj.mj_forward(m, d)
             _full_mass_matrix(self._mj, m, d, M_mj)
-            M_pin = pin.crba(robot.model, pin_data, q)
-            M_pin = np.triu(M_pin) + np.triu(M_pin, 1).T
-            bias_pin = pin.rnea(robot.model, pin_data, q, v, np.zeros(robot.nv))
+            M_pin = robot.mass_matrix(q)
+            bias_pin = (
+                pin.rnea(robot.model, pin_data, q, v, np.zeros(robot.nv))
+                if robot.mimic is None
+                else robot.mimic.bias(q, v)
+            )
             for what, ours, theirs in (
-                ("mass matrix", M_mj[np.ix_(dofs, dofs)], M_pin),
-                ("bias forces", d.qfrc_bias[dofs], bias_pin),
+                ("mass matrix", G.T @ M_mj @ G, M_pin),
+                ("bias forces", G.T @ d.qfrc_bias, bias_pin),
             ):
                 scale = max(float(np.abs(theirs).max()), 1e-300)
                 error = np.abs(ours - theirs).reshape(robot.nv, -1).max(axis=1) / scale
@@ -282,7 +330,7 @@ class MujocoPlant(Plant):
         super().reset(q, dq, t)
         self._mj.mj_resetData(self.mj_model, self.mj_data)
         self.layout.to_qpos(self.q, self.mj_data.qpos)
-        self.mj_data.qvel[self.layout.dof] = self.dq
+        self.mj_data.qvel[:] = self.layout.G @ self.dq
         if self._mj_stage >= 0:
             self._use_stage(self.stage(self.t))
 

@@ -18,6 +18,7 @@ import pinocchio as pin
 from ..compiled import choose, make_rk4, unavailable_reason, warn_unavailable
 from ..errors import CompiledUnavailableError, InputError, SimulationError
 from ..model.friction import JointFriction
+from ..model.mimic import MimicMap
 from ..model.robot import Robot
 from ..validation import vector
 from .perturbations import Payload, SineDisturbance
@@ -93,7 +94,12 @@ class Plant:
         if not isinstance(substeps, int | np.integer) or substeps < 1:
             raise InputError(f"substeps must be a positive integer, got {substeps!r}")
         self.substeps = int(substeps)
-        self._datas = [stage.model.createData() for _, stage in self._stages]
+        # Pinocchio's ABA refuses mimic joints: the stage's MimicMap stands in for its data
+        self._datas = [
+            stage.model.createData() if stage.mimic is None else stage.mimic
+            for _, stage in self._stages
+        ]
+        self._aba = pin.aba if robot.mimic is None else _coupled_acceleration
         self._stage_start, self._stage_end = np.inf, -np.inf
         self._current = (robot, self._datas[0])  # replaced at the first _stage_at
         self._current_index = 0
@@ -379,22 +385,31 @@ class Plant:
             )
         V, A = self._stage_velocities, self._stage_accelerations  # rows: the 4 stages
         V[0] = v
-        A[0] = pin.aba(model, data, q, v, self._load(start, v))
+        A[0] = self._aba(model, data, q, v, self._load(start, v))
         np.multiply(A[0], half, out=V[1])
         V[1] += v
-        A[1] = pin.aba(
+        A[1] = self._aba(
             model, data, pin.integrate(model, q, half * v), V[1], self._load(middle, V[1])
         )
         np.multiply(A[1], half, out=V[2])
         V[2] += v
-        A[2] = pin.aba(
+        A[2] = self._aba(
             model, data, pin.integrate(model, q, half * V[1]), V[2], self._load(middle, V[2])
         )
         np.multiply(A[2], h, out=V[3])
         V[3] += v
-        A[3] = pin.aba(model, data, pin.integrate(model, q, h * V[2]), V[3], self._load(end, V[3]))
+        A[3] = self._aba(
+            model, data, pin.integrate(model, q, h * V[2]), V[3], self._load(end, V[3])
+        )
         weights = self._rk4_weights * h  # h/6 (1, 2, 2, 1)
         return pin.integrate(model, q, weights @ V), v + weights @ A
+
+
+def _coupled_acceleration(
+    model: pin.Model, mimic: MimicMap, q: np.ndarray, v: np.ndarray, tau: np.ndarray
+) -> np.ndarray:
+    """``pinocchio.aba``'s stand-in for a robot with mimic joints."""
+    return mimic.acceleration(q, v, tau)
 
 
 def make_plant(kind: str, robot: Robot, **options) -> Plant:

@@ -7,7 +7,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 import scipy.optimize
 
 from ..model.base_parameters import BaseParameters
@@ -40,7 +39,7 @@ class IdentificationMatrix:
     """
 
     def __init__(self, robot: Robot, base: BaseParameters):
-        self.model, self.data = robot.model, robot.model.createData()
+        self.regressor = robot.dynamics_regressor
         self.nv, self.rank = robot.nv, base.rank
         self.with_armature = robot.dynamics_regressor.with_armature
         self.columns = base.independent
@@ -52,7 +51,7 @@ class IdentificationMatrix:
         W = np.zeros((len(q) * nv, r + 2 * nv))
         for k, (qk, vk, ak) in enumerate(zip(q, dq, ddq, strict=True)):
             block = W[k * nv : (k + 1) * nv]
-            Y = pin.computeJointTorqueRegressor(self.model, self.data, qk, vk, ak)
+            Y = self.regressor.joint_torque_regressor(qk, vk, ak)
             if self.with_armature:
                 Y = np.hstack([Y, np.diag(ak)])
             block[:, :r] = Y[:, self.columns]

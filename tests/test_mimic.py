@@ -1,0 +1,301 @@
+"""Mimic joints: a URDF <mimic> joint moves with its leader.
+
+The coupled robot is checked against references that do not use pinadapt's coupling map:
+Pinocchio's own model of the file without mimic joints, at a configuration solved by hand
+from the file's relations (kinematics, kinetic and potential energy), the Christoffel
+symbols of Pinocchio's mimic CRBA by finite differences (the Slotine-Li regressor), and
+Pinocchio's mimic RNEA (the plant's forward dynamics). Pinocchio 4.1's mimic CRBA is right
+only on a fresh Data (its repeated calls drift: the test below shows it), so the mass
+matrix is Pinocchio's CRBA of the model without mimic joints, through G.
+"""
+
+import re
+import warnings
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import pinadapt
+from helpers import chain_urdf
+from pinadapt.errors import CompiledUnavailableError, InputError, URDFError, URDFWarning
+from pinadapt.model.building import captured_output
+from pinadapt.model.regressor import SlotineLiRegressor
+from pinadapt.model.urdf import read_urdf
+
+
+def with_mimics(text, mimics):
+    """``text`` with ``<mimic>`` elements: (follower, leader, multiplier, offset) each."""
+    for follower, leader, a, b in mimics:
+        element = f'<mimic joint="{leader}" multiplier="{a!r}" offset="{b!r}"/>'
+        text, count = re.subn(
+            rf'(<joint name="{follower}" .*?)(</joint>)', rf"\1{element}\2", text, flags=re.S
+        )
+        assert count == 1
+    return text
+
+
+def random_coupled_urdf(rng):
+    """A chain of 4-6 revolute / prismatic joints, 1-3 of them mimic joints of random
+    multiplier and offset: a leader may come before or after its follower, and chains of
+    mimic joints occur (a leader is earlier in a random order, so there is no loop).
+    """
+    n = int(rng.integers(4, 7))
+    kinds = list(rng.choice(["revolute", "prismatic"], n))
+    masses = list(rng.uniform(0.5, 3.0, n))
+    inertias = [tuple(rng.uniform(0.01, 0.05, 3)) for _ in range(n)]
+    text = chain_urdf(kinds, masses, inertias)
+    order = rng.permutation(n)
+    followers = rng.choice(np.arange(1, n), int(rng.integers(1, 4)), replace=False)
+    mimics = []
+    for position in followers:
+        follower, leader = order[position], order[rng.integers(0, position)]
+        a = float(rng.choice([-1, 1]) * rng.uniform(0.5, 2.0))
+        mimics.append(
+            (f"joint{follower + 1}", f"joint{leader + 1}", a, float(rng.uniform(-0.3, 0.3)))
+        )
+    return with_mimics(text, mimics), mimics
+
+
+def load(write_urdf, text):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", URDFWarning)
+        return pinadapt.load_robot(write_urdf(text))
+
+
+def by_hand(robot, mimics, q, v):
+    """Every joint's position and speed {name: (q, v)} from the robot's own coordinates and
+    the file's relations q_f = a q_l + b, solved forwards or backwards as they come.
+    """
+    names = robot.joint_names
+    known = {name: (q[i], v[i]) for i, name in enumerate(names)}
+    while len(known) < len(names) + len(mimics):
+        for follower, leader, a, b in mimics:
+            if leader in known and follower not in known:
+                ql, vl = known[leader]
+                known[follower] = (a * ql + b, a * vl)
+            elif follower in known and leader not in known:
+                qf, vf = known[follower]
+                known[leader] = ((qf - b) / a, vf / a)
+    return known
+
+
+def free_state(free, known):
+    """(q, v) of Pinocchio's model without mimic joints from {joint: (q, v)} (1-DOF joints)."""
+    q, v = np.empty(free.nq), np.empty(free.nv)
+    for j in range(1, free.njoints):
+        q[free.idx_qs[j]], v[free.idx_vs[j]] = known[free.names[j]]
+    return q, v
+
+
+def christoffel_torque(robot, q, dq, dq_r, ddq_r, h=1e-6):
+    """M ddq_r + C(q, dq) dq_r + g with C from the Christoffel symbols of M (central
+    differences of Pinocchio's mimic CRBA) and g from the regressor at rest.
+    """
+    n = robot.nv
+    dM = np.empty((n, n, n))  # dM[k] = dM/dq_k
+    for k in range(n):
+        step = np.zeros(n)
+        step[k] = h
+        dM[k] = (
+            robot.mass_matrix(robot.integrate(q, step))
+            - robot.mass_matrix(robot.integrate(q, -step))
+        ) / (2 * h)
+    # C_ij = sum_k 1/2 (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) dq_k
+    C = 0.5 * (
+        np.einsum("kij,k->ij", dM, dq)
+        + np.einsum("jik,k->ij", dM, dq)
+        - np.einsum("ijk,k->ij", dM, dq)
+    )
+    return robot.mass_matrix(q) @ ddq_r + C @ dq_r
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_a_coupled_chain_moves_as_its_file_says(write_urdf, seed):
+    rng = np.random.default_rng(seed)
+    text, mimics = random_coupled_urdf(rng)
+    robot = load(write_urdf, text)
+    with captured_output():
+        free = pin.buildModelFromXML(text)  # Pinocchio's own reading, mimic joints free
+    assert robot.nv == free.nv - len(mimics)
+    data, free_data = robot.model.createData(), free.createData()
+    theta = robot.parameters()
+    for _ in range(3):
+        q = robot.integrate(robot.q0, rng.uniform(-1, 1, robot.nv))
+        dq, dq_r, ddq_r = rng.normal(size=(3, robot.nv))
+        qf, vf = free_state(free, by_hand(robot, mimics, q, dq))
+        # kinematics: every frame where the free model puts it
+        pin.framesForwardKinematics(robot.model, data, q)
+        pin.framesForwardKinematics(free, free_data, qf)
+        for i in range(len(free.frames)):
+            np.testing.assert_allclose(
+                data.oMf[i].homogeneous, free_data.oMf[i].homogeneous, atol=1e-12
+            )
+        # kinetic energy 1/2 dq' M dq, and g = dV/dq
+        kinetic = pin.computeKineticEnergy(free, free_data, qf, vf)
+        assert 0.5 * dq @ robot.mass_matrix(q) @ dq == pytest.approx(kinetic, rel=1e-12)
+        gravity = np.empty(robot.nv)
+        for k in range(robot.nv):
+            step = np.zeros(robot.nv)
+            step[k] = 1e-6
+            up, down = (
+                free_state(free, by_hand(robot, mimics, robot.integrate(q, s), dq))[0]
+                for s in (step, -step)
+            )
+            gravity[k] = (
+                pin.computePotentialEnergy(free, free_data, up)
+                - pin.computePotentialEnergy(free, free_data, down)
+            ) / 2e-6
+        zero = np.zeros(robot.nv)
+        scale = 1 + np.abs(gravity).max()
+        np.testing.assert_allclose(
+            robot.regressor(q, zero, zero, zero) @ theta, gravity, atol=1e-7 * scale
+        )
+        # the Slotine-Li regressor: M ddq_r + C(q, dq) dq_r + g, C of the coupled metric
+        expected = christoffel_torque(robot, q, dq, dq_r, ddq_r) + gravity
+        Y = robot.regressor(q, dq, dq_r, ddq_r)
+        np.testing.assert_allclose(Y @ theta, expected, atol=1e-6 * (1 + np.abs(expected).max()))
+        # the plant's acceleration is Pinocchio's mimic inverse dynamics inverted
+        tau = rng.normal(size=robot.nv)
+        a = robot.mimic.acceleration(q, dq, tau)
+        fresh = robot.model.createData()  # Pinocchio's mimic algorithms keep state in Data
+        np.testing.assert_allclose(pin.rnea(robot.model, fresh, q, dq, a), tau, atol=1e-9)
+
+
+def test_chains_are_resolved_to_the_leader_that_follows_none(tmp_path):
+    text = with_mimics(
+        chain_urdf(["revolute"] * 4),
+        [("joint3", "joint2", 2.0, 0.1), ("joint2", "joint1", -0.5, 0.2)],
+    )
+    couplings = read_urdf(tmp_path / "a.urdf", text).couplings
+    # q3 = 2 (-0.5 q1 + 0.2) + 0.1 = -q1 + 0.5
+    assert {(c.follower, c.leader) for c in couplings} == {
+        ("joint3", "joint1"),
+        ("joint2", "joint1"),
+    }
+    (third,) = [c for c in couplings if c.follower == "joint3"]
+    assert third.multiplier == pytest.approx(-1.0) and third.offset == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize(
+    "kinds, mimics, pattern",
+    [
+        (
+            ["revolute"] * 2,
+            [("joint2", "nope", 1.0, 0.0)],
+            "joint2.*ignored: joint 'nope' is not in the file",
+        ),
+        (
+            ["revolute"] * 2,
+            [("joint2", "joint2", 1.0, 0.0)],
+            "joint2.*ignored: it names the joint itself",
+        ),
+        (
+            ["revolute", "fixed", "revolute"],
+            [("joint3", "joint2", 1.0, 0.0)],
+            "'joint2' is a fixed joint",
+        ),
+        (["continuous", "revolute"], [("joint2", "joint1", 1.0, 0.0)], "not continuous ones"),
+        (
+            ["revolute"] * 3,
+            [("joint2", "joint3", 1.0, 0.0), ("joint3", "joint2", 1.0, 0.0)],
+            "form a loop",
+        ),
+    ],
+)
+def test_a_mimic_that_cannot_be_modelled_warns_and_leaves_the_joint_free(
+    write_urdf, kinds, mimics, pattern
+):
+    text = with_mimics(chain_urdf(kinds), mimics)
+    with pytest.warns(URDFWarning, match=pattern):
+        robot = pinadapt.load_robot(write_urdf(text))
+    moving = [k for k in kinds if k != "fixed"]
+    assert robot.nv == len(moving) and robot.couplings == ()
+
+
+def test_a_mimic_without_joint_warns_and_a_bad_multiplier_is_refused(write_urdf):
+    text = chain_urdf(["revolute"] * 2).replace("</joint>", "<mimic/></joint>", 2)
+    with pytest.warns(URDFWarning, match="joint 'joint1' has a <mimic> without a joint attribute"):
+        assert pinadapt.load_robot(write_urdf(text)).nv == 2
+    bad = with_mimics(chain_urdf(["revolute"] * 2), [("joint2", "joint1", 1.0, 0.0)]).replace(
+        'multiplier="1.0"', 'multiplier="inf"'
+    )
+    with pytest.raises(URDFError, match="joint 'joint2'.*multiplier"):
+        pinadapt.load_robot(write_urdf(bad))
+
+
+def test_a_follower_before_its_leader_coordinates_the_group(write_urdf):
+    text = with_mimics(chain_urdf(["revolute"] * 3), [("joint1", "joint3", -2.0, 0.4)])
+    with pytest.warns(URDFWarning, match="coordinated by 'joint1', the first of them"):
+        robot = pinadapt.load_robot(write_urdf(text))
+    assert robot.joint_names == ["joint1", "joint2"]
+    # q1 = -2 q3 + 0.4, so q3 = -0.5 q1 + 0.2
+    (coupling,) = robot.mimic.couplings
+    assert (coupling.follower, coupling.leader) == ("joint3", "joint1")
+    assert (coupling.multiplier, coupling.offset) == pytest.approx((-0.5, 0.2))
+
+
+def test_a_followers_friction_armature_and_limits_act_on_its_leader(write_urdf):
+    text = with_mimics(
+        chain_urdf(["revolute", "revolute", "prismatic"], damping=0.1, friction=0.3),
+        [("joint3", "joint2", -2.0, 0.5)],
+    )
+    # joint3 in [-2, 2] m and 5 m/s: q2 = (q3 - 0.5) / -2 in [-0.75, 1.25], |dq2| <= 2.5
+    robot = load(write_urdf, text)
+    np.testing.assert_allclose(robot.damping, [0.1, 0.1 + 4 * 0.1])
+    np.testing.assert_allclose(robot.coulomb_friction, [0.3, 0.3 + 2 * 0.3])
+    lower, upper = robot.position_limits()
+    np.testing.assert_allclose(lower, [-2, -0.75])
+    np.testing.assert_allclose(upper, [2, 1.25])
+    np.testing.assert_allclose(robot.velocity_limit, [5, 2.5])
+    free, q0 = robot.uncoupled()
+    free.armature = np.array([0.0, 0.01, 0.02])
+    heavy = pinadapt.Robot("x", free, robot.files, q0, robot.couplings)
+    np.testing.assert_allclose(heavy.model.armature, [0.0, 0.01 + 4 * 0.02])
+    # and M includes it: the coupled M's (1, 1) entry grows by exactly 0.01 + 4 x 0.02
+    assert heavy.mass_matrix(heavy.q0)[1, 1] - robot.mass_matrix(robot.q0)[1, 1] == pytest.approx(
+        0.09
+    )
+
+
+def test_holding_a_leader_holds_its_followers_and_a_follower_alone_is_refused():
+    robot = pinadapt.load_robot("panda")
+    held = robot.with_locked_joints(["panda_finger_joint1"])
+    assert held.nv == 7 and held.mimic is None
+    with pytest.raises(InputError, match="'panda_finger_joint2' moves with 'panda_finger_joint1'"):
+        robot.with_locked_joints(["panda_finger_joint2"])
+
+
+def test_copies_keep_the_coupling(rng):
+    robot = pinadapt.load_robot("panda")
+    heavier = robot.with_payload(1.0, "panda_link7").with_scaled_inertia(2.0)
+    assert heavier.nv == robot.nv == 8 and heavier.couplings == robot.couplings
+    np.testing.assert_array_equal(heavier.q0, robot.q0)
+    q = robot.integrate(robot.q0, rng.uniform(-1, 1, 8))
+    assert np.all(np.diag(heavier.mass_matrix(q)) > np.diag(robot.mass_matrix(q)))
+
+
+def test_the_compiled_forms_refuse_mimic_joints_and_name_them():
+    pytest.importorskip("pinadapt_compiled")
+    robot = pinadapt.load_robot("panda")
+    with pytest.raises(CompiledUnavailableError, match="mimic joints"):
+        pinadapt.AdaptiveController(robot, K=10, Lambda=5, compiled=True)
+    with pytest.raises(CompiledUnavailableError, match="mimic joints"):
+        pinadapt.Plant(robot, compiled=True)
+    with pytest.raises(InputError, match="mimic joints"):
+        SlotineLiRegressor(robot.model)
+
+
+def test_pinocchio_mimic_crba_drifts_on_a_reused_data(write_urdf):
+    """Why pinadapt does not call Pinocchio's CRBA on a mimic model: a second call with the
+    same Data gives another M (Pinocchio 4.1.0). When this fails, Pinocchio is fixed and the
+    mimic model's own CRBA can be used again.
+    """
+    rng = np.random.default_rng(0)
+    robot = load(write_urdf, random_coupled_urdf(rng)[0])
+    data = robot.model.createData()
+    q = robot.integrate(robot.q0, rng.uniform(-1, 1, robot.nv))
+    fresh = pin.crba(robot.model, robot.model.createData(), q)
+    pin.crba(robot.model, data, robot.integrate(q, np.ones(robot.nv)))
+    assert np.abs(pin.crba(robot.model, data, q) - fresh).max() > 1e-3
+    np.testing.assert_allclose(robot.mass_matrix(q), fresh, atol=1e-12)

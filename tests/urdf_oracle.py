@@ -19,7 +19,9 @@ indefinite moving body are refused. The reading gives
   no moving joint), so that only a clean error is right.
 
 The meaning is expressed the way Pinocchio builds a fixed-base model, so it can be compared
-with ``robot.model`` field by field: bodies attached by fixed joints are merged into the
+with ``robot.uncoupled()`` (the model before ``<mimic>`` joints are coupled to their
+leaders, which tests/test_mimic.py checks) field by field: bodies attached by fixed joints
+are merged into the
 moving joint that carries them, joint placements are relative to the parent moving joint.
 """
 
@@ -507,13 +509,13 @@ except pinadapt.PinadaptError as err:
     error = {"kind": "pinadapt-error", "type": type(err).__name__, "message": str(err)}
     print("@@RESULT " + json.dumps(error))
     sys.exit(3)
-m = robot.model
+m, q0 = robot.uncoupled()  # the file's joints; the <mimic> coupling: tests/test_mimic.py
 joints, bodies = [], {}
 for j in range(1, m.njoints):
     jm = m.joints[j]
     jd = jm.createData()
     iq, iv = m.idx_qs[j], m.idx_vs[j]
-    q = np.asarray(robot.q0)[iq:iq + m.nqs[j]]
+    q = np.asarray(q0)[iq:iq + m.nqs[j]]
     jm.calc(jd, q)
     S = np.asarray(jd.S, dtype=float).ravel().tolist() if m.nvs[j] == 1 else []
     joints.append(dict(name=m.names[j], shortname=jm.shortname(), S=S, nq=int(m.nqs[j]),

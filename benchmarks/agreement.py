@@ -25,6 +25,9 @@ from pinadapt.studies.scenario import Scenario, build_controllers, build_scenari
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from helpers import random_state  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import bench  # noqa: E402
+
 ROBOTS = ["two_link", "ur5", "panda", "double_pendulum_continuous", "talos_arm"]
 LAWS = ["exponential", "slotine-li"]
 DURATION = 3.0
@@ -83,7 +86,7 @@ def main() -> None:
         "controller+plant / controller / plant [N m] (largest |tau|, largest |d dq|)"
     )
     for name in robots:
-        robot = pinadapt.load_robot(name)
+        robot = bench.independent_joints(pinadapt.load_robot(name))
         for law in LAWS:
             python = closed_loop(robot, law, False, False)
             loops = [closed_loop(robot, law, *parts) for parts in ((1, 1), (1, 0), (0, 1))]

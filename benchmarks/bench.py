@@ -388,10 +388,25 @@ def load_robots(notes: list[str]) -> dict:
     robots = {}
     for name in ROBOTS:
         try:
-            robots[name] = pinadapt.load_robot(name)
+            robots[name] = independent_joints(pinadapt.load_robot(name), notes)
         except Exception as err:  # noqa: BLE001
             notes.append(f"{name}: cannot load: {err!r}")
     return robots
+
+
+def independent_joints(robot, notes: list[str] | None = None):
+    """The robot with its mimic joints moving on their own (Panda: the 9-joint chain), as
+    in every run before pinadapt coupled them: the compiled period has no mimic form, and
+    the Python and compiled columns must time the same robot.
+    """
+    if getattr(robot, "mimic", None) is None:
+        return robot
+    if notes is not None:
+        notes.append(
+            f"{robot.name}: its mimic joints move on their own here ({robot.name} as a chain)"
+        )
+    model, q0 = robot.uncoupled()
+    return pinadapt.Robot(robot.name, model, robot.files, q0)
 
 
 # ---------------------------------------------------------------------------------------------

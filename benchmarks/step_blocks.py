@@ -43,7 +43,7 @@ BLOCKS = (
 
 
 def main(robot_name: str = "ur5", law: str = "exponential", periods: int = 20000) -> None:
-    robot = pinadapt.load_robot(robot_name)
+    robot = bench.independent_joints(pinadapt.load_robot(robot_name))
     states = bench.random_states(robot, np.random.default_rng(bench.SEED), bench.N_STATES)
     rows = bench.regressor_inputs(robot, states)
     ctrl = pinadapt.AdaptiveController(

@@ -194,3 +194,30 @@ def test_joints_locked_in_pinocchio_are_fixed_in_mujoco():
     plant = MujocoPlant(locked)
     assert plant.mj_model.nv == locked.nv == robot.nv - 2
     assert plant.check_against_pinocchio(states=5) < 1e-12
+
+
+def test_a_mimic_joint_follows_its_leader_in_mujoco():
+    """Panda's second finger is a MuJoCo joint equality: driven for 0.5 s, it stays on
+    q_f = a q_l + b to 1e-6 m, and MuJoCo moves as the internal plant, which holds it exactly.
+    """
+    panda = pinadapt.load_robot("panda")
+    (coupling,) = panda.couplings
+    ours, theirs = Plant(panda, compiled=False), MujocoPlant(panda)
+    joints = [theirs.mj_model.joint(i).name for i in range(theirs.mj_model.njnt)]
+    follower, leader = (
+        theirs.mj_model.jnt_qposadr[joints.index(name)]
+        for name in (coupling.follower, coupling.leader)
+    )
+    hold = panda.mimic.bias(panda.q0, np.zeros(panda.nv))
+    worst = 0.0
+    for k in range(500):
+        tau = hold + 0.5 * np.sin(2 * np.pi * k * 1e-3) * np.r_[np.ones(7), 20.0]
+        ours.advance(tau, 1e-3)
+        theirs.advance(tau, 1e-3)
+        qpos = theirs.mj_data.qpos
+        worst = max(
+            worst, abs(qpos[follower] - coupling.multiplier * qpos[leader] - coupling.offset)
+        )
+    assert worst < 1e-6
+    assert abs(ours.q[-1] - panda.q0[-1]) > 1e-3  # the fingers did move
+    np.testing.assert_allclose(theirs.q, ours.q, atol=1e-4)

@@ -20,6 +20,7 @@ import pinadapt
 from helpers import chain_urdf
 from pinadapt.errors import CompiledUnavailableError, InputError, URDFError, URDFWarning
 from pinadapt.model.building import captured_output
+from pinadapt.model.mimic import Coupling
 from pinadapt.model.regressor import SlotineLiRegressor
 from pinadapt.model.urdf import read_urdf
 
@@ -215,8 +216,14 @@ def test_a_mimic_that_cannot_be_modelled_warns_and_leaves_the_joint_free(
 
 def test_a_mimic_without_joint_warns_and_a_bad_multiplier_is_refused(write_urdf):
     text = chain_urdf(["revolute"] * 2).replace("</joint>", "<mimic/></joint>", 2)
-    with pytest.warns(URDFWarning, match="joint 'joint1' has a <mimic> without a joint attribute"):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         assert pinadapt.load_robot(write_urdf(text)).nv == 2
+    said = [str(w.message) for w in caught if w.category is URDFWarning]
+    for joint in ("joint1", "joint2"):
+        assert (
+            sum(f"joint '{joint}' has a <mimic> without a joint attribute" in m for m in said) == 1
+        )
     bad = with_mimics(chain_urdf(["revolute"] * 2), [("joint2", "joint1", 1.0, 0.0)]).replace(
         'multiplier="1.0"', 'multiplier="inf"'
     )
@@ -299,3 +306,20 @@ def test_pinocchio_mimic_crba_drifts_on_a_reused_data(write_urdf):
     pin.crba(robot.model, data, robot.integrate(q, np.ones(robot.nv)))
     assert np.abs(pin.crba(robot.model, data, q) - fresh).max() > 1e-3
     np.testing.assert_allclose(robot.mass_matrix(q), fresh, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "coupling, pattern",
+    [
+        (Coupling("joint2", "nope"), "leader 'nope' is not a joint"),
+        (Coupling("joint1", "joint2", float("nan")), "is not finite"),
+    ],
+)
+def test_couplings_given_from_python_are_checked(write_urdf, coupling, pattern):
+    free, q0 = load(write_urdf, chain_urdf(["revolute", "revolute", "continuous"])).uncoupled()
+    with pytest.raises(InputError, match=pattern):
+        pinadapt.Robot("x", free, None, q0, [coupling])
+    with pytest.raises(InputError, match="'joint3' is not a joint of one coordinate"):
+        pinadapt.Robot("x", free, None, q0, [Coupling("joint3", "joint1")])
+    with pytest.raises(InputError, match="coupled twice"):
+        pinadapt.Robot("x", free, None, q0, [Coupling("joint2", "joint1")] * 2)

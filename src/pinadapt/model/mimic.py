@@ -30,12 +30,15 @@ itself, for every URDF of example-robot-data), the others expressed through it.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 from scipy.linalg import cho_factor, cho_solve
+
+from ..errors import InputError
 
 
 @dataclass(frozen=True)
@@ -69,6 +72,7 @@ class MimicMap:
     """
 
     def __init__(self, free: pin.Model, couplings: Sequence[Coupling]):
+        _check(free, couplings)
         self.free = free
         self.notes: list[str] = []
         self.couplings = self._ordered(free, couplings)
@@ -194,6 +198,29 @@ class MimicMap:
                 )
         model.velocityLimit = limits
         model.lowerPositionLimit, model.upperPositionLimit = lower, upper
+
+
+def _check(free: pin.Model, couplings: Sequence[Coupling]) -> None:
+    """Raise InputError unless each coupling joins two 1-DOF joints of ``free`` (one
+    coordinate each), with a finite multiplier and offset, and no follower is coupled twice
+    or leads another.
+    """
+    followers = [c.follower for c in couplings]
+    for coupling in couplings:
+        for role, name in (("follower", coupling.follower), ("leader", coupling.leader)):
+            j = free.getJointId(name) if free.existJointName(name) else 0
+            if j == 0 or free.nqs[j] != 1 or free.nvs[j] != 1:
+                raise InputError(
+                    f"mimic {role} {name!r} is not a joint of one coordinate in the model"
+                )
+        if not (math.isfinite(coupling.multiplier) and math.isfinite(coupling.offset)):
+            raise InputError(f"mimic joint {coupling.follower!r}: {coupling} is not finite")
+        if followers.count(coupling.follower) > 1 or coupling.leader in followers:
+            raise InputError(
+                f"mimic joint {coupling.follower!r} is coupled twice or its leader "
+                f"{coupling.leader!r} follows another joint: give each follower once, with "
+                "the leader that follows none"
+            )
 
 
 def has_mimic(model: pin.Model) -> bool:

@@ -113,10 +113,10 @@ def _compile(mujoco, robot: Robot) -> Any:
     joint the robot models (q_f = a q_l + b), as stiff as MuJoCo allows.
     """
     xml = mujoco_xml(robot)
-    if not robot.couplings:
+    if robot.mimic is None:
         return mujoco.MjModel.from_xml_string(xml)
     spec = mujoco.MjSpec.from_string(xml)
-    for coupling in robot.couplings:
+    for coupling in robot.mimic.couplings:
         equality = spec.add_equality()
         equality.type, equality.objtype = mujoco.mjtEq.mjEQ_JOINT, mujoco.mjtObj.mjOBJ_JOINT
         equality.name1, equality.name2 = coupling.follower, coupling.leader

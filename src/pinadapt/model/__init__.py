@@ -6,13 +6,16 @@ from .base_parameters import BaseParameters, BaseRegressor
 from .files import RobotFiles, robot_names
 from .friction import JointFriction, friction_regressor, sign
 from .loading import load_robot
+from .mimic import Coupling, MimicMap
 from .regressor import Regressor, SlotineLiRegressor
 from .robot import Robot
 
 __all__ = [
     "BaseParameters",
     "BaseRegressor",
+    "Coupling",
     "JointFriction",
+    "MimicMap",
     "Regressor",
     "Robot",
     "RobotFiles",

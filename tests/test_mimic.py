@@ -323,3 +323,20 @@ def test_couplings_given_from_python_are_checked(write_urdf, coupling, pattern):
         pinadapt.Robot("x", free, None, q0, [Coupling("joint3", "joint1")])
     with pytest.raises(InputError, match="coupled twice"):
         pinadapt.Robot("x", free, None, q0, [Coupling("joint2", "joint1")] * 2)
+
+
+def test_a_singular_mass_matrix_gives_nan_not_a_linear_algebra_error(write_urdf):
+    """A coupled chain whose leader and follower move no mass: the acceleration is NaN (the
+    plant then stops with its own message), as Pinocchio's ABA gives non-finite numbers.
+    """
+    text = with_mimics(
+        chain_urdf(
+            ["revolute"] * 3,
+            masses=[2.0, 0.0, 0.0],
+            inertias=[(0.02, 0.03, 0.04)] + [(0, 0, 0)] * 2,
+        ),
+        [("joint3", "joint2", 1.0, 0.0)],
+    )
+    robot = load(write_urdf, text)
+    a = robot.mimic.acceleration(robot.q0, np.zeros(2), np.ones(2))
+    assert np.isnan(a).all()

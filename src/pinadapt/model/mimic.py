@@ -123,8 +123,13 @@ class MimicMap:
         return self.G.T @ h
 
     def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """M(q)^-1 (tau - C(q, v) v - g(q)) (nv,), by a Cholesky solve."""
-        factor = cho_factor(self.mass_matrix(q), check_finite=False)
+        """M(q)^-1 (tau - C(q, v) v - g(q)) (nv,), by a Cholesky solve; NaN where M(q) is not
+        positive definite (as ABA gives non-finite numbers there; the plant names them).
+        """
+        try:
+            factor = cho_factor(self.mass_matrix(q), check_finite=False)
+        except np.linalg.LinAlgError:
+            return np.full(self.model.nv, np.nan)
         return cho_solve(factor, tau - self.bias(q, v), check_finite=False)
 
     def reduced(self, q_free: np.ndarray) -> np.ndarray:

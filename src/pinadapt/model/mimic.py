@@ -13,15 +13,15 @@ is linear with a constant G, so the virtual work and the Lagrangian reduce exact
     g(q) = G' g_free(q_free),      Y(q, dq, dq_r, ddq_r) = G' Y_free(q_free, G dq, G dq_r, G ddq_r),
 
 and a follower's viscous friction d_f, Coulomb friction F_f and armature I_f act on its
-coordinate as a^2 d_f, |a| F_f and a^2 I_f. Pinocchio's mimic joints
+coordinate as a^2 d_f, abs(a) F_f and a^2 I_f. Pinocchio's mimic joints
 (``pinocchio.transformJointIntoMimic``) give the kinematics, the mass matrix and the
 recursive Newton-Euler terms of the coupled model, but its ABA and joint-torque regressor
 refuse mimic joints, its Coriolis matrix of a mimic model is not the Christoffel form
 (Mdot - 2C is not skew), and its CRBA is right only on a fresh ``Data`` (measured, Pinocchio
 4.1.0). pinadapt therefore takes from the coupled model only its kinematics, and computes
-the dynamics by the forms above on the model without mimic joints: :meth:`MimicMap.
-mass_matrix`, :meth:`MimicMap.bias`, :meth:`MimicMap.acceleration` and the regressor
-(:class:`~pinadapt.model.regressor.SlotineLiRegressor`).
+the dynamics by the forms above on the model without mimic joints:
+:meth:`MimicMap.mass_matrix`, :meth:`MimicMap.bias`, :meth:`MimicMap.acceleration` and the
+regressor (:class:`~pinadapt.model.regressor.SlotineLiRegressor`).
 
 Pinocchio needs a follower to come after its leader in the model's joint order: a group of
 joints that move together is coordinated by its first joint in that order (the leader

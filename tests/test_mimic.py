@@ -38,13 +38,14 @@ def with_mimics(text, mimics):
 
 def random_coupled_urdf(rng):
     """A chain of 4-6 revolute / prismatic joints, 1-3 of them mimic joints of random
-    multiplier and offset: a leader may come before or after its follower, and chains of
-    mimic joints occur (a leader is earlier in a random order, so there is no loop).
+    multiplier and offset, then a continuous joint (two coordinates): a leader may come
+    before or after its follower, and chains of mimic joints occur (a leader is earlier in
+    a random order, so there is no loop).
     """
     n = int(rng.integers(4, 7))
-    kinds = list(rng.choice(["revolute", "prismatic"], n))
-    masses = list(rng.uniform(0.5, 3.0, n))
-    inertias = [tuple(rng.uniform(0.01, 0.05, 3)) for _ in range(n)]
+    kinds = [*rng.choice(["revolute", "prismatic"], n), "continuous"]
+    masses = list(rng.uniform(0.5, 3.0, n + 1))
+    inertias = [tuple(rng.uniform(0.01, 0.05, 3)) for _ in range(n + 1)]
     text = chain_urdf(kinds, masses, inertias)
     order = rng.permutation(n)
     followers = rng.choice(np.arange(1, n), int(rng.integers(1, 4)), replace=False)
@@ -68,9 +69,13 @@ def by_hand(robot, mimics, q, v):
     """Every joint's position and speed {name: (q, v)} from the robot's own coordinates and
     the file's relations q_f = a q_l + b, solved forwards or backwards as they come.
     """
-    names = robot.joint_names
-    known = {name: (q[i], v[i]) for i, name in enumerate(names)}
-    while len(known) < len(names) + len(mimics):
+    model = robot.model
+    known = {
+        model.names[j]: (q[model.idx_qs[j] : model.idx_qs[j] + model.nqs[j]], v[model.idx_vs[j]])
+        for j in range(1, model.njoints)
+        if model.nvs[j]
+    }
+    while len(known) < robot.nv + len(mimics):
         for follower, leader, a, b in mimics:
             if leader in known and follower not in known:
                 ql, vl = known[leader]
@@ -82,10 +87,10 @@ def by_hand(robot, mimics, q, v):
 
 
 def free_state(free, known):
-    """(q, v) of Pinocchio's model without mimic joints from {joint: (q, v)} (1-DOF joints)."""
+    """(q, v) of Pinocchio's model without mimic joints from {joint: (its q, its v)}."""
     q, v = np.empty(free.nq), np.empty(free.nv)
     for j in range(1, free.njoints):
-        q[free.idx_qs[j]], v[free.idx_vs[j]] = known[free.names[j]]
+        q[free.idx_qs[j] : free.idx_qs[j] + free.nqs[j]], v[free.idx_vs[j]] = known[free.names[j]]
     return q, v
 
 
@@ -340,3 +345,72 @@ def test_a_singular_mass_matrix_gives_nan_not_a_linear_algebra_error(write_urdf)
     robot = load(write_urdf, text)
     a = robot.mimic.acceleration(robot.q0, np.zeros(2), np.ones(2))
     assert np.isnan(a).all()
+    # non-finite inputs give non-finite numbers too, not a linear-algebra error
+    panda = pinadapt.load_robot("panda")
+    zero, nan = np.zeros(8), np.full(8, np.nan)
+    assert not np.isfinite(panda.mimic.acceleration(panda.q0, zero, nan)).any()
+    assert not np.isfinite(panda.mimic.acceleration(nan, zero, zero)).all()
+
+
+def limited(text, joint, limit):
+    """``text`` with the <limit> of ``joint`` replaced by ``limit`` (its attributes)."""
+    text, count = re.subn(
+        rf'(<joint name="{joint}" .*?)<limit [^>]*/>', rf"\1<limit {limit}/>", text, flags=re.S
+    )
+    assert count == 1
+    return text
+
+
+def test_limits_carry_only_where_the_follower_declares_them(write_urdf):
+    text = chain_urdf(["revolute"] * 6)
+    # joint2 = joint1 (a = 1): a narrower range and a slower speed than its leader's
+    text = limited(text, "joint2", 'lower="-1" upper="0.5" effort="100" velocity="0.5"')
+    # joint4 = joint3: no speed limit (0) and no range (lower = upper): its leader keeps its own
+    text = limited(text, "joint4", 'lower="0" upper="0" effort="100" velocity="0"')
+    # joint6 = joint5: the leader is the slower one (0.5 against 2), the follower has no range
+    text = limited(text, "joint5", 'lower="-2" upper="2" effort="100" velocity="0.5"')
+    text = limited(text, "joint6", 'lower="0" upper="0" effort="100" velocity="2"')
+    # joint7 ... none: joint1's group and the others are led by their first joint (no note)
+    text = with_mimics(
+        text,
+        [
+            ("joint2", "joint1", 1.0, 0.0),
+            ("joint4", "joint3", 1.0, 0.0),
+            ("joint6", "joint5", 1.0, 0.0),
+        ],
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", URDFWarning)  # nothing unusual: no warning at all
+        robot = pinadapt.load_robot(write_urdf(text))
+    np.testing.assert_allclose(robot.velocity_limit, [0.5, 5, 0.5])
+    lower, upper = robot.position_limits()
+    np.testing.assert_allclose(lower, [-1, -2, -2])
+    np.testing.assert_allclose(upper, [0.5, 2, 2])
+
+
+def test_a_group_is_led_by_its_first_joint_in_the_model_not_by_name(write_urdf):
+    """The model's first joint is named 'z_first': it follows joint3 and coordinates both."""
+    text = with_mimics(chain_urdf(["revolute"] * 3), [("joint1", "joint3", 2.0, 0.0)])
+    text = text.replace('"joint1"', '"z_first"')
+    with pytest.warns(URDFWarning, match="coordinated by 'z_first'"):
+        robot = pinadapt.load_robot(write_urdf(text))
+    assert robot.joint_names == ["z_first", "joint2"]
+
+
+def test_a_held_follower_before_its_leader_stays_independent(write_urdf):
+    """joint1 = 0 x joint3 + 0.3 comes first in the model: Pinocchio cannot make it follow
+    a later joint, and no other joint of the group can lead it; it moves on its own.
+    """
+    text = with_mimics(
+        chain_urdf(["revolute"] * 3),
+        [("joint1", "joint3", 0.0, 0.3), ("joint2", "joint3", -1.0, 0.0)],
+    )
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        robot = pinadapt.load_robot(write_urdf(text))
+    said = " | ".join(str(w.message) for w in caught if w.category is URDFWarning)
+    assert "joint 'joint1' ignored: it holds joint 'joint1' at 0.3" in said
+    assert "follow 'joint3' by <mimic> are coordinated by 'joint2'" in said
+    assert robot.joint_names == ["joint1", "joint2"]
+    (coupling,) = robot.mimic.couplings
+    assert (coupling.follower, coupling.leader, coupling.multiplier) == ("joint3", "joint2", -1.0)

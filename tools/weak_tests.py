@@ -1,11 +1,14 @@
 """Put back each bug the mended tests of issue 15 are about; check that its test fails.
 
-Each case edits one source line (restored afterwards) and runs one test, which must fail.
+Each case edits one source line (restored afterwards) and runs one test, which must fail,
+with the compiled period off (``PINADAPT_COMPILED=0``: the Python code is what is edited).
+Do not run it beside ``make mutation``: the edits are on disk.
 Usage: python tools/weak_tests.py  (about a minute; prints one line per case)
 """
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -29,8 +32,8 @@ CASES = [
     ),
     (
         "controller.py",
-        "np.dot(self.Lambda, error, out=dq_r)",
-        "np.dot(self.Lambda, error)",
+        "self._A.dot(self._x, self._y)",
+        "self._A.dot(self._x)",
         "tests/test_controller.py::test_full_gains_and_smooth_sign_over_several_steps",
     ),
     (
@@ -53,8 +56,8 @@ CASES = [
     ),
     (
         "laws/exponential.py",
-        "estimate *= 2.0 * self._c",
-        "estimate *= 2.0 / self._c",
+        "self._two_c = 2.0 * scale",
+        "self._two_c = 2.0 / scale",
         "tests/test_laws.py::test_exponential_scalar_scale_update_is_its_closed_form",
     ),
     (
@@ -65,8 +68,8 @@ CASES = [
     ),
     (
         "model/regressor.py",
-        "coriolis *= 0.25",
-        "coriolis *= 0.5",
+        "np.subtract(first, second, first)",
+        "np.add(first, second, first)",
         "tests/test_regressor.py::test_mdot_minus_2c_is_skew_along_a_trajectory",
     ),
     (
@@ -83,8 +86,8 @@ CASES = [
     ),
     (
         "sim/closed_loop.py",
-        'done, failure = k, SimulationError("interrupted", t)',
-        'done, failure = k + 1, SimulationError("interrupted", t)',
+        "done, failure = k, Interrupted(time=t)",
+        "done, failure = k + 1, Interrupted(time=t)",
         "tests/test_simulate.py::test_divergence_and_ctrl_c_keep_partial_results",
     ),
     (
@@ -95,8 +98,8 @@ CASES = [
     ),
     (
         "sim/metrics.py",
-        '"effort_integral": effort_integral(t, tau),',
-        '"effort_integral": effort_integral(t, 2 * tau),',
+        "integral = effort_integral(t, tau)",
+        "integral = effort_integral(t, 2 * tau)",
         "tests/test_metrics.py::test_summary_reads_every_measure_and_the_effort_integral",
     ),
     (
@@ -136,6 +139,7 @@ def main() -> int:
                 [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", test],
                 cwd=ROOT,
                 capture_output=True,
+                env=os.environ | {"PINADAPT_COMPILED": "0"},  # the Python code is what is edited
             )
         finally:
             path.write_text(text)

@@ -172,14 +172,14 @@ class MimicMap:
     def _carry_joint_values(self) -> None:
         """A follower's armature, damping, friction and limits, carried to its coordinate."""
         model, free, G = self.model, self.free, self.G
-        model.armature = np.square(G).T @ np.asarray(free.armature, dtype=float)
-        model.damping = np.square(G).T @ np.asarray(free.damping, dtype=float)
-        model.friction = np.abs(G).T @ np.asarray(free.friction, dtype=float)
-        velocity = np.asarray(free.velocityLimit, dtype=float)
+        model.armature = np.square(G).T @ np.asarray(free.armature)
+        model.damping = np.square(G).T @ np.asarray(free.damping)
+        model.friction = np.abs(G).T @ np.asarray(free.friction)
+        velocity = np.asarray(free.velocityLimit)
         limits = velocity[self.own_v]
-        model.effortLimit = np.asarray(free.effortLimit, dtype=float)[self.own_v]
-        lower = np.asarray(free.lowerPositionLimit, dtype=float)[self.own_q]
-        upper = np.asarray(free.upperPositionLimit, dtype=float)[self.own_q]
+        model.effortLimit = np.asarray(free.effortLimit)[self.own_v]
+        lower = np.asarray(free.lowerPositionLimit)[self.own_q]
+        upper = np.asarray(free.upperPositionLimit)[self.own_q]
         for coupling in self.couplings:
             f, lead = free.getJointId(coupling.follower), model.getJointId(coupling.leader)
             a, b = coupling.multiplier, coupling.offset

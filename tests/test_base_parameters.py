@@ -1,11 +1,12 @@
 """Base parameters: the identity Y_b pi_b == Y pi, stable counts, the paper's 2-link set."""
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import pinadapt
 from helpers import random_state
-from pinadapt.model.base_parameters import stacked_regressor
+from pinadapt.model.base_parameters import random_states, stacked_regressor
 from pinadapt.studies import paper
 from test_regressor import ROBOTS_BY_KIND
 
@@ -97,3 +98,116 @@ def test_bad_arguments_are_input_errors(ur5):
         ur5.base_parameters(tolerance=2.0)
     with pytest.raises(pinadapt.InputError, match="shape"):
         ur5.base_parameters().base(np.zeros(3))
+
+
+class _ScaledColumns:
+    """A regressor whose columns are the standard ones times fixed factors (other units)."""
+
+    def __init__(self, regressor, factors):
+        self.inner, self.factors = regressor, factors
+        self.nv, self.n_parameters = regressor.nv, regressor.n_parameters
+
+    def parameter_names(self):
+        return self.inner.parameter_names()
+
+    def __call__(self, q, dq, dq_r, ddq_r, out=None):
+        Y = self.inner(q, dq, dq_r, ddq_r) * self.factors
+        if out is None:
+            return Y
+        out[:] = Y
+        return out
+
+
+class _NoEffect(_ScaledColumns):
+    """A regressor that is zero at every state: parameters with no effect at all."""
+
+    def __call__(self, q, dq, dq_r, ddq_r, out=None):
+        return np.zeros((self.nv, self.n_parameters))
+
+
+def test_samples_and_tolerance_bounds(two_link):
+    """samples >= 1 and 0 < tolerance < 1, each bound itself included or excluded."""
+    assert two_link.base_parameters(samples=1).rank <= 2  # one state: at most nv rows
+    for samples, tolerance in ((0, 1e-10), (1, 0.0), (1, 1.0)):
+        with pytest.raises(pinadapt.InputError, match="samples"):
+            two_link.base_parameters(samples=samples, tolerance=tolerance)
+
+
+def test_rank_decision_does_not_depend_on_the_columns_units(ur5, rng):
+    """Columns multiplied by 1e-4..1e4 (other units, pi' = pi / factors): the same rank,
+    pivots normalised to the first, and Y_b' pi_b' == Y pi at fresh states."""
+    factors = 10.0 ** rng.uniform(-4, 4, ur5.n_parameters)
+    scaled = pinadapt.model.base_parameters.BaseParameters(
+        _ScaledColumns(ur5.dynamics_regressor, factors), ur5.model, samples=60
+    )
+    assert scaled.rank == ur5.base_parameters().rank == 36
+    assert scaled.pivots[0] == pytest.approx(1.0, abs=1e-12)
+    assert np.all(scaled.pivots <= 1.0 + 1e-12)
+    pi = ur5.parameters()
+    pi_b, Yb = scaled.base(pi / factors), scaled.regressor_of()
+    for _ in range(3):
+        state = random_state(ur5, rng, spread=3.0)
+        tau = ur5.regressor(*state) @ pi
+        np.testing.assert_allclose(Yb(*state) @ pi_b, tau, atol=1e-8 * (1 + np.abs(tau).max()))
+
+
+def test_a_regressor_with_no_effect_has_no_base_parameters(ur5):
+    base = pinadapt.model.base_parameters.BaseParameters(
+        _NoEffect(ur5.dynamics_regressor, None), ur5.model, samples=3
+    )
+    assert base.rank == 0 and base.to_base.shape == (0, ur5.n_parameters)
+    np.testing.assert_array_equal(base.pivots, 0.0)
+    np.testing.assert_array_equal(base.dependent, np.arange(ur5.n_parameters))
+
+
+def test_standard_of_a_batch_is_row_by_row(ur5, rng):
+    base = ur5.base_parameters()
+    pi = ur5.parameters()
+    batch = base.base(pi) * rng.uniform(0.5, 1.5, (4, base.rank))
+    rows = np.array([base.standard(b, pi) for b in batch])
+    np.testing.assert_allclose(base.standard(batch, pi), rows, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(rows @ base.to_base.T, batch, rtol=1e-9, atol=1e-12)
+    np.testing.assert_array_equal(rows[:, base.dependent], np.tile(pi[base.dependent], (4, 1)))
+
+
+def test_base_scales_and_extents_add_what_each_base_parameter_absorbs(ur5):
+    base = ur5.base_parameters()
+    Yb, Y = base.regressor_of(), ur5.dynamics_regressor
+    for combined, standard in (
+        (Yb.parameter_scales(), Y.parameter_scales()),
+        (Yb.parameter_extents(), Y.parameter_extents()),
+    ):
+        expected = [
+            standard[column]
+            + sum(abs(base.beta[row, k]) * standard[j] for k, j in enumerate(base.dependent))
+            for row, column in enumerate(base.independent)
+        ]
+        np.testing.assert_allclose(combined, expected, rtol=1e-12)
+        assert np.all(combined >= standard[base.independent])
+        assert np.any(combined > standard[base.independent])
+
+
+def test_base_regressor_writes_into_out(ur5, rng):
+    Yb = ur5.base_parameters().regressor_of()
+    state = random_state(ur5, rng)
+    out = np.full((6, Yb.n_parameters), np.nan)
+    assert Yb(*state, out=out) is out
+    np.testing.assert_array_equal(out, Yb(*state))
+    np.testing.assert_array_equal(out, ur5.regressor(*state)[:, Yb.base_parameters.independent])
+
+
+def test_random_states_respect_finite_limits_only(ur5):
+    """Narrow finite limits hold every sample; infinite or huge ranges give q within +-pi
+    of the neutral configuration."""
+    model = pin.Model(ur5.model)
+    low, high = model.lowerPositionLimit.copy(), model.upperPositionLimit.copy()
+    low[:3], high[:3] = [0.1, -0.3, 0.5], [0.2, -0.2, 0.6]  # the first joint among them
+    low[3], high[3] = -np.inf, np.inf
+    low[4], high[4] = -1e7, 1e7
+    model.lowerPositionLimit, model.upperPositionLimit = low, high
+    rng = np.random.default_rng(3)
+    q = np.array([s[0] for s in random_states(model, 200, rng)])
+    assert np.all((q[:, :3] >= low[:3]) & (q[:, :3] <= high[:3]))
+    assert np.all(np.abs(q[:, 3:5]) <= np.pi) and np.abs(q[:, 3:5]).max() > 2.5
+    # The last joint keeps its finite +-2 pi: sampled over all of it, beyond +-pi.
+    assert np.all(np.abs(q[:, 5]) <= 2 * np.pi) and np.abs(q[:, 5]).max() > 4.0

@@ -365,3 +365,37 @@ def test_a_torque_leaving_double_precision_is_diagnosed_alike(two_link, options,
         messages.append(str(info.value))
     assert messages[0] == messages[1]
     assert named in messages[0] and "joint 'joint1'" in messages[0]
+
+
+def test_estimates_of_both_periods_are_read_only(two_link):
+    """parameter_estimate and friction_estimate cannot be written into, in either period
+    (writing would not reach, or would corrupt, the period's own state)."""
+    for controller in pair(two_link, "exponential", K=10.0, Lambda=5.0):
+        controller.step(two_link.q0, np.zeros(2), two_link.q0 + 0.1, np.ones(2), np.ones(2), 1e-3)
+        for estimate in (controller.parameter_estimate, controller.friction_estimate):
+            with pytest.raises(ValueError, match="read-only"):
+                estimate[0] = 1.0
+
+
+@pytest.mark.parametrize(
+    "options, state",
+    [
+        # Y theta = +inf (9.81 x 1e308) against K sigma = -2e308: inf - inf in the torque
+        ({"K": 1e308, "Lambda": 1.0, "initial_parameters": [1e308] * 20}, {"q_des": [-2.0, -2.0]}),
+        # M ddq_r beyond double precision in Y, times zero estimates: inf x 0 in Y theta
+        ({"initial_parameters": [0.0] * 20}, {"ddq_des": [1e308, 0.0]}),
+    ],
+)
+def test_a_torque_made_nan_is_diagnosed_alike_without_a_warning(two_link, options, state):
+    """NaN (not only inf) in the torque: both periods name the model term, and no
+    RuntimeWarning (errors here) escapes the diagnosis."""
+    options = {"K": 105.0, "Lambda": 110.0, **options}
+    messages = []
+    for controller in pair(two_link, "exponential", **options):
+        inputs = dict(q=two_link.q0, dq=np.zeros(2), q_des=two_link.q0 + 0.1)
+        inputs.update(dq_des=np.zeros(2), ddq_des=np.zeros(2))
+        inputs.update({k: np.array(v) for k, v in state.items()})
+        with pytest.raises(pinadapt.SimulationError, match="the model term") as info:
+            controller.step(**inputs, dt=1e-3)
+        messages.append(str(info.value))
+    assert messages[0] == messages[1]

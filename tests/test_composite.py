@@ -333,3 +333,26 @@ def test_composite_option_messages():
     CompositeLaw(gamma=2.0, gain_bound=1.0).reset(np.zeros(3))
     with pytest.raises(pinadapt.InputError, match=r"gain_bound 5.9 is below tr Gamma 6"):
         CompositeLaw(gamma=2.0, least_squares=True, gain_bound=5.9).reset(np.zeros(3))
+
+
+def test_filters_follow_their_recursion_with_a_changing_period(two_link, rng):
+    """Periods of 1 s, 0.5 s, 0.5 s, 1 s (alpha = exp(-a dt) made again when dt changes):
+    W_k = alpha W_k-1 + (1 - alpha) (mean of B + [(A_k - A_k-1) / dt, 0]), tau_f alike."""
+    a, nv, p = 3.0, two_link.nv, two_link.n_parameters
+    filters = FilteredRegressor(two_link.model, two_link.dynamics_regressor, a)
+    W, tau_f, before = np.zeros((nv, p + 2 * nv)), np.zeros(nv), None
+    for dt in (1.0, 1.0, 0.5, 0.5, 1.0):
+        q, dq, _, _ = random_state(two_link, rng)
+        torque = rng.standard_normal(nv)
+        A, B = filters.terms(q, dq)
+        if before is not None:
+            alpha = np.exp(-a * dt)
+            mean = 0.5 * (B + before[1])
+            mean[:, :p] += (A - before[0]) / dt
+            W = alpha * W + (1 - alpha) * mean
+            tau_f = alpha * tau_f + (1 - alpha) * torque
+        before = (A, B)
+        got = filters.update(q, dq, torque, dt)
+        np.testing.assert_allclose(got[0], W, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(got[1], tau_f, rtol=1e-12, atol=1e-14)
+    assert np.abs(tau_f).max() > 0.1

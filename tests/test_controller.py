@@ -484,3 +484,27 @@ def test_a_copied_controller_runs_as_the_original(ur5, copy_of, rng):
         tau = ctrl.step(q, dq, q_des, dq_des, ddq_des, 1e-3)
         np.testing.assert_array_equal(twin.step(q, dq, q_des, dq_des, ddq_des, 1e-3), tau)
     np.testing.assert_array_equal(twin.estimator.estimate, ctrl.estimator.estimate)
+
+
+def test_a_torque_whose_sum_overflows_but_whose_entries_do_not_is_returned(two_link):
+    """K sigma = 1.5e308 at each joint: tau is finite though sum(tau) is not (the quick
+    check), and the step goes on (Python period)."""
+    ctrl = AdaptiveController(two_link, "slotine-li", K=1e308, Lambda=1.0, compiled=False)
+    q, zero = two_link.q0, np.zeros(2)
+    tau = ctrl.step(q, zero, q + 1.5, zero, zero, 1e-3)
+    assert np.all(np.isfinite(tau)) and float(tau[0]) + float(tau[1]) == np.inf
+    np.testing.assert_allclose(tau, 1.5e308, rtol=1e-12)
+    assert ctrl.time == 1e-3
+
+
+def test_full_gains_whose_product_leaves_double_precision(two_link):
+    """K Lambda overflows (inf - inf inside the product, no warning: RuntimeWarnings are
+    errors here), so K sigma is made as K times sigma: tau = Y theta + K sigma."""
+    K = 1e308 * np.array([[1.0, -0.9], [-0.9, 1.0]])
+    Lambda = np.array([[10.0, 5.0], [5.0, 10.0]])
+    ctrl = AdaptiveController(two_link, "slotine-li", K=K, Lambda=Lambda, compiled=False)
+    q, zero = two_link.q0, np.zeros(2)
+    e = np.array([1e-305, -3e-305])
+    dq_r = Lambda @ e
+    expected = two_link.regressor(q, zero, dq_r, zero) @ two_link.parameters() + K @ dq_r
+    np.testing.assert_allclose(ctrl.step(q, zero, q + e, zero, zero, 1e-3), expected, rtol=1e-12)

@@ -233,3 +233,126 @@ def test_convergence_of_synthetic_chunks_against_a_direct_computation(rng):
     assert len(single["excitation"]) == n and single["relative_error_base"] is None
     with pytest.raises(pinadapt.InputError, match="cover 14 samples, the run 23"):
         convergence(pieces[:2], t, estimates, truth, window=0.05)
+
+
+def test_filtered_series_refuses_a_dq_shorter_than_q(two_link, rng):
+    """Another parametrisation (per-sample terms): rows of q without their dq are refused,
+    not dropped (which would shift every later sample's filters)."""
+    q = np.array([two_link.q0 + 0.1 * k for k in range(6)])
+    dq, tau = rng.standard_normal((5, 2)), rng.standard_normal((6, 2))
+    with pytest.raises(ValueError, match="zip"):
+        list(filtered_series(two_link.model, TwoLinkPaperRegressor(), q, dq, tau, 1e-3, 20.0))
+
+
+def test_batch_filters_of_an_armature_robot_equal_the_online_filters(rng):
+    """talos_arm (armature columns diag(dq) in A): the batch terms as the online filters."""
+    robot = pinadapt.load_robot("talos_arm")
+    assert robot.dynamics_regressor.with_armature
+    n = 40
+    q = np.array([robot.integrate(robot.q0, 0.5 * rng.standard_normal(robot.nv)) for _ in range(n)])
+    dq, tau = rng.standard_normal((2, n, robot.nv))
+    regressor = robot.dynamics_regressor
+    expected = _online(robot.model, regressor, q, dq, tau, 2e-3, 15.0)
+    blocks = filtered_series(robot.model, regressor, q, dq, tau, 2e-3, 15.0)
+    W = np.concatenate([b[0] for b in blocks])
+    np.testing.assert_allclose(W, expected[0], rtol=0, atol=1e-12 * np.abs(W).max())
+    # the armature of joint j acts on joint j only
+    armature = W[:, :, regressor.n_inertial : regressor.n_parameters].copy()
+    diagonal = np.arange(robot.nv)
+    assert np.abs(armature[:, diagonal, diagonal]).max() > 0
+    armature[:, diagonal, diagonal] = 0.0
+    np.testing.assert_array_equal(armature, 0.0)
+
+
+def test_filtered_chunks_need_two_samples_of_each_series(two_link, rng):
+    from pinadapt.sim.convergence import filtered_chunks
+
+    base = two_link.base_parameters()
+    q = np.array([two_link.q0, two_link.q0 + 0.1, two_link.q0 + 0.2])
+    dq, tau = rng.standard_normal((2, 3, 2))
+    blocks = list(filtered_chunks(two_link, base, q[:2], dq[:2], tau[:2], 1e-3))  # two: enough
+    assert blocks[0][0].shape == (2, 2, base.rank + 4)
+    for bad in ((q[:1], dq[:1], tau[:1]), (q, dq[:2], tau), (q, dq, tau[:2])):
+        with pytest.raises(pinadapt.InputError, match="same number"):
+            list(filtered_chunks(two_link, base, *bad, 1e-3))
+
+
+def test_relative_error_of_undefined_ratios_is_nan_without_a_warning():
+    """0 / 0 and inf - inf (RuntimeWarnings are errors here) give NaN."""
+    from pinadapt.sim.convergence import relative_error
+
+    zero, inf = np.zeros((1, 2)), np.full((1, 2), np.inf)
+    assert np.isnan(relative_error(zero, zero)).all()
+    assert np.isnan(relative_error(inf, inf)).all()
+
+
+def test_prediction_error_of_a_diverged_run_is_inf_or_nan_without_a_warning(rng):
+    """A filtered torque beyond 1e154 (its square overflows) and an infinite one against an
+    infinite W theta (inf - inf): inf and NaN there, the direct norm elsewhere, no
+    RuntimeWarning (errors here)."""
+    from pinadapt.sim.convergence import convergence
+
+    n, nv, r = 10, 2, 3
+    t = 0.01 * np.arange(n)
+    W = rng.normal(size=(n, nv, r + 2 * nv))
+    tau_f = rng.normal(size=(n, nv))
+    estimates = np.abs(rng.normal(size=(n, r + 2 * nv)))
+    tau_f[2] = 1e200
+    W[5], tau_f[5] = np.inf, np.inf
+    prediction = convergence([(W, tau_f)], t, estimates, None, window=0.05)["prediction_error"]
+    assert prediction[2] >= 1e200 and np.isnan(prediction[5])
+    fine = np.r_[0:2, 3:5, 6:n]
+    residual = tau_f[fine] - np.einsum("kij,kj->ki", W[fine], estimates[fine])
+    np.testing.assert_allclose(prediction[fine], np.linalg.norm(residual, axis=1), rtol=1e-14)
+
+
+def test_runs_of_one_and_two_samples(two_link):
+    """Two samples are enough for the filters (two one-sample windows, a prediction error
+    from filtered_chunks); one has no filtered data (empty excitation, no prediction), and
+    attach_convergence still sets its relative error."""
+    from dataclasses import replace
+
+    from pinadapt.sim import Plant, simulate
+    from pinadapt.sim.convergence import attach_convergence, filtered_chunks, run_convergence
+    from pinadapt.sim.trajectory import cubic
+
+    plant = Plant(two_link)
+    controller = pinadapt.AdaptiveController(two_link, "slotine-li", K=10, Lambda=5)
+    dt = 2.0**-10  # exact in binary: t + 1 s has the same differences
+    result = simulate(plant, controller, cubic(two_link.q0, two_link.q0 + 1, 1.0), dt, dt)
+    assert len(result.t) == 2
+    two = run_convergence(result, plant, controller)
+    assert len(two["excitation"]) == 2 and len(two["excitation_time"]) == 2
+    base = two_link.base_parameters()
+    W, tau_f = next(filtered_chunks(two_link, base, result.q, result.dq, result.tau_applied, dt))
+    theta = np.hstack((result.parameter_estimate @ base.to_base.T, result.friction_estimate))
+    expected = np.linalg.norm(tau_f - np.einsum("kij,kj->ki", W, theta), axis=1)
+    np.testing.assert_allclose(two["prediction_error"], expected, rtol=1e-12)
+    assert expected[1] > 0
+    # the same run recorded from t = 1 s: the same diagnostics, at times 1 s later
+    later = run_convergence(replace(result, t=result.t + 1.0), plant, controller)
+    for key in ("prediction_error", "excitation", "relative_error_base"):
+        np.testing.assert_array_equal(later[key], two[key])
+    np.testing.assert_allclose(later["excitation_time"], two["excitation_time"] + 1.0)
+    names = ("t", "q", "dq", "tau_applied", "parameter_estimate", "friction_estimate")
+    one = replace(result, **{name: getattr(result, name)[:1] for name in names})
+    attach_convergence(one, plant, controller)
+    assert one.prediction_error is None
+    assert one.excitation.shape == one.excitation_time.shape == (0,)
+    np.testing.assert_allclose(one.relative_error_base, two["relative_error_base"][:1])
+    none = replace(result, **{name: getattr(result, name)[:0] for name in names})
+    assert run_convergence(none, plant, controller)["relative_error_base"] is None
+
+
+def test_run_windows_are_a_tenth_of_the_recorded_duration(two_link):
+    """15 periods: windows of 1.5 periods, rounded to 2 samples: 8 windows of 16 samples."""
+    from pinadapt.sim import Plant, simulate
+    from pinadapt.sim.convergence import run_convergence
+    from pinadapt.sim.trajectory import cubic
+
+    dt = 2.0**-10
+    plant = Plant(two_link)
+    controller = pinadapt.AdaptiveController(two_link, "slotine-li", K=10, Lambda=5)
+    result = simulate(plant, controller, cubic(two_link.q0, two_link.q0 + 1, 1.0), 15 * dt, dt)
+    diagnostics = run_convergence(result, plant, controller)
+    np.testing.assert_array_equal(diagnostics["excitation_time"], result.t[1::2])

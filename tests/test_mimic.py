@@ -362,7 +362,7 @@ def limited(text, joint, limit):
 
 
 def test_limits_carry_only_where_the_follower_declares_them(write_urdf):
-    text = chain_urdf(["revolute"] * 6)
+    text = chain_urdf(["revolute"] * 8)
     # joint2 = joint1 (a = 1): a narrower range and a slower speed than its leader's
     text = limited(text, "joint2", 'lower="-1" upper="0.5" effort="100" velocity="0.5"')
     # joint4 = joint3: no speed limit (0) and no range (lower = upper): its leader keeps its own
@@ -370,6 +370,9 @@ def test_limits_carry_only_where_the_follower_declares_them(write_urdf):
     # joint6 = joint5: the leader is the slower one (0.5 against 2), the follower has no range
     text = limited(text, "joint5", 'lower="-2" upper="2" effort="100" velocity="0.5"')
     text = limited(text, "joint6", 'lower="0" upper="0" effort="100" velocity="2"')
+    # joint8 = joint7: the leader has no speed limit (0), the follower's (3) becomes its
+    text = limited(text, "joint7", 'lower="-2" upper="2" effort="100" velocity="0"')
+    text = limited(text, "joint8", 'lower="-2" upper="2" effort="100" velocity="3"')
     # joint7 ... none: joint1's group and the others are led by their first joint (no note)
     text = with_mimics(
         text,
@@ -377,15 +380,16 @@ def test_limits_carry_only_where_the_follower_declares_them(write_urdf):
             ("joint2", "joint1", 1.0, 0.0),
             ("joint4", "joint3", 1.0, 0.0),
             ("joint6", "joint5", 1.0, 0.0),
+            ("joint8", "joint7", 1.0, 0.0),
         ],
     )
     with warnings.catch_warnings():
         warnings.simplefilter("error", URDFWarning)  # nothing unusual: no warning at all
         robot = pinadapt.load_robot(write_urdf(text))
-    np.testing.assert_allclose(robot.velocity_limit, [0.5, 5, 0.5])
+    np.testing.assert_allclose(robot.velocity_limit, [0.5, 5, 0.5, 3])
     lower, upper = robot.position_limits()
-    np.testing.assert_allclose(lower, [-1, -2, -2])
-    np.testing.assert_allclose(upper, [0.5, 2, 2])
+    np.testing.assert_allclose(lower, [-1, -2, -2, -2])
+    np.testing.assert_allclose(upper, [0.5, 2, 2, 2])
 
 
 def test_a_group_is_led_by_its_first_joint_in_the_model_not_by_name(write_urdf):
@@ -409,7 +413,8 @@ def test_a_held_follower_before_its_leader_stays_independent(write_urdf):
         warnings.simplefilter("always")
         robot = pinadapt.load_robot(write_urdf(text))
     said = " | ".join(str(w.message) for w in caught if w.category is URDFWarning)
-    assert "joint 'joint1' ignored: it holds joint 'joint1' at 0.3" in said
+    assert "joint 'joint1' ignored: it holds joint 'joint1' at 0.3 (multiplier 0)" in said
+    assert "comes before its group's joint 'joint2' in the model" in said
     assert "follow 'joint3' by <mimic> are coordinated by 'joint2'" in said
     assert robot.joint_names == ["joint1", "joint2"]
     (coupling,) = robot.mimic.couplings

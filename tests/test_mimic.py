@@ -419,3 +419,17 @@ def test_a_held_follower_before_its_leader_stays_independent(write_urdf):
     assert robot.joint_names == ["joint1", "joint2"]
     (coupling,) = robot.mimic.couplings
     assert (coupling.follower, coupling.leader, coupling.multiplier) == ("joint3", "joint2", -1.0)
+
+
+def test_the_motion_notes_name_each_coordinate_once():
+    """Panda's fingers: the motion is fitted to the first finger's coordinate, and the notes
+    say so once, under its name (the second finger has no coordinate of its own).
+    """
+    from pinadapt.sim.limits import fit_excursion
+
+    panda = pinadapt.load_robot("panda")
+    excursion = fit_excursion(panda, panda.q0, 0.5, np.ones(panda.nv))
+    said = " | ".join(excursion.notes)
+    assert "panda_finger_joint1: moves" in said
+    assert "panda_finger_joint2" not in said
+    assert len(excursion.notes) == len(set(excursion.notes))

@@ -51,6 +51,8 @@ def fit_excursion(
     signed = np.full(robot.nv, float(amplitude))
     notes = []
     for j in range(1, model.njoints):
+        if model.nvs[j] == 0:  # a mimic joint: it moves with its leader, fitted there
+            continue
         v = model.idx_vs[j]
         name = model.names[j]
         if np.isfinite(lower[v]):

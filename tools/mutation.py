@@ -407,10 +407,21 @@ def campaign(path: str, record: dict, skips: dict[str, str], verbose: bool):
 
 def main(argv: list[str]) -> int:
     """Run the campaign over the core (or the modules named in argv)."""
+    if "-h" in argv or "--help" in argv:
+        print(__doc__)
+        return 0
+    unknown = [
+        a for a in argv if a.startswith("-") and a != "--survivors" and not a.startswith("--tests=")
+    ]
+    if unknown:
+        raise SystemExit(f"unknown options {unknown}: see --help")
     verbose = "--survivors" in argv
     chosen = [a.split("=", 1)[1].split(",") for a in argv if a.startswith("--tests=")]
     test_files = chosen[0] if chosen else TEST_FILES
     wanted = [a for a in argv if not a.startswith("--")]
+    missing = [w for w in wanted if not any(w in path for path in CORE)]
+    if missing:
+        raise SystemExit(f"no module of the core matches {missing}; the core: {CORE}")
     sys.path.insert(0, str(SRC))
     sys.path.insert(0, str(ROOT / "tests"))
     os.chdir(ROOT)

@@ -748,3 +748,52 @@ def test_bytes_that_are_not_utf8_are_named_unless_another_encoding_is_declared()
             parse_xml(text)
         message = str(info.value)
         assert "not UTF-8" not in message and not message.endswith("None"), message
+
+
+ODD_TIP = """<?xml version="1.0"?>
+<robot name="odd">
+  <link name="base"/>
+  <link name="link1">
+    <inertial><origin xyz="0 0 0"/><mass value="1"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.02"/></inertial>
+  </link>
+  <link name="tip">
+    <inertial><origin xyz="0 0 0"/><mass value="0"/>
+      <inertia ixx="-0.01" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>
+  </link>
+  <link name="rod">
+    <inertial><origin xyz="0 0 0"/><mass value="0.5"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>
+  </link>
+  <joint name="joint1" type="revolute"><parent link="base"/><child link="link1"/>
+    <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <joint name="fix" type="fixed"><parent link="link1"/><child link="tip"/></joint>
+  <joint name="joint2" type="revolute"><parent link="link1"/><child link="rod"/>
+    <origin xyz="0 0 0.3"/><axis xyz="0 1 0"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+</robot>
+"""
+
+
+def test_an_indefinite_link_on_a_singular_but_semidefinite_body_is_used_as_given(write_urdf):
+    """link1 + tip has the moments (0, 0.01, 0.02): semi-definite, so the tip is warned
+    about, with the body's smallest moment, not refused; the point mass 'rod' (all moments
+    0) is not indefinite and says nothing. The warning points at this file.
+    """
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        robot = pinadapt.load_robot(write_urdf(ODD_TIP))
+    said = [w for w in caught if issubclass(w.category, PinadaptWarning)]
+    assert len(said) == 1, [str(w.message) for w in said]
+    message = str(said[0].message)
+    assert "link 'tip' <inertial>: inertia is not positive (semi-)definite" in message
+    assert "carries it is (smallest moment 0), so it is used as given" in message
+    assert said[0].filename == __file__
+    np.testing.assert_allclose(
+        np.linalg.eigvalsh(robot.model.inertias[1].inertia), [0, 0.01, 0.02], atol=1e-15
+    )
+
+
+def test_exactly_max_dof_moving_joints_load(write_urdf):
+    robot = pinadapt.load_robot(write_urdf(chain_text(MAX_DOF, moving=MAX_DOF)))
+    assert robot.nv == MAX_DOF

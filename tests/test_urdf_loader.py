@@ -2,6 +2,7 @@
 the loaded model is what the file says; limits are enforced fast; nothing reaches stderr.
 """
 
+import os
 import re
 import subprocess
 import sys
@@ -16,7 +17,7 @@ import pytest
 import pinadapt
 from helpers import chain_urdf
 from pinadapt import InputError, PinadaptWarning, URDFError
-from pinadapt.model.building import MAX_DOF, captured_output
+from pinadapt.model.building import MAX_DOF, build_model, captured_output, compare
 from pinadapt.model.files import MAX_FILE_BYTES
 from pinadapt.model.urdf import MAX_LINKS, read_urdf
 
@@ -797,3 +798,34 @@ def test_an_indefinite_link_on_a_singular_but_semidefinite_body_is_used_as_given
 def test_exactly_max_dof_moving_joints_load(write_urdf):
     robot = pinadapt.load_robot(write_urdf(chain_text(MAX_DOF, moving=MAX_DOF)))
     assert robot.nv == MAX_DOF
+
+
+def test_captured_output_takes_both_descriptors_exactly_and_leaves_them(capfd):
+    """What C++ would write on descriptors 1 and 2 ends in output.text, in order, bytes that
+    are not UTF-8 replaced, and nothing reaches the terminal; the descriptors work after.
+    """
+    with captured_output() as output:
+        os.write(1, b"out ")
+        os.write(2, b"err \xff")
+    assert output.text == "out err \ufffd"
+    os.write(1, b"after")
+    assert capfd.readouterr().out == "after"
+
+
+def test_signed_effort_and_velocity_limits_are_the_files(write_urdf):
+    robot = pinadapt.load_robot(write_urdf(BASE))
+    model = robot.model
+    np.testing.assert_array_equal(model.upperEffortLimit, [100, 100])
+    np.testing.assert_array_equal(model.lowerEffortLimit, [-100, -100])
+    np.testing.assert_array_equal(model.upperVelocityLimit, [5, 5])
+    np.testing.assert_array_equal(model.lowerVelocityLimit, [-5, -5])
+
+
+def test_a_built_model_that_differs_from_its_file_is_refused(write_urdf):
+
+    description = read_urdf(write_urdf(BASE), warn_now=False)
+    model = build_model(description)
+    heavier = model.copy()
+    heavier.inertias[1] = pin.Inertia(9.0, heavier.inertias[1].lever, heavier.inertias[1].inertia)
+    with pytest.raises(URDFError, match="Pinocchio built .* the file says"):
+        compare(heavier, description)

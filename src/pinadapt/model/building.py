@@ -217,7 +217,7 @@ def expected_model(
                 np.array(inertial.origin.xyz),
                 rotation @ inertial.inertia @ rotation.T,
             )
-            inertias[support] = inertias.get(support, np.zeros(10)) + _moved(body, placement)
+            inertias[support] = inertias[support] + _moved(body, placement)
         for joint in children.get(name, []):
             here = placement * _placement(joint.origin)
             if joint.type == "fixed":

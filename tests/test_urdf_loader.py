@@ -829,3 +829,65 @@ def test_a_built_model_that_differs_from_its_file_is_refused(write_urdf):
     heavier.inertias[1] = pin.Inertia(9.0, heavier.inertias[1].lever, heavier.inertias[1].inertia)
     with pytest.raises(URDFError, match="Pinocchio built .* the file says"):
         compare(heavier, description)
+
+
+def _tampered(model, how):
+    """A copy of ``model`` with one thing changed (see the test's cases)."""
+    model = model.copy()
+    if how == "mass":
+        i = model.inertias[1]
+        model.inertias[1] = pin.Inertia(i.mass + 3.5e-9, i.lever, i.inertia)
+    elif how == "placement":
+        placement = model.jointPlacements[2].copy()
+        placement.translation = placement.translation + np.array([0.0, 0.0, 1.6e-9])
+        model.jointPlacements[2] = placement
+    elif how == "damping":
+        model.damping = np.array([0.0, 1e-3])
+    elif how == "effort":
+        model.effortLimit = np.array([100.0, 5.0])
+    elif how == "frame":
+        frame = next(i for i, f in enumerate(model.frames) if f.name == "link2")
+        moved = model.frames[frame].placement.copy()
+        moved.translation = moved.translation + np.array([1e-6, 0.0, 0.0])
+        model.frames[frame].placement = moved
+    return model
+
+
+@pytest.mark.parametrize(
+    "how, pattern",
+    [
+        ("mass", "inertial parameters"),  # 3.5e-9 kg on a 2 kg link: above 1e-9 (1 + 2)
+        ("placement", "built placement"),  # 1.6e-9 m on 0.3 m: above 1e-9 (1 + 0.3)
+        ("damping", "damping, friction, effort"),
+        ("effort", "damping, friction, effort"),  # 5 N m where the file says unlimited
+        ("frame", "placed it on joint 'joint2' differently"),
+    ],
+)
+def test_each_difference_between_the_built_model_and_its_file_is_refused(write_urdf, how, pattern):
+    # joint2's <limit> without effort: unlimited (inf) in the file
+    text = BASE.replace('effort="100" velocity="5"', 'velocity="5"').replace(
+        'velocity="5"', 'effort="100" velocity="5"', 1
+    )
+    description = read_urdf(write_urdf(text), warn_now=False)  # joint2: no effort (inf)
+    model = build_model(description)
+    compare(model, description)  # as built: the same
+    with pytest.raises(URDFError, match=pattern):
+        compare(_tampered(model, how), description)
+
+
+def test_a_joint_axis_other_than_the_files_is_refused(write_urdf):
+    from dataclasses import replace
+
+    description = read_urdf(write_urdf(BASE), warn_now=False)
+    model = build_model(description)
+    turned = replace(description.joints[0], axis=(0.0, 1.0, 0.0))
+    other = replace(description, joints=(turned, *description.joints[1:]))
+    with pytest.raises(URDFError, match="joint of motion"):
+        compare(model, other)
+
+
+def test_a_model_with_other_joints_is_refused_with_their_names(write_urdf):
+    description = read_urdf(write_urdf(BASE), warn_now=False)
+    single = read_urdf(write_urdf(chain_urdf(["revolute"]), "one.urdf"), warn_now=False)
+    with pytest.raises(URDFError, match=r"built joints \['joint1'\], the file has moving joints"):
+        compare(build_model(single), description)

@@ -891,3 +891,12 @@ def test_a_model_with_other_joints_is_refused_with_their_names(write_urdf):
     single = read_urdf(write_urdf(chain_urdf(["revolute"]), "one.urdf"), warn_now=False)
     with pytest.raises(URDFError, match=r"built joints \['joint1'\], the file has moving joints"):
         compare(build_model(single), description)
+
+
+def test_a_difference_within_the_tolerance_is_accepted(write_urdf):
+    """2e-9 kg on the 2 kg link: within 1e-9 (1 + 2) of the file, so the same model."""
+    description = read_urdf(write_urdf(BASE), warn_now=False)
+    model = build_model(description).copy()
+    i = model.inertias[1]
+    model.inertias[1] = pin.Inertia(i.mass + 2e-9, i.lever, i.inertia)
+    compare(model, description)

@@ -181,3 +181,21 @@ def test_stiff_damping_gets_enough_substeps(write_urdf):
     np.testing.assert_allclose(plant.q, ref[:2], atol=1e-7)
     np.testing.assert_allclose(plant.dq, ref[2:], atol=1e-5)
     assert Plant(robot).steps_per_period(1e-3) == 1  # frictionless: one step per period
+
+
+@pytest.mark.parametrize("substeps", [0, -1, 1.5, "2"])
+def test_substeps_must_be_a_positive_integer(two_link, substeps):
+    with pytest.raises(InputError, match=f"substeps must be a positive integer, got {substeps!r}"):
+        Plant(two_link, substeps=substeps)
+    assert Plant(two_link, substeps=np.int64(2)).substeps == 2
+
+
+def test_the_compiled_plant_says_why_it_cannot_take_a_disturbance():
+    from pinadapt.errors import CompiledUnavailableError
+
+    two_link = pinadapt.load_robot("two_link")
+    per_joint = SineDisturbance(np.array([1.0, 2.0]), 200.0)
+    with pytest.raises(CompiledUnavailableError, match="one amplitude per joint"):
+        Plant(two_link, disturbance=per_joint, compiled=True)
+    with pytest.raises(CompiledUnavailableError, match="the disturbance is a function"):
+        Plant(two_link, disturbance=lambda t: 0.0, compiled=True)

@@ -180,6 +180,7 @@ def test_run_rejects_bad_options_in_one_line(args, message, capsys):
 
 CTRL_C_DURING_IMPORT = """
 import builtins, os, signal, sys
+signal.signal(signal.SIGINT, signal.default_int_handler)  # a terminal's, if the harness ignores it
 import pinadapt.cli
 assert "pinocchio" not in sys.modules, "pinadapt.cli must start without Pinocchio"
 real_import = builtins.__import__

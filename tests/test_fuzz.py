@@ -344,7 +344,7 @@ INTERRUPTS = [
     # the interrupted law are written (a few seconds on a busy first run).
     # The trigger: (wall seconds, None) or (None, CPU seconds of the command itself).
     ("run, 3 laws", ["run", "--robot", "two_link", *LAWS3, "--duration", "400", "--out", "o",
-                     "--no-figures"], (4.0, None), "o/metrics.json"),
+                     "--no-figures"], (None, 4.0), "o/metrics.json"),  # its own CPU: any load
 ]  # fmt: skip
 if LONG:
     # Sweeps of 16 runs of 40 s (about 2.5 s each compiled): the Ctrl-C lands mid-sweep.

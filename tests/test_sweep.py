@@ -127,6 +127,8 @@ def test_ctrl_c_stops_a_process_pool_sweep_with_its_rows_on_disk(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
         start_new_session=True,
+        # a terminal's SIGINT, also when this runs as a background job (SIGINT ignored)
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
         deadline = time.monotonic() + 60

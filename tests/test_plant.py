@@ -199,3 +199,14 @@ def test_the_compiled_plant_says_why_it_cannot_take_a_disturbance():
         Plant(two_link, disturbance=per_joint, compiled=True)
     with pytest.raises(CompiledUnavailableError, match="the disturbance is a function"):
         Plant(two_link, disturbance=lambda t: 0.0, compiled=True)
+
+
+def test_torque_limit_from_the_urdf_and_a_zero_period(two_link):
+    plant = Plant(two_link, torque_limit="urdf")
+    np.testing.assert_array_equal(plant.torque_limit, two_link.effort_limit)
+    with pytest.raises(
+        InputError, match="torque_limit must be None, 'urdf' or \\(nv,\\), got 'URDF'"
+    ):
+        Plant(two_link, torque_limit="URDF")
+    with pytest.raises(InputError, match="dt must be a positive number, got 0.0"):
+        plant.advance(np.zeros(2), 0.0)

@@ -86,6 +86,7 @@ TEST_FILES = [
     "test_law_robust.py",
     "test_controller.py",
     "test_plant.py",
+    "test_reliability.py",  # the plant's Coulomb chatter and sub-step cap
     "test_simulate.py",
     "test_metrics.py",
     "test_margins.py",

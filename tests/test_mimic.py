@@ -433,3 +433,26 @@ def test_the_motion_notes_name_each_coordinate_once():
     assert "panda_finger_joint1: moves" in said
     assert "panda_finger_joint2" not in said
     assert len(excursion.notes) == len(set(excursion.notes))
+
+
+def test_the_plant_integrates_a_coupled_robot():
+    """One 1 ms period of Panda's internal plant from rest: the speed it gains is the
+    acceleration of Pinocchio's mimic inverse dynamics (a fresh Data) times dt, to O(dt^2).
+    """
+    panda = pinadapt.load_robot("panda")
+    plant = pinadapt.Plant(panda, compiled=False)
+    tau = np.linspace(1.0, 3.0, panda.nv)
+    data = panda.model.createData()
+    M = (
+        np.column_stack(
+            [
+                pin.rnea(panda.model, panda.model.createData(), panda.q0, np.zeros(8), e)
+                for e in np.eye(8)
+            ]
+        )
+        - pin.rnea(panda.model, data, panda.q0, np.zeros(8), np.zeros(8))[:, None]
+    )
+    bias = pin.rnea(panda.model, panda.model.createData(), panda.q0, np.zeros(8), np.zeros(8))
+    expected = np.linalg.solve(M, tau - bias)
+    plant.advance(tau, 1e-3)
+    np.testing.assert_allclose(plant.dq / 1e-3, expected, rtol=2e-2, atol=1e-2)

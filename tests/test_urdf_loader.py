@@ -809,7 +809,8 @@ def test_captured_output_takes_both_descriptors_exactly_and_leaves_them(capfd):
         os.write(2, b"err \xff")
     assert output.text == "out err \ufffd"
     os.write(1, b"after")
-    assert capfd.readouterr().out == "after"
+    os.write(2, b"after too")
+    assert capfd.readouterr() == ("after", "after too")
 
 
 def test_signed_effort_and_velocity_limits_are_the_files(write_urdf):

@@ -359,17 +359,24 @@ def test_missing_extension_falls_back_once_with_a_warning(monkeypatch, two_link)
 def test_a_torque_leaving_double_precision_is_diagnosed_alike(two_link, options, state, named):
     """The compiled period's non-finite torque names the term and its inputs, word for word
     as the Python period does (not a generic "estimates or state too large")."""
+    messages = _stop_messages(two_link, options, state)
+    assert messages[0] == messages[1]
+    assert named in messages[0] and "joint 'joint1'" in messages[0]
+
+
+def _stop_messages(two_link, options, state, match=None) -> list[str]:
+    """The SimulationError message (matching ``match``) of one step of the Python and of
+    the compiled period from the home pose, with the inputs ``state`` overrides."""
     options = {"K": 105.0, "Lambda": 110.0, **options}
     messages = []
     for controller in pair(two_link, "exponential", **options):
         inputs = dict(q=two_link.q0, dq=np.zeros(2), q_des=two_link.q0 + 0.1)
         inputs.update(dq_des=np.zeros(2), ddq_des=np.zeros(2))
         inputs.update({k: np.array(v) for k, v in state.items()})
-        with pytest.raises(pinadapt.SimulationError) as info:
+        with pytest.raises(pinadapt.SimulationError, match=match) as info:
             controller.step(**inputs, dt=1e-3)
         messages.append(str(info.value))
-    assert messages[0] == messages[1]
-    assert named in messages[0] and "joint 'joint1'" in messages[0]
+    return messages
 
 
 def test_estimates_of_both_periods_are_read_only(two_link):
@@ -394,13 +401,5 @@ def test_estimates_of_both_periods_are_read_only(two_link):
 def test_a_torque_made_nan_is_diagnosed_alike_without_a_warning(two_link, options, state):
     """NaN (not only inf) in the torque: both periods name the model term, and no
     RuntimeWarning (errors here) escapes the diagnosis."""
-    options = {"K": 105.0, "Lambda": 110.0, **options}
-    messages = []
-    for controller in pair(two_link, "exponential", **options):
-        inputs = dict(q=two_link.q0, dq=np.zeros(2), q_des=two_link.q0 + 0.1)
-        inputs.update(dq_des=np.zeros(2), ddq_des=np.zeros(2))
-        inputs.update({k: np.array(v) for k, v in state.items()})
-        with pytest.raises(pinadapt.SimulationError, match="the model term") as info:
-            controller.step(**inputs, dt=1e-3)
-        messages.append(str(info.value))
+    messages = _stop_messages(two_link, options, state, match="the model term")
     assert messages[0] == messages[1]

@@ -210,3 +210,18 @@ def test_torque_limit_from_the_urdf_and_a_zero_period(two_link):
         Plant(two_link, torque_limit="URDF")
     with pytest.raises(InputError, match="dt must be a positive number, got 0.0"):
         plant.advance(np.zeros(2), 0.0)
+
+
+@pytest.mark.parametrize("name", ["two_link", "panda"])  # panda: mimic joints, no ABA
+def test_a_plant_pickles_and_copies_and_its_copies_move_alike(name):
+    import copy
+    import pickle
+
+    plant = Plant(pinadapt.load_robot(name), compiled=False)
+    copies = [pickle.loads(pickle.dumps(plant)), copy.deepcopy(plant)]
+    tau = np.linspace(1.0, 2.0, plant.robot.nv)
+    for each in (plant, *copies):
+        each.advance(tau, 1e-3)
+    for each in copies:
+        np.testing.assert_array_equal(each.q, plant.q)
+        np.testing.assert_array_equal(each.dq, plant.dq)

@@ -99,7 +99,6 @@ class Plant:
             stage.model.createData() if stage.mimic is None else stage.mimic
             for _, stage in self._stages
         ]
-        self._aba = pin.aba if robot.mimic is None else _coupled_acceleration
         self._stage_start, self._stage_end = np.inf, -np.inf
         self._current = (robot, self._datas[0])  # replaced at the first _stage_at
         self._current_index = 0
@@ -371,6 +370,15 @@ class Plant:
         """tau_d - F(v), with tau_d = tau - tau_dist: the force that accelerates the robot."""
         return tau_d - self.friction.torque(v, out=self._friction_buffer)
 
+    @staticmethod
+    def _aba(model: pin.Model, data, q: np.ndarray, v: np.ndarray, tau: np.ndarray):
+        """The acceleration (nv,): Pinocchio's ABA, or for a robot with mimic joints (which
+        it refuses) M^-1 (tau - h) of its MimicMap, which stands in for the data.
+        """
+        if isinstance(data, MimicMap):
+            return data.acceleration(q, v, tau)
+        return pin.aba(model, data, q, v, tau)
+
     def _rk4(self, model, data, q, v, tau, t, h):
         """One classical Runge-Kutta 4 step of (q, v) over h [s] (new arrays)."""
         half = 0.5 * h
@@ -403,13 +411,6 @@ class Plant:
         )
         weights = self._rk4_weights * h  # h/6 (1, 2, 2, 1)
         return pin.integrate(model, q, weights @ V), v + weights @ A
-
-
-def _coupled_acceleration(
-    model: pin.Model, mimic: MimicMap, q: np.ndarray, v: np.ndarray, tau: np.ndarray
-) -> np.ndarray:
-    """``pinocchio.aba``'s stand-in for a robot with mimic joints."""
-    return mimic.acceleration(q, v, tau)
 
 
 def make_plant(kind: str, robot: Robot, **options) -> Plant:

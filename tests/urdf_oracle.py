@@ -202,15 +202,7 @@ def read(xml_text: str | bytes) -> Reading:
         rd.r.notes.append("<robot> has no name (it has no physical meaning)")
 
     # links -------------------------------------------------------------------------------
-    links: dict[str, object] = {}
-    for el in root.findall("link"):
-        name = el.get("name")
-        if not name:
-            rd.problem("a <link> without a name", meaningful=False)
-            continue
-        if name in links:
-            rd.problem(f"link name {name!r} used twice", meaningful=False)
-        links[name] = el
+    links: dict[str, object] = dict(_named(rd, root, "link"))
     inertials: dict[str, tuple] = {}
     for name, el in links.items():
         where = f"link {name!r}"
@@ -261,33 +253,17 @@ def read(xml_text: str | bytes) -> Reading:
         with np.errstate(all="ignore"):
             R = T[:3, :3]
             inertials[name] = (mass, T[:3, 3].copy(), R @ I @ R.T)
+    for name, el in links.items():  # visuals and collisions of every link, inertial or not
         for tag in ("visual", "collision"):
             for vis in el.findall(tag):
                 geometry = vis.find("geometry")
                 shapes = [] if geometry is None else [c for c in geometry if isinstance(c.tag, str)]
                 if len(shapes) != 1:
-                    rd.r.notes.append(f"{where} <{tag}>: geometry has {len(shapes)} shapes")
-    for name, el in links.items():  # visuals of links without inertial too
-        if name in inertials:
-            continue
-        for tag in ("visual", "collision"):
-            for vis in el.findall(tag):
-                geometry = vis.find("geometry")
-                shapes = [] if geometry is None else [c for c in geometry if isinstance(c.tag, str)]
-                if len(shapes) != 1:
-                    rd.r.notes.append(f"{where} <{tag}>: geometry has {len(shapes)} shapes")
+                    rd.r.notes.append(f"link {name!r} <{tag}>: geometry has {len(shapes)} shapes")
 
     # joints ------------------------------------------------------------------------------
     joints = []
-    names = set()
-    for el in root.findall("joint"):
-        name = el.get("name")
-        if not name:
-            rd.problem("a <joint> without a name", meaningful=False)
-            continue
-        if name in names:
-            rd.problem(f"joint name {name!r} used twice", meaningful=False)
-        names.add(name)
+    for name, el in _named(rd, root, "joint"):
         where = f"joint {name!r}"
         kind = el.get("type")
         if kind not in JOINT_TYPES:
@@ -451,6 +427,22 @@ def read(xml_text: str | bytes) -> Reading:
         )
     rd.r.meaning = m
     return rd.r
+
+
+def _named(rd: _Reader, root, tag: str):
+    """(name, element) of each <tag> child of ``root`` that has a name, in file order; a
+    missing or repeated name is a problem (the file then has no meaning).
+    """
+    seen = set()
+    for el in root.findall(tag):
+        name = el.get("name")
+        if not name:
+            rd.problem(f"a <{tag}> without a name", meaningful=False)
+            continue
+        if name in seen:
+            rd.problem(f"{tag} name {name!r} used twice", meaningful=False)
+        seen.add(name)
+        yield name, el
 
 
 def _parse(xml_text, rd: _Reader):

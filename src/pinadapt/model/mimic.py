@@ -36,7 +36,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg import cho_factor, cho_solve
 
 from ..errors import InputError
 
@@ -127,10 +126,10 @@ class MimicMap:
         positive definite (as ABA gives non-finite numbers there; the plant names them).
         """
         try:
-            factor = cho_factor(self.mass_matrix(q), check_finite=False)
+            lower = np.linalg.cholesky(self.mass_matrix(q))  # M = L L'
         except np.linalg.LinAlgError:
             return np.full(self.model.nv, np.nan)
-        return cho_solve(factor, tau - self.bias(q, v), check_finite=False)
+        return np.linalg.solve(lower.T, np.linalg.solve(lower, tau - self.bias(q, v)))
 
     def reduced(self, q_free: np.ndarray) -> np.ndarray:
         """The coupled model's coordinates (nq,) of q_free (nq_free,): the entries of the

@@ -37,6 +37,25 @@ def test_base_regressor_reproduces_the_torque_at_fresh_states(robot, rng):
     assert np.linalg.matrix_rank(W / np.linalg.norm(W, axis=0)) == base.rank
 
 
+def test_the_null_space_is_what_no_torque_sees_at_fresh_states(robot, rng):
+    base = robot.base_parameters()
+    p, n_inertial = base.n_standard, robot.dynamics_regressor.n_inertial
+    W = stacked_regressor(robot.dynamics_regressor, robot.model, 60, rng)  # fresh states
+    norms = np.linalg.norm(W, axis=0)
+    raw = W.copy()
+    W[:, norms <= 1e-12 * norms.max()] = 0.0  # round-off columns (Panda's fingers) are zero
+    norms[norms <= 1e-12 * norms.max()] = 1.0
+    for within, N in ((p, base.null_space()), (n_inertial, base.null_space(n_inertial))):
+        # the directions of the first `within` parameters that W never sees, by SVD
+        inside = W[:, :within] / norms[:within]
+        dimension = within - np.linalg.matrix_rank(inside, tol=1e-9 * np.abs(inside).max())
+        assert N.shape == (p, dimension)
+        assert np.linalg.matrix_rank(N / np.linalg.norm(N, axis=0)) == dimension
+        np.testing.assert_array_equal(N[within:], 0.0)
+        np.testing.assert_allclose(raw @ N, 0.0, atol=1e-9 * np.abs(raw).max() * np.abs(N).max())
+    assert base.null_space().shape[1] == p - base.rank
+
+
 def test_counts_are_stable_under_seed_and_samples(robot):
     counts = {
         robot.base_parameters(samples=s, seed=k).rank for s, k in ((40, 1), (200, 0), (300, 7))

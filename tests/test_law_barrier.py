@@ -1,5 +1,7 @@
 """The barrier law: mirror descent on Slotine-Li's quadratic plus a log-det barrier."""
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -121,6 +123,97 @@ def test_the_gain_is_below_slotine_li_and_reaches_it_as_the_barrier_vanishes():
     G = law.small_signal_gain()
     law.update(u, 1e-7)
     np.testing.assert_allclose(law.estimate - pi, 1e-7 * G @ u, rtol=1e-5, atol=1e-20)
+
+
+def coupled_quadratic(gain, N, delta):
+    """G = Gamma^-1 - (1 - delta) Gamma^-1 N (N' Gamma^-1 N)^-1 N' Gamma^-1, written out."""
+    GN = N / gain[:, None]
+    return np.diag(1.0 / gain) - (1.0 - delta) * GN @ np.linalg.solve(N.T @ GN, GN.T)
+
+
+def test_along_unidentifiable_directions_the_step_solves_the_coupled_mirror_equation():
+    from pinadapt.laws.barrier import UNIDENTIFIABLE_WEIGHT
+
+    rng = np.random.default_rng(11)
+    pi = random_bodies(rng, 3).reshape(-1)
+    scaling = scaling_for(pi, 1)
+    N = rng.normal(size=(30, 4)) * scaling.scales[:30, None]  # directions across bodies
+    law = BarrierLaw(barrier=1e-2)
+    law.reset(
+        np.concatenate((pi, np.zeros(2))),
+        dataclasses.replace(scaling, unidentifiable=np.vstack((N, np.zeros((2, 4))))),
+    )
+    G = coupled_quadratic(law._gain[:30], N, UNIDENTIFIABLE_WEIGHT)
+
+    def gradient(x):  # grad psi = G x - beta grad log det J, by Pinocchio's J
+        return G @ x + (closed_form_gradient(law, x) - x / law._gain[:30])
+
+    for size in (1.0, 1e2):  # a short step and a long, damped one
+        before = law.estimate[:30].copy()
+        u = np.concatenate((rng.normal(size=30) * size / np.sqrt(law._gain[:30]), [0, 0]))
+        law.update(u, 1e-3)
+        after = law.estimate[:30].copy()
+        assert consistent_by_pinocchio(after)
+        change = gradient(after) - gradient(before)
+        np.testing.assert_allclose(change, 1e-3 * u[:30], rtol=1e-6, atol=1e-8 * size)
+    # the small-signal gain is H^-1 with H = G + the barrier's curvature: along Gamma^-1 N
+    # (what u never contains) it is about 1 / delta times Slotine-Li's
+    law = BarrierLaw(barrier=1e-18)  # its curvature (up to 1e6 Gamma^-1) far below delta's
+    law.reset(pi, dataclasses.replace(scaling_for(pi, 0), unidentifiable=N))
+    gain = law.small_signal_gain()
+    direction = N[:, 0] / law._gain
+    np.testing.assert_allclose(
+        gain @ direction, N[:, 0] / UNIDENTIFIABLE_WEIGHT, rtol=1e-4, atol=1e-6 * np.abs(N).max()
+    )
+    # and Slotine-Li's own gain on every u orthogonal to N
+    u = rng.normal(size=30) / np.sqrt(law._gain)
+    u -= N @ np.linalg.lstsq(N, u, rcond=None)[0]
+    np.testing.assert_allclose(gain @ u, law._gain * u, rtol=1e-5, atol=1e-8 * np.abs(law._gain * u).max())
+
+
+def test_a_body_at_its_edge_moves_along_what_no_torque_sees_and_tracks_as_slotine_li(
+    write_urdf,
+):
+    import pinadapt
+    from helpers import chain_urdf
+    from pinadapt.controller import AdaptiveController
+    from pinadapt.laws import AdaptationScaling
+
+    # one joint about the vertical z: no gravity torque, so of its body only the inertia
+    # about the axis is seen; a thin disc whose Izz is 0.5 % below Ixx + Iyy (its edge)
+    robot = pinadapt.load_robot(write_urdf(chain_urdf(["revolute"], [2.0], [(0.01, 0.01, 0.0199)])))
+    controller = AdaptiveController(robot, "slotine-li", K=1.0, Lambda=1.0)
+    scales, layout = controller.parameter_scales(), controller.parameter_layout()
+    base, p = robot.base_parameters(), robot.parameters().size
+    initial = np.concatenate((robot.parameters(), np.zeros(2)))
+    start = base.base(robot.parameters())[0]
+    unidentifiable = controller.unidentifiable()
+    assert unidentifiable.shape[1] == 9  # all of the body but its inertia about the axis
+    # (barrier weight, largest lag of the law with N, least lag of the law without), the lag
+    # as a fraction of Slotine-Li's change; measured 3.2 % / 27 % and 0.07 % / 6.6 %
+    for weight, lag_with, lag_without in ((1e-2, 0.05, 0.2), (1e-4, 0.002, 0.05)):
+        laws = {
+            "slotine-li": SlotineLiLaw(),
+            "with N": BarrierLaw(barrier=weight),
+            "without": BarrierLaw(barrier=weight),
+        }
+        for label, law in laws.items():
+            directions = unidentifiable if label == "with N" else None
+            law.reset(initial, AdaptationScaling(scales, 1.0, None, layout, None, directions))
+        zero = np.zeros(1)
+        for _ in range(200):  # sigma = 1, ddq_r = 1: u pushes the inertia about the axis up
+            u = np.concatenate((robot.regressor(zero, zero, zero, np.ones(1))[0], [0.0, 0.0]))
+            for law in laws.values():
+                law.update(u, 1e-2)
+        seen = {label: base.base(law.estimate[:p])[0] for label, law in laws.items()}
+        change = seen["slotine-li"] - start
+        assert not consistent_by_pinocchio(laws["slotine-li"].estimate[:10])  # it left the set
+        for label in ("with N", "without"):
+            assert consistent_by_pinocchio(laws[label].estimate[:10])
+        # with N the torque model is Slotine-Li's up to the barrier's weight (the disc
+        # thickened: Ixx and Iyy grew); without, the inertia about the axis is held back
+        assert seen["slotine-li"] - seen["with N"] < lag_with * change
+        assert seen["slotine-li"] - seen["without"] > lag_without * change
 
 
 def test_friction_stays_non_negative_and_other_entries_follow_the_gradient():
@@ -287,3 +380,39 @@ def test_closed_loop_on_random_chains_with_noise_stays_consistent(seed, write_ur
     assert np.all(result.pseudo_inertia_eigenvalue > 0)
     for estimate in result.parameter_estimate[:: max(1, len(result.t) // 20)]:
         assert consistent_by_pinocchio(estimate)
+
+
+def test_the_controller_computes_the_unidentifiable_directions_for_the_laws_that_use_them(ur5):
+    from pinadapt.controller import AdaptiveController
+    from pinadapt.laws import AdaptationScaling
+
+    n = ur5.parameters().size + 2 * ur5.nv
+    scaling = AdaptationScaling(np.ones(n))
+    cases = {
+        "slotine-li": False,
+        "barrier": True,
+        "leak over barrier": True,
+        "slotine-li, barrier friction": True,
+    }
+    for label, uses in cases.items():
+        law = make_law("leak", base="barrier") if label.startswith("leak") else label.split(",")[0]
+        friction = "barrier" if "friction" in label else None
+        controller = AdaptiveController(
+            ur5, law, K=1.0, Lambda=1.0, scaling=scaling, friction_law=friction
+        )
+        given = controller.scaling.unidentifiable
+        assert (given is not None) == uses, label
+    np.testing.assert_array_equal(given, controller.unidentifiable())
+    p = ur5.dynamics_regressor.n_inertial
+    assert given.shape == (n, ur5.base_parameters().null_space(p).shape[1])
+    # a slice keeps the directions inside it: none reach the friction
+    assert scaling.part(slice(0, n)).unidentifiable is None
+    with_directions = controller.scaling
+    assert with_directions.part(slice(p, n)).unidentifiable.shape == (n - p, 0)
+    assert with_directions.part(slice(0, p)).unidentifiable.shape == (p, given.shape[1])
+    # a direction across the slice's edge is left out, one inside kept
+    across = np.zeros((n, 2))
+    across[[0, p], 0] = 1.0
+    across[1, 1] = 1.0
+    part = AdaptationScaling(np.ones(n), unidentifiable=across).part(slice(0, p))
+    np.testing.assert_array_equal(part.unidentifiable, across[:p, 1:])

@@ -30,6 +30,7 @@ import pinocchio as pin
 from .compiled import choose, make_period, unavailable_reason, warn_unavailable, write_back
 from .errors import CompiledUnavailableError, EstimatorOverflowError, InputError, SimulationError
 from .laws import AdaptationScaling, EstimationLaw, ParameterLayout, make_law, stack
+from .model.base_parameters import BaseParameters
 from .model.filtered import FilteredRegressor
 from .model.friction import sign
 from .model.regressor import Regressor, SlotineLiRegressor
@@ -173,6 +174,12 @@ class AdaptiveController:
             )
         if scaling is not None and scaling.layout is None:
             scaling = dataclasses.replace(scaling, layout=self.parameter_layout())
+        if (
+            scaling is not None
+            and scaling.unidentifiable is None
+            and self._estimator.uses_unidentifiable()
+        ):
+            scaling = dataclasses.replace(scaling, unidentifiable=self.unidentifiable())
         self.scaling = scaling
         self._period = None
         self._time = 0.0
@@ -266,6 +273,23 @@ class AdaptiveController:
             armature = regressor.n_parameters - regressor.n_inertial
             return ParameterLayout(regressor.n_inertial // 10, armature, friction)
         return ParameterLayout(friction=friction, other=self._p)
+
+    def unidentifiable(self) -> np.ndarray:
+        """A basis (p + 2 nv, k) of the directions of the bodies' parameters that no torque
+        sees (:meth:`~pinadapt.model.base_parameters.BaseParameters.null_space`), zero in
+        armature and friction; (p + 2 nv, 0) for a regressor of its own parameters.
+        """
+        layout, robot = self.parameter_layout(), self.robot
+        if not layout.bodies:
+            return np.zeros((layout.size, 0))
+        regressor = self.regressor
+        base = (
+            robot.base_parameters()
+            if regressor is robot.dynamics_regressor
+            else BaseParameters(regressor, robot.model)
+        )
+        basis = base.null_space(within=10 * layout.bodies)
+        return np.vstack((basis, np.zeros((layout.friction, basis.shape[1]))))
 
     def parameter_extents(self) -> np.ndarray:
         """How far each estimated parameter may plausibly move, (p + 2 nv,): the

@@ -1,8 +1,11 @@
 """The Slotine-Li gradient law in the mirror geometry of a log-det barrier on each body's
-pseudo-inertia: Slotine-Li's gains inside, physically consistent at every control period.
+pseudo-inertia: Slotine-Li's gains inside, physically consistent at every control period,
+and free to move the directions no torque sees.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -21,32 +24,45 @@ from .natural import START_FLOOR
 
 #: dJ / d pi_k, the pseudo-inertia of each unit parameter vector, (10, 4, 4).
 _BASIS = pseudo.pseudo_inertia(np.eye(10))
-_DIAGONAL = np.arange(10)
 #: Newton iterations of one period's mirror step, at most.
-MAX_ITERATIONS = 50
+MAX_ITERATIONS = 100
 #: The step is solved when the Newton decrement (dimensionless) is below this, or when
 #: the Newton step is below rounding (1e-13 of the estimate).
 TOLERANCE = 1e-8
+#: delta: the quadratic's weight in the unidentifiable directions, relative to Slotine-Li's
+#: (dimensionless). It only keeps the potential strictly convex there; on talos_arm the
+#: tracking error changed by 0.5 % between 1e-4 and 1e-6, by 3 % from 1e-2 to 1e-4.
+UNIDENTIFIABLE_WEIGHT = 1e-4
 
 
 @register
 class BarrierLaw(EstimationLaw):
     """Mirror descent with the potential psi = Slotine-Li's quadratic + a log-det barrier.
 
-    Per body, with pi_b its 10 parameters, J(pi_b) its pseudo-inertia
-    (:mod:`~pinadapt.laws.pseudo_inertia`) and Gamma_b its block of the own-unit Slotine-Li
-    gain (gamma gamma_ref diag(w l^2), :class:`~pinadapt.laws.law.AdaptationScaling`):
+    With pi the 10 nb parameters of the bodies, J_b(pi) body b's pseudo-inertia
+    (:mod:`~pinadapt.laws.pseudo_inertia`) and Gamma the own-unit Slotine-Li gain
+    (gamma gamma_ref diag(w l^2), :class:`~pinadapt.laws.law.AdaptationScaling`):
 
-        psi_b(pi) = pi' Gamma_b^-1 pi / 2 - beta log det J(pi),   beta = epsilon / (gamma gamma_ref)
+        psi(pi) = pi' G pi / 2 - beta sum_b log det J_b(pi),   beta = epsilon / (gamma gamma_ref)
 
-    and the law is d/dt grad psi_b(pi_hat_b) = u_b (u = Y' sigma): H(pi) d pi/dt = u with
-    H = Gamma^-1 + beta P'(J^-1 x J^-1)P, the Hessian of psi. Its gain H^-1 is below
-    Gamma: Slotine-Li's gain where the barrier is flat (beta's term is epsilon times
-    Gamma^-1 for a well-conditioned body in own units), falling to zero toward the edge of
-    the consistent set J > 0, which the estimate therefore never reaches. With D the
-    Bregman divergence of psi, d/dt D(pi*||pi_hat) = (pi_hat - pi*)' u, so V =
-    sigma' M sigma / 2 + sum_b D_b has dV/dt = -sigma' K sigma: Slotine-Li's tracking
-    argument, unchanged. As epsilon -> 0 the law is Slotine-Li's inside the set.
+    and the law is d/dt grad psi(pi_hat) = u (u = Y' sigma): H(pi) d pi/dt = u with
+    H = G + beta blockdiag_b P'(J_b^-1 x J_b^-1)P, the Hessian of psi. G is Gamma^-1 but
+    in the directions N no torque sees (Y N = 0 at every state, ``scaling.unidentifiable``,
+    e.g. what a link's mass is beside the mass of the link it is lumped with), where it is
+    delta times smaller:
+
+        G = Gamma^-1 - (1 - delta) Gamma^-1 N (N' Gamma^-1 N)^-1 N' Gamma^-1
+
+    (delta = :data:`UNIDENTIFIABLE_WEIGHT`). Since N' u = 0 for every u = Y' sigma, G^-1 u =
+    Gamma u (in Gamma^-1/2-whitened coordinates G^-1 = 1 + (1/delta - 1) times the projector
+    on Gamma^-1/2 N, which u's image Gamma^1/2 u is orthogonal to): without the barrier
+    this is Slotine-Li's law. With it, the estimate moves along N, which changes no torque,
+    to keep away from the edge of the consistent set J > 0: the tracking is Slotine-Li's
+    wherever its base parameters have a consistent realisation well inside the set. Its
+    gain H^-1 falls toward the edge, which the estimate therefore never reaches. With D the
+    Bregman divergence of psi, d/dt D(pi*||pi_hat) = (pi_hat - pi*)' u, so V = sigma' M
+    sigma / 2 + D has dV/dt = -sigma' K sigma: Slotine-Li's tracking argument, unchanged.
+    Without N (a law reset without it) G = Gamma^-1 and the law splits into one per body.
 
     Discrete time (period dt, u held): the exact mirror step grad psi(pi+) = grad psi(pi)
     + dt u. psi is of Legendre type (strictly convex, its gradient blows up at the edge of
@@ -83,7 +99,8 @@ class BarrierLaw(EstimationLaw):
     name = "barrier"
     summary = (
         "Slotine-Li gradient with a log-det barrier on each body's pseudo-inertia (mirror "
-        "descent): physically consistent at every period; armature and friction >= 0"
+        "descent), free along the unidentifiable directions: physically consistent at every "
+        "period; armature and friction >= 0"
     )
     options = (
         LawOption("gamma", 1.0, "1", "gain, times gamma_ref (own units), as Slotine-Li's"),
@@ -98,9 +115,12 @@ class BarrierLaw(EstimationLaw):
         self._gain = np.zeros(0)
         self._lower = np.zeros(0)
         self._beta = 1.0
+        self._inverse_gain = np.zeros((0, 0))
 
     def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
-        """Start from ``initial`` (n,); needs ``scaling.layout`` to know the bodies."""
+        """Start from ``initial`` (n,); needs ``scaling.layout`` to know the bodies, and uses
+        ``scaling.unidentifiable`` when given.
+        """
         estimate, layout = checked_layout("barrier", initial, scaling)
         assert scaling is not None  # checked_layout refuses None
         with np.errstate(over="ignore"):
@@ -124,76 +144,80 @@ class BarrierLaw(EstimationLaw):
         )
         moved = np.any(lifted != J, axis=(1, 2))
         bodies[moved] = pseudo.parameters(lifted[moved])
+        self._inverse_gain = _inverse_gain(self._gain[start:stop], _body_directions(scaling))
         self._publish(estimate)
 
+    def uses_unidentifiable(self) -> bool:
+        """True: it moves freely along them."""
+        return True
+
     def update(self, u: np.ndarray, dt: float) -> None:
-        """One exact mirror step per body, a projected gradient step for the rest."""
+        """One exact mirror step for the bodies, a projected gradient step for the rest."""
         start, stop = self._layout.other, self._layout.other + 10 * self._layout.bodies
         estimate = self._estimate + dt * self._gain * u
         np.maximum(estimate, self._lower, out=estimate)
         if stop > start:
-            pi = self._estimate[start:stop].reshape(-1, 10)
-            inverse_gain = 1.0 / self._gain[start:stop].reshape(-1, 10)
-            drive = dt * u[start:stop].reshape(-1, 10)
+            drive = dt * u[start:stop]
             if not np.all(np.isfinite(drive)):
-                body = int(np.flatnonzero(~np.isfinite(drive).all(axis=1))[0])
+                body = int(np.flatnonzero(~np.isfinite(drive.reshape(-1, 10)).all(axis=1))[0])
                 raise SimulationError(
                     f"barrier law: the step of body {body} (parameters {start + 10 * body}..) "
                     "is not finite: the input u = Y' sigma left double precision"
                 )
-            estimate[start:stop] = self._mirror_step(pi, inverse_gain, drive).reshape(-1)
+            estimate[start:stop] = self._mirror_step(self._estimate[start:stop], drive)
         self._publish(estimate)
 
-    def _mirror_step(self, pi: np.ndarray, inverse_gain: np.ndarray, drive: np.ndarray):
-        """The x (nb, 10) with grad psi(x) = grad psi(pi) + drive, by damped Newton from pi
-        (J(pi) > 0).
+    def _mirror_step(self, pi: np.ndarray, drive: np.ndarray) -> np.ndarray:
+        """The x (10 nb,) with grad psi(x) = grad psi(pi) + drive, by damped Newton from pi
+        (every J_b(pi) > 0).
         """
-        beta = self._beta
-        x, J = pi.copy(), _pseudo_inertia(pi)
+        beta, G = self._beta, self._inverse_gain
+        x, J = pi.copy(), _pseudo_inertia(pi.reshape(-1, 10))
         target = None
         for _ in range(MAX_ITERATIONS):
             A = np.linalg.inv(J)[:, None] @ _BASIS[None]  # (nb, 10, 4, 4): J^-1 dJ/dpi_k
-            gradient = inverse_gain * x - beta * np.einsum("bkii->bk", A)  # grad psi
+            gradient = G @ x - beta * np.einsum("bkii->bk", A).reshape(-1)  # grad psi
             if target is None:
                 target = gradient + drive
-            hessian = _hessian(A, beta, inverse_gain)
             residual = gradient - target
-            step = np.linalg.solve(hessian, residual[..., None])[..., 0]
-            decrement = np.sqrt(np.maximum(np.einsum("bk,bk->b", step, residual), 0.0) / beta)
-            if not np.all(np.isfinite(decrement)):
-                body = int(np.flatnonzero(~np.isfinite(decrement))[0])
+            step = np.linalg.solve(_hessian(A, beta, G), residual)
+            with np.errstate(over="ignore", invalid="ignore"):  # checked next
+                products = step * residual
+                decrement = math.sqrt(max(float(products.sum()), 0.0) / beta)
+            if not math.isfinite(decrement):
+                finite = np.isfinite(products).reshape(-1, 10).all(axis=1)
+                body = int(np.flatnonzero(~finite)[0]) if not finite.all() else 0
                 raise SimulationError(
                     f"barrier law: the step of body {body} is not finite: the input "
                     "u = Y' sigma left double precision"
                 )
             damped = decrement > 0.25
-            following = x - step / np.where(damped, 1.0 + decrement, 1.0)[:, None]
+            following = x - step / (1.0 + decrement if damped else 1.0)
             # Every damped iterate is consistent in exact arithmetic; one that rounding
-            # pushed out is not taken (the body keeps its last consistent iterate).
-            J_following = _pseudo_inertia(following)
-            inside = _positive_definite(J_following)
-            x[inside], J[inside] = following[inside], J_following[inside]
+            # pushed out is not taken (the bodies keep their last consistent iterate).
+            J_following = _pseudo_inertia(following.reshape(-1, 10))
+            if not _positive_definite(J_following).all():
+                break
+            x, J = following, J_following
             # after a full step the decrement is at most (lambda / (1 - lambda))^2
             # (self-concordance): no further iteration is needed once that is below TOLERANCE
-            solved = ~damped & ((decrement / (1.0 - decrement)) ** 2 < TOLERANCE)
-            rounding = np.abs(step).max(axis=1) <= 1e-13 * np.abs(x).max(axis=1)
-            if np.all(solved | rounding) or not inside.any():
+            solved = not damped and (decrement / (1.0 - decrement)) ** 2 < TOLERANCE
+            if solved or np.abs(step).max() <= 1e-13 * np.abs(x).max():
                 break
         return x
 
     def small_signal_gain(self) -> np.ndarray:
-        """d estimate = G u dt at the current state, (n, n): H(pi_b)^-1 per body, Gamma
+        """d estimate = G u dt at the current state, (n, n): H(pi)^-1 for the bodies, Gamma
         elsewhere.
         """
         gain = np.diag(self._gain)
-        start, bodies = self._layout.other, self._layout.bodies
-        if bodies:
-            pi = self._estimate[start : start + 10 * bodies].reshape(-1, 10)
+        start, stop = self._layout.other, self._layout.other + 10 * self._layout.bodies
+        if stop > start:
+            pi = self._estimate[start:stop].reshape(-1, 10)
             A = np.linalg.inv(_pseudo_inertia(pi))[:, None] @ _BASIS[None]
-            inverse_gain = 1.0 / self._gain[start : start + 10 * bodies].reshape(-1, 10)
-            for b, block in enumerate(np.linalg.inv(_hessian(A, self._beta, inverse_gain))):
-                rows = slice(start + 10 * b, start + 10 * b + 10)
-                gain[rows, rows] = block
+            gain[start:stop, start:stop] = np.linalg.inv(
+                _hessian(A, self._beta, self._inverse_gain)
+            )
         return gain
 
     def design_multiple(self) -> float:
@@ -216,12 +240,46 @@ class BarrierLaw(EstimationLaw):
         )
 
 
-def _hessian(A: np.ndarray, beta: float, inverse_gain: np.ndarray) -> np.ndarray:
-    """H = Gamma^-1 + beta P'(J^-1 x J^-1)P per body, (nb, 10, 10), from A = J^-1 dJ/dpi_k
-    (nb, 10, 4, 4) and Gamma^-1's diagonal (nb, 10): the Hessian of psi.
+def _body_directions(scaling: AdaptationScaling) -> np.ndarray:
+    """The unidentifiable directions that move only the bodies, as rows of the bodies'
+    parameters (10 nb, k); (10 nb, 0) when the scaling gives none.
     """
-    hessian = beta * np.einsum("bkij,blji->bkl", A, A)
-    hessian[:, _DIAGONAL, _DIAGONAL] += inverse_gain
+    layout = scaling.layout
+    assert layout is not None  # checked_layout refuses None
+    bodies = slice(layout.other, layout.other + 10 * layout.bodies)
+    basis = scaling.part(bodies).unidentifiable
+    if basis is None:
+        return np.zeros((10 * layout.bodies, 0))
+    if basis.ndim != 2 or not np.all(np.isfinite(basis)):
+        raise InputError(
+            f"the unidentifiable directions must be a finite (n, k) array, got shape "
+            f"{basis.shape}"
+        )
+    return basis
+
+
+def _inverse_gain(gain: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """G = Gamma^-1 - (1 - delta) Gamma^-1 N (N' Gamma^-1 N)^-1 N' Gamma^-1 (m, m), from
+    Gamma's diagonal ``gain`` (m,) and the directions N (m, k) (rank k or less).
+    """
+    root = 1.0 / np.sqrt(gain)
+    whitened = np.eye(gain.size)
+    if directions.shape[1]:
+        U, S, _ = np.linalg.svd(root[:, None] * directions, full_matrices=False)
+        Q = U[:, S > 1e-10 * S.max()] if S.max() > 0 else U[:, :0]
+        whitened -= (1.0 - UNIDENTIFIABLE_WEIGHT) * (Q @ Q.T)
+    return root[:, None] * whitened * root[None, :]
+
+
+def _hessian(A: np.ndarray, beta: float, G: np.ndarray) -> np.ndarray:
+    """H = G + beta blockdiag_b P'(J_b^-1 x J_b^-1)P, (10 nb, 10 nb), from A = J^-1 dJ/dpi_k
+    (nb, 10, 4, 4) and the quadratic's matrix G (10 nb, 10 nb): the Hessian of psi.
+    """
+    nb = A.shape[0]
+    hessian = G.copy()
+    blocks = hessian.reshape(nb, 10, nb, 10)  # a view
+    own = np.arange(nb)
+    blocks[own, :, own, :] += beta * np.einsum("bkij,blji->bkl", A, A)
     return hessian
 
 

@@ -99,6 +99,9 @@ class AdaptationScaling:
         weights: (n,) > 0, each parameter's gain multiple in its own unit, balancing how
             fast the parameters adapt (:func:`~pinadapt.sim.margins.design_scaling`);
             None: all 1.
+        unidentifiable: a basis (n, k) of directions no torque sees (Y N = 0 at every
+            state), for laws that use it (:meth:`EstimationLaw.uses_unidentifiable`; the
+            controller fills it); None: not given.
 
     """
 
@@ -107,6 +110,7 @@ class AdaptationScaling:
     extents: np.ndarray | None = None
     layout: ParameterLayout | None = None
     weights: np.ndarray | None = None
+    unidentifiable: np.ndarray | None = None
 
     def unit_gain(self, n: int) -> np.ndarray:
         """The SI gain (n,) of a law at gamma = 1: reference * weights * scales^2."""
@@ -115,11 +119,20 @@ class AdaptationScaling:
         return gain if self.weights is None else gain * per_parameter(self.weights, n, "weights")
 
     def part(self, piece: slice) -> AdaptationScaling:
-        """The scaling of a slice of the parameters."""
+        """The scaling of a slice of the parameters; of the unidentifiable directions, those
+        that move only entries of the slice.
+        """
         extents = None if self.extents is None else self.extents[piece]
         layout = None if self.layout is None else self.layout.part(piece)
         weights = None if self.weights is None else self.weights[piece]
-        return AdaptationScaling(self.scales[piece], self.reference, extents, layout, weights)
+        basis = self.unidentifiable
+        if basis is not None:
+            outside = np.ones(basis.shape[0], dtype=bool)
+            outside[piece] = False
+            basis = basis[piece][:, ~np.any(basis[outside], axis=0)]
+        return AdaptationScaling(
+            self.scales[piece], self.reference, extents, layout, weights, basis
+        )
 
 
 def checked_layout(
@@ -223,6 +236,12 @@ class EstimationLaw(ABC):
         any number (scalar gains).
         """
         return None
+
+    def uses_unidentifiable(self) -> bool:
+        """Whether :meth:`reset` reads ``scaling.unidentifiable``: the controller then
+        computes it (the base parameters of its regressor).
+        """
+        return False
 
     def small_signal_gain(self) -> np.ndarray:
         """The gain G of the law linearised at its current state, d estimate = G u dt:

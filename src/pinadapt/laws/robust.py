@@ -75,6 +75,10 @@ class Modifier(EstimationLaw):
         """The base law's."""
         return self.base.small_signal_gain()
 
+    def uses_unidentifiable(self) -> bool:
+        """The base law's."""
+        return self.base.uses_unidentifiable()
+
     def design_multiple(self) -> float | None:
         """The base law's."""
         return self.base.design_multiple()

@@ -90,6 +90,10 @@ class StackedLaw(EstimationLaw):
             gain[part, part] = np.diag(own) if own.ndim == 1 else own
         return gain
 
+    def uses_unidentifiable(self) -> bool:
+        """Whether one of the laws does."""
+        return any(law.uses_unidentifiable() for law in self.laws)
+
     def describe(self) -> str:
         """Each law's description, in order."""
         return " + ".join(law.describe() for law in self.laws)

@@ -118,6 +118,24 @@ class BaseParameters:
         result[..., self.independent] = base - dependent @ self.beta.T
         return result
 
+    def null_space(self, within: int | None = None) -> np.ndarray:
+        """A basis N (p, k) of the directions no torque sees, Y N = 0 at every state: for
+        each dependent parameter d, e_d - sum_i beta_id e_(independent i).
+
+        ``within``: a basis of the part of that null space that moves only the first
+        ``within`` parameters (zero in the others), e.g. the bodies without the armature.
+        """
+        p, k = self.n_standard, self.n_standard - self.rank
+        basis = np.zeros((p, k))
+        basis[self.dependent, np.arange(k)] = 1.0
+        basis[self.independent] = -self.beta
+        if within is None or within >= p:
+            return basis
+        import scipy.linalg
+
+        inside = scipy.linalg.null_space(basis[within:])
+        return np.vstack((basis[:within] @ inside, np.zeros((p - within, inside.shape[1]))))
+
     def names(self, digits: int = 4) -> list[str]:
         """One readable name per base parameter: ``"j3.m + 0.425 j4.m + ..."``."""
         names = []

@@ -12,15 +12,23 @@ every body is physically consistent and the largest relative parameter change.
 
 from __future__ import annotations
 
-import argparse
-import dataclasses
-import sys
-import time
-import warnings
-from pathlib import Path
+import os
 
-import numpy as np
-from robot_matrix import measure_all, select
+# One BLAS thread per process: the jobs are the parallelism, and on a loaded machine
+# OpenBLAS's threads make a 190 x 190 solve (the barrier law's Newton step on a 19-body
+# robot) 70 times slower than one thread (0.11 s against 1.6 ms, measured here).
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import dataclasses  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+import warnings  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+from robot_matrix import measure_all, select  # noqa: E402
 
 LAWS = ("slotine-li", "natural", "barrier")
 

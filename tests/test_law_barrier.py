@@ -340,6 +340,12 @@ def test_options_layout_registry_and_non_finite_inputs():
     law = barrier_on(rng, 1)
     with pytest.raises(SimulationError, match="not finite"):
         law.update(np.full(10, np.nan), 1e-3)
+    # unidentifiable directions of the wrong shape or not finite are refused by shape
+    scaling = scaling_for(pi, 0)
+    for bad in (np.ones(10), np.ones((9, 2)), np.full((10, 1), np.nan)):
+        with pytest.raises(InputError, match=r"finite \(10, k\) array, got shape"):
+            BarrierLaw().reset(pi, dataclasses.replace(scaling, unidentifiable=bad))
+    assert BarrierLaw().uses_unidentifiable() and not SlotineLiLaw().uses_unidentifiable()
 
 
 def test_closed_loop_consistent_and_tracking_like_slotine_li(two_link):

@@ -31,7 +31,8 @@ MAX_ITERATIONS = 100
 TOLERANCE = 1e-8
 #: delta: the quadratic's weight in the unidentifiable directions, relative to Slotine-Li's
 #: (dimensionless). It only keeps the potential strictly convex there; on talos_arm the
-#: tracking error changed by 0.5 % between 1e-4 and 1e-6, by 3 % from 1e-2 to 1e-4.
+#: default scenario's tracking error changed by 0.04 % from 1e-4 to 1e-6, by 3 % from 1e-2
+#: to 1e-4.
 UNIDENTIFIABLE_WEIGHT = 1e-4
 
 
@@ -244,18 +245,19 @@ def _body_directions(scaling: AdaptationScaling) -> np.ndarray:
     """The unidentifiable directions that move only the bodies, as rows of the bodies'
     parameters (10 nb, k); (10 nb, 0) when the scaling gives none.
     """
-    layout = scaling.layout
+    layout, basis = scaling.layout, scaling.unidentifiable
     assert layout is not None  # checked_layout refuses None
-    bodies = slice(layout.other, layout.other + 10 * layout.bodies)
-    basis = scaling.part(bodies).unidentifiable
     if basis is None:
         return np.zeros((10 * layout.bodies, 0))
-    if basis.ndim != 2 or not np.all(np.isfinite(basis)):
+    if np.ndim(basis) != 2 or len(basis) != layout.size or not np.all(np.isfinite(basis)):
         raise InputError(
-            f"the unidentifiable directions must be a finite (n, k) array, got shape "
-            f"{basis.shape}"
+            f"the unidentifiable directions must be a finite ({layout.size}, k) array, got "
+            f"shape {np.shape(basis)}"
         )
-    return basis
+    bodies = slice(layout.other, layout.other + 10 * layout.bodies)
+    part = scaling.part(bodies).unidentifiable
+    assert part is not None
+    return part
 
 
 def _inverse_gain(gain: np.ndarray, directions: np.ndarray) -> np.ndarray:

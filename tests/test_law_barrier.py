@@ -168,7 +168,9 @@ def test_along_unidentifiable_directions_the_step_solves_the_coupled_mirror_equa
     # and Slotine-Li's own gain on every u orthogonal to N
     u = rng.normal(size=30) / np.sqrt(law._gain)
     u -= N @ np.linalg.lstsq(N, u, rcond=None)[0]
-    np.testing.assert_allclose(gain @ u, law._gain * u, rtol=1e-5, atol=1e-8 * np.abs(law._gain * u).max())
+    np.testing.assert_allclose(
+        gain @ u, law._gain * u, rtol=1e-5, atol=1e-8 * np.abs(law._gain * u).max()
+    )
 
 
 def test_a_body_at_its_edge_moves_along_what_no_torque_sees_and_tracks_as_slotine_li(

@@ -424,3 +424,21 @@ def test_the_controller_computes_the_unidentifiable_directions_for_the_laws_that
     across[1, 1] = 1.0
     part = AdaptationScaling(np.ones(n), unidentifiable=across).part(slice(0, p))
     np.testing.assert_array_equal(part.unidentifiable, across[:p, 1:])
+
+
+def test_on_a_third_party_arm_it_tracks_within_1_2_of_slotine_li_every_sample_consistent():
+    from pathlib import Path
+
+    import pinadapt
+
+    # koch's follower arm as mani-skill ships it: plain Slotine-Li leaves the consistent set
+    # at once; the barrier law without the unidentifiable directions tracked 1.28x its error
+    # (README, before them), with them 1.14x (measured)
+    robot = pinadapt.load_robot(
+        Path(__file__).parent / "data" / "urdfs" / "mani-skill" / "follower_arm_v1.1.urdf"
+    )
+    results, _ = simulate_scenario(robot, ["slotine-li", "barrier"], Scenario(duration=3.0))
+    plain, barrier = results["slotine-li"].metrics(), results["barrier"].metrics()
+    assert results["barrier"].completed and results["slotine-li"].completed
+    assert barrier["consistent_fraction"] == 1.0 and plain["consistent_fraction"] < 0.05
+    assert sum(barrier["error_norm_sampled"]) <= 1.2 * sum(plain["error_norm_sampled"])

@@ -132,18 +132,16 @@ def coupled_quadratic(gain, N, delta):
 
 
 def test_along_unidentifiable_directions_the_step_solves_the_coupled_mirror_equation():
-    from pinadapt.laws.barrier import UNIDENTIFIABLE_WEIGHT
-
     rng = np.random.default_rng(11)
     pi = random_bodies(rng, 3).reshape(-1)
     scaling = scaling_for(pi, 1)
     N = rng.normal(size=(30, 4)) * scaling.scales[:30, None]  # directions across bodies
-    law = BarrierLaw(barrier=1e-2)
+    law = BarrierLaw(barrier=1e-2, unidentifiable=1e-3)
     law.reset(
         np.concatenate((pi, np.zeros(2))),
         dataclasses.replace(scaling, unidentifiable=np.vstack((N, np.zeros((2, 4))))),
     )
-    G = coupled_quadratic(law._gain[:30], N, UNIDENTIFIABLE_WEIGHT)
+    G = coupled_quadratic(law._gain[:30], N, law.unidentifiable)
 
     def gradient(x):  # grad psi = G x - beta grad log det J, by Pinocchio's J
         return G @ x + (closed_form_gradient(law, x) - x / law._gain[:30])
@@ -163,7 +161,7 @@ def test_along_unidentifiable_directions_the_step_solves_the_coupled_mirror_equa
     gain = law.small_signal_gain()
     direction = N[:, 0] / law._gain
     np.testing.assert_allclose(
-        gain @ direction, N[:, 0] / UNIDENTIFIABLE_WEIGHT, rtol=1e-4, atol=1e-6 * np.abs(N).max()
+        gain @ direction, N[:, 0] / law.unidentifiable, rtol=1e-4, atol=1e-6 * np.abs(N).max()
     )
     # and Slotine-Li's own gain on every u orthogonal to N
     u = rng.normal(size=30) / np.sqrt(law._gain)
@@ -332,7 +330,7 @@ def test_options_layout_registry_and_non_finite_inputs():
             BarrierLaw(gamma=1e306).reset(pi, scaling_for(pi * 1e3, 0))
     law = make_law("barrier", barrier=1e-3)
     assert isinstance(law, BarrierLaw) and law.barrier == 1e-3
-    assert law.describe() == "barrier (gamma 1, barrier 0.001, own units)"
+    assert law.describe() == "barrier (gamma 1, barrier 0.001, unidentifiable 0.0001, own units)"
     assert law.can_share(BarrierLaw(barrier=1e-3)) and not law.can_share(BarrierLaw())
     assert not law.can_share(BarrierLaw(gamma=2.0, barrier=1e-3))
     assert law.design_multiple() == 1.0 and BarrierLaw(gamma=3.0).design_multiple() == 3.0
@@ -348,6 +346,21 @@ def test_options_layout_registry_and_non_finite_inputs():
         with pytest.raises(InputError, match=r"finite \(10, k\) array, got shape"):
             BarrierLaw().reset(pi, dataclasses.replace(scaling, unidentifiable=bad))
     assert BarrierLaw().uses_unidentifiable() and not SlotineLiLaw().uses_unidentifiable()
+    for bad in (0.0, 1.5, np.nan):
+        with pytest.raises(InputError, match="unidentifiable weight"):
+            BarrierLaw(unidentifiable=bad)
+    assert not law.can_share(BarrierLaw(barrier=1e-3, unidentifiable=1e-2))
+    # delta = 1: no direction is free, the law is the per-body one with or without N
+    free = np.ones((10, 1))
+    one = BarrierLaw(unidentifiable=1.0)
+    assert not one.uses_unidentifiable()
+    per_body = BarrierLaw(unidentifiable=1.0)
+    one.reset(pi, dataclasses.replace(scaling, unidentifiable=free))
+    per_body.reset(pi, scaling)
+    u = rng.normal(size=10) / np.sqrt(one._gain)
+    one.update(u, 1e-3)
+    per_body.update(u, 1e-3)
+    np.testing.assert_allclose(one.estimate, per_body.estimate, rtol=1e-12)
 
 
 def test_closed_loop_consistent_and_tracking_like_slotine_li(two_link):

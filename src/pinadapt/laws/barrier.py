@@ -29,11 +29,6 @@ MAX_ITERATIONS = 100
 #: The step is solved when the Newton decrement (dimensionless) is below this, or when
 #: the Newton step is below rounding (1e-13 of the estimate).
 TOLERANCE = 1e-8
-#: delta: the quadratic's weight in the unidentifiable directions, relative to Slotine-Li's
-#: (dimensionless). It only keeps the potential strictly convex there; on talos_arm the
-#: default scenario's tracking error changed by 0.04 % from 1e-4 to 1e-6, by 3 % from 1e-2
-#: to 1e-4.
-UNIDENTIFIABLE_WEIGHT = 1e-4
 
 
 @register
@@ -54,7 +49,7 @@ class BarrierLaw(EstimationLaw):
 
         G = Gamma^-1 - (1 - delta) Gamma^-1 N (N' Gamma^-1 N)^-1 N' Gamma^-1
 
-    (delta = :data:`UNIDENTIFIABLE_WEIGHT`). Since N' u = 0 for every u = Y' sigma, G^-1 u =
+    (delta = ``unidentifiable``). Since N' u = 0 for every u = Y' sigma, G^-1 u =
     Gamma u (in Gamma^-1/2-whitened coordinates G^-1 = 1 + (1/delta - 1) times the projector
     on Gamma^-1/2 N, which u's image Gamma^1/2 u is orthogonal to): without the barrier
     this is Slotine-Li's law. With it, the estimate moves along N, which changes no torque,
@@ -63,7 +58,8 @@ class BarrierLaw(EstimationLaw):
     gain H^-1 falls toward the edge, which the estimate therefore never reaches. With D the
     Bregman divergence of psi, d/dt D(pi*||pi_hat) = (pi_hat - pi*)' u, so V = sigma' M
     sigma / 2 + D has dV/dt = -sigma' K sigma: Slotine-Li's tracking argument, unchanged.
-    Without N (a law reset without it) G = Gamma^-1 and the law splits into one per body.
+    Without N (a law reset without it), or with delta = 1, G = Gamma^-1 and the law splits
+    into one per body.
 
     Discrete time (period dt, u held): the exact mirror step grad psi(pi+) = grad psi(pi)
     + dt u. psi is of Legendre type (strictly convex, its gradient blows up at the edge of
@@ -94,6 +90,8 @@ class BarrierLaw(EstimationLaw):
             (two_link, ur10, xarm7, talos_arm, tiago_no_hand, finger_edu, kr16, koch); as
             epsilon grows the law tends to the natural law (psi -> -beta log det J, whose
             mirror descent is the natural law's dJ/dt = J U J / beta).
+        unidentifiable: delta in (0, 1], the quadratic's weight along the unidentifiable
+            directions against Slotine-Li's (dimensionless); 1: none of them is free.
 
     """
 
@@ -106,12 +104,18 @@ class BarrierLaw(EstimationLaw):
     options = (
         LawOption("gamma", 1.0, "1", "gain, times gamma_ref (own units), as Slotine-Li's"),
         LawOption("barrier", 1e-2, "1", "weight of the log-det barrier against the quadratic"),
+        LawOption("unidentifiable", 1e-4, "1", "the quadratic's weight along what no torque sees"),
     )
     physically_consistent = True
 
-    def __init__(self, gamma: float = 1.0, barrier: float = 1e-2):
+    def __init__(self, gamma: float = 1.0, barrier: float = 1e-2, unidentifiable: float = 1e-4):
         self.gamma = positive_scalar(gamma, "barrier law gamma")
         self.barrier = positive_scalar(barrier, "barrier law weight")
+        self.unidentifiable = positive_scalar(unidentifiable, "barrier law unidentifiable weight")
+        if self.unidentifiable > 1.0:
+            raise InputError(
+                f"barrier law unidentifiable weight must be in (0, 1], got {unidentifiable!r}"
+            )
         self._layout = ParameterLayout()
         self._gain = np.zeros(0)
         self._lower = np.zeros(0)
@@ -145,12 +149,14 @@ class BarrierLaw(EstimationLaw):
         )
         moved = np.any(lifted != J, axis=(1, 2))
         bodies[moved] = pseudo.parameters(lifted[moved])
-        self._inverse_gain = _inverse_gain(self._gain[start:stop], _body_directions(scaling))
+        self._inverse_gain = _inverse_gain(
+            self._gain[start:stop], _body_directions(scaling), self.unidentifiable
+        )
         self._publish(estimate)
 
     def uses_unidentifiable(self) -> bool:
-        """True: it moves freely along them."""
-        return True
+        """Whether it moves along them more freely (delta < 1)."""
+        return self.unidentifiable < 1.0
 
     def update(self, u: np.ndarray, dt: float) -> None:
         """One exact mirror step for the bodies, a projected gradient step for the rest."""
@@ -229,15 +235,19 @@ class BarrierLaw(EstimationLaw):
         return self.gamma
 
     def describe(self) -> str:
-        """``"barrier (gamma ..., barrier ..., own units)"``."""
-        return f"{self.name} (gamma {self.gamma:g}, barrier {self.barrier:g}, own units)"
+        """``"barrier (gamma ..., barrier ..., unidentifiable ..., own units)"``."""
+        return (
+            f"{self.name} (gamma {self.gamma:g}, barrier {self.barrier:g}, unidentifiable "
+            f"{self.unidentifiable:g}, own units)"
+        )
 
     def can_share(self, other: EstimationLaw) -> bool:
-        """Another barrier law with the same gamma and weight."""
+        """Another barrier law with the same gamma and weights."""
         return (
             type(other) is BarrierLaw
             and other.gamma == self.gamma
             and other.barrier == self.barrier
+            and other.unidentifiable == self.unidentifiable
         )
 
 
@@ -260,7 +270,7 @@ def _body_directions(scaling: AdaptationScaling) -> np.ndarray:
     return part
 
 
-def _inverse_gain(gain: np.ndarray, directions: np.ndarray) -> np.ndarray:
+def _inverse_gain(gain: np.ndarray, directions: np.ndarray, delta: float) -> np.ndarray:
     """G = Gamma^-1 - (1 - delta) Gamma^-1 N (N' Gamma^-1 N)^-1 N' Gamma^-1 (m, m), from
     Gamma's diagonal ``gain`` (m,) and the directions N (m, k) (rank k or less).
     """
@@ -269,7 +279,7 @@ def _inverse_gain(gain: np.ndarray, directions: np.ndarray) -> np.ndarray:
     if directions.shape[1]:
         U, S, _ = np.linalg.svd(root[:, None] * directions, full_matrices=False)
         Q = U[:, S > 1e-10 * S.max()] if S.max() > 0 else U[:, :0]
-        whitened -= (1.0 - UNIDENTIFIABLE_WEIGHT) * (Q @ Q.T)
+        whitened -= (1.0 - delta) * (Q @ Q.T)
     return root[:, None] * whitened * root[None, :]
 
 

@@ -230,3 +230,15 @@ def test_random_states_respect_finite_limits_only(ur5):
     assert np.all(np.abs(q[:, 3:5]) <= np.pi) and np.abs(q[:, 3:5]).max() > 2.5
     # The last joint keeps its finite +-2 pi: sampled over all of it, beyond +-pi.
     assert np.all(np.abs(q[:, 5]) <= 2 * np.pi) and np.abs(q[:, 5]).max() > 4.0
+
+
+def test_a_joint_declared_without_limits_is_sampled_over_a_turn():
+    """double_pendulum's URDF gives its revolute joints lower == upper == 0 (no limits, as
+    Robot.position_limits reads it): its base parameters are those of the same arm with
+    continuous joints, not of an arm frozen at q = 0 (one gravity term fewer)."""
+    revolute = pinadapt.load_robot("double_pendulum")
+    continuous = pinadapt.load_robot("double_pendulum_continuous")
+    assert np.all(revolute.model.lowerPositionLimit == revolute.model.upperPositionLimit)
+    q = np.array([s[0] for s in random_states(revolute.model, 100, np.random.default_rng(4))])
+    assert np.abs(q).max() > 2.5
+    assert revolute.base_parameters().rank == continuous.base_parameters().rank == 6

@@ -202,7 +202,7 @@ class BaseRegressor:
 
 def random_states(model: pin.Model, count: int, rng: np.random.Generator):
     """``count`` random (q, dq, dq_r, ddq_r): q within the joint limits where they are
-    finite and within +-pi elsewhere, the others standard normal.
+    declared (finite, upper > lower) and within +-pi elsewhere, the others standard normal.
     """
     low, high = np.array(model.lowerPositionLimit), np.array(model.upperPositionLimit)
     neutral = pin.neutral(model)
@@ -213,7 +213,7 @@ def random_states(model: pin.Model, count: int, rng: np.random.Generator):
             model.nqs[j] == 1
             and np.isfinite(low[i])
             and np.isfinite(high[i])
-            and high[i] - low[i] < 1e6
+            and 0 < high[i] - low[i] < 1e6
         ):
             bounded[i] = True
     for _ in range(count):

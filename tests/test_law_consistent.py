@@ -4,7 +4,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pinadapt import InputError
+from pinadapt import InputError, SimulationError
 from pinadapt.cli import main
 from pinadapt.laws import AdaptationScaling, NaturalLaw, ParameterLayout, describe_laws
 from pinadapt.laws import pseudo_inertia as pseudo
@@ -332,3 +332,39 @@ def test_body_leakage_holds_the_prior_and_pulls_back_at_its_rate(rng):
     step = pseudo.pseudo_inertia(law.estimate) - J
     expected = -rho * dt * (J - pseudo.pseudo_inertia(body))
     np.testing.assert_allclose(step, expected, atol=1e-3 * np.abs(expected).max())
+
+
+@pytest.mark.parametrize("route", ["input", "step"])
+def test_a_step_leaving_double_precision_names_its_body_and_first_parameter(route):
+    """Two entries before two bodies; only body 1's step leaves double precision: either its
+    input is infinite (the exponent F' U F is not finite, which eigh would refuse with a
+    LinAlgError) or a finite exponent, all of whose entries are 0.5e308, has the eigenvalue
+    2e308. Over and invalid are ignored, as the controller runs the law. The error names body
+    1 and its first parameter, 2 + 10 = 12, and the estimate is unchanged."""
+    rng = np.random.default_rng(3)
+    bodies = random_bodies(rng, 2)
+    own = scaling_for(bodies.reshape(-1), 0)
+    layout = ParameterLayout(bodies=2, other=2)
+    law = NaturalLaw(rate=0.0)
+    law.reset(
+        np.concatenate(([0.5, -0.5], bodies.reshape(-1))),
+        AdaptationScaling(np.concatenate((np.ones(2), own.scales)), 1.0, None, layout),
+    )
+    before = law.estimate.copy()
+    u, dt = np.zeros(22), 1e-3
+    if route == "input":
+        u[12] = np.inf
+    else:  # U with F' U F = ones (4, 4) for body 1's factor F, and rate dt = 0.5e308
+        F = law._factor[1]
+        F_inv = np.linalg.inv(F)
+        duals = pseudo.dual(np.eye(10)).reshape(10, 16).T
+        u[12:] = np.linalg.lstsq(duals, (F_inv.T @ np.ones((4, 4)) @ F_inv).ravel())[0]
+        dt = 0.5e308 / law._rates[1]
+    with np.errstate(over="ignore", invalid="ignore"):
+        with pytest.raises(SimulationError) as info:
+            law.update(u, dt)
+    assert str(info.value) == (
+        "natural law: the step of body 1 (parameters 12..) is not finite: the input "
+        "u = Y' sigma left double precision"
+    )
+    np.testing.assert_array_equal(law.estimate, before)

@@ -194,6 +194,11 @@ def test_modifiers_report_their_base_laws_gains():
         law.reset(np.zeros(3))
         np.testing.assert_array_equal(law.small_signal_gain(), gamma)
     assert LeakLaw().gain_size() is None  # a scalar gamma fits any size
+    # and its design multiple: None over slotine-li (rho_K is gamma x the margin by
+    # construction), gamma over the natural law (its gain follows its state: rescaled)
+    assert LeakLaw().design_multiple() is None
+    for law in (LeakLaw(NaturalLaw(gamma=2.5)), DeadZoneLaw(NaturalLaw(gamma=2.5))):
+        assert law.design_multiple() == 2.5
 
 
 def test_a_modifier_that_changes_nothing_is_its_base_law(rng):

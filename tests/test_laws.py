@@ -497,3 +497,17 @@ def test_exponential_law_works_in_floats_and_refuses_a_degenerate_scaling_withou
             ExponentialLaw().reset(np.zeros(2), scaling)
     with pytest.raises(InputError, match=r"for c above 4.49423e\+307"):
         ExponentialLaw(1e308).reset(np.zeros(1))
+
+
+def test_slotine_li_works_in_floats_and_refuses_inf_times_zero_without_warnings():
+    """Integer initial parameters are read as floats (the estimate is float before any
+    update); a full Gamma whose first own-unit row overflows (scale 1e10, Gamma 2e300) meets
+    a zero scale, inf x 0: refused with pinadapt's error, no RuntimeWarning (errors here)."""
+    law = SlotineLiLaw(2.0, units="si")
+    law.reset(np.array([1, 2]))  # integers
+    assert law.estimate.dtype == np.float64
+    law.update(np.array([0.25, -0.5]), 0.1)
+    np.testing.assert_allclose(law.estimate, [1.05, 1.9], rtol=1e-15)
+    gamma = np.array([[2e300, 1e300], [1e300, 2e300]])
+    with pytest.raises(InputError, match="leaves double precision"):
+        SlotineLiLaw(gamma).reset(np.zeros(2), AdaptationScaling(np.array([1e10, 0.0]), 1.0))

@@ -456,3 +456,35 @@ def test_the_plant_integrates_a_coupled_robot():
     expected = np.linalg.solve(M, tau - bias)
     plant.advance(tau, 1e-3)
     np.testing.assert_allclose(plant.dq / 1e-3, expected, rtol=2e-2, atol=1e-2)
+
+
+def test_an_inertia_scaled_gain_on_a_coupled_robot_is_k_times_its_coupled_mass_matrix(
+    write_urdf,
+):
+    """K(q) = k M(q) with M of the coupled robot: with no model term (zero estimates, law
+    'none') and e = 0 the torque is K(q) sigma, and sigma' K sigma / (2 k) is the kinetic
+    energy of Pinocchio's model without mimic joints moving at sigma (solved by hand)."""
+    from pinadapt.controller import InertiaScaledGain
+
+    rng = np.random.default_rng(11)
+    text, mimics = random_coupled_urdf(rng)
+    robot = load(write_urdf, text)
+    with captured_output():
+        free = pin.buildModelFromXML(text)
+    free_data = free.createData()
+    k, nv = 30.0, robot.nv
+    ctrl = pinadapt.AdaptiveController(
+        robot,
+        "none",
+        K=InertiaScaledGain(k),
+        Lambda=2.0,
+        initial_parameters=np.zeros(robot.parameters().size),
+    )
+    for _ in range(2):
+        q = robot.integrate(robot.q0, rng.uniform(-1, 1, nv))
+        dq, sigma, ddq_des = rng.normal(size=(3, nv))
+        tau = ctrl.step(q, dq, q, dq + sigma, ddq_des, 1e-3)
+        np.testing.assert_allclose(tau, ctrl.gain_at(q) @ sigma, rtol=1e-12, atol=1e-12)
+        qf, vf = free_state(free, by_hand(robot, mimics, q, sigma))
+        kinetic = pin.computeKineticEnergy(free, free_data, qf, vf)
+        assert sigma @ tau / (2 * k) == pytest.approx(kinetic, rel=1e-10)

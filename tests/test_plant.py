@@ -1,5 +1,7 @@
 """The plant's integrator against an independent ODE solver, energy, events, limits."""
 
+import math
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -11,6 +13,7 @@ from pinadapt import InputError, SimulationError
 from pinadapt.model.friction import JointFriction
 from pinadapt.sim import Payload, Plant, SineDisturbance
 from pinadapt.sim.metrics import MEASURES
+from pinadapt.sim.plant import make_plant
 from pinadapt.studies.paper import PaperProtocol, simulate_paper_case
 
 
@@ -112,12 +115,30 @@ def test_halving_the_substep_changes_table5_by_less_than_0_01_percent():
         np.testing.assert_allclose(coarse[measure], fine[measure], rtol=1e-4)
 
 
-def test_singular_mass_matrix_is_refused(write_urdf):
-    massless_tip = chain_urdf(
-        ["revolute", "revolute"], masses=[1.0, 0.0], inertias=[(0.1, 0.1, 0.1), (0, 0, 0)]
-    )
-    robot = pinadapt.load_robot(write_urdf(massless_tip))
-    with pytest.raises(InputError, match="singular.*joint2"):
+@pytest.mark.parametrize(
+    "masses, inertias, refused",
+    [
+        # a massless tip: M22 = 0; only joint2 is named (joint1's M11 = 0.11 moves mass)
+        ([1.0, 0.0], [(0.1, 0.1, 0.1), (0, 0, 0)], True),
+        # a light arm (|M| < 1): the floor 1e-12 kg m^2 of the threshold decides
+        ([0.5, 1e-15], [(0.01, 0.01, 0.01), (1.5e-12,) * 3], False),
+        ([0.5, 1e-15], [(0.01, 0.01, 0.01), (0.5e-12,) * 3], True),
+        # a heavy arm (|M| = 112): the threshold is relative, 1e-12 x 112; M22 = 1.5e-13
+        ([1000.0, 1e-12], [(100, 100, 100), (1e-13,) * 3], True),
+    ],
+)
+def test_singular_mass_matrix_is_refused(write_urdf, masses, inertias, refused):
+    """Singular: the smallest eigenvalue of M(q0) at most 1e-12 x max(1, |M|); the joints
+    named are those whose M_ii is at most 1e-12."""
+    urdf = chain_urdf(["revolute", "revolute"], masses=masses, inertias=inertias)
+    robot = pinadapt.load_robot(write_urdf(urdf))
+    if not refused:
+        assert Plant(robot).max_step == math.inf
+        return
+    with pytest.raises(
+        InputError,
+        match=r"singular at the initial configuration; joints that move no mass: \['joint2'\]: ",
+    ):
         Plant(robot)
 
 
@@ -225,3 +246,56 @@ def test_a_plant_pickles_and_copies_and_its_copies_move_alike(name):
     for each in copies:
         np.testing.assert_array_equal(each.q, plant.q)
         np.testing.assert_array_equal(each.dq, plant.dq)
+
+
+def test_a_single_payload_whose_mass_matrix_leaves_double_precision_is_refused(two_link):
+    """3e307 kg at the tip: the body's inertia is still finite, M(q0) is not; refused when
+    the plant is built, naming the payload's time (one payload: the first stage after the
+    robot's own)."""
+    heavy = Payload(0.5, 3e307, "link2", (0, 0.5, 0))
+    loaded = two_link.with_payload(heavy.mass, heavy.link, heavy.offset)
+    assert not np.isfinite(loaded.mass_matrix(two_link.q0)).all()
+    with pytest.raises(
+        InputError,
+        match=r"two_link: with the payload from t = 0\.5 s the mass matrix is not finite",
+    ):
+        Plant(two_link, payloads=[heavy])
+
+
+def test_a_running_plant_switches_stages_at_each_payload_and_back_after_a_reset(two_link):
+    """Periods of 0.1 s across payloads at 0.3 s and 0.8 s (eight periods sum to
+    0.7999999999999999, which counts as 0.8), then resets to earlier times: every period is
+    the period of a plant without payloads built on the robot in force then (robot_at)."""
+    payloads = [Payload(0.3, 5.0, "link2", (0, 0.5, 0)), Payload(0.8, 8.0, "link1", (0, 0.2, 0))]
+    plant = Plant(two_link, payloads=payloads, compiled=False)
+    tau = np.array([3.0, -1.0])
+
+    def check_period():
+        q, dq, t = plant.q.copy(), plant.dq.copy(), plant.t
+        alone = Plant(plant.robot_at(t), compiled=False)
+        alone.reset(q, dq, t)
+        plant.advance(tau, 0.1)
+        alone.advance(tau, 0.1)
+        np.testing.assert_allclose(plant.q, alone.q, rtol=1e-14, atol=1e-14)
+        np.testing.assert_allclose(plant.dq, alone.dq, rtol=1e-14, atol=1e-14)
+
+    stages = []
+    for _ in range(10):
+        stages.append(plant.stage(plant.t))
+        check_period()
+    assert stages == [0, 0, 0, 1, 1, 1, 1, 1, 2, 2]
+    for t, stage in ((0.45, 1), (0.1, 0), (0.85, 2)):
+        plant.reset(two_link.q0, np.zeros(2), t)
+        assert plant.stage(t) == stage
+        check_period()
+
+
+def test_make_plant_builds_each_kind_with_its_options(two_link):
+    plant = make_plant("pinocchio", two_link, substeps=3)
+    assert type(plant) is Plant and plant.substeps == 3
+    with pytest.raises(InputError, match=r"must be one of \['pinocchio', 'mujoco'\], got 'x'"):
+        make_plant("x", two_link)
+    pytest.importorskip("mujoco")
+    from pinadapt.sim.mujoco_plant import MujocoPlant
+
+    assert isinstance(make_plant("mujoco", two_link), MujocoPlant)

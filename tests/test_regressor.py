@@ -268,3 +268,13 @@ def test_parameter_scales_of_an_offset_body_count_half_the_parallel_axis_shift(u
         assert block[1] == pytest.approx(m * np.sqrt(r2), rel=1e-12)
         assert block[4] == pytest.approx(m * r2, rel=1e-12)
     assert any(np.linalg.norm(ur5.model.inertias[j].lever) > 0.05 for j in range(1, 7))
+
+
+def test_smooth_sign_is_computed_in_double_precision_for_any_input_type():
+    """float32 (or integer) velocities give tanh(x / width) in double precision, as float64
+    ones do, not a float32 approximation (error 1e-8)."""
+    x32 = np.array([0.3, -0.1, 0.0, 2.0, -1e-3], dtype=np.float32)
+    got = sign(x32, 0.7)
+    assert got.dtype == np.float64
+    np.testing.assert_allclose(got, np.tanh(x32.astype(float) / 0.7), rtol=1e-15, atol=0)
+    np.testing.assert_array_equal(sign([1, -2, 0], 0.5), np.tanh([2.0, -4.0, 0.0]))

@@ -194,3 +194,88 @@ def test_ctrl_c_in_a_sweep_keeps_the_finished_rows(monkeypatch):
     assert [row["seed"] for _, row in sorted(caught.value.rows.items())] == [0, 1]
     with pytest.raises(InputError, match="workers"):
         executors.run_sweep(cases, workers=-1, progress=False)
+
+
+def test_sub_steps_divide_the_coulomb_chatter_by_their_number(two_link):
+    """With substeps = 2 each RK4 step is dt / 2: the exact sign's Coulomb friction chatters
+    half as much, so 1.8 times the one-step limit runs and 2.2 times is refused, naming the
+    step of 0.0005 s."""
+    dt = 1e-3
+    per_newton_metre = dt * np.linalg.inv(two_link.mass_matrix(two_link.q0))[1, 1]
+    for factor, allowed in ((1.8, True), (2.2, False)):
+        coulomb = [0.0, factor * DIVERGED_SPEED / per_newton_metre]
+        plant = Plant(two_link, friction=JointFriction([0.0, 0.0], coulomb), substeps=2)
+        if allowed:
+            assert plant.steps_per_period(dt) == 2
+        else:
+            with pytest.raises(InputError, match=r"in one RK4 step of 0\.0005 s"):
+                plant.steps_per_period(dt)
+
+
+def test_an_engine_that_holds_coulomb_friction_itself_is_not_refused_for_chatter(two_link):
+    """explicit_coulomb False (MuJoCo's frictionloss): the friction that the internal plant
+    refuses for its chatter (20 x the one-step limit) is no reason to refuse a period."""
+    dt = 1e-3
+    per_newton_metre = dt * np.linalg.inv(two_link.mass_matrix(two_link.q0))[1, 1]
+    friction = JointFriction([0.0, 0.0], [0.0, 20 * DIVERGED_SPEED / per_newton_metre])
+
+    class Holding(Plant):
+        explicit_coulomb = False
+
+    with pytest.raises(InputError, match="Coulomb friction of joint 'joint2'"):
+        Plant(two_link, friction=friction).steps_per_period(dt)
+    assert Holding(two_link, friction=friction).steps_per_period(dt) == 1
+
+
+def test_a_friction_decay_beyond_double_precision_needs_infinitely_many_sub_steps(two_link):
+    """Fv = 1.5e308 on joint2: M^-1 D leaves double precision (inf, and inf x 0 on the way:
+    no RuntimeWarning), the stable step is 0 and any period is refused, naming the joint,
+    without a division by zero."""
+    plant = Plant(two_link, friction=JointFriction([0.0, 1.5e308], [0.0, 0.0]))
+    assert plant.max_step == 0.0
+    with pytest.raises(
+        InputError, match=r"joint 'joint2' \(damping 1\.5e\+308 .* would need inf RK4 sub-steps"
+    ):
+        plant.steps_per_period(1e-3)
+
+
+@pytest.mark.parametrize("name", ["two_link", "ur5"])
+def test_the_stable_step_is_one_over_the_fastest_friction_decay_rate(name):
+    """max_step = 1 / lambda_max(M(q0)^-1 D) with D = diag(Fv + Fc / width) (h lambda <= 1),
+    from the eigenvalues of M^-1 D here; light damping (rates below 1/s) included; the exact
+    sign's Coulomb friction does not damp, and a damping whose rate underflows to 0 (5e-324
+    on joint1) gives none: no limit (not a division by zero)."""
+    robot = pinadapt.load_robot(name)
+    nv = robot.nv
+    M = robot.mass_matrix(robot.q0)
+    light, some = np.linspace(0.2, 0.3, nv), np.linspace(0.5, 2.0, nv)
+    for viscous, coulomb, width in (
+        (light, np.zeros(nv), None),
+        (light, some, 0.25),
+        (np.zeros(nv), some, None),
+        (np.r_[5e-324, np.zeros(nv - 1)], np.zeros(nv), None),
+    ):
+        plant = Plant(robot, friction=JointFriction(viscous, coulomb, width))
+        slopes = np.zeros(nv) if width is None else coulomb / width
+        rates = np.linalg.eigvals(np.linalg.solve(M, np.diag(viscous + slopes))).real
+        expected = math.inf if rates.max() <= 0 else 1.0 / rates.max()
+        assert plant.max_step == pytest.approx(expected, rel=1e-10)
+
+
+def test_the_friction_too_stiff_to_integrate_is_named_by_its_own_decay_rate(two_link):
+    """Fv = (5e6, 1e6): joint1 has the larger damping, joint2 the faster own rate
+    Fv_i (M^-1)_ii (M^-1 = (0.22, 1.96) on the diagonal): joint2 is named."""
+    inverse = np.diag(np.linalg.inv(two_link.mass_matrix(two_link.q0)))
+    viscous = np.array([5e6, 1e6])
+    assert np.argmax(viscous * inverse) == 1 and np.argmax(viscous / inverse) == 0
+    plant = Plant(two_link, friction=JointFriction(viscous, [0.0, 0.0]))
+    with pytest.raises(InputError, match=r"the friction of joint 'joint2' \(damping 1e\+06 "):
+        plant.steps_per_period(1e-3)
+
+
+def test_a_chatter_beyond_double_precision_is_refused_as_such_without_warnings(two_link):
+    """Fc = 1e307 on joint2: Fc (M^-1)_22 is still finite, a step of 100 s times it is not;
+    refused, said as more than double precision holds (no RuntimeWarning on the way)."""
+    plant = Plant(two_link, friction=JointFriction([0.0, 0.0], [0.0, 1e307]))
+    with pytest.raises(InputError, match=r"changes its speed by more than double precision holds"):
+        plant.steps_per_period(100.0)

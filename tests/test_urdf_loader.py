@@ -901,3 +901,18 @@ def test_a_difference_within_the_tolerance_is_accepted(write_urdf):
     i = model.inertias[1]
     model.inertias[1] = pin.Inertia(i.mass + 2e-9, i.lever, i.inertia)
     compare(model, description)
+
+
+def test_a_urdf_warning_points_at_a_caller_beside_the_package(write_urdf):
+    """'Outside pinadapt' is outside the package's own directory, not its parent's: a
+    caller in a neighbouring package of the same site-packages (here a function compiled
+    with such a file name) is the one warned."""
+    path = write_urdf(BASE.replace(MASS, '<mass value=" 2.0"/>', 1))
+    neighbour = str(Path(pinadapt.__file__).resolve().parents[1] / "neighbour" / "caller.py")
+    scope: dict = {"load_robot": pinadapt.load_robot}
+    exec(compile("def call(path):\n    return load_robot(path)\n", neighbour, "exec"), scope)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        scope["call"](path)
+    (padded,) = [w for w in caught if "spaces around" in str(w.message)]
+    assert (padded.filename, padded.lineno) == (neighbour, 2)

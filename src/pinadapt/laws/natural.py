@@ -157,10 +157,15 @@ class NaturalLaw(EstimationLaw):
             if self.rate:
                 G = np.linalg.solve(F, self._prior_factor)
                 A += (self.rate * dt) * (G @ np.swapaxes(G, -1, -2) - np.eye(4))
-            w, V = np.linalg.eigh(A)
-            longest = np.max(np.abs(w), axis=1)
-            if not np.all(np.isfinite(longest)):
-                body = int(np.flatnonzero(~np.isfinite(longest))[0])
+            # eigh refuses a non-finite A (LinAlgError); a finite A can still have an
+            # eigenvalue beyond double precision (inf): both are the same refusal
+            finite = np.isfinite(A).all(axis=(1, 2))
+            if finite.all():
+                w, V = np.linalg.eigh(A)
+                longest = np.max(np.abs(w), axis=1)
+                finite = np.isfinite(longest)
+            if not finite.all():
+                body = int(np.flatnonzero(~finite)[0])
                 raise SimulationError(
                     f"natural law: the step of body {body} (parameters {start + 10 * body}..) "
                     "is not finite: the input u = Y' sigma left double precision"

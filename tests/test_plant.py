@@ -229,8 +229,9 @@ def test_torque_limit_from_the_urdf_and_a_zero_period(two_link):
         InputError, match="torque_limit must be None, 'urdf' or \\(nv,\\), got 'URDF'"
     ):
         Plant(two_link, torque_limit="URDF")
-    with pytest.raises(InputError, match="dt must be a positive number, got 0.0"):
-        plant.advance(np.zeros(2), 0.0)
+    for dt in (0.0, -1e-3, math.nan, math.inf):  # inf: not a ValueError of ceil(nan)
+        with pytest.raises(InputError, match=f"dt must be a positive number, got {dt!r}"):
+            plant.advance(np.zeros(2), dt)
 
 
 @pytest.mark.parametrize("name", ["two_link", "panda"])  # panda: mimic joints, no ABA

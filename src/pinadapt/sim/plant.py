@@ -221,7 +221,7 @@ class Plant:
             SimulationError: the state became non-finite or faster than ``DIVERGED_SPEED``.
 
         """
-        if not dt > 0:
+        if not 0 < dt < math.inf:  # an infinite dt would reach math.ceil(nan) below
             raise InputError(f"dt must be a positive number, got {dt!r}")
         robot, data = self._stage_at(self.t)
         tau = self.applied_torque(tau)

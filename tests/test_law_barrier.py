@@ -455,3 +455,30 @@ def test_on_a_third_party_arm_it_tracks_within_1_2_of_slotine_li_every_sample_co
     assert results["barrier"].completed and results["slotine-li"].completed
     assert barrier["consistent_fraction"] == 1.0 and plain["consistent_fraction"] < 0.05
     assert sum(barrier["error_norm_sampled"]) <= 1.2 * sum(plain["error_norm_sampled"])
+
+
+def test_the_unidentifiable_directions_leave_armature_and_friction_alone(two_link):
+    import pinadapt
+    from pinadapt.controller import AdaptiveController
+    from pinadapt.model.base_parameters import stacked_regressor
+    from pinadapt.studies import paper
+
+    # talos_arm has armature, whose columns repeat some bodies' (the inertia about the axis)
+    robot = pinadapt.load_robot("talos_arm")
+    controller = AdaptiveController(robot, "slotine-li", K=1.0, Lambda=1.0)
+    N = controller.unidentifiable()
+    bodies = 10 * controller.parameter_layout().bodies
+    p = robot.parameters().size
+    assert p > bodies and N.shape[0] == p + 2 * robot.nv
+    np.testing.assert_array_equal(N[bodies:], 0.0)  # no armature, no friction
+    W = stacked_regressor(robot.dynamics_regressor, robot.model, 20, np.random.default_rng(6))
+    np.testing.assert_allclose(W @ N[:p], 0.0, atol=1e-9 * np.abs(W).max() * np.abs(N).max())
+    # every body direction no torque sees is there: the null space of the body columns
+    inside = W[:, :bodies] / np.maximum(np.linalg.norm(W[:, :bodies], axis=0), 1e-300)
+    rank = np.linalg.matrix_rank(inside, tol=1e-9 * np.abs(inside).max())
+    assert N.shape[1] == bodies - rank
+    # a regressor of its own parameters (the paper's) has no bodies, hence no direction
+    own = AdaptiveController(
+        two_link, "slotine-li", K=1.0, Lambda=1.0, regressor=paper.TwoLinkPaperRegressor()
+    )
+    assert own.unidentifiable().shape == (own.parameter_layout().size, 0)

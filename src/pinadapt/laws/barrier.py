@@ -87,7 +87,7 @@ class BarrierLaw(EstimationLaw):
         barrier: epsilon > 0, the barrier's weight against the quadratic (dimensionless).
             The default 1e-2 (gamma_ref matched to the design margin, :meth:`design_multiple`)
             met 1.2x Slotine-Li's error on 53 of the robot matrix's 61 arms, median ratio
-            0.97, against 53 and 1.00 at 1e-3 (per body, it did better than 1e-4 or 1 on 7 of
+            0.98, against 53 and 1.00 at 1e-3 (per body, it did better than 1e-4 or 1 on 7 of
             8 arms). As epsilon grows the law tends to the natural law (psi -> -beta log det
             J, whose mirror descent is the natural law's dJ/dt = J U J / beta).
         unidentifiable: delta in (0, 1], the quadratic's weight along the unidentifiable

@@ -482,3 +482,19 @@ def test_the_unidentifiable_directions_leave_armature_and_friction_alone(two_lin
         two_link, "slotine-li", K=1.0, Lambda=1.0, regressor=paper.TwoLinkPaperRegressor()
     )
     assert own.unidentifiable().shape == (own.parameter_layout().size, 0)
+
+
+def test_leakage_over_the_coupled_law_pulls_every_direction_back_at_its_rate():
+    rng = np.random.default_rng(13)
+    pi = random_bodies(rng, 2).reshape(-1)
+    N = rng.normal(size=(20, 3)) * scaling_for(pi, 0).scales[:, None]
+    scaling = dataclasses.replace(scaling_for(pi, 0), unidentifiable=N)
+    law = make_law("leak", base="barrier", rate=0.5)
+    law.reset(pi, scaling)
+    u = rng.normal(size=20) * 1e-3 / np.sqrt(law.base._gain)
+    law.update(u, 1e-3)  # away from the prior, along N too
+    moved = law.estimate - pi
+    law.update(np.zeros(20), 1e-3)  # then leakage alone: d theta = -rate (theta - theta0) dt
+    step = law.estimate - (pi + moved)
+    scale = np.abs(moved).max()
+    np.testing.assert_allclose(step, -0.5 * 1e-3 * moved, rtol=1e-3, atol=1e-6 * 5e-4 * scale)

@@ -101,13 +101,13 @@ class Modifier(EstimationLaw):
 class LeakLaw(Modifier):
     """Sigma-modification: the base law driven by u - rate G0^-1 (theta - theta0).
 
-    G0 is the diagonal of the base law's small-signal gain at the start (Gamma for the
-    Slotine-Li law, g for the exponential one, in own units), theta0 the initial estimate
-    (the prior). Over the Slotine-Li law this is d theta/dt = Gamma u - rate (theta -
-    theta0): with ``|Gamma u| <= b``, ``|theta_i - theta0_i| <= b_i / rate`` at all times
-    (Ioannou & Sun, sec. 8.4.1), whatever the excitation, at the cost of a bias of order
-    rate / (excitation) in the estimates. Discrete time: the leakage is forward Euler,
-    stable for rate dt < 2 (the default 0.2/s at 1 ms: 2e-4).
+    G0 is the base law's small-signal gain at the start (Gamma for the Slotine-Li law, g for
+    the exponential one, in own units; a full matrix for the barrier law), theta0 the
+    initial estimate (the prior). Over the Slotine-Li law this is d theta/dt = Gamma u -
+    rate (theta - theta0): with ``|Gamma u| <= b``, ``|theta_i - theta0_i| <= b_i / rate``
+    at all times (Ioannou & Sun, sec. 8.4.1), whatever the excitation, at the cost of a
+    bias of order rate / (excitation) in the estimates. Discrete time: the leakage is
+    forward Euler, stable for rate dt < 2 (the default 0.2/s at 1 ms: 2e-4).
 
     Args:
         base: the law to wrap. rate: the leakage rate [1/s] (time constant 1 / rate).
@@ -127,9 +127,15 @@ class LeakLaw(Modifier):
         self._inverse_gain = np.zeros(0)
 
     def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
-        """Reset the base law and take its gain at the start."""
+        """Reset the base law and take its gain at the start: G0^-1 elementwise for a
+        diagonal gain (0 where G0 is), else the pseudo-inverse of the (n, n) matrix (the
+        barrier law's couples bodies along the unidentifiable directions).
+        """
         super().reset(initial, scaling)
         gain = self.base.small_signal_gain()
+        if gain.ndim == 2 and np.count_nonzero(gain - np.diag(np.diag(gain))):
+            self._inverse_gain = np.linalg.pinv(gain)
+            return
         diagonal = np.diag(gain) if gain.ndim == 2 else gain
         self._inverse_gain = np.divide(
             1.0, diagonal, out=np.zeros_like(diagonal), where=diagonal > 0
@@ -137,7 +143,10 @@ class LeakLaw(Modifier):
 
     def modified(self, u: np.ndarray, dt: float) -> np.ndarray:
         """u - rate G0^-1 (theta - theta0)."""
-        return u - self.value * self._inverse_gain * (self._estimate - self._initial)
+        change = self._estimate - self._initial
+        if self._inverse_gain.ndim == 2:
+            return u - self.value * (self._inverse_gain @ change)
+        return u - self.value * self._inverse_gain * change
 
 
 @register

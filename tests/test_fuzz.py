@@ -343,8 +343,11 @@ INTERRUPTS = [
     # goes on with the other laws fails the bound below; within it, the finished samples of
     # the interrupted law are written (a few seconds on a busy first run).
     # The trigger: (wall seconds, None) or (None, CPU seconds of the command itself).
+    # The first law starts after about 2.5 CPU s here (imports 1.2 s, the 400 s trajectory
+    # 1.2 s; more from a fresh clone, which compiles its bytecode), and one law takes about 18 s:
+    # at 8 s the Ctrl-C lands inside the first law. (At 4 s it landed before it, in CI.)
     ("run, 3 laws", ["run", "--robot", "two_link", *LAWS3, "--duration", "400", "--out", "o",
-                     "--no-figures"], (None, 4.0), "o/metrics.json"),  # its own CPU: any load
+                     "--no-figures"], (None, 8.0), "o/metrics.json"),  # its own CPU: any load
 ]  # fmt: skip
 if LONG:
     # Sweeps of 16 runs of 40 s (about 2.5 s each compiled): the Ctrl-C lands mid-sweep.

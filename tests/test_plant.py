@@ -1,6 +1,7 @@
 """The plant's integrator against an independent ODE solver, energy, events, limits."""
 
 import math
+import re
 
 import numpy as np
 import pinocchio as pin
@@ -261,6 +262,30 @@ def test_a_single_payload_whose_mass_matrix_leaves_double_precision_is_refused(t
         match=r"two_link: with the payload from t = 0\.5 s the mass matrix is not finite",
     ):
         Plant(two_link, payloads=[heavy])
+
+
+@pytest.mark.parametrize("mass", [1e12, 1e17, 1e300])
+def test_a_payload_that_makes_the_mass_matrix_singular_in_double_precision_is_refused(
+    two_link, mass
+):
+    """M(q0) finite but of condition number beyond 1e12 (the arm's own inertia near its last
+    digits, or lost: from about 1e17 kg a Cholesky factorisation or an inverse fails) is
+    refused by name when the plant is built, as the robot's own singular M(q0) is; 1e10 kg
+    (condition number 1e11) still builds."""
+    heavy = Payload(0.5, mass, "link2", (0, 0.5, 0))
+    M = two_link.with_payload(heavy.mass, heavy.link, heavy.offset).mass_matrix(two_link.q0)
+    assert np.isfinite(M).all() and np.linalg.cond(M) > 1e12
+    friction = JointFriction(np.ones(2), np.ones(2))
+    with pytest.raises(
+        InputError,
+        match=rf"two_link: with the payload from t = 0\.5 s \({re.escape(f'{mass:g}')} kg on "
+        r"link2\) the mass matrix at q0 is singular in double precision",
+    ):
+        Plant(two_link, friction=friction, payloads=[heavy])
+    lighter = Payload(0.5, 1e10, "link2", (0, 0.5, 0))
+    M = two_link.with_payload(lighter.mass, lighter.link, lighter.offset).mass_matrix(two_link.q0)
+    assert np.linalg.cond(M) < 1e12
+    assert Plant(two_link, friction=friction, payloads=[lighter]).max_step > 0
 
 
 def test_a_running_plant_switches_stages_at_each_payload_and_back_after_a_reset(two_link):

@@ -903,12 +903,13 @@ def test_a_difference_within_the_tolerance_is_accepted(write_urdf):
     compare(model, description)
 
 
-def test_a_urdf_warning_points_at_a_caller_beside_the_package(write_urdf):
-    """'Outside pinadapt' is outside the package's own directory, not its parent's: a
-    caller in a neighbouring package of the same site-packages (here a function compiled
-    with such a file name) is the one warned."""
+@pytest.mark.parametrize("package", ["neighbour", "pinadapt_compiled"])
+def test_a_urdf_warning_points_at_a_caller_beside_the_package(write_urdf, package):
+    """'Outside pinadapt' is outside the package's own directory, not its parent's, nor a
+    directory whose name begins with 'pinadapt': a caller in a neighbouring package of the
+    same site-packages (here a function compiled with such a file name) is the one warned."""
     path = write_urdf(BASE.replace(MASS, '<mass value=" 2.0"/>', 1))
-    neighbour = str(Path(pinadapt.__file__).resolve().parents[1] / "neighbour" / "caller.py")
+    neighbour = str(Path(pinadapt.__file__).resolve().parents[1] / package / "caller.py")
     scope: dict = {"load_robot": pinadapt.load_robot}
     exec(compile("def call(path):\n    return load_robot(path)\n", neighbour, "exec"), scope)
     with warnings.catch_warnings(record=True) as caught:

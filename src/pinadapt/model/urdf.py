@@ -12,6 +12,7 @@ was assumed. Visual and collision geometry is not read: the dynamics do not use 
 from __future__ import annotations
 
 import math
+import os
 import re
 import sys
 import warnings
@@ -493,7 +494,7 @@ class _Reader:
 
 def warn(message: str, category: type[Warning] = URDFWarning) -> None:
     """warnings.warn, pointing at the first caller outside pinadapt."""
-    package = str(Path(__file__).resolve().parents[1])
+    package = str(Path(__file__).resolve().parents[1]) + os.sep  # not pinadapt_x/ beside it
     frame: FrameType | None = sys._getframe(1)
     level = 2
     while frame is not None and frame.f_code.co_filename.startswith(package):

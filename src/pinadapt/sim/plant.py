@@ -107,11 +107,18 @@ class Plant:
         self._stage_velocities, self._stage_accelerations = np.empty((2, 4, nv))
         self._rk4_weights = np.array([1.0, 2.0, 2.0, 1.0]) / 6.0
         self.reset(robot.q0, np.zeros(nv))
-        for start, stage in self._stages[1:]:
-            if not np.isfinite(stage.mass_matrix(robot.q0)).all():
+        for (start, stage), payload in zip(self._stages[1:], self.payloads, strict=True):
+            M = stage.mass_matrix(robot.q0)
+            if not np.isfinite(M).all():
                 raise InputError(
                     f"{robot.name}: with the payload from t = {start:g} s the mass matrix is not "
                     "finite (payload mass beyond double precision)"
+                )
+            if _singular(M):
+                raise InputError(
+                    f"{robot.name}: with the payload from t = {start:g} s ({payload.mass:g} kg "
+                    f"on {payload.link}) the mass matrix at q0 is singular in double precision "
+                    "(condition number beyond 1e12): the payload outweighs the arm"
                 )
         self.max_step = self._stable_step()  # after reset: M(q0) is known to be definite
         self._coulomb_acceleration = self._coulomb_accelerations()
@@ -188,7 +195,7 @@ class Plant:
                 f"{self.robot.name}: the mass matrix at the initial configuration is not finite "
                 "(inertias beyond double precision): the plant cannot be simulated"
             )
-        if np.linalg.eigvalsh(M)[0] <= 1e-12 * max(1.0, np.abs(M).max()):
+        if _singular(M):
             light = [self.robot.joint_names[i] for i in np.flatnonzero(np.diag(M) <= 1e-12)]
             raise InputError(
                 f"{self.robot.name}: the mass matrix is singular at the initial configuration"
@@ -422,3 +429,10 @@ def make_plant(kind: str, robot: Robot, **options) -> Plant:
 
         return MujocoPlant(robot, **options)
     raise InputError(f"plant must be one of {list(PLANTS)}, got {kind!r}")
+
+
+def _singular(M: np.ndarray) -> bool:
+    """Whether the finite mass matrix M (nv, nv) is singular beyond what the integration can
+    use: its smallest eigenvalue at most 1e-12 of its largest entry (or of 1).
+    """
+    return bool(np.linalg.eigvalsh(M)[0] <= 1e-12 * max(1.0, np.abs(M).max()))

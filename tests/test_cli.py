@@ -203,3 +203,42 @@ def test_ctrl_c_while_the_command_starts_prints_one_line_and_exits_130():
     assert done.returncode == 130, done.stderr
     assert done.stderr.strip().splitlines() == ["pinadapt: interrupted (Ctrl-C)"]
     assert done.stdout == ""
+
+
+BLAS_THREADS = """
+import ctypes, sys
+import pinadapt.cli
+assert "numpy" not in sys.modules
+pinadapt.cli.main(["laws"])
+import numpy
+maps = [line.split()[-1] for line in open("/proc/self/maps")]
+names = sorted({p for p in maps if "numpy" in p and "openblas" in p.lower() and ".so" in p})
+lib = ctypes.CDLL(names[0]) if names else None
+getter = next((getattr(lib, n) for n in ("scipy_openblas_get_num_threads64_",
+               "openblas_get_num_threads64_", "openblas_get_num_threads") if hasattr(lib, n)), None)
+print("threads", getter() if getter else "unknown")
+"""
+
+
+@pytest.mark.parametrize("given, threads", [(None, "1"), ("2", "2")])
+def test_the_command_runs_blas_on_one_thread_unless_told(given, threads):
+    """numpy is loaded by the command, after it has set OPENBLAS_NUM_THREADS (and MKL's,
+    OpenMP's) to 1 where the environment does not set it; a value given is kept. Read from
+    numpy's own OpenBLAS (skipped where numpy has another BLAS)."""
+    import os
+    import subprocess
+    import sys
+
+    from pinadapt.cli import ONE_THREAD
+
+    env = {k: v for k, v in os.environ.items() if k not in ONE_THREAD}
+    if given is not None:
+        env["OPENBLAS_NUM_THREADS"] = given
+    result = subprocess.run(
+        [sys.executable, "-c", BLAS_THREADS], env=env, capture_output=True, text=True, timeout=60
+    )
+    assert result.returncode == 0, result.stderr
+    reported = result.stdout.split()[-1]
+    if reported == "unknown":
+        pytest.skip("numpy's BLAS is not OpenBLAS")
+    assert reported == threads

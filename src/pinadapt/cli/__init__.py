@@ -13,12 +13,23 @@ import sys
 #: Exit status after Ctrl-C (128 + SIGINT, as a shell reports it).
 INTERRUPTED = 130
 
+#: The BLAS thread pools the command gives one thread each, unless the environment sets
+#: them: pinadapt's matrices are at most about 1000 wide and a control period is a chain of
+#: small solves, where BLAS threads that share the cores with other work cost far more than
+#: they save (2 cores at load 4: `pinadapt run --robot alex_nub_hands --law barrier
+#: --duration 0.2` took 32.9 s with OpenBLAS's 2 threads, 1.3 s with one; a 1010-unknown
+#: solve 160 ms against 21 ms at load 2.5). Set before numpy loads.
+ONE_THREAD = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS")
+
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status (errors print one line, status 2;
     pinadapt's warnings print one line each; Ctrl-C prints one line, status 130, after the
-    command has written what it finished, or at once while the command starts).
+    command has written what it finished, or at once while the command starts). BLAS runs
+    one thread per pool unless the environment says otherwise (:data:`ONE_THREAD`).
     """
+    for name in ONE_THREAD:
+        os.environ.setdefault(name, "1")
     try:
         from .dispatch import main as dispatch
 

@@ -107,7 +107,8 @@ class Plant:
         self._stage_velocities, self._stage_accelerations = np.empty((2, 4, nv))
         self._rk4_weights = np.array([1.0, 2.0, 2.0, 1.0]) / 6.0
         self.reset(robot.q0, np.zeros(nv))
-        for (start, stage), payload in zip(self._stages[1:], self.payloads, strict=True):
+        for index, payload in enumerate(self.payloads, start=1):
+            start, stage = self._stages[index]
             M = stage.mass_matrix(robot.q0)
             if not np.isfinite(M).all():
                 raise InputError(

@@ -242,3 +242,58 @@ def test_the_command_runs_blas_on_one_thread_unless_told(given, threads):
     if reported == "unknown":
         pytest.skip("numpy's BLAS is not OpenBLAS")
     assert reported == threads
+
+
+def test_ctrl_c_while_files_are_written_waits_until_every_file_is_whole(tmp_path, monkeypatch):
+    """SIGINT during the first time series' write: the KeyboardInterrupt comes after the
+    last file, and every file reads back whole."""
+    import os
+    import signal
+
+    from pinadapt.output.files import write_outputs
+    from pinadapt.sim import simulate
+    from pinadapt.sim.result import Result
+    from pinadapt.studies.paper import build_paper_case
+
+    result = simulate(*build_paper_case("slotine-li"), 0.05, 1e-3)
+    original = Result.to_npz
+    sent = []
+
+    def interrupting(self, path):
+        if not sent:
+            sent.append(path)
+            os.kill(os.getpid(), signal.SIGINT)
+        return original(self, path)
+
+    monkeypatch.setattr(Result, "to_npz", interrupting)
+    with pytest.raises(KeyboardInterrupt):
+        write_outputs(tmp_path, {"cases": {}}, {"a": result, "b": result})
+    assert len(sent) == 1
+    assert json.loads((tmp_path / "metrics.json").read_text()) == {"cases": {}}
+    for name in ("a", "b"):
+        back = Result.from_npz(tmp_path / f"timeseries-{name}.npz")
+        np.testing.assert_array_equal(back.q, result.q)
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_run_ctrl_c_after_a_laws_periods_writes_it_and_exits_130(tmp_path, monkeypatch, capsys):
+    """Ctrl-C in the first law's convergence diagnostics (after its periods): the command
+    writes that law, says where it stopped in one line and exits 130; the second law is not
+    run."""
+    import pinadapt.sim.convergence as convergence
+
+    def interrupted(*args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(convergence, "run_convergence", interrupted)
+    out = tmp_path / "o"
+    argv = ["run", "--robot", "two_link", "--law", "slotine-li", "--law", "none"]
+    code = main([*argv, "--duration", "0.05", "--out", str(out), "--no-figures"])
+    assert code == 130
+    document = json.loads((out / "metrics.json").read_text())
+    assert list(document["cases"]) == ["slotine-li"]
+    assert document["status"]["slotine-li"] == "stopped at t = 0.05 s: interrupted (Ctrl-C)"
+    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert err == [
+        f"pinadapt: interrupted (Ctrl-C) in law slotine-li at t = 0.05 s; kept 1 run(s) in {out}"
+    ]

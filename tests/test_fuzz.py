@@ -344,8 +344,9 @@ INTERRUPTS = [
     # the interrupted law are written (a few seconds on a busy first run).
     # The trigger: (wall seconds, None) or (None, CPU seconds of the command itself).
     # The first law starts after about 2.5 CPU s here (imports 1.2 s, the 400 s trajectory
-    # 1.2 s; more from a fresh clone, which compiles its bytecode), and one law takes about 18 s:
-    # at 8 s the Ctrl-C lands inside the first law. (At 4 s it landed before it, in CI.)
+    # 1.2 s); at 8 s the Ctrl-C lands in its periods or in the diagnostics after them (its
+    # consistency and convergence diagnostics, then its files, take a few seconds: a Ctrl-C
+    # there once lost the finished law, which failed this test in CI).
     ("run, 3 laws", ["run", "--robot", "two_link", *LAWS3, "--duration", "400", "--out", "o",
                      "--no-figures"], (None, 8.0), "o/metrics.json"),  # its own CPU: any load
 ]  # fmt: skip

@@ -152,6 +152,72 @@ def test_divergence_and_ctrl_c_keep_partial_results(monkeypatch, where, stop):
     assert result.status.startswith("stopped at t = ")
 
 
+@pytest.mark.parametrize("stop", [None, "divergence"])
+def test_ctrl_c_in_the_diagnostics_after_the_periods_keeps_every_sample(monkeypatch, stop):
+    """Ctrl-C once the periods are done, while the consistency diagnostics are computed:
+    every sample is kept, the run is interrupted and without those diagnostics; a completed
+    run counts as stopped at its last sample, a diverged one keeps its reason and time."""
+    import pinadapt.sim.closed_loop as closed_loop
+
+    plant, ctrl, trajectory = build_paper_case("slotine-li")
+    if stop:
+        original = plant.advance
+        calls = []
+
+        def failing(*args):
+            calls.append(1)
+            if len(calls) == 51:
+                raise SimulationError("the plant diverged (test)", None)
+            return original(*args)
+
+        monkeypatch.setattr(plant, "advance", failing)
+    reference = simulate(*build_paper_case("slotine-li"), 0.2, 1e-3)
+
+    def interrupted(*args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(closed_loop, "diagnostics", interrupted)
+    try:
+        result = simulate(plant, ctrl, trajectory, 0.2, 1e-3)
+    except KeyboardInterrupt:
+        pytest.fail("the Ctrl-C left simulate: the samples are lost")
+    assert result.interrupted and not result.completed
+    rows = 51 if stop else 201
+    assert result.t.size == rows
+    for name in SERIES:
+        np.testing.assert_array_equal(getattr(result, name), getattr(reference, name)[:rows])
+    for name in DIAGNOSTICS:
+        assert getattr(result, name) is None
+    if stop:
+        assert result.message == "the plant diverged (test)"
+        assert result.stopped_at == pytest.approx(0.051)
+    else:
+        assert result.message == "interrupted (Ctrl-C)" and result.stopped_at == 0.2
+
+
+def test_ctrl_c_in_the_convergence_diagnostics_keeps_the_run_and_stops_the_laws(monkeypatch):
+    """Ctrl-C while the first law's convergence diagnostics are computed: its run is kept
+    whole (with its consistency diagnostics), interrupted, and the next law does not run."""
+    import pinadapt.sim.convergence as convergence
+
+    def interrupted(*args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(convergence, "run_convergence", interrupted)
+    try:
+        results, _ = simulate_scenario(
+            pinadapt.load_robot("two_link"), ["slotine-li", "none"], Scenario(duration=0.05)
+        )
+    except KeyboardInterrupt:
+        pytest.fail("the Ctrl-C left simulate_scenario: the finished run is lost")
+    assert list(results) == ["slotine-li"]
+    (result,) = results.values()
+    assert result.interrupted and result.t.size == 51 and result.stopped_at == 0.05
+    assert result.pseudo_inertia_eigenvalue is not None
+    assert result.relative_error_base is None and result.prediction_error is None
+    assert result.metrics()["consistent_fraction"] is not None
+
+
 def test_a_run_starts_on_the_trajectory_or_at_the_given_pair(two_link):
     """The plant starts at q(0), dq(0) of the trajectory (here moving at t = 0), or at
     initial_state, a (q, dq) tuple or list; anything else is refused by name."""

@@ -87,7 +87,7 @@ def main(args: argparse.Namespace) -> int:
         margins = settings["margins"][name]
         rho = "n/a" if margins["rho_K"] is None else f"{margins['rho_K']:.3g}"
         consistent, change = (
-            metrics[name][k] for k in ("consistent_fraction", "max_relative_parameter_change")
+            metrics[name].get(k) for k in ("consistent_fraction", "max_relative_parameter_change")
         )
         physics = (
             f"consistent at {consistent:.1%} of samples, largest relative parameter change "

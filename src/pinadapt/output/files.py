@@ -6,7 +6,10 @@ import csv
 import json
 import os
 import re
-from collections.abc import Mapping, Sequence
+import signal
+import threading
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import IO
 
@@ -20,15 +23,38 @@ def file_stem(label: str) -> str:
 
 def write_outputs(out: Path, document: dict, results: dict) -> list[Path]:
     """Write ``metrics.json`` (``document``, strict JSON: a NaN or infinity in it is a bug
-    and raises ValueError) and ``timeseries-<name>.npz`` for each result.
+    and raises ValueError) and ``timeseries-<name>.npz`` for each result. A Ctrl-C while
+    they are written is answered (KeyboardInterrupt) once every file is whole.
     """
     out.mkdir(parents=True, exist_ok=True)
     written = [out / "metrics.json"]
     text = json.dumps(document, indent=2, allow_nan=False) + "\n"
-    written[0].write_text(text)
-    for name, result in results.items():
-        written.append(result.to_npz(out / f"timeseries-{file_stem(name)}.npz"))
+    with ctrl_c_deferred():
+        written[0].write_text(text)
+        for name, result in results.items():
+            written.append(result.to_npz(out / f"timeseries-{file_stem(name)}.npz"))
     return written
+
+
+@contextmanager
+def ctrl_c_deferred() -> Iterator[None]:
+    """Hold a Ctrl-C (SIGINT) that arrives inside the block until it ends, then raise the
+    KeyboardInterrupt (or call the handler that was there); outside the main thread, where
+    no signal arrives, or when Python does not handle SIGINT, nothing changes.
+    """
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.getsignal(signal.SIGINT) if main else None
+    if not callable(previous):
+        yield
+        return
+    held: list[tuple] = []
+    signal.signal(signal.SIGINT, lambda *received: held.append(received))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if held:
+        previous(*held[0])
 
 
 def write_csv(rows: Sequence[Mapping], path: Path) -> Path:

@@ -136,7 +136,16 @@ def simulate(
     if not limited:
         np.copyto(series["tau_applied"], series["tau"])
     info = _describe(plant, controller, duration, dt, noise)
-    series |= diagnostics(controller, pi_out[:done], beta_out[:done])
+    try:
+        series |= diagnostics(controller, pi_out[:done], beta_out[:done])
+    except KeyboardInterrupt:  # Ctrl-C after the periods: their samples are kept, without them
+        series |= dict.fromkeys(DIAGNOSTICS)
+        return _result(series, done, periods, failure, info).stopped_by_ctrl_c()
+    return _result(series, done, periods, failure, info)
+
+
+def _result(series: dict, done: int, periods: int, failure, info: dict) -> Result:
+    """The Result of ``done`` samples of ``series``, stopped by ``failure`` (None: completed)."""
     if failure is None:
         return Result(**series, info=info)
     stopped_at = getattr(failure, "time", None)

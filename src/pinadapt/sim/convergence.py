@@ -219,9 +219,14 @@ def run_convergence(
 
 def attach_convergence(result: Result, plant: Plant, controller: AdaptiveController) -> Result:
     """Set the diagnostics of :func:`run_convergence` on ``result`` (its fields of the same
-    names) and return it; a run stopped by Ctrl-C is left without them.
+    names) and return it; a run stopped by Ctrl-C is left without them, and Ctrl-C while they
+    are computed returns the run without them, stopped by it
+    (:meth:`~pinadapt.sim.result.Result.stopped_by_ctrl_c`).
     """
     if not result.interrupted:
-        for name, series in run_convergence(result, plant, controller).items():
-            setattr(result, name, series)
+        try:
+            for name, series in run_convergence(result, plant, controller).items():
+                setattr(result, name, series)
+        except KeyboardInterrupt:
+            return result.stopped_by_ctrl_c()
     return result

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
+
+from ..errors import Interrupted
 
 #: The arrays of a Result, in the order they are written to .npz.
 SERIES = (
@@ -82,6 +84,23 @@ class Result:
         if self.completed:
             return "completed"
         return f"stopped at t = {self.stopped_at:.6g} s: {self.message}"
+
+    def stopped_by_ctrl_c(self) -> Result:
+        """The run as Ctrl-C leaves it once its periods are done, in the diagnostics computed
+        after them: ``interrupted``, without the convergence diagnostics; a completed run
+        counts as stopped at its last sample, one that stopped earlier keeps its reason.
+        """
+        without = dict.fromkeys(CONVERGENCE)
+        if not self.completed:
+            return replace(self, **without, interrupted=True)
+        return replace(
+            self,
+            **without,
+            completed=False,
+            message=Interrupted().reason,
+            stopped_at=float(self.t[-1]),
+            interrupted=True,
+        )
 
     def metrics(self) -> dict[str, list[float | None] | float | None]:
         """The paper's measures of this run (see :func:`pinadapt.sim.metrics.summary`); None

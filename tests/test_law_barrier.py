@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 from pinadapt import InputError, SimulationError
-from pinadapt.laws import BarrierLaw, SlotineLiLaw, describe_laws, make_law
+from pinadapt.laws import REGISTRY, BarrierLaw, SlotineLiLaw, describe_laws, make_law
 from pinadapt.studies.scenario import Scenario, simulate_scenario
 from test_law_consistent import consistent_by_pinocchio, random_bodies, scaling_for
 
@@ -346,6 +346,11 @@ def test_options_layout_registry_and_non_finite_inputs():
         with pytest.raises(InputError, match=r"finite \(10, k\) array, got shape"):
             BarrierLaw().reset(pi, dataclasses.replace(scaling, unidentifiable=bad))
     assert BarrierLaw().uses_unidentifiable() and not SlotineLiLaw().uses_unidentifiable()
+    # a bool from every law of the registry, True for the barrier law alone (by default)
+    for name in REGISTRY:
+        answer = make_law(name).uses_unidentifiable()
+        assert type(answer) is bool and answer == (name == "barrier"), name
+    assert make_law("leak", base="barrier").uses_unidentifiable() is True
     for bad in (0.0, 1.5, np.nan):
         with pytest.raises(InputError, match="unidentifiable weight"):
             BarrierLaw(unidentifiable=bad)

@@ -1,6 +1,8 @@
 """The barrier law: mirror descent on Slotine-Li's quadratic plus a log-det barrier."""
 
 import dataclasses
+import math
+import warnings
 
 import numpy as np
 import pinocchio as pin
@@ -94,6 +96,26 @@ def test_the_step_solves_the_mirror_equation_and_dissipates_the_bregman_divergen
     assert change == pytest.approx(expected, rel=1e-5, abs=1e-12 * abs(dt * u @ truth))
 
 
+@pytest.mark.parametrize("mass", [1.0, 1e-6])
+def test_a_long_damped_step_solves_the_mirror_equation_for_heavy_and_light_bodies(mass):
+    """Bodies scaled to mass (kg scale 1 or 1e-6, the same shapes): a step long enough to be
+    damped still ends on the solution of grad psi(pi+) = grad psi(pi) + dt u, whatever the
+    bodies' scale (the Newton iteration's stopping tests are relative)."""
+    rng = np.random.default_rng(9)
+    pi = random_bodies(rng, 2).reshape(-1) * mass
+    law = BarrierLaw(barrier=1e-2)
+    law.reset(pi, scaling_for(pi, 0))
+    u = rng.normal(size=20) * 300.0 / np.sqrt(law._gain)
+    drive = 1e-3 * u  # the Newton decrement of the first iterate: damped beyond 1/4
+    assert math.sqrt(drive @ law.small_signal_gain() @ drive / law._beta) > 1.0
+    before = law.estimate.copy()
+    law.update(u, 1e-3)
+    after = law.estimate.copy()
+    assert consistent_by_pinocchio(after)
+    change = closed_form_gradient(law, after) - closed_form_gradient(law, before)
+    np.testing.assert_allclose(change, 1e-3 * u, rtol=1e-6, atol=1e-9 * np.abs(1e-3 * u).max())
+
+
 def test_the_gain_is_below_slotine_li_and_reaches_it_as_the_barrier_vanishes():
     rng = np.random.default_rng(5)
     pi = random_bodies(rng, 3).reshape(-1)
@@ -155,20 +177,24 @@ def test_along_unidentifiable_directions_the_step_solves_the_coupled_mirror_equa
         change = gradient(after) - gradient(before)
         np.testing.assert_allclose(change, 1e-3 * u[:30], rtol=1e-6, atol=1e-8 * size)
     # the small-signal gain is H^-1 with H = G + the barrier's curvature: along Gamma^-1 N
-    # (what u never contains) it is about 1 / delta times Slotine-Li's
-    law = BarrierLaw(barrier=1e-18)  # its curvature (up to 1e6 Gamma^-1) far below delta's
-    law.reset(pi, dataclasses.replace(scaling_for(pi, 0), unidentifiable=N))
-    gain = law.small_signal_gain()
-    direction = N[:, 0] / law._gain
-    np.testing.assert_allclose(
-        gain @ direction, N[:, 0] / law.unidentifiable, rtol=1e-4, atol=1e-6 * np.abs(N).max()
-    )
-    # and Slotine-Li's own gain on every u orthogonal to N
-    u = rng.normal(size=30) / np.sqrt(law._gain)
-    u -= N @ np.linalg.lstsq(N, u, rcond=None)[0]
-    np.testing.assert_allclose(
-        gain @ u, law._gain * u, rtol=1e-5, atol=1e-8 * np.abs(law._gain * u).max()
-    )
+    # (what u never contains) it is about 1 / delta times Slotine-Li's, whatever the size of
+    # Gamma (gamma 1e16: the whitened N = Gamma^-1/2 N has singular values below 1e-5)
+    for gamma in (1.0, 1e16):
+        law = BarrierLaw(gamma=gamma, barrier=1e-18)  # its curvature far below delta's
+        law.reset(pi, dataclasses.replace(scaling_for(pi, 0), unidentifiable=N))
+        whitened = np.linalg.svd(N / np.sqrt(law._gain)[:, None], compute_uv=False)
+        assert (whitened.max() > 1) if gamma == 1.0 else (whitened.max() < 1e-5)
+        gain = law.small_signal_gain()
+        direction = N[:, 0] / law._gain
+        np.testing.assert_allclose(
+            gain @ direction, N[:, 0] / law.unidentifiable, rtol=1e-4, atol=1e-6 * np.abs(N).max()
+        )
+        # and Slotine-Li's own gain on every u orthogonal to N
+        u = rng.normal(size=30) / np.sqrt(law._gain)
+        u -= N @ np.linalg.lstsq(N, u, rcond=None)[0]
+        np.testing.assert_allclose(
+            gain @ u, law._gain * u, rtol=1e-5, atol=1e-8 * np.abs(law._gain * u).max()
+        )
 
 
 def test_a_body_at_its_edge_moves_along_what_no_torque_sees_and_tracks_as_slotine_li(
@@ -366,6 +392,33 @@ def test_options_layout_registry_and_non_finite_inputs():
     one.update(u, 1e-3)
     per_body.update(u, 1e-3)
     np.testing.assert_allclose(one.estimate, per_body.estimate, rtol=1e-12)
+    # directions that are all zero free nothing: the law is the one without them
+    zero, none = BarrierLaw(), BarrierLaw()
+    zero.reset(pi, dataclasses.replace(scaling, unidentifiable=np.zeros((10, 1))))
+    none.reset(pi, scaling)
+    zero.update(u, 1e-3)
+    none.update(u, 1e-3)
+    np.testing.assert_array_equal(zero.estimate, none.estimate)
+
+
+def test_a_step_beyond_double_precision_names_its_body_without_a_numpy_warning():
+    """A finite drive whose Newton step overflows: refused by name (SimulationError), with
+    no RuntimeWarning on the way. Huge random entries on body 1 alone make products of both
+    signs overflow (the sum is inf - inf): body 1 is named; entries whose products are each
+    finite (0.9e308) but whose sum overflows name body 0, the first."""
+    rng = np.random.default_rng(3)
+    law = barrier_on(rng, 2, barrier=1e-2)
+    u = np.zeros(20)
+    u[10:] = rng.normal(size=10) * 1e200 / np.sqrt(law._gain[10:])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(SimulationError, match=r"the step of body 1 is not finite"):
+            law.update(u, 1e-3)
+        law = barrier_on(np.random.default_rng(3), 2, barrier=1e-2)
+        u = np.zeros(20)
+        u[:10] = np.sqrt(0.9e308) / np.sqrt(law._gain[:10]) / 1e-3  # drive dt u: finite
+        with pytest.raises(SimulationError, match=r"the step of body 0 is not finite"):
+            law.update(u, 1e-3)
 
 
 def test_closed_loop_consistent_and_tracking_like_slotine_li(two_link):

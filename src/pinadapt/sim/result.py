@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -90,7 +91,7 @@ class Result:
         after them: ``interrupted``, without the convergence diagnostics; a completed run
         counts as stopped at its last sample, one that stopped earlier keeps its reason.
         """
-        without = dict.fromkeys(CONVERGENCE)
+        without: dict[str, Any] = dict.fromkeys(CONVERGENCE)
         if not self.completed:
             return replace(self, **without, interrupted=True)
         return replace(

@@ -211,7 +211,10 @@ import pinadapt.cli
 assert "numpy" not in sys.modules
 pinadapt.cli.main(["laws"])
 import numpy
-maps = [line.split()[-1] for line in open("/proc/self/maps")]
+try:
+    maps = [line.split()[-1] for line in open("/proc/self/maps")]
+except OSError:  # not Linux: the library cannot be found this way
+    maps = []
 names = sorted({p for p in maps if "numpy" in p and "openblas" in p.lower() and ".so" in p})
 lib = ctypes.CDLL(names[0]) if names else None
 getter = next((getattr(lib, n) for n in ("scipy_openblas_get_num_threads64_",

@@ -38,6 +38,7 @@ def measure(
 ) -> dict:
     """One robot's row."""
     import pinadapt
+    from pinadapt.cli.options import laws_from
     from pinadapt.studies.drift import DRIFT, simulate_drift
     from pinadapt.studies.scenario import Scenario, simulate_scenario
 
@@ -52,10 +53,11 @@ def measure(
         return row
     row["load"] = "ok"
     row["nq/nv"] = f"{robot.nq}/{robot.nv}"
+    by_label = laws_from(argparse.Namespace(law=list(laws)), laws[0])
     studies = {
-        "default": lambda: simulate_scenario(robot, list(laws), Scenario(duration=duration)),
+        "default": lambda: simulate_scenario(robot, by_label, Scenario(duration=duration)),
         "drift": lambda: simulate_drift(
-            robot, list(laws), dataclasses.replace(DRIFT, duration=drift_duration)
+            robot, by_label, dataclasses.replace(DRIFT, duration=drift_duration)
         ),
     }
     if not drift_duration:
@@ -131,12 +133,23 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--only", help="comma-separated robot labels (substring match)")
     parser.add_argument("--duration", type=float, default=3.0)
     parser.add_argument("--drift-duration", type=float, default=10.0)
-    parser.add_argument("--laws", default=",".join(LAWS), help="comma-separated; first: reference")
+    parser.add_argument(
+        "--laws",
+        default=",".join(LAWS),
+        help="comma-separated, as --law of pinadapt run (options after ':'); first: reference",
+    )
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--json", type=Path, help="write every row here")
     args = parser.parse_args(argv)
-    items = select(args.urdfs, args.only)
     laws = tuple(args.laws.split(","))
+    import pinadapt
+    from pinadapt.cli.options import laws_from
+
+    try:  # a law spec that does not parse is refused here, not once per robot
+        laws_from(argparse.Namespace(law=list(laws)), laws[0])
+    except pinadapt.PinadaptError as err:
+        parser.error(str(err))
+    items = select(args.urdfs, args.only)
     rows = measure_all(
         items, args.jobs, args.json, measure, args.duration, args.drift_duration, laws
     )

@@ -372,10 +372,10 @@ def test_options_layout_registry_and_non_finite_inputs():
         with pytest.raises(InputError, match=r"finite \(10, k\) array, got shape"):
             BarrierLaw().reset(pi, dataclasses.replace(scaling, unidentifiable=bad))
     assert BarrierLaw().uses_unidentifiable() and not SlotineLiLaw().uses_unidentifiable()
-    # a bool from every law of the registry, True for the barrier law alone (by default)
+    # a bool from every law of the registry, True for the laws with a barrier part (default)
     for name in REGISTRY:
         answer = make_law(name).uses_unidentifiable()
-        assert type(answer) is bool and answer == (name == "barrier"), name
+        assert type(answer) is bool and answer == (name in ("barrier", "barrier-natural")), name
     assert make_law("leak", base="barrier").uses_unidentifiable() is True
     for bad in (0.0, 1.5, np.nan):
         with pytest.raises(InputError, match="unidentifiable weight"):

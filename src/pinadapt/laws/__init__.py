@@ -11,6 +11,7 @@ from typing import Any
 
 from ..errors import InputError
 from .barrier import BarrierLaw
+from .barrier_natural import BarrierNaturalLaw
 from .composite import CompositeLaw
 from .exponential import ExponentialLaw, PrintedExponentialLaw
 from .fixed import FixedLaw
@@ -31,6 +32,7 @@ __all__ = [
     "REGISTRY",
     "AdaptationScaling",
     "BarrierLaw",
+    "BarrierNaturalLaw",
     "CompositeLaw",
     "DeadZoneLaw",
     "EstimationLaw",

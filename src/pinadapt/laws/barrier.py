@@ -141,14 +141,9 @@ class BarrierLaw(EstimationLaw):
         self._lower = np.full(estimate.size, -np.inf)
         self._lower[stop:] = 0.0
         estimate[stop:] = np.maximum(estimate[stop:], 0.0)
-        body_scales = scaling.scales[start:stop].reshape(-1, 10)
-        bodies = estimate[start:stop].reshape(-1, 10)  # a view: lifted bodies change
-        J = pseudo.pseudo_inertia(bodies)
-        lifted = pseudo.lifted(
-            J, body_scales[:, 0], body_scales[:, 4] / body_scales[:, 0], START_FLOOR
+        lift_inconsistent(
+            estimate[start:stop].reshape(-1, 10), scaling.scales[start:stop].reshape(-1, 10)
         )
-        moved = np.any(lifted != J, axis=(1, 2))
-        bodies[moved] = pseudo.parameters(lifted[moved])
         self._inverse_gain = _inverse_gain(
             self._gain[start:stop], _body_directions(scaling), self.unidentifiable
         )
@@ -164,54 +159,16 @@ class BarrierLaw(EstimationLaw):
         estimate = self._estimate + dt * self._gain * u
         np.maximum(estimate, self._lower, out=estimate)
         if stop > start:
-            drive = dt * u[start:stop]
-            if not np.all(np.isfinite(drive)):
-                body = int(np.flatnonzero(~np.isfinite(drive.reshape(-1, 10)).all(axis=1))[0])
-                raise SimulationError(
-                    f"barrier law: the step of body {body} (parameters {start + 10 * body}..) "
-                    "is not finite: the input u = Y' sigma left double precision"
-                )
-            estimate[start:stop] = self._mirror_step(self._estimate[start:stop], drive)
+            weights = np.full(self._layout.bodies, self._beta)
+            estimate[start:stop] = mirror_step(
+                self._estimate[start:stop],
+                dt * u[start:stop],
+                weights,
+                self._inverse_gain,
+                f"{self.name} law",
+                start,
+            )
         self._publish(estimate)
-
-    def _mirror_step(self, pi: np.ndarray, drive: np.ndarray) -> np.ndarray:
-        """The x (10 nb,) with grad psi(x) = grad psi(pi) + drive, by damped Newton from pi
-        (every J_b(pi) > 0).
-        """
-        beta, G = self._beta, self._inverse_gain
-        x, J = pi.copy(), _pseudo_inertia(pi.reshape(-1, 10))
-        target = None
-        for _ in range(MAX_ITERATIONS):
-            A = np.linalg.inv(J)[:, None] @ _BASIS[None]  # (nb, 10, 4, 4): J^-1 dJ/dpi_k
-            gradient = G @ x - beta * np.einsum("bkii->bk", A).reshape(-1)  # grad psi
-            if target is None:
-                target = gradient + drive
-            residual = gradient - target
-            step = np.linalg.solve(_hessian(A, beta, G), residual)
-            with np.errstate(over="ignore", invalid="ignore"):  # checked next
-                products = step * residual
-                decrement = math.sqrt(max(float(products.sum()), 0.0) / beta)
-            if not math.isfinite(decrement):
-                finite = np.isfinite(products).reshape(-1, 10).all(axis=1)
-                body = int(np.flatnonzero(~finite)[0]) if not finite.all() else 0
-                raise SimulationError(
-                    f"barrier law: the step of body {body} is not finite: the input "
-                    "u = Y' sigma left double precision"
-                )
-            damped = decrement > 0.25
-            following = x - step / (1.0 + decrement if damped else 1.0)
-            # Every damped iterate is consistent in exact arithmetic; one that rounding
-            # pushed out is not taken (the bodies keep their last consistent iterate).
-            J_following = _pseudo_inertia(following.reshape(-1, 10))
-            if not _positive_definite(J_following).all():
-                break
-            x, J = following, J_following
-            # after a full step the decrement is at most (lambda / (1 - lambda))^2
-            # (self-concordance): no further iteration is needed once that is below TOLERANCE
-            solved = not damped and (decrement / (1.0 - decrement)) ** 2 < TOLERANCE
-            if solved or np.abs(step).max() <= 1e-13 * np.abs(x).max():
-                break
-        return x
 
     def small_signal_gain(self) -> np.ndarray:
         """d estimate = G u dt at the current state, (n, n): H(pi)^-1 for the bodies, Gamma
@@ -221,10 +178,8 @@ class BarrierLaw(EstimationLaw):
         start, stop = self._layout.other, self._layout.other + 10 * self._layout.bodies
         if stop > start:
             pi = self._estimate[start:stop].reshape(-1, 10)
-            A = np.linalg.inv(_pseudo_inertia(pi))[:, None] @ _BASIS[None]
-            gain[start:stop, start:stop] = np.linalg.inv(
-                _hessian(A, self._beta, self._inverse_gain)
-            )
+            weights = np.full(self._layout.bodies, self._beta)
+            gain[start:stop, start:stop] = mirror_gain(pi, weights, self._inverse_gain)
         return gain
 
     def design_multiple(self) -> float:
@@ -283,15 +238,115 @@ def _inverse_gain(gain: np.ndarray, directions: np.ndarray, delta: float) -> np.
     return root[:, None] * whitened * root[None, :]
 
 
-def _hessian(A: np.ndarray, beta: float, G: np.ndarray) -> np.ndarray:
-    """H = G + beta blockdiag_b P'(J_b^-1 x J_b^-1)P, (10 nb, 10 nb), from A = J^-1 dJ/dpi_k
-    (nb, 10, 4, 4) and the quadratic's matrix G (10 nb, 10 nb): the Hessian of psi.
+def mirror_step(
+    pi: np.ndarray,
+    drive: np.ndarray,
+    weights: np.ndarray,
+    G: np.ndarray,
+    law: str,
+    first: int = 0,
+) -> np.ndarray:
+    """The x (10 nb,) with grad psi(x) = grad psi(pi) + drive for psi(x) = x' G x / 2 -
+    sum_b weights_b log det J_b(x), by damped Newton from pi (every J_b(pi) > 0).
+
+    G is (10 nb, 10 nb), or (10 nb,) for a diagonal one (then the bodies decouple and each
+    Newton step is nb solves of 10 x 10); weights (nb,) > 0. The decrement is measured in
+    psi / min(weights), which is self-concordant (each barrier term has a weight >= 1),
+    so that every damped iterate stays in J > 0. Errors name ``law`` and the body, whose
+    parameters start at ``first`` + 10 b in the law's estimate.
+    """
+    if not np.all(np.isfinite(drive)):
+        body = int(np.flatnonzero(~np.isfinite(drive.reshape(-1, 10)).all(axis=1))[0])
+        raise SimulationError(
+            f"{law}: the step of body {body} (parameters {first + 10 * body}..) "
+            "is not finite: the input u = Y' sigma left double precision"
+        )
+    nb, floor = len(weights), float(weights.min())
+    x, J = pi.copy(), _pseudo_inertia(pi.reshape(-1, 10))
+    target = None
+    for _ in range(MAX_ITERATIONS):
+        A = np.linalg.inv(J)[:, None] @ _BASIS[None]  # (nb, 10, 4, 4): J^-1 dJ/dpi_k
+        quadratic = G * x if G.ndim == 1 else G @ x
+        gradient = quadratic - (weights[:, None] * np.einsum("bkii->bk", A)).reshape(-1)
+        if target is None:
+            target = gradient + drive
+        residual = gradient - target
+        if G.ndim == 1:
+            blocks = _body_hessians(A, weights, G)
+            step = np.linalg.solve(blocks, residual.reshape(nb, 10, 1)).reshape(-1)
+        else:
+            step = np.linalg.solve(_hessian(A, weights, G), residual)
+        with np.errstate(over="ignore", invalid="ignore"):  # checked next
+            products = step * residual
+            decrement = math.sqrt(max(float(products.sum()), 0.0) / floor)
+        if not math.isfinite(decrement):
+            finite = np.isfinite(products).reshape(-1, 10).all(axis=1)
+            body = int(np.flatnonzero(~finite)[0]) if not finite.all() else 0
+            raise SimulationError(
+                f"{law}: the step of body {body} is not finite: the input "
+                "u = Y' sigma left double precision"
+            )
+        damped = decrement > 0.25
+        following = x - step / (1.0 + decrement if damped else 1.0)
+        # Every damped iterate is consistent in exact arithmetic; one that rounding
+        # pushed out is not taken (the bodies keep their last consistent iterate).
+        J_following = _pseudo_inertia(following.reshape(-1, 10))
+        if not _positive_definite(J_following).all():
+            break
+        x, J = following, J_following
+        # after a full step the decrement is at most (lambda / (1 - lambda))^2
+        # (self-concordance): no further iteration is needed once that is below TOLERANCE
+        solved = not damped and (decrement / (1.0 - decrement)) ** 2 < TOLERANCE
+        if solved or np.abs(step).max() <= 1e-13 * np.abs(x).max():
+            break
+    return x
+
+
+def mirror_gain(pi: np.ndarray, weights: np.ndarray, G: np.ndarray) -> np.ndarray:
+    """H(pi)^-1 (10 nb, 10 nb), the gain of the mirror step of :func:`mirror_step`'s psi."""
+    A = np.linalg.inv(_pseudo_inertia(pi))[:, None] @ _BASIS[None]
+    if G.ndim == 2:
+        return np.linalg.inv(_hessian(A, weights, G))
+    nb = len(weights)
+    gain = np.zeros((nb, 10, nb, 10))
+    gain[np.arange(nb), :, np.arange(nb), :] = np.linalg.inv(_body_hessians(A, weights, G))
+    return gain.reshape(10 * nb, 10 * nb)
+
+
+def lift_inconsistent(bodies: np.ndarray, body_scales: np.ndarray) -> np.ndarray:
+    """Lift in place each body (nb, 10) whose J is singular or indefinite (a massless
+    frame, a point mass, an inconsistent URDF) to J > 0, as the natural law starts
+    (:data:`~pinadapt.laws.natural.START_FLOOR`), from its own-unit scales (nb, 10); the
+    lifted ones, (nb,) bool.
+    """
+    J = pseudo.pseudo_inertia(bodies)
+    lifted = pseudo.lifted(J, body_scales[:, 0], body_scales[:, 4] / body_scales[:, 0], START_FLOOR)
+    moved = np.any(lifted != J, axis=(1, 2))
+    bodies[moved] = pseudo.parameters(lifted[moved])
+    return moved
+
+
+def _barrier_hessians(A: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """weights_b P'(J_b^-1 x J_b^-1)P (nb, 10, 10), from A = J^-1 dJ/dpi_k (nb, 10, 4, 4)."""
+    return weights[:, None, None] * np.einsum("bkij,blji->bkl", A, A)
+
+
+def _body_hessians(A: np.ndarray, weights: np.ndarray, G: np.ndarray) -> np.ndarray:
+    """Each body's block of the Hessian (nb, 10, 10) for a diagonal quadratic G (10 nb,)."""
+    blocks = _barrier_hessians(A, weights)
+    blocks[:, np.arange(10), np.arange(10)] += G.reshape(-1, 10)
+    return blocks
+
+
+def _hessian(A: np.ndarray, weights: np.ndarray, G: np.ndarray) -> np.ndarray:
+    """H = G + blockdiag_b weights_b P'(J_b^-1 x J_b^-1)P, (10 nb, 10 nb), from A = J^-1
+    dJ/dpi_k (nb, 10, 4, 4) and the quadratic's matrix G (10 nb, 10 nb): the Hessian of psi.
     """
     nb = A.shape[0]
     hessian = G.copy()
     blocks = hessian.reshape(nb, 10, nb, 10)  # a view
     own = np.arange(nb)
-    blocks[own, :, own, :] += beta * np.einsum("bkij,blji->bkl", A, A)
+    blocks[own, :, own, :] += _barrier_hessians(A, weights)
     return hessian
 
 

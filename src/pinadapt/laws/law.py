@@ -12,6 +12,7 @@ the command line, ``pinadapt laws`` and :func:`pinadapt.laws.make_law` read it f
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -258,6 +259,19 @@ class EstimationLaw(ABC):
         scenario measures its rho_K on the planned motion and rescales gamma_ref to it.
         """
         return None
+
+    def design_components(self) -> tuple[EstimationLaw, ...] | None:
+        """None, or the laws of its parts as laws of their own: the scenario puts each at
+        the design margin, gives their gamma_ref factors to :meth:`designed`, then designs
+        the whole (:meth:`design_multiple`).
+        """
+        return None
+
+    def designed(self, factors: Sequence[float]) -> EstimationLaw:
+        """A copy whose parts' gains are multiplied by ``factors``, one per
+        :meth:`design_components`.
+        """
+        raise NotImplementedError(f"{type(self).__name__} has no parts to design")
 
     def describe(self) -> str:
         """The law and its gains, for reports."""

@@ -132,13 +132,10 @@ class NaturalLaw(EstimationLaw):
         J = pseudo.lifted(J, body_scales[:, 0], body_scales[:, 4] / body_scales[:, 0], START_FLOOR)
         self._factor = np.linalg.cholesky(J)
         self._prior_factor = self._factor
-        # Each body's rate: the mean own-unit diagonal of its gain block equals gamma gamma_ref
-        # (lifted bodies, massless frames, keep gamma gamma_ref: they barely move).
-        blocks = _unit_blocks(J)  # (nb, 10, 10) at rate 1
-        own = np.einsum("bii->bi", blocks) / body_scales**2
+        # lifted bodies, massless frames, keep gamma gamma_ref: they barely move
         bodies = estimate[start:stop].reshape(-1, 10)  # a view: lifted bodies change
         lifted = np.any(pseudo.pseudo_inertia(bodies) != J, axis=(1, 2))
-        self._rates = np.where(lifted, self._rate, self._rate / own.mean(axis=1))
+        self._rates = np.where(lifted, self._rate, matched_rates(J, body_scales, self._rate))
         bodies[lifted] = pseudo.parameters(J[lifted])
         self._initial = estimate.copy()
         self._publish(estimate)
@@ -202,6 +199,15 @@ class NaturalLaw(EstimationLaw):
     def can_share(self, other: EstimationLaw) -> bool:
         """Another natural law with the same gamma and rate."""
         return type(other) is NaturalLaw and other.gamma == self.gamma and other.rate == self.rate
+
+
+def matched_rates(J: np.ndarray, body_scales: np.ndarray, rate: float) -> np.ndarray:
+    """Each body's gamma_b (nb,) such that the mean own-unit diagonal of its gain block
+    gamma_b P^-1 (J U(.) J) is ``rate`` (gamma gamma_ref), from J (nb, 4, 4) and the
+    bodies' own-unit scales (nb, 10).
+    """
+    own = np.einsum("bii->bi", _unit_blocks(J)) / body_scales**2
+    return rate / own.mean(axis=1)
 
 
 def _unit_blocks(J: np.ndarray) -> np.ndarray:

@@ -325,22 +325,48 @@ def _at_design_margin(
     """``controller``, or when its law's rho_K is not gamma x the design margin by
     construction (:meth:`~pinadapt.laws.EstimationLaw.design_multiple`), the same law with
     gamma_ref rescaled so that it is, on the scenario's planned motion (rho_K is linear in
-    gamma_ref).
+    gamma_ref). A law made of parts designed each on its own (``design_components``, e.g.
+    :class:`~pinadapt.laws.BarrierNaturalLaw`) first gets each part's factor.
     """
     multiple = controller.estimator.design_multiple()
     if multiple is None or controller.scaling is None or not _same_path(controller, parts):
         return controller
+    components = controller.estimator.design_components()
+    if components is not None:
+        factors = [
+            _margin_factor(
+                AdaptiveController(
+                    parts.robot, component, K=parts.K, Lambda=parts.Lambda, **options
+                ),
+                parts,
+                1.0,
+            )
+            or 1.0
+            for component in components
+        ]
+        law = controller.estimator.designed(factors)
+        controller = AdaptiveController(parts.robot, law, K=parts.K, Lambda=parts.Lambda, **options)
+    factor = _margin_factor(controller, parts, multiple)
+    if factor is None:
+        return controller
+    scaling = controller.scaling
+    assert scaling is not None  # checked above, the same for the designed law
+    options = options | {"scaling": replace(scaling, reference=scaling.reference * factor)}
+    return AdaptiveController(parts.robot, law, K=parts.K, Lambda=parts.Lambda, **options)
+
+
+def _margin_factor(
+    controller: AdaptiveController, parts: ScenarioParts, multiple: float
+) -> float | None:
+    """The factor on gamma_ref that puts ``controller``'s rho_K on the scenario's planned
+    motion at ``multiple`` x the design margin; None when it has no rho_K.
+    """
     settings = parts.settings
     path = parts.design_path or parts.path
     rho = sampled_margins(
         controller, parts.trajectory, settings["duration"], settings["dt"], path=path
     ).rho_K
-    if not rho:
-        return controller
-    scaling = controller.scaling
-    target = multiple * settings["adaptation_margin"]
-    options = options | {"scaling": replace(scaling, reference=scaling.reference * target / rho)}
-    return AdaptiveController(parts.robot, law, K=parts.K, Lambda=parts.Lambda, **options)
+    return multiple * settings["adaptation_margin"] / rho if rho else None
 
 
 def scenario_margins(

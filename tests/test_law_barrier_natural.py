@@ -1,0 +1,161 @@
+"""The barrier and natural laws in parallel: the sum of a barrier-law estimate and a capped
+natural one, consistent at every period, designed part by part."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from pinadapt import InputError, SimulationError
+from pinadapt.laws import BarrierLaw, BarrierNaturalLaw, NaturalLaw, describe_laws, make_law
+from pinadapt.studies.scenario import Scenario, build_controllers, build_scenario, simulate_scenario
+from test_law_consistent import consistent_by_pinocchio, random_bodies, scaling_for
+
+
+def law_on(rng, nb, nv=1, **options):
+    pi = random_bodies(rng, nb).reshape(-1)
+    start = np.concatenate((pi, rng.uniform(0.0, 1.0, 2 * nv)))
+    law = BarrierNaturalLaw(**options)
+    law.reset(start, scaling_for(pi, nv))
+    return law, start, scaling_for(pi, nv)
+
+
+def natural_potential_gradient(pi, weights, quadratic):
+    """grad of sum_b -w_b log det J_b(pi) + pi' diag(quadratic) pi / 2, J by Pinocchio."""
+    grad = quadratic * pi
+    for b, body in enumerate(pi.reshape(-1, 10)):
+        Jinv = np.linalg.inv(pin.PseudoInertia.FromDynamicParameters(body).toMatrix())
+        for i in range(10):
+            unit = pin.PseudoInertia.FromDynamicParameters(np.eye(10)[i]).toMatrix()
+            grad[10 * b + i] -= weights[b] * np.trace(Jinv @ unit)
+    return grad
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_every_body_stays_consistent_and_friction_non_negative_for_any_input(seed):
+    rng = np.random.default_rng(seed)
+    law, _, _ = law_on(rng, 3, nv=2)
+    gain = np.diag(law.small_signal_gain())
+    for size in (1e-2, 1.0, 1e2, 1e5):
+        for dt in (1e-3, 0.1):
+            law.update(size * rng.normal(size=gain.size) / np.sqrt(gain), dt)
+            assert consistent_by_pinocchio(law.estimate[:30]), (size, dt)
+            assert np.all(law.estimate[30:] >= 0.0)
+
+
+def test_the_estimate_is_the_sum_of_a_barrier_law_and_a_natural_part_on_their_shares():
+    rng = np.random.default_rng(4)
+    law, start, scaling = law_on(rng, 2, share=0.3, barrier=1e-2)
+    barrier = BarrierLaw(gamma=0.7, barrier=1e-2)
+    barrier.reset(0.7 * start, scaling)
+    np.testing.assert_allclose(law.estimate, start, rtol=1e-12)
+    second = law._parts[1]
+    for _ in range(5):
+        u = 30.0 * rng.normal(size=start.size) / np.sqrt(np.diag(law.small_signal_gain()))
+        before = law.estimate - barrier.estimate  # the natural part
+        law.update(u, 1e-3)
+        barrier.update(u, 1e-3)
+        after = law.estimate - barrier.estimate
+        # the natural part solves its own mirror equation for the same input
+        change = natural_potential_gradient(
+            after[:20], second._weights, second._quadratic
+        ) - natural_potential_gradient(before[:20], second._weights, second._quadratic)
+        np.testing.assert_allclose(change, 1e-3 * u[:20], rtol=1e-6, atol=1e-9 * abs(u).max())
+        # its friction follows the projected gradient at 0.3 of Slotine-Li's gain
+        expected = np.maximum(before[20:] + 1e-3 * 0.3 * scaling.unit_gain(22)[20:] * u[20:], 0)
+        np.testing.assert_allclose(after[20:], expected, rtol=1e-12)
+
+
+def test_the_gain_at_the_start_is_the_barrier_laws_plus_the_natural_laws_on_their_shares():
+    """With a cap far away the natural part's gain is the natural law's (its rates, at
+    share a of gamma, on its share of the prior: the natural gain does not depend on J's
+    scale); the whole gain is the sum."""
+    rng = np.random.default_rng(5)
+    law, start, scaling = law_on(rng, 2, share=0.25, cap=1e12)
+    barrier, natural = BarrierLaw(gamma=0.75), NaturalLaw(gamma=0.25, rate=0.0)
+    barrier.reset(0.75 * start, scaling)
+    natural.reset(start, scaling)
+    expected = barrier.small_signal_gain() + natural.small_signal_gain()
+    np.testing.assert_allclose(law.small_signal_gain(), expected, rtol=1e-6, atol=1e-12)
+
+
+@pytest.mark.parametrize("growth", [1.0, 30.0, 1e3])
+def test_the_natural_part_gain_stays_below_its_cap_and_reaches_it_as_bodies_grow(growth):
+    rng = np.random.default_rng(6)
+    law, start, scaling = law_on(rng, 2, share=0.5, cap=3.0)
+    second = law._parts[1]
+    weights = second._weights.copy()
+    grown = start.copy()
+    grown[:20] *= growth
+    second.reset(grown, scaling)  # the part with its bodies grown, at the start's rates
+    second._weights = weights
+    cap = 3.0 * scaling.unit_gain(start.size)[:20]
+    whitened = second.small_signal_gain()[:20, :20] / np.sqrt(np.outer(cap, cap))
+    top = np.linalg.eigvalsh(whitened)[-1]
+    assert top < 1.0
+    if growth >= 1e3:
+        assert top > 0.99  # the gain has grown to the cap
+
+
+def test_the_scenario_designs_each_part_then_the_sum_at_the_margin(two_link):
+    parts = build_scenario(two_link, Scenario(duration=1.0))
+    controllers = build_controllers(
+        {"sum": "barrier-natural", "barrier": "barrier", "natural": NaturalLaw(rate=0.0)}, parts
+    )
+    reference = parts.scaling.reference
+    law = controllers["sum"].estimator
+    # the parts' factors are the ones the scenario gives each part as a law of its own
+    np.testing.assert_allclose(
+        law.factors,
+        [controllers[k].scaling.reference / reference for k in ("barrier", "natural")],
+        rtol=1e-12,
+    )
+    assert law.factors[1] != pytest.approx(1.0, abs=0.05)  # the design moved it
+    results, settings = simulate_scenario(two_link, ["barrier-natural"], Scenario(duration=1.0))
+    assert settings["margins"]["barrier-natural"]["rho_K"] == pytest.approx(
+        settings["adaptation_margin"], rel=1e-9
+    )
+    assert results["barrier-natural"].metrics()["consistent_fraction"] == 1.0
+
+
+def test_closed_loop_completes_consistent_and_tracks_within_1_2_of_slotine_li(two_link):
+    results, _ = simulate_scenario(
+        two_link, ["slotine-li", "barrier-natural"], Scenario(duration=1.0, mass_scale=1.3)
+    )
+    law, plain = results["barrier-natural"], results["slotine-li"]
+    assert law.completed and plain.completed
+    assert law.metrics()["consistent_fraction"] == 1.0
+    assert plain.metrics()["consistent_fraction"] < 0.5
+    assert sum(law.metrics()["error_norm_sampled"]) <= 1.2 * sum(
+        plain.metrics()["error_norm_sampled"]
+    )
+    for estimate in law.parameter_estimate[:: len(law.t) // 20]:
+        assert consistent_by_pinocchio(estimate)
+
+
+def test_options_registry_and_errors():
+    for bad in ({"share": 0.0}, {"share": 1.0}, {"cap": 0.0}, {"gamma": -1.0}):
+        with pytest.raises(InputError):
+            BarrierNaturalLaw(**bad)
+    with pytest.raises(InputError, match="unidentifiable weight"):
+        BarrierNaturalLaw(unidentifiable=2.0)
+    with pytest.raises(InputError, match="two positive factors"):
+        BarrierNaturalLaw().designed([1.0, 0.0])
+    with pytest.raises(InputError, match="reset it before use"):
+        BarrierNaturalLaw().update(np.zeros(10), 1e-3)
+    entry = next(e for e in describe_laws() if e["name"] == "barrier-natural")
+    assert entry["physically_consistent"] is True
+    law = make_law("barrier-natural", share=0.2)
+    assert (
+        law.uses_unidentifiable()
+        and not make_law("barrier-natural", unidentifiable=1.0).uses_unidentifiable()
+    )
+    assert law.can_share(make_law("barrier-natural", share=0.2))
+    assert not law.can_share(make_law("barrier-natural", share=0.3))
+    assert not law.can_share(law.designed([1.0, 2.0]))
+    assert "share 0.2" in law.describe()
+    rng = np.random.default_rng(7)
+    law, start, _ = law_on(rng, 2)
+    u = np.zeros(start.size)
+    u[13] = np.inf
+    with pytest.raises(SimulationError, match=r"body 1 \(parameters 10\.\.\) is not finite"):
+        law.update(u, 1e-3)

@@ -110,6 +110,10 @@ def test_the_scenario_designs_each_part_then_the_sum_at_the_margin(two_link):
         rtol=1e-12,
     )
     assert law.factors[1] != pytest.approx(1.0, abs=0.05)  # the design moved it
+    # a modifier over it designs its parts the same way
+    leak = build_controllers({"leak": make_law("leak", base="barrier-natural")}, parts)
+    leak = leak["leak"].estimator
+    assert leak.base.factors == law.factors and leak.value == 0.2
     results, settings = simulate_scenario(two_link, ["barrier-natural"], Scenario(duration=1.0))
     assert settings["margins"]["barrier-natural"]["rho_K"] == pytest.approx(
         settings["adaptation_margin"], rel=1e-9
@@ -142,6 +146,10 @@ def test_options_registry_and_errors():
         BarrierNaturalLaw().designed([1.0, 0.0])
     with pytest.raises(InputError, match="reset it before use"):
         BarrierNaturalLaw().update(np.zeros(10), 1e-3)
+    # a law without parts has nothing for the scenario to design part by part
+    assert make_law("barrier").design_components() is None
+    with pytest.raises(NotImplementedError, match="no parts"):
+        make_law("barrier").designed([1.0, 1.0])
     entry = next(e for e in describe_laws() if e["name"] == "barrier-natural")
     assert entry["physically_consistent"] is True
     law = make_law("barrier-natural", share=0.2)

@@ -14,6 +14,8 @@ zone over the natural law stay physically consistent.
 
 from __future__ import annotations
 
+import copy
+from collections.abc import Sequence
 from typing import Any, ClassVar
 
 import numpy as np
@@ -82,6 +84,16 @@ class Modifier(EstimationLaw):
     def design_multiple(self) -> float | None:
         """The base law's."""
         return self.base.design_multiple()
+
+    def design_components(self) -> tuple[EstimationLaw, ...] | None:
+        """The base law's."""
+        return self.base.design_components()
+
+    def designed(self, factors: Sequence[float]) -> EstimationLaw:
+        """A copy over the base law designed with ``factors``."""
+        law = copy.copy(self)
+        law.base = self.base.designed(factors)
+        return law
 
     def describe(self) -> str:
         """``"<name> <parameter> <value> over <base>"``."""

@@ -65,17 +65,58 @@ def test_the_estimate_is_the_sum_of_a_barrier_law_and_a_natural_part_on_their_sh
         np.testing.assert_allclose(after[20:], expected, rtol=1e-12)
 
 
-def test_the_gain_at_the_start_is_the_barrier_laws_plus_the_natural_laws_on_their_shares():
+@pytest.mark.parametrize(("gamma", "factors"), [(1.0, (1.0, 1.0)), (2.0, (1.5, 0.4))])
+def test_the_gain_at_the_start_is_the_barrier_laws_plus_the_natural_laws_on_their_shares(
+    gamma, factors
+):
     """With a cap far away the natural part's gain is the natural law's (its rates, at
-    share a of gamma, on its share of the prior: the natural gain does not depend on J's
-    scale); the whole gain is the sum."""
+    share a of gamma times its design factor, on its share of the prior: the natural gain
+    does not depend on J's scale); the whole gain is the sum."""
     rng = np.random.default_rng(5)
-    law, start, scaling = law_on(rng, 2, share=0.25, cap=1e12)
-    barrier, natural = BarrierLaw(gamma=0.75), NaturalLaw(gamma=0.25, rate=0.0)
+    pi = random_bodies(rng, 2).reshape(-1)
+    start, scaling = np.concatenate((pi, [0.3, 0.7])), scaling_for(pi, 1)
+    law = BarrierNaturalLaw(gamma=gamma, share=0.25, cap=1e12).designed(factors)
+    law.reset(start, scaling)
+    barrier = BarrierLaw(gamma=0.75 * gamma * factors[0])
+    natural = NaturalLaw(gamma=0.25 * gamma * factors[1])
     barrier.reset(0.75 * start, scaling)
     natural.reset(start, scaling)
     expected = barrier.small_signal_gain() + natural.small_signal_gain()
     np.testing.assert_allclose(law.small_signal_gain(), expected, rtol=1e-6, atol=1e-12)
+    assert f"x{factors[0]:.3g} / x{factors[1]:.3g}" in law.describe()
+
+
+def test_the_cap_is_in_units_of_the_whole_gain():
+    """cap x gamma x Slotine-Li's own-unit gain, whatever the share and design factors."""
+    rng = np.random.default_rng(8)
+    pi = random_bodies(rng, 1).reshape(-1)
+    law = BarrierNaturalLaw(gamma=3.0, share=0.2, cap=4.0).designed((0.5, 2.0))
+    law.reset(pi, scaling_for(pi, 0))
+    np.testing.assert_allclose(
+        law._parts[1]._quadratic, 1.0 / (4.0 * 3.0 * scaling_for(pi, 0).unit_gain(10))
+    )
+
+
+def test_friction_stays_non_negative_and_other_entries_follow_the_gradient():
+    from pinadapt.laws import AdaptationScaling, ParameterLayout
+
+    rng = np.random.default_rng(6)
+    body = random_bodies(rng, 1)[0]
+    scales = np.concatenate(([3.0, 0.5], scaling_for(body, 0).scales, [2.0, 4.0, 0.25, 8.0]))
+    layout = ParameterLayout(bodies=1, friction=4, other=2)
+    law = BarrierNaturalLaw(gamma=1.5, share=0.2)
+    start = np.concatenate(([-1.0, 2.0], body, [0.5, 0.0, 0.0, 1.0]))
+    law.reset(start, AdaptationScaling(scales, 7.0, None, layout))
+    gain = 1.5 * 7.0 * scales**2  # the two parts' gains add up to the whole
+    u = np.zeros(16)
+    u[:2] = [-4.0, 5.0]
+    u[12:] = [-1e9, 2.0, -1e9, 3.0]
+    law.update(u, 1e-3)
+    np.testing.assert_allclose(law.estimate[:2], [-1.0 - 4e-3 * gain[0], 2.0 + 5e-3 * gain[1]])
+    np.testing.assert_allclose(
+        law.estimate[12:], [0.0, 2e-3 * gain[13], 0.0, 1.0 + 3e-3 * gain[15]]
+    )
+    np.testing.assert_allclose(law.estimate[2:12], body, rtol=1e-12)  # no input to the body
 
 
 @pytest.mark.parametrize("growth", [1.0, 30.0, 1e3])
@@ -98,8 +139,14 @@ def test_the_natural_part_gain_stays_below_its_cap_and_reaches_it_as_bodies_grow
 
 def test_the_scenario_designs_each_part_then_the_sum_at_the_margin(two_link):
     parts = build_scenario(two_link, Scenario(duration=1.0))
+    options = {"barrier": 1.0, "unidentifiable": 0.5}  # the barrier part's own, not defaults
     controllers = build_controllers(
-        {"sum": "barrier-natural", "barrier": "barrier", "natural": NaturalLaw(rate=0.0)}, parts
+        {
+            "sum": BarrierNaturalLaw(**options),
+            "barrier": BarrierLaw(**options),
+            "natural": NaturalLaw(),
+        },
+        parts,
     )
     reference = parts.scaling.reference
     law = controllers["sum"].estimator
@@ -111,7 +158,7 @@ def test_the_scenario_designs_each_part_then_the_sum_at_the_margin(two_link):
     )
     assert law.factors[1] != pytest.approx(1.0, abs=0.05)  # the design moved it
     # a modifier over it designs its parts the same way
-    leak = build_controllers({"leak": make_law("leak", base="barrier-natural")}, parts)
+    leak = build_controllers({"leak": make_law("leak", base=BarrierNaturalLaw(**options))}, parts)
     leak = leak["leak"].estimator
     assert leak.base.factors == law.factors and leak.value == 0.2
     results, settings = simulate_scenario(two_link, ["barrier-natural"], Scenario(duration=1.0))
@@ -137,7 +184,7 @@ def test_closed_loop_completes_consistent_and_tracks_within_1_2_of_slotine_li(tw
 
 
 def test_options_registry_and_errors():
-    for bad in ({"share": 0.0}, {"share": 1.0}, {"cap": 0.0}, {"gamma": -1.0}):
+    for bad in ({"share": 0.0}, {"share": 1.0}, {"cap": 0.0}, {"gamma": -1.0}, {"barrier": 0}):
         with pytest.raises(InputError):
             BarrierNaturalLaw(**bad)
     with pytest.raises(InputError, match="unidentifiable weight"):
@@ -167,3 +214,15 @@ def test_options_registry_and_errors():
     u[13] = np.inf
     with pytest.raises(SimulationError, match=r"body 1 \(parameters 10\.\.\) is not finite"):
         law.update(u, 1e-3)
+
+
+@pytest.mark.parametrize("law", [BarrierLaw(), BarrierNaturalLaw()])
+def test_a_law_over_friction_alone_has_no_body_to_step(law):
+    """A layout without bodies (e.g. friction only): the projected gradient alone."""
+    from pinadapt.laws import AdaptationScaling, ParameterLayout
+
+    scaling = AdaptationScaling(np.array([1.0, 2.0]), 3.0, None, ParameterLayout(friction=2))
+    law.reset(np.array([0.5, 0.0]), scaling)
+    law.update(np.array([-1e9, 1.0]), 1e-3)
+    np.testing.assert_allclose(law.estimate, [0.0, 1e-3 * 3.0 * 4.0])
+    np.testing.assert_allclose(law.small_signal_gain(), np.diag([3.0, 12.0]))

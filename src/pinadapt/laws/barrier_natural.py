@@ -114,12 +114,13 @@ class BarrierNaturalLaw(EstimationLaw):
         self._parts: tuple[BarrierLaw, CappedNaturalPart] | None = None
 
     def design_components(self) -> tuple[EstimationLaw, EstimationLaw]:
-        """The two parts as laws of their own at the whole gain: the barrier law and the
-        natural law without leakage, whose rho_K the scenario measures for :meth:`designed`.
+        """The two parts as laws of their own at the whole gain, whose rho_K the scenario
+        measures for :meth:`designed`: the barrier law and the natural law (its leakage,
+        which this law has not, does not change its gain).
         """
         return (
             BarrierLaw(barrier=self.barrier, unidentifiable=self.unidentifiable),
-            NaturalLaw(rate=0.0),
+            NaturalLaw(),
         )
 
     def designed(self, factors: Sequence[float]) -> BarrierNaturalLaw:

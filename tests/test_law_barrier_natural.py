@@ -226,3 +226,21 @@ def test_a_law_over_friction_alone_has_no_body_to_step(law):
     law.update(np.array([-1e9, 1.0]), 1e-3)
     np.testing.assert_allclose(law.estimate, [0.0, 1e-3 * 3.0 * 4.0])
     np.testing.assert_allclose(law.small_signal_gain(), np.diag([3.0, 12.0]))
+
+
+def test_a_massless_frame_starts_lifted_in_each_part_at_the_plain_rate():
+    """A body with J = 0 (a massless frame) is lifted in both parts; the natural part gives
+    it gamma gamma_ref (as the natural law does: it barely moves), not a matched rate."""
+    rng = np.random.default_rng(9)
+    real = random_bodies(rng, 1).reshape(-1)
+    pi = np.concatenate((real, np.zeros(10)))
+    scaling = scaling_for(np.concatenate((real, real)), 0)  # the frame gets real scales
+    law = BarrierNaturalLaw(gamma=2.0, share=0.25)
+    law.reset(pi, scaling)
+    assert consistent_by_pinocchio(law.estimate)
+    weights = law._parts[1]._weights
+    assert weights[1] == pytest.approx(1.0 / (0.25 * 2.0 * scaling.reference))
+    assert weights[0] != pytest.approx(weights[1], rel=1e-3)
+    for _ in range(3):
+        law.update(rng.normal(size=20) / np.sqrt(np.diag(law.small_signal_gain())), 1e-2)
+        assert consistent_by_pinocchio(law.estimate)

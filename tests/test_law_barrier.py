@@ -453,12 +453,12 @@ def test_closed_loop_on_random_chains_with_noise_stays_consistent(seed, write_ur
     scenario = Scenario(
         duration=0.5, mass_scale=1.4, noise_position=1e-3, noise_velocity=1e-2, seed=seed
     )
-    results, _ = simulate_scenario(robot, ["barrier"], scenario)
-    result = results["barrier"]
-    assert result.t[-1] > 0.1
-    assert np.all(result.pseudo_inertia_eigenvalue > 0)
-    for estimate in result.parameter_estimate[:: max(1, len(result.t) // 20)]:
-        assert consistent_by_pinocchio(estimate)
+    results, _ = simulate_scenario(robot, ["barrier", "barrier-natural"], scenario)
+    for result in results.values():
+        assert result.t[-1] > 0.1
+        assert np.all(result.pseudo_inertia_eigenvalue > 0)
+        for estimate in result.parameter_estimate[:: max(1, len(result.t) // 20)]:
+            assert consistent_by_pinocchio(estimate)
 
 
 def test_the_controller_computes_the_unidentifiable_directions_for_the_laws_that_use_them(ur5):

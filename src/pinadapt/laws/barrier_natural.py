@@ -10,8 +10,8 @@ grows with a body that grows (a payload), every body physically consistent at ev
   natural law's potential (:class:`~pinadapt.laws.natural.NaturalLaw`, its per-body rates
   gamma_b at share a of the gain) with a quadratic that caps its gain below C gamma Gamma
   (Gamma: Slotine-Li's own-unit gain). Without the cap the natural gain grows like J^2:
-  a payload 400 times a thumb link's mass (alex_psyonic_hands) made the sampled loop
-  diverge 0.7 s after it was picked up.
+  the default payload of alex_psyonic_hands (8.7 kg on a 5.5 g thumb link, 1600 times its
+  mass) made the sampled loop diverge within 0.15 s of its pick-up.
 
 The gain is the sum H_1^-1 + H_2^-1 of the two parts' gains: Slotine-Li's where the
 barrier is flat, and a part that follows each body's size, so that a body that grows

@@ -38,7 +38,6 @@ def measure(
 ) -> dict:
     """One robot's row."""
     import pinadapt
-    from pinadapt.cli.options import laws_from
     from pinadapt.studies.drift import DRIFT, simulate_drift
     from pinadapt.studies.scenario import Scenario, simulate_scenario
 
@@ -53,7 +52,7 @@ def measure(
         return row
     row["load"] = "ok"
     row["nq/nv"] = f"{robot.nq}/{robot.nv}"
-    by_label = laws_from(argparse.Namespace(law=list(laws)), laws[0])
+    by_label = parse_laws(laws)
     studies = {
         "default": lambda: simulate_scenario(robot, by_label, Scenario(duration=duration)),
         "drift": lambda: simulate_drift(
@@ -81,6 +80,13 @@ def measure(
         row[study] = cells
     row["seconds"] = round(time.perf_counter() - start, 1)
     return row
+
+
+def parse_laws(specs: tuple[str, ...]) -> dict:
+    """{spec: law} for law specs as ``pinadapt run --law`` takes them."""
+    from pinadapt.cli.options import laws_from
+
+    return laws_from(argparse.Namespace(law=list(specs)), specs[0])
 
 
 def _cell(entry: dict) -> str:
@@ -143,10 +149,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     laws = tuple(args.laws.split(","))
     import pinadapt
-    from pinadapt.cli.options import laws_from
 
     try:  # a law spec that does not parse is refused here, not once per robot
-        laws_from(argparse.Namespace(law=list(laws)), laws[0])
+        parse_laws(laws)
     except pinadapt.PinadaptError as err:
         parser.error(str(err))
     items = select(args.urdfs, args.only)

@@ -57,8 +57,8 @@ def test_the_estimate_is_the_sum_of_a_barrier_law_and_a_natural_part_on_their_sh
         after = law.estimate - barrier.estimate
         # the natural part solves its own mirror equation for the same input
         change = natural_potential_gradient(
-            after[:20], second._weights, second._quadratic
-        ) - natural_potential_gradient(before[:20], second._weights, second._quadratic)
+            after[:20], second._weights, second._inverse_gain
+        ) - natural_potential_gradient(before[:20], second._weights, second._inverse_gain)
         np.testing.assert_allclose(change, 1e-3 * u[:20], rtol=1e-6, atol=1e-9 * abs(u).max())
         # its friction follows the projected gradient at 0.3 of Slotine-Li's gain
         expected = np.maximum(before[20:] + 1e-3 * 0.3 * scaling.unit_gain(22)[20:] * u[20:], 0)
@@ -93,7 +93,7 @@ def test_the_cap_is_in_units_of_the_whole_gain():
     law = BarrierNaturalLaw(gamma=3.0, share=0.2, cap=4.0).designed((0.5, 2.0))
     law.reset(pi, scaling_for(pi, 0))
     np.testing.assert_allclose(
-        law._parts[1]._quadratic, 1.0 / (4.0 * 3.0 * scaling_for(pi, 0).unit_gain(10))
+        law._parts[1]._inverse_gain, 1.0 / (4.0 * 3.0 * scaling_for(pi, 0).unit_gain(10))
     )
 
 

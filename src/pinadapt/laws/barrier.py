@@ -120,6 +120,7 @@ class BarrierLaw(EstimationLaw):
         self._gain = np.zeros(0)
         self._lower = np.zeros(0)
         self._beta = 1.0
+        self._weights = np.zeros(0)
         self._inverse_gain = np.zeros((0, 0))
 
     def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
@@ -137,11 +138,13 @@ class BarrierLaw(EstimationLaw):
             )
         self._layout = layout
         self._beta = self.barrier / (self.gamma * scaling.reference)
+        #: Each body's barrier weight (nb,): beta for every one.
+        self._weights = np.full(layout.bodies, self._beta)
         start, stop = layout.other, layout.other + 10 * layout.bodies
         self._lower = np.full(estimate.size, -np.inf)
         self._lower[stop:] = 0.0
         estimate[stop:] = np.maximum(estimate[stop:], 0.0)
-        lift_inconsistent(
+        _lift_inconsistent(
             estimate[start:stop].reshape(-1, 10), scaling.scales[start:stop].reshape(-1, 10)
         )
         self._inverse_gain = _inverse_gain(
@@ -159,11 +162,10 @@ class BarrierLaw(EstimationLaw):
         estimate = self._estimate + dt * self._gain * u
         np.maximum(estimate, self._lower, out=estimate)
         if stop > start:
-            weights = np.full(self._layout.bodies, self._beta)
             estimate[start:stop] = mirror_step(
                 self._estimate[start:stop],
                 dt * u[start:stop],
-                weights,
+                self._weights,
                 self._inverse_gain,
                 f"{self.name} law",
                 start,
@@ -178,8 +180,7 @@ class BarrierLaw(EstimationLaw):
         start, stop = self._layout.other, self._layout.other + 10 * self._layout.bodies
         if stop > start:
             pi = self._estimate[start:stop].reshape(-1, 10)
-            weights = np.full(self._layout.bodies, self._beta)
-            gain[start:stop, start:stop] = mirror_gain(pi, weights, self._inverse_gain)
+            gain[start:stop, start:stop] = mirror_gain(pi, self._weights, self._inverse_gain)
         return gain
 
     def design_multiple(self) -> float:
@@ -313,17 +314,15 @@ def mirror_gain(pi: np.ndarray, weights: np.ndarray, G: np.ndarray) -> np.ndarra
     return gain.reshape(10 * nb, 10 * nb)
 
 
-def lift_inconsistent(bodies: np.ndarray, body_scales: np.ndarray) -> np.ndarray:
+def _lift_inconsistent(bodies: np.ndarray, body_scales: np.ndarray) -> None:
     """Lift in place each body (nb, 10) whose J is singular or indefinite (a massless
     frame, a point mass, an inconsistent URDF) to J > 0, as the natural law starts
-    (:data:`~pinadapt.laws.natural.START_FLOOR`), from its own-unit scales (nb, 10); the
-    lifted ones, (nb,) bool.
+    (:data:`~pinadapt.laws.natural.START_FLOOR`), from its own-unit scales (nb, 10).
     """
     J = pseudo.pseudo_inertia(bodies)
     lifted = pseudo.lifted(J, body_scales[:, 0], body_scales[:, 4] / body_scales[:, 0], START_FLOOR)
     moved = np.any(lifted != J, axis=(1, 2))
     bodies[moved] = pseudo.parameters(lifted[moved])
-    return moved
 
 
 def _barrier_hessians(A: np.ndarray, weights: np.ndarray) -> np.ndarray:

@@ -49,15 +49,8 @@ import numpy as np
 from ..errors import InputError
 from ..validation import positive_scalar
 from . import pseudo_inertia as pseudo
-from .barrier import BarrierLaw, lift_inconsistent, mirror_gain, mirror_step
-from .law import (
-    AdaptationScaling,
-    EstimationLaw,
-    LawOption,
-    ParameterLayout,
-    checked_layout,
-    register,
-)
+from .barrier import BarrierLaw
+from .law import AdaptationScaling, EstimationLaw, LawOption, checked_layout, register
 from .natural import NaturalLaw, matched_rates
 
 
@@ -187,9 +180,10 @@ class BarrierNaturalLaw(EstimationLaw):
         return self._parts
 
 
-class CappedNaturalPart(EstimationLaw):
+class CappedNaturalPart(BarrierLaw):
     """The natural law's potential with a quadratic cap, psi_2 of :mod:`this module
-    <pinadapt.laws.barrier_natural>`, stepped exactly by damped Newton.
+    <pinadapt.laws.barrier_natural>`: the barrier law's mirror step with a weight per body
+    and a diagonal quadratic, and its projected gradient for armature and friction.
 
     Args:
         gamma: the part's gain, times gamma_ref: its per-body rates gamma_b are the natural
@@ -202,54 +196,23 @@ class CappedNaturalPart(EstimationLaw):
     name = "barrier-natural"
 
     def __init__(self, gamma: float, cap: float):
-        self.gamma, self.cap = gamma, cap
-        self._layout = ParameterLayout()
-        self._gain = self._lower = self._quadratic = self._weights = np.zeros(0)
+        super().__init__(gamma=gamma, unidentifiable=1.0)
+        self.cap = cap
 
     def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
-        """Start from ``initial`` (n,), bodies that are not consistent lifted."""
-        estimate, layout = checked_layout(self.name, initial, scaling)
-        assert scaling is not None  # checked_layout refuses None
-        self._layout = layout
-        unit = scaling.unit_gain(estimate.size)
-        self._gain = self.gamma * unit
-        start, stop = layout.other, layout.other + 10 * layout.bodies
-        self._lower = np.full(estimate.size, -np.inf)
-        self._lower[stop:] = 0.0
-        estimate[stop:] = np.maximum(estimate[stop:], 0.0)
-        body_scales = scaling.scales[start:stop].reshape(-1, 10)
-        bodies = estimate[start:stop].reshape(-1, 10)  # a view: lifted bodies change
-        lifted = lift_inconsistent(bodies, body_scales)
+        """The barrier law's start (bodies that are not consistent lifted), then the
+        natural law's weights 1 / gamma_b and the cap's quadratic.
+        """
+        super().reset(initial, scaling)
+        assert scaling is not None  # the barrier law's reset refuses None
+        start, stop = self._layout.other, self._layout.other + 10 * self._layout.bodies
+        bodies = self._estimate[start:stop].reshape(-1, 10)
+        lifted = np.any(bodies != np.asarray(initial, dtype=float)[start:stop].reshape(-1, 10), 1)
         rate = self.gamma * scaling.reference
+        body_scales = scaling.scales[start:stop].reshape(-1, 10)
         rates = matched_rates(pseudo.pseudo_inertia(bodies), body_scales, rate)
         self._weights = 1.0 / np.where(lifted, rate, rates)
-        self._quadratic = 1.0 / (self.cap * unit[start:stop])
-        self._publish(estimate)
-
-    def update(self, u: np.ndarray, dt: float) -> None:
-        """The exact mirror step for the bodies, a projected gradient step for the rest."""
-        start, stop = self._layout.other, self._layout.other + 10 * self._layout.bodies
-        estimate = self._estimate + dt * self._gain * u
-        np.maximum(estimate, self._lower, out=estimate)
-        if stop > start:
-            estimate[start:stop] = mirror_step(
-                self._estimate[start:stop],
-                dt * u[start:stop],
-                self._weights,
-                self._quadratic,
-                "barrier-natural law (natural part)",
-                start,
-            )
-        self._publish(estimate)
-
-    def small_signal_gain(self) -> np.ndarray:
-        """H_2(pi)^-1 for the bodies, gamma Gamma elsewhere, (n, n)."""
-        gain = np.diag(self._gain)
-        start, stop = self._layout.other, self._layout.other + 10 * self._layout.bodies
-        if stop > start:
-            pi = self._estimate[start:stop].reshape(-1, 10)
-            gain[start:stop, start:stop] = mirror_gain(pi, self._weights, self._quadratic)
-        return gain
+        self._inverse_gain = 1.0 / (self.cap * self._gain[start:stop] / self.gamma)
 
 
 def _settings(law: BarrierNaturalLaw) -> tuple:

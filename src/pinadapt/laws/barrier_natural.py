@@ -196,7 +196,7 @@ class CappedNaturalPart(BarrierLaw):
     name = "barrier-natural"
 
     def __init__(self, gamma: float, cap: float):
-        super().__init__(gamma=gamma, unidentifiable=1.0)
+        super().__init__(gamma=gamma)  # its quadratic, and so N's weight, is replaced
         self.cap = cap
 
     def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
@@ -207,7 +207,7 @@ class CappedNaturalPart(BarrierLaw):
         assert scaling is not None  # the barrier law's reset refuses None
         start, stop = self._layout.other, self._layout.other + 10 * self._layout.bodies
         bodies = self._estimate[start:stop].reshape(-1, 10)
-        lifted = np.any(bodies != np.asarray(initial, dtype=float)[start:stop].reshape(-1, 10), 1)
+        lifted = np.any(bodies != np.asarray(initial)[start:stop].reshape(-1, 10), 1)
         rate = self.gamma * scaling.reference
         body_scales = scaling.scales[start:stop].reshape(-1, 10)
         rates = matched_rates(pseudo.pseudo_inertia(bodies), body_scales, rate)

@@ -15,6 +15,8 @@ ROOT = Path(__file__).parents[1]
 LAYERS = {
     "errors": 0,
     "validation": 0,
+    "atomic": 0,
+    "logs": 1,
     "model": 1,
     "laws": 2,
     "controller": 3,

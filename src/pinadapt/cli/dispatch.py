@@ -11,9 +11,9 @@ import sys
 import warnings
 
 from ..errors import Interrupted, PinadaptError, PinadaptWarning
-from . import INTERRUPTED, check, identify, laws, reproduce, robots, run, sweep
+from . import INTERRUPTED, check, excite, identify, laws, reproduce, robots, run, sweep
 
-COMMANDS = (reproduce, run, check, sweep, identify, robots, laws)
+COMMANDS = (reproduce, run, check, sweep, identify, excite, robots, laws)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -50,7 +50,9 @@ def _help(field: dataclasses.Field, default: object = dataclasses.MISSING) -> st
     meta = field.metadata
     unit = f" [{meta['unit']}]" if meta.get("unit") else ""
     default = field.default if default is dataclasses.MISSING else default
-    shown = "derived from the robot" if default is None else f"{default}"
+    shown = (
+        (meta.get("default_text") or "derived from the robot") if default is None else f"{default}"
+    )
     return f"{meta['help']}{unit} (default {shown})".replace("%", "%%")
 
 

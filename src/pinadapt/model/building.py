@@ -200,7 +200,7 @@ def expected_model(
     children: dict[str, list[Joint]] = {}
     for joint in description.joints:
         children.setdefault(joint.parent, []).append(joint)
-    links = {link.name: link for link in description.links}
+    own = link_parameters(description)
     placements: dict[str, pin.SE3] = {}
     inertias: dict[str, pin.Inertia] = {}
     frames: dict[str, tuple[str, pin.SE3]] = {}
@@ -209,15 +209,8 @@ def expected_model(
     while stack:
         name, support, placement = stack.pop()
         frames[name] = (support, placement)
-        inertial = links[name].inertial
-        if inertial is not None:
-            rotation = pin.rpy.rpyToMatrix(*inertial.origin.rpy)
-            body = _parameters(
-                inertial.mass,
-                np.array(inertial.origin.xyz),
-                rotation @ inertial.inertia @ rotation.T,
-            )
-            inertias[support] = inertias[support] + _moved(body, placement)
+        if name in own:
+            inertias[support] = inertias[support] + _moved(own[name], placement)
         for joint in children.get(name, []):
             here = placement * _placement(joint.origin)
             if joint.type == "fixed":
@@ -227,6 +220,22 @@ def expected_model(
                 inertias.setdefault(joint.name, np.zeros(10))
                 stack.append((joint.child, joint.name, pin.SE3.Identity()))
     return placements, inertias, frames
+
+
+def link_parameters(description: URDFDescription) -> dict[str, np.ndarray]:
+    """Each link's dynamic parameters (10,) in its own frame, Pinocchio's order, from its
+    ``<inertial>``; links without one are left out.
+    """
+    found = {}
+    for link in description.links:
+        inertial = link.inertial
+        if inertial is None:
+            continue
+        rotation = pin.rpy.rpyToMatrix(*inertial.origin.rpy)
+        found[link.name] = _parameters(
+            inertial.mass, np.array(inertial.origin.xyz), rotation @ inertial.inertia @ rotation.T
+        )
+    return found
 
 
 def _skew(v: np.ndarray) -> np.ndarray:

@@ -53,3 +53,49 @@ class FourierTrajectory(Trajectory):
         dx = cos @ self.a.T + sin @ self.b.T
         ddx = -(sin * w) @ self.a.T + (cos * w) @ self.b.T
         return x, dx, ddx
+
+
+class RampedTrajectory(Trajectory):
+    """A motion faded in and out: x_r(t) = c w(t) x(t), w rising from 0 to 1 over ``ramp``
+    [s] (quintic, zero slope and curvature at both ends), 1 in the middle, falling back to
+    0 at ``duration``, 0 after it; c (nv,) scales each joint. It starts and ends at rest,
+    at its start configuration, with zero acceleration.
+
+    Args:
+        inner: the motion (its robot and start are this one's).
+        duration: [s]; ramp: [s], at most half the duration.
+        scale: c, a number or (nv,), default 1.
+
+    """
+
+    def __init__(self, inner: Trajectory, duration: float, ramp: float, scale=1.0):
+        super().__init__(inner.robot, inner.start, inner.nv)
+        self.inner = inner
+        self.duration = positive_scalar(duration, "duration")
+        self.ramp = positive_scalar(ramp, "ramp")
+        if self.ramp > self.duration / 2:
+            raise InputError(
+                f"ramp {self.ramp:g} s must be at most half the duration {self.duration:g} s"
+            )
+        self.scale = np.broadcast_to(np.asarray(scale, dtype=float), (inner.nv,)).copy()
+
+    def window(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """w, dw/dt, d2w/dt2 at ``times`` (N,), each (N,)."""
+        rise = np.clip(times / self.ramp, 0.0, 1.0)
+        fall = np.clip((self.duration - times) / self.ramp, 0.0, 1.0)
+        w = np.ones_like(times)
+        dw, ddw = np.zeros_like(times), np.zeros_like(times)
+        for tau, direction in ((rise, 1.0), (fall, -1.0)):
+            edge = tau < 1.0
+            s = tau[edge]
+            w[edge] *= s**3 * (10 - 15 * s + 6 * s**2)
+            dw[edge] = direction * 30 * s**2 * (1 - s) ** 2 / self.ramp
+            ddw[edge] = 60 * s * (1 - s) * (1 - 2 * s) / self.ramp**2
+        return w, dw, ddw
+
+    def tangent(self, times: np.ndarray):
+        """c w x, c (w' x + w x'), c (w'' x + 2 w' x' + w x''), each (N, nv)."""
+        x, dx, ddx = self.inner.tangent(times)
+        w, dw, ddw = (v[:, None] for v in self.window(times))
+        c = self.scale
+        return c * w * x, c * (dw * x + w * dx), c * (ddw * x + 2 * dw * dx + w * ddx)

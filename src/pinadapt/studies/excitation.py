@@ -4,14 +4,19 @@ base regressor well conditioned, within joint position and velocity limits.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 import scipy.optimize
 
+from ..errors import InputError
 from ..model.base_parameters import BaseParameters
 from ..model.robot import Robot
-from ..sim.fourier import FourierTrajectory
+from ..sim.fourier import FourierTrajectory, RampedTrajectory
+from ..validation import MAX_SAMPLES, positive_scalar
+from .settings import setting
 
 
 @dataclass
@@ -165,3 +170,134 @@ def _soft_max(values: np.ndarray) -> np.ndarray:
     """
     peak = np.maximum(np.abs(values).max(axis=0), 1e-300)
     return peak * np.sum((values / peak) ** 16, axis=0) ** (1 / 16)
+
+
+@dataclass(frozen=True)
+class ExcitationSettings:
+    """Settings of an exported excitation (``pinadapt excite``)."""
+
+    duration: float = setting(60.0, "length of the motion, ramps included", "s")
+    rate: float = setting(1000.0, "sampling rate of the exported motion", "Hz")
+    ramp: float = setting(2.0, "fade-in and fade-out time, from and to rest at q0", "s")
+    max_acceleration: float = setting(
+        5.0, "acceleration limit of every joint (URDFs declare none)", "rad/s^2 or m/s^2"
+    )
+    frequency: float = setting(0.1, "base frequency of the Fourier series", "Hz")
+    harmonics: int = setting(4, "harmonics of the Fourier series")
+    amplitude: float = setting(1.0, "cap on each joint's excursion from q0", "rad or m")
+    speed: float = setting(2.0, "cap on each joint's speed (and 0.8 x its URDF limit)", "rad/s")
+    iterations: int = setting(30, "iterations of the optimiser (L-BFGS-B)")
+
+    def __post_init__(self):
+        for name in (
+            "duration",
+            "rate",
+            "ramp",
+            "max_acceleration",
+            "frequency",
+            "amplitude",
+            "speed",
+        ):
+            positive_scalar(getattr(self, name), name)
+        for name in ("harmonics", "iterations"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or value < 1:
+                raise InputError(f"{name} must be a whole number >= 1, got {value!r}")
+
+
+@dataclass
+class ExportedExcitation:
+    """An excitation for a real robot to execute: rest to rest at q0, inside the limits.
+
+    Attributes:
+        trajectory: the :class:`~pinadapt.sim.fourier.RampedTrajectory`.
+        t: sample times (N,) [s]; q: joint positions (N, nv) [rad or m] (angles, also for
+            continuous joints); dq, ddq: (N, nv).
+        condition_number: of the identification matrix at the samples (columns scaled).
+        limits: per joint, the largest fraction of its position, velocity and acceleration
+            limit used (each <= 1).
+
+    """
+
+    trajectory: RampedTrajectory
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+    condition_number: float
+    limits: dict[str, dict[str, float]]
+
+
+def export_excitation(
+    robot: Robot,
+    settings: ExcitationSettings | None = None,
+    excitation: Excitation | None = None,
+) -> ExportedExcitation:
+    """The optimised excitation of :func:`optimise_excitation` (or ``excitation``), faded in
+    and out over ``settings.ramp`` so that it starts and ends at rest at q0, scaled per
+    joint into the URDF's position and velocity limits and ``settings.max_acceleration``,
+    sampled at ``settings.rate`` for ``settings.duration``.
+    """
+    settings = settings or ExcitationSettings()
+    duration, rate = settings.duration, settings.rate
+    max_acceleration = settings.max_acceleration
+    ramp = min(settings.ramp, duration / 2)
+    if duration * rate > MAX_SAMPLES:
+        raise InputError(
+            f"duration {duration:g} s at {rate:g} Hz is more than {MAX_SAMPLES:.3g} samples"
+        )
+    excitation = excitation or optimise_excitation(
+        robot,
+        harmonics=settings.harmonics,
+        frequency=settings.frequency,
+        amplitude=settings.amplitude,
+        speed=settings.speed,
+        iterations=settings.iterations,
+    )
+    t = np.arange(int(math.floor(duration * rate + 1e-9)) + 1) / rate
+    ramped = RampedTrajectory(excitation.trajectory, duration, ramp)
+    x, dx, ddx = ramped.tangent(t)
+    lower, upper = robot.position_limits()
+    home = robot_angles(robot, robot.q0[None])[0]
+    low, high = lower - home, upper - home
+    # Scaling x toward 0 (toward q0) keeps positions between q0 and a feasible point.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratios = np.vstack(
+            (
+                np.where(x.max(0) > 0, x.max(0) / high, 0.0),
+                np.where(x.min(0) < 0, x.min(0) / low, 0.0),
+                np.abs(dx).max(0) / robot.velocity_limit,
+                np.abs(ddx).max(0) / max_acceleration,
+            )
+        )
+    ratios = np.nan_to_num(ratios, nan=0.0, posinf=np.inf)
+    peak = ratios.max(0)
+    scale = np.where(peak > 1.0, 1.0 / np.where(peak > 0, peak, 1.0), 1.0)
+    ramped = RampedTrajectory(excitation.trajectory, duration, ramp, scale)
+    q, dq, ddq = ramped.sample(t)
+    used = ratios * scale
+    names = robot.joint_names
+    limits = {
+        names[j]: {
+            "position": float(max(used[0, j], used[1, j])),
+            "velocity": float(used[2, j]),
+            "acceleration": float(used[3, j]),
+        }
+        for j in range(robot.nv)
+    }
+    base = robot.base_parameters()
+    every = max(1, len(t) // 2000)
+    W = IdentificationMatrix(robot, base)(q[::every], dq[::every], ddq[::every])
+    angles = robot_angles(robot, q)
+    return ExportedExcitation(ramped, t, angles, dq, ddq, scaled_condition_number(W), limits)
+
+
+def robot_angles(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """Joint positions (N, nv) [rad or m] of configurations q (N, nq): the angle of each
+    continuous joint (unwrapped along the rows), the value of the others.
+    """
+    neutral = pin.neutral(robot.model)
+    if robot.nq == robot.nv:
+        return q - neutral
+    angles = np.array([pin.difference(robot.model, neutral, row) for row in q])
+    return np.unwrap(angles, axis=0)

@@ -22,6 +22,7 @@ def setting(
     choices: tuple[str, ...] | None = None,
     vector: bool = False,
     cli: bool = True,
+    default_text: str | None = None,
 ) -> Any:
     """A dataclass field carrying its help, unit and command-line form.
 
@@ -32,9 +33,18 @@ def setting(
         choices: the allowed strings, for a text setting.
         vector: a number or a per-joint list of numbers (``1,2,3`` on the command line).
         cli: whether ``pinadapt run`` offers it as an option.
+        default_text: what a default of None means, for ``--help`` (default: "derived from
+            the robot").
 
     """
-    metadata = {"help": help, "unit": unit, "choices": choices, "vector": vector, "cli": cli}
+    metadata = {
+        "help": help,
+        "unit": unit,
+        "choices": choices,
+        "vector": vector,
+        "cli": cli,
+        "default_text": default_text,
+    }
     return dataclasses.field(default=default, metadata=metadata)
 
 

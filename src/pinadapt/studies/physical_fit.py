@@ -1,0 +1,307 @@
+"""Least squares that cannot leave the physically consistent set: a small semidefinite
+program, solved by an interior-point (log-det barrier) method.
+
+Each link that carries mass has its own 10 parameters pi_l (mass, first moment, inertia
+about its frame's origin, Pinocchio's order) in its own frame, and its pseudo-inertia
+J(pi_l) (4, 4) (:mod:`pinadapt.laws.pseudo_inertia`) must be positive definite: mass > 0,
+inertia about the centre of mass positive definite, the triangle inequalities strict
+(Wensing, Kim & Slotine, RA-L 2018). A body of the regressor (a joint and the links it
+carries) holds the sum of its links' parameters moved into its frame, a linear map, so the
+torque model is linear in z = [pi_l ...; x] (x: friction and armature, some of them >= 0):
+
+    minimise   1/2 ||G z - g||^2                     (data, then the prior)
+    subject to J(pi_l) - eps S_l > 0 for every link,   x_i > 0 where bounded,
+
+with S_l = diag(m r^2, m r^2, m r^2, m) the link's own scale, so that each link keeps a
+margin ``eps`` (relative) that no rounding of the written file can undo. The data term is
+compressed once: with [A | b] = Q R (A the weighted regressor rows, b the weighted
+torques), ||A z - b||^2 = ||R [z; -1]||^2, so the program's size is the parameters', not
+the log's. The prior is a Gaussian toward the URDF: (pi_l - pi_l,URDF) / (prior scale_l)
+per link and (x - x_0) / s_x for the rest, which keeps what the data does not see near
+the URDF's values. The barrier -mu log det(...) - mu log x_i is followed from mu = 1 down to
+a duality gap below 1e-9 by damped Newton steps whose line search keeps every iterate
+strictly inside the set.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import SimulationError
+from ..laws.pseudo_inertia import parameters, pseudo_inertia
+
+#: Each link's smallest eigenvalue of D J D (D from its scales) stays above this.
+MARGIN = 1e-6
+#: Barrier weight at the start, the factor it shrinks by, and the duality gap to reach.
+MU_START, MU_FACTOR, GAP = 1.0, 10.0, 1e-9
+
+#: E_i = J(e_i) (10, 4, 4): the pseudo-inertia of each unit parameter vector.
+_BASIS = pseudo_inertia(np.eye(10))
+
+
+@dataclass
+class LinkInertia:
+    """One link whose inertia is identified.
+
+    Attributes:
+        name: the URDF link.
+        body: index of the regressor's body it belongs to (columns 10 body ... + 10).
+        to_body: (10, 10) map from its parameters in its own frame to its body's frame.
+        nominal: its URDF parameters (10,) in its own frame.
+
+    """
+
+    name: str
+    body: int
+    to_body: np.ndarray
+    nominal: np.ndarray
+
+    @classmethod
+    def placed(cls, name: str, body: int, placement: np.ndarray, nominal: np.ndarray):
+        """The link at ``placement`` (4, 4), the homogeneous transform from its frame to its
+        body's, with URDF parameters ``nominal`` (10,).
+        """
+        moved = placement @ _BASIS @ placement.T
+        return cls(name, body, parameters(moved).T, np.asarray(nominal, dtype=float))
+
+    def scales(self, mass_floor: float, radius_floor: float) -> np.ndarray:
+        """(10,): the link's mass m, m r for the first and m r^2 for the second moments,
+        r^2 = tr(I_c) / (2 m) + |c|^2 / 2 as for a body's adaptation scales, with m and r at
+        least the floors [kg], [m].
+        """
+        m, h = self.nominal[0], self.nominal[1:4]
+        mass = max(m, mass_floor)
+        trace_origin = self.nominal[4] + self.nominal[6] + self.nominal[9]  # tr(I_o)
+        # tr(I_c) + m |c|^2 = tr(I_o) - m |c|^2 = tr(I_o) - |h|^2 / m
+        radius2 = (trace_origin - float(h @ h) / m) / (2 * mass) if m > 0 else 0.0
+        radius = max(np.sqrt(max(radius2, 0.0)), radius_floor)
+        return np.array([mass, *(3 * [mass * radius]), *(6 * [mass * radius**2])])
+
+
+def _scale_matrix(scale: np.ndarray) -> np.ndarray:
+    """S = diag(m r^2 x3, m) (4, 4) of a link's scales (10,)."""
+    return np.diag([scale[4], scale[4], scale[4], scale[0]])
+
+
+def inside(nominal: np.ndarray, scale: np.ndarray, floor: float = 1e-3) -> np.ndarray:
+    """``nominal`` (10,) when D J D has its eigenvalues at least ``floor`` (D = S^-1/2),
+    else the parameters of J with those eigenvalues raised to ``floor``: a strictly
+    consistent point near the URDF's values (an inconsistent or point-mass link).
+    """
+    d = 1.0 / np.sqrt(np.diag(_scale_matrix(scale)))
+    normalised = d[:, None] * pseudo_inertia(nominal) * d[None, :]
+    values, vectors = np.linalg.eigh(normalised)
+    if values[0] >= floor:
+        return np.asarray(nominal, dtype=float)
+    lifted = (vectors * np.maximum(values, floor)) @ vectors.T
+    return parameters(lifted / d[:, None] / d[None, :])
+
+
+@dataclass
+class Problem:
+    """The compressed least squares of one identification.
+
+    Attributes:
+        R: (m, z + 1) from the QR of the weighted [A | b], A's columns the regressor's
+            10 nb parameters then x.
+        links: the identified links.
+        fixed: (10 nb,) parameters of the bodies' links that are not identified.
+        prior_scales: (len(links), 10) prior standard deviation of each link's parameters.
+        x_prior, x_scale: prior mean and standard deviation of the other unknowns (len(x),).
+        x_bounded: which of them must stay > 0.
+
+    """
+
+    R: np.ndarray
+    links: list[LinkInertia]
+    fixed: np.ndarray
+    prior_scales: np.ndarray
+    x_prior: np.ndarray
+    x_scale: np.ndarray
+    x_bounded: np.ndarray
+
+    @property
+    def n_inertial(self) -> int:
+        """10 nb, the standard inertial parameters of the regressor."""
+        return len(self.fixed)
+
+    def standard(self, z: np.ndarray) -> np.ndarray:
+        """The regressor's parameters (10 nb,) of the links' parameters in z."""
+        pi = self.fixed.copy()
+        for i, link in enumerate(self.links):
+            pi[10 * link.body : 10 * link.body + 10] += link.to_body @ z[10 * i : 10 * i + 10]
+        return pi
+
+    def linear(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """G, g of 1/2 ||G z - g||^2 (data rows, then the prior) and the scales s of z."""
+        n_links, n_x = len(self.links), len(self.x_prior)
+        R, n = self.R, self.n_inertial
+        to_standard = np.zeros((n, 10 * n_links + n_x))
+        for i, link in enumerate(self.links):
+            to_standard[10 * link.body : 10 * link.body + 10, 10 * i : 10 * i + 10] = link.to_body
+        G_data = R[:, :n] @ to_standard
+        G_data[:, 10 * n_links :] += R[:, n:-1]
+        g_data = R[:, -1] - R[:, :n] @ self.fixed
+        s = np.concatenate((self.prior_scales.reshape(-1), self.x_scale))
+        z0 = np.concatenate([link.nominal for link in self.links] + [self.x_prior])
+        G = np.vstack((G_data, np.diag(1.0 / s)))
+        return G, np.concatenate((g_data, z0 / s)), s
+
+
+@dataclass
+class Solution:
+    """What :func:`solve` found.
+
+    Attributes:
+        z: [pi_l ...; x], the links' parameters (10 each, in their frames) then the others.
+        standard: the regressor's parameters (10 nb,).
+        covariance: of z, (G' G)^-1 (to be scaled by the residual variance).
+        cost: 1/2 ||G z - g||^2; newton: Newton steps taken; gap: final duality gap bound.
+
+    """
+
+    z: np.ndarray
+    standard: np.ndarray
+    covariance: np.ndarray
+    cost: float
+    newton: int
+    gap: float
+
+    def link(self, i: int) -> np.ndarray:
+        """The parameters (10,) of link ``i``."""
+        return self.z[10 * i : 10 * i + 10]
+
+
+def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 500) -> Solution:
+    """Solve the program of the module from the URDF's links (lifted inside the set when
+    they are not) and ``x_start`` (raised to a positive value where bounded).
+
+    Raises:
+        SimulationError: when Newton's method does not converge in ``max_newton`` steps.
+
+    """
+    G, g, s = problem.linear()
+    n_links = len(problem.links)
+    H_data = (G * s).T @ (G * s)  # in w = z / s, where every variable is of order 1
+    b_data = (G * s).T @ g
+    margins = [MARGIN * _scale_matrix(scale) for scale in problem.prior_scales]
+    bases = [_BASIS * scale[:, None, None] for scale in problem.prior_scales]  # dJ / dw
+    bounded = np.flatnonzero(problem.x_bounded) + 10 * n_links
+    z0 = np.concatenate(
+        [
+            inside(link.nominal, scale)
+            for link, scale in zip(problem.links, problem.prior_scales, strict=True)
+        ]
+    )
+    x0 = np.array(x_start, dtype=float)
+    floor = 1e-3 * problem.x_scale
+    x0 = np.where(problem.x_bounded, np.maximum(x0, floor), x0)
+    w = np.concatenate((z0, x0)) / s
+    barriers = n_links * 4 + bounded.size
+
+    def slack(w: np.ndarray) -> list[np.ndarray] | None:
+        """Each link's Cholesky factor of J - eps S, or None when one is not > 0."""
+        factors = []
+        for i in range(n_links):
+            K = pseudo_inertia(w[10 * i : 10 * i + 10] * s[10 * i : 10 * i + 10]) - margins[i]
+            try:
+                factors.append(np.linalg.cholesky(K))
+            except np.linalg.LinAlgError:
+                return None
+        if bounded.size and np.any(w[bounded] <= 0):
+            return None
+        return factors
+
+    def value(w: np.ndarray, factors: list[np.ndarray], mu: float) -> float:
+        r = (G * s) @ w - g
+        log_det = sum(2 * np.log(np.diag(L)).sum() for L in factors)
+        return 0.5 * float(r @ r) - mu * (log_det + np.log(w[bounded]).sum())
+
+    mu, steps = MU_START, 0
+    start = slack(w)
+    if start is None:
+        raise SimulationError("the identification's start point is not inside the set")
+    factors: list[np.ndarray] = start
+    while True:
+        for _ in range(50):
+            gradient = H_data @ w - b_data
+            hessian = H_data.copy()
+            for i, L in enumerate(factors):
+                inverse = np.linalg.inv(L @ L.T)
+                M = inverse @ bases[i]  # (10, 4, 4): K^-1 dK/dw_j
+                block = slice(10 * i, 10 * i + 10)
+                gradient[block] -= mu * np.trace(M, axis1=1, axis2=2)
+                hessian[block, block] += mu * np.einsum("iab,jba->ij", M, M)
+            gradient[bounded] -= mu / w[bounded]
+            hessian[bounded, bounded] += mu / w[bounded] ** 2
+            step = -np.linalg.solve(hessian, gradient)
+            decrement = float(-gradient @ step)
+            steps += 1
+            if decrement < 1e-10 * max(1.0, mu * barriers):
+                break
+            current = value(w, factors, mu)
+            accepted = _line_search(w, step, decrement, current, mu, slack, value)
+            if accepted is None:
+                break
+            w, factors = accepted
+            if steps > max_newton:
+                raise SimulationError(
+                    f"the consistent identification did not converge in {max_newton} Newton steps"
+                )
+        if mu * barriers < GAP:
+            break
+        mu /= MU_FACTOR
+    z = w * s
+    r = G @ z - g
+    covariance = np.linalg.pinv(G.T @ G)
+    return Solution(z, problem.standard(z), covariance, 0.5 * float(r @ r), steps, mu * barriers)
+
+
+def _line_search(w, step, decrement, current, mu, slack, value):
+    """The longest step w + t step, t = 1, 1/2, ..., that stays inside the set and lowers
+    the barrier objective by a quarter of the Newton decrement's share (Armijo), as (point,
+    its Cholesky factors); None when t falls below 1e-12.
+    """
+    length = 1.0
+    while length >= 1e-12:
+        trial = w + length * step
+        factors = slack(trial)
+        if factors is not None and value(trial, factors, mu) <= current - 0.25 * length * decrement:
+            return trial, factors
+        length *= 0.5
+    return None
+
+
+def compress(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """R (m, z + 1) of the QR decomposition of [A | b] (A (rows, z), b (rows,))."""
+    return np.asarray(np.linalg.qr(np.column_stack((A, b)), mode="r"))
+
+
+def physical(pi: np.ndarray) -> np.ndarray:
+    """(10,): mass [kg], centre of mass (3,) [m] and inertia about it (Ixx, Ixy, Iyy, Ixz,
+    Iyz, Izz) [kg m^2] of the parameters pi (10,) (mass > 0).
+    """
+    m, h = pi[0], pi[1:4]
+    c = h / m
+    shift = m * (float(c @ c) * np.eye(3) - np.outer(c, c))
+    rows, columns = np.array([0, 0, 1, 0, 1, 2]), np.array([0, 1, 1, 2, 2, 2])
+    origin = np.zeros((3, 3))
+    origin[rows, columns] = pi[4:]
+    origin[columns, rows] = pi[4:]
+    centre = origin - shift
+    return np.concatenate(([m], c, centre[rows, columns]))
+
+
+def physical_std(pi: np.ndarray, covariance: np.ndarray) -> np.ndarray:
+    """Standard deviation (10,) of :func:`physical` of one link's pi (10,) with
+    ``covariance`` (10, 10) (first order, central differences).
+    """
+    G = np.empty((10, 10))
+    step = 1e-7 * np.maximum(np.abs(pi), 1e-9 * max(abs(pi[0]), 1e-12))
+    for k in range(10):
+        e = np.zeros(10)
+        e[k] = step[k]
+        G[:, k] = (physical(pi + e) - physical(pi - e)) / (2 * step[k])
+    return np.sqrt(np.maximum(np.diag(G @ covariance @ G.T), 0.0))

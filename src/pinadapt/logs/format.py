@@ -98,8 +98,8 @@ class RobotLog:
         if backwards.size:
             i = int(backwards[0]) + 1
             raise InputError(
-                f"{self.source}: time goes backwards at sample {i}: t = {self.t[i]!r} s after "
-                f"{self.t[i - 1]!r} s (times must be non-decreasing)"
+                f"{self.source}: time goes backwards at sample {i}: t = {float(self.t[i])!r} s "
+                f"after {float(self.t[i - 1])!r} s (times must be non-decreasing)"
             )
 
     def _signal(self, value, name: str, n: int, k: int) -> np.ndarray:
@@ -114,7 +114,8 @@ class RobotLog:
             row, column = (int(i) for i in bad[0])
             raise InputError(
                 f"{self.source}: {name}:{self.joints[column]} at sample {row} (t = "
-                f"{self.t[row]!r} s) is {array[row, column]!r}; every value must be finite "
+                f"{float(self.t[row])!r} s) is {float(array[row, column])!r}; every value must "
+                "be finite "
                 f"({len(bad)} such value(s) in {name})"
             )
         return array
@@ -146,7 +147,7 @@ def _array(value, name: str, source: str) -> np.ndarray:
         bad = np.flatnonzero(~np.isfinite(array.reshape(-1)))
         if bad.size:
             raise InputError(
-                f"{source}: t at sample {int(bad[0])} is {array.reshape(-1)[bad[0]]!r}; every "
+                f"{source}: t at sample {int(bad[0])} is {float(array.reshape(-1)[bad[0]])!r}; every "
                 "time must be finite"
             )
     return array
@@ -358,7 +359,9 @@ def _read_csv(path: Path) -> RobotLog:
 
 
 def _csv_problem(message: str, names: list[str]) -> str:
-    """numpy's loadtxt message with the column named (its rows count the header as 0)."""
+    """numpy's loadtxt message with the column named (its rows count from 0 after the
+    header, its columns from 1).
+    """
     import re
 
     found = re.search(r"at row (\d+), column (\d+)", message)
@@ -368,7 +371,7 @@ def _csv_problem(message: str, names: list[str]) -> str:
     value = re.search(r"string '([^']*)'", message)
     shown = f"{value.group(1)!r}" if value else "a value"
     name = names[column - 1] if 0 < column <= len(names) else f"column {column}"
-    return f"line {row + 1}, column {name!r}: {shown} is not a number"
+    return f"line {row + 2}, column {name!r}: {shown} is not a number"
 
 
 def write_log(log: RobotLog, path: str | Path) -> Path:

@@ -55,6 +55,9 @@ FIT_RATE_PER_CUTOFF = 10.0
 ROWS_PER_UNKNOWN = 2
 #: A column whose scaled pivot in the data is below this is not identified by the data.
 IDENTIFIED_PIVOT = 1e-6
+#: A joint whose filtered RMS speed in the fit is below this [rad/s or m/s] does not move:
+#: its velocity is noise, so its armature, viscous and Coulomb terms stay at the prior.
+STILL_SPEED = 1e-2
 
 
 @dataclass(frozen=True)
@@ -469,9 +472,13 @@ def identify_log(
     fit = prepared.fit
     links, fixed, massless = identified_links(robot)
     base = robot.base_parameters()
-    columns = friction_columns(
-        robot, settings.friction, np.full(robot.nv, settings.sign_width or 0.0)
-    )
+    speeds = np.sqrt(np.mean(fit.dq**2, axis=0)) if len(fit) else np.zeros(robot.nv)
+    still = frozenset(int(j) for j in np.flatnonzero(speeds < STILL_SPEED))
+
+    def columns_of(friction: str, widths: np.ndarray, armature: bool = True) -> Columns:
+        return friction_columns(robot, friction, widths, armature, still)
+
+    columns = columns_of(settings.friction, np.full(robot.nv, settings.sign_width or 0.0))
     unknowns = base.rank + len(columns.names)
     needed = math.ceil(ROWS_PER_UNKNOWN * unknowns / robot.nv)
     if len(fit) < needed:
@@ -490,13 +497,12 @@ def identify_log(
     if settings.sign_width is None and "coulomb" in FRICTION_MODELS[settings.friction]:
         trials = [
             linear(
-                friction_columns(robot, settings.friction, np.full(robot.nv, w)),
-                1.0 / np.maximum(spread, floor),
+                columns_of(settings.friction, np.full(robot.nv, w)), 1.0 / np.maximum(spread, floor)
             )[1]
             for w in SIGN_WIDTHS
         ]
         widths = np.array(SIGN_WIDTHS)[np.argmin(np.array(trials), axis=0)]
-        columns = friction_columns(robot, settings.friction, widths)
+        columns = columns_of(settings.friction, widths)
         spread = linear(columns, np.ones(robot.nv))[1]
     weights = 1.0 / np.maximum(spread, floor)
     z, spread = linear(columns, weights)
@@ -505,7 +511,7 @@ def identify_log(
     identified = consistent_fit(
         robot, prepared, columns, weights, links, fixed, settings, z[n_inertial:]
     )
-    urdf_columns = friction_columns(robot, "viscous-coulomb", np.zeros(robot.nv), armature=False)
+    urdf_columns = columns_of("viscous-coulomb", np.zeros(robot.nv), armature=False)
     if urdf_columns.names == columns.names and not np.any(columns.widths):
         exported = identified
     else:
@@ -532,8 +538,9 @@ def identify_log(
 
 
 def _data_report(robot: Robot, columns: Columns, A, b, nominal: Model) -> tuple[dict, Model]:
-    """Counts, condition number, the columns the data does not identify, and the plain
-    weighted least squares on the others, from the weighted data A (rows, 10 nb + x), b.
+    """Counts, the columns the data does not identify, the condition number of the others
+    (scaled to unit norm), and the plain weighted least squares on them, from the weighted
+    data A (rows, 10 nb + x), b.
     """
     import scipy.linalg
 
@@ -549,8 +556,8 @@ def _data_report(robot: Robot, columns: Columns, A, b, nominal: Model) -> tuple[
     _, R, order = scipy.linalg.qr(W / scale, mode="economic", pivoting=True)
     pivots = np.abs(np.diag(R)) / max(abs(R[0, 0]), np.finfo(float).tiny)
     rank = int(np.sum(pivots > IDENTIFIED_PIVOT))
-    singular = np.linalg.svd(W / scale, compute_uv=False)
     chosen = np.sort(order[:rank])
+    singular = np.linalg.svd((W / scale)[:, chosen], compute_uv=False)
     z = np.zeros(W.shape[1])
     z[chosen] = np.linalg.lstsq((W / scale)[:, chosen], b, rcond=None)[0] / scale[chosen]
     n_base = len(inertial_base)

@@ -38,12 +38,18 @@ class Columns:
     names: list[str]
     kinds: list[tuple[str, int]]  # (term, joint index)
     widths: np.ndarray  # sign width per joint [rad/s or m/s] (0: exact sign)
+    still: frozenset[int] = frozenset()  # joints that do not move: no velocity terms
 
     def matrix(self, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
-        """(n, k, len(names)): each unknown's column at samples dq, ddq (n, k)."""
+        """(n, k, len(names)): each unknown's column at samples dq, ddq (n, k); zero for the
+        armature, viscous and Coulomb terms of a joint that does not move (their velocity
+        is noise: its sign would fit anything).
+        """
         n, k = dq.shape
         X = np.zeros((n, k, len(self.kinds)))
         for c, (term, j) in enumerate(self.kinds):
+            if j in self.still and term != "offset":
+                continue
             if term == "armature":
                 X[:, j, c] = ddq[:, j]
             elif term == "viscous":
@@ -57,7 +63,11 @@ class Columns:
 
 
 def friction_columns(
-    robot: Robot, friction: str, widths: np.ndarray, armature: bool = True
+    robot: Robot,
+    friction: str,
+    widths: np.ndarray,
+    armature: bool = True,
+    still: frozenset[int] = frozenset(),
 ) -> Columns:
     """The columns of ``friction``'s terms for each joint (widths: their sign widths), after
     the armature's when the robot has armature and ``armature``.
@@ -69,7 +79,7 @@ def friction_columns(
         for j, joint in enumerate(robot.joint_names):
             names.append(f"{joint}.{term}")
             kinds.append((term, j))
-    return Columns(names, kinds, widths)
+    return Columns(names, kinds, widths, still)
 
 
 @dataclass
@@ -95,17 +105,18 @@ def regressor_rows(robot: Robot, t, angles, dq, ddq, tau) -> Samples:
         Y = np.array([regress(qk, vk, ak) for qk, vk, ak in zip(q, dq, ddq, strict=True)])
     if not np.isfinite(Y).all():
         raise InputError("the regressor leaves double precision at some samples of the log")
-    return Samples(t, angles, dq, ddq, tau, Y.reshape(len(t), robot.nv, -1))
+    columns = robot.dynamics_regressor.n_inertial
+    return Samples(t, angles, dq, ddq, tau, Y.reshape(len(t), robot.nv, columns))
 
 
 def fit_samples(robot: Robot, parts: list[Segment], step: int) -> Samples:
     """Every ``step``-th sample in use of the smoothed ``parts``, stacked."""
     chosen = [(s, s.inner(step)) for s in parts]
     stack = [
-        np.concatenate([getattr(s, name)[i] for s, i in chosen])
+        np.concatenate([getattr(s, name)[i] for s, i in chosen] or [np.zeros((0, robot.nv))])
         for name in ("t", "q", "dq", "ddq", "tau")
     ]
-    return regressor_rows(robot, *stack)
+    return regressor_rows(robot, stack[0].reshape(-1), *stack[1:])
 
 
 def logged_samples(robot: Robot, log: RobotLog, parts: list[Segment]) -> Samples:

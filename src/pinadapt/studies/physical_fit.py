@@ -12,14 +12,14 @@ torque model is linear in z = [pi_l ...; x] (x: friction and armature, some of t
     minimise   1/2 ||G z - g||^2                     (data, then the prior)
     subject to J(pi_l) - eps S_l > 0 for every link,   x_i > 0 where bounded,
 
-with S_l = diag(m r^2, m r^2, m r^2, m) the link's own scale, so that each link keeps a
-margin ``eps`` (relative) that no rounding of the written file can undo. The data term is
+with S_l = diag(m r^2, m r^2, m r^2, m) from the link's prior scales, so that each link
+keeps a margin ``eps`` (relative) that no rounding of the written file can undo. The data term is
 compressed once: with [A | b] = Q R (A the weighted regressor rows, b the weighted
 torques), ||A z - b||^2 = ||R [z; -1]||^2, so the program's size is the parameters', not
 the log's. The prior is a Gaussian toward the URDF: (pi_l - pi_l,URDF) / (prior scale_l)
 per link and (x - x_0) / s_x for the rest, which keeps what the data does not see near
 the URDF's values. The barrier -mu log det(...) - mu log x_i is followed from mu = 1 down to
-a duality gap below 1e-9 by damped Newton steps whose line search keeps every iterate
+a duality gap below 1e-12 (relative to the cost) by damped Newton steps whose line search keeps every iterate
 strictly inside the set.
 """
 
@@ -28,6 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 
 from ..errors import SimulationError
 from ..laws.pseudo_inertia import parameters, pseudo_inertia
@@ -35,7 +36,7 @@ from ..laws.pseudo_inertia import parameters, pseudo_inertia
 #: Each link's smallest eigenvalue of D J D (D from its scales) stays above this.
 MARGIN = 1e-6
 #: Barrier weight at the start, the factor it shrinks by, and the duality gap to reach.
-MU_START, MU_FACTOR, GAP = 1.0, 10.0, 1e-9
+MU_START, MU_FACTOR, GAP = 1.0, 10.0, 1e-12
 
 #: E_i = J(e_i) (10, 4, 4): the pseudo-inertia of each unit parameter vector.
 _BASIS = pseudo_inertia(np.eye(10))
@@ -224,24 +225,28 @@ def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 500) -> Solut
     if start is None:
         raise SimulationError("the identification's start point is not inside the set")
     factors: list[np.ndarray] = start
-    while True:
+    precise = True  # False once a Newton system is beyond double precision
+    while precise:
         for _ in range(50):
             gradient = H_data @ w - b_data
             hessian = H_data.copy()
             for i, L in enumerate(factors):
-                inverse = np.linalg.inv(L @ L.T)
-                M = inverse @ bases[i]  # (10, 4, 4): K^-1 dK/dw_j
+                inverse = scipy.linalg.solve_triangular(L, np.eye(4), lower=True)
+                N = inverse @ bases[i] @ inverse.T  # (10, 4, 4): L^-1 dK/dw_j L^-T
                 block = slice(10 * i, 10 * i + 10)
-                gradient[block] -= mu * np.trace(M, axis1=1, axis2=2)
-                hessian[block, block] += mu * np.einsum("iab,jba->ij", M, M)
+                gradient[block] -= mu * np.trace(N, axis1=1, axis2=2)
+                hessian[block, block] += mu * np.einsum("iab,jab->ij", N, N)
             gradient[bounded] -= mu / w[bounded]
             hessian[bounded, bounded] += mu / w[bounded] ** 2
-            step = -np.linalg.solve(hessian, gradient)
-            decrement = float(-gradient @ step)
+            step = _newton_step(hessian, gradient)
             steps += 1
-            if decrement < 1e-10 * max(1.0, mu * barriers):
+            if step is None:
+                precise = False
                 break
+            decrement = float(-gradient @ step)
             current = value(w, factors, mu)
+            if decrement < 1e-15 * (1.0 + abs(current)):
+                break
             accepted = _line_search(w, step, decrement, current, mu, slack, value)
             if accepted is None:
                 break
@@ -250,13 +255,25 @@ def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 500) -> Solut
                 raise SimulationError(
                     f"the consistent identification did not converge in {max_newton} Newton steps"
                 )
-        if mu * barriers < GAP:
+        if mu * barriers < GAP * (1.0 + 0.5 * float(np.sum(((G * s) @ w - g) ** 2))):
             break
         mu /= MU_FACTOR
     z = w * s
     r = G @ z - g
     covariance = np.linalg.pinv(G.T @ G)
     return Solution(z, problem.standard(z), covariance, 0.5 * float(r @ r), steps, mu * barriers)
+
+
+def _newton_step(hessian: np.ndarray, gradient: np.ndarray) -> np.ndarray | None:
+    """-H^-1 g, solved with H scaled to a unit diagonal; None when that system is singular
+    in double precision (the barrier's curvature at a nearly active constraint).
+    """
+    d = 1.0 / np.sqrt(np.diag(hessian))
+    try:
+        step = -d * np.linalg.solve(hessian * d[:, None] * d[None, :], d * gradient)
+    except np.linalg.LinAlgError:
+        return None
+    return step if np.all(np.isfinite(step)) else None
 
 
 def _line_search(w, step, decrement, current, mu, slack, value):

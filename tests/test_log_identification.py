@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 import pinadapt
 from pinadapt.cli import main
 from pinadapt.laws.pseudo_inertia import pseudo_inertia, smallest_eigenvalue
-from pinadapt.logs import RobotLog, read_log, write_log
+from pinadapt.logs import RobotLog, write_log
 from pinadapt.model.building import link_parameters
 from pinadapt.model.urdf import read_urdf
 from pinadapt.output.identified import write_identification
@@ -123,7 +123,7 @@ def test_the_exported_urdf_reads_back_and_predicts_as_the_fit(case):
     loaded = pinadapt.load_robot(out / "identified.urdf")
     assert loaded.joint_names == pinadapt.load_robot(name).joint_names  # <mimic> kept
     model = pin.buildModelFromUrdf(str(out / "identified.urdf"))
-    for i, link in enumerate(study.links):
+    for link in study.links:
         inertia = model.inertias[model.frames[model.getFrameId(link.name)].parentJoint]
         assert inertia.mass > 0
     exported = document["urdf_model"]["friction_per_joint"]
@@ -169,7 +169,10 @@ def reference_cost(problem, x_start):
         return U[np.triu_indices(4)]
 
     v0 = np.concatenate(
-        [start(link.nominal, sc) for link, sc in zip(problem.links, problem.prior_scales)]
+        [
+            start(link.nominal, sc)
+            for link, sc in zip(problem.links, problem.prior_scales, strict=True)
+        ]
         + [np.where(bounded, np.sqrt(np.maximum(x_start, 1e-6)), x_start)]
     )
     result = scipy.optimize.least_squares(lambda v: G @ unpack(v) - g, v0, max_nfev=300)
@@ -191,7 +194,7 @@ def random_problem(rng, consistent_truth: bool):
     truth_links = [link.nominal * rng.uniform(0.97, 1.03, 10) for link in links]
     if not consistent_truth:
         truth_links[0] = truth_links[0] - 3.0 * np.abs(truth_links[0]).max() * np.eye(10)[4]
-    pi = sum(link.to_body @ t for link, t in zip(links, truth_links))
+    pi = sum(link.to_body @ t for link, t in zip(links, truth_links, strict=True))
     x_true = np.array([0.5, 0.2])
     rows = 200
     A = rng.standard_normal((rows, 12))

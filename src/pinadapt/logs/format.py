@@ -147,8 +147,8 @@ def _array(value, name: str, source: str) -> np.ndarray:
         bad = np.flatnonzero(~np.isfinite(array.reshape(-1)))
         if bad.size:
             raise InputError(
-                f"{source}: t at sample {int(bad[0])} is {float(array.reshape(-1)[bad[0]])!r}; every "
-                "time must be finite"
+                f"{source}: t at sample {int(bad[0])} is "
+                f"{float(array.reshape(-1)[bad[0]])!r}; every time must be finite"
             )
     return array
 

@@ -19,8 +19,8 @@ torques), ||A z - b||^2 = ||R [z; -1]||^2, so the program's size is the paramete
 the log's. The prior is a Gaussian toward the URDF: (pi_l - pi_l,URDF) / (prior scale_l)
 per link and (x - x_0) / s_x for the rest, which keeps what the data does not see near
 the URDF's values. The barrier -mu log det(...) - mu log x_i is followed from mu = 1 down to
-a duality gap below 1e-12 (relative to the cost) by damped Newton steps whose line search keeps every iterate
-strictly inside the set.
+a duality gap below 1e-12 (relative to the cost) by damped Newton steps whose line search
+keeps every iterate strictly inside the set.
 """
 
 from __future__ import annotations

@@ -389,3 +389,24 @@ def test_exported_excitation_is_rest_to_rest_within_the_limits(tmp_path, capsys)
     assert math.isfinite(document["condition_number"]) and document["held_joints"]
     header = (tmp_path / "excitation.csv").read_text().splitlines()[0].split(",")
     assert header[:2] == ["t", "q:panda_joint1"] and header[-1] == "ddq:panda_joint7"
+
+
+def test_lagging_logged_velocities_are_replaced_by_the_derivative_of_the_positions():
+    # A driver that filters its velocity estimate logs it 10 ms late: auto notices (the
+    # logged velocity differs from the positions' derivative) and differentiates instead.
+    robot, arm = arm_of("ur5")
+    motion = export_excitation(arm, ExcitationSettings(duration=10.0, iterations=3))
+    log = simulated_log(arm, motion.trajectory, 10.0, noise=NOISE)
+    late = np.array([np.interp(log.t - 0.01, log.t, log.dq[:, j]) for j in range(6)]).T
+    lagging = RobotLog(log.t, log.q, log.tau, log.joints, late)
+    auto = identify_log(robot, lagging)
+    forced = identify_log(robot, lagging, LogIdentificationSettings(velocities="logged"))
+    assert auto.preprocessing["velocities"] == "derivative of the filtered positions"
+    assert max(auto.preprocessing["velocity_disagreement"]) > 0.01
+    assert forced.preprocessing["velocities"] == "logged, filtered"
+    # Differentiating the positions twice amplifies their noise (1e-4 rad here): within 2x
+    # the torque noise, where the lagging velocities err by several times more.
+    assert max(auto.held_out_rms("identified")) < 2.0 * NOISE.torque
+    assert max(forced.held_out_rms("identified")) > 3 * max(auto.held_out_rms("identified"))
+    clean = identify_log(robot, log)  # the same log with its velocities on time
+    assert clean.preprocessing["velocities"] == "logged, filtered"

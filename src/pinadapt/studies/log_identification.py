@@ -58,6 +58,10 @@ IDENTIFIED_PIVOT = 1e-6
 #: A joint whose filtered RMS speed in the fit is below this [rad/s or m/s] does not move:
 #: its velocity is noise, so its armature, viscous and Coulomb terms stay at the prior.
 STILL_SPEED = 1e-2
+#: Where velocities are chosen (``auto``), the logged ones are used when they differ from the
+#: derivative of the filtered positions by at most this (RMS, relative to the speed).
+VELOCITY_AGREEMENT = 0.01
+VELOCITIES = ("auto", "logged", "differentiated")
 
 
 @dataclass(frozen=True)
@@ -81,10 +85,11 @@ class LogIdentificationSettings:
         None, "resampling rate", "Hz", default_text="the log's median rate"
     )
     velocities: str = setting(
-        "logged",
-        "velocities: the logged ones, filtered, or the derivative of the filtered positions "
-        "(always when the log has none)",
-        choices=("logged", "differentiated"),
+        "auto",
+        "velocities: the logged ones (filtered), the derivative of the filtered positions "
+        "(always when the log has none), or auto: the logged ones unless they differ from that "
+        "derivative by more than 1 % RMS (a lag or a filter in the robot's estimate)",
+        choices=VELOCITIES,
     )
     prior: float = setting(
         1.0,
@@ -107,10 +112,8 @@ class LogIdentificationSettings:
             raise InputError(
                 f"friction must be one of {list(FRICTION_MODELS)}, got {self.friction!r}"
             )
-        if self.velocities not in ("logged", "differentiated"):
-            raise InputError(
-                f"velocities must be 'logged' or 'differentiated', got {self.velocities!r}"
-            )
+        if self.velocities not in VELOCITIES:
+            raise InputError(f"velocities must be one of {VELOCITIES}, got {self.velocities!r}")
 
 
 @dataclass
@@ -314,6 +317,13 @@ def prepare(matched: Matched, settings: LogIdentificationSettings) -> Prepared:
     split_at = cleaned.t[0] + (1 - settings.validate) * (cleaned.t[-1] - cleaned.t[0])
     fit_log = cleaned.rows(cleaned.t < split_at) if settings.validate > 0 else cleaned
     fit_parts, fit_dropped = segments(fit_log, filtering, rate, minimum=0.0)
+    disagreement = velocity_disagreement(fit_parts)
+    differentiate = cleaned.dq is None or settings.velocities == "differentiated"
+    if settings.velocities == "auto" and disagreement is not None:
+        differentiate = float(np.max(disagreement)) > VELOCITY_AGREEMENT
+    if differentiate:
+        fit_parts = [part.differentiated() for part in fit_parts]
+    filtering = Filtering(settings.cutoff, rate=rate, differentiate=differentiate)
     step = max(1, int(round(rate / (FIT_RATE_PER_CUTOFF * settings.cutoff))))
     fit = fit_samples(robot, fit_parts, step)
     check_parts: list = []
@@ -337,16 +347,18 @@ def prepare(matched: Matched, settings: LogIdentificationSettings) -> Prepared:
         "repeated_stamps_merged": cleaning.repeated_stamps,
         "repeated_samples_dropped": cleaning.repeated_samples,
         "rate": rate,
-        "resampling": "linear interpolation onto an even grid at the rate",
+        "resampling": (
+            "onto an even grid at the rate: positions and velocities by a cubic spline, "
+            "torques linearly"
+        ),
         "filter": (
             f"Butterworth low-pass of order {filtering.order} at {settings.cutoff:g} Hz, "
             "forwards and backwards (zero phase)"
         ),
         "velocities": (
-            "derivative of the filtered positions"
-            if cleaned.dq is None or filtering.differentiate
-            else "logged, filtered"
+            "derivative of the filtered positions" if differentiate else "logged, filtered"
         ),
+        "velocity_disagreement": None if disagreement is None else disagreement.tolist(),
         "accelerations": "derivative of the filtered velocities (central differences)",
         "segments": len(fit_parts) + len(check_parts),
         "segments_left_out": [list(s) for s in fit_dropped + check_dropped],
@@ -354,6 +366,20 @@ def prepare(matched: Matched, settings: LogIdentificationSettings) -> Prepared:
         "split_time": float(split_at) if settings.validate > 0 else None,
     }
     return Prepared(fit, validation, rate, step, report)
+
+
+def velocity_disagreement(parts: list) -> np.ndarray | None:
+    """Per joint, RMS(logged velocity - derivative of the positions) / RMS(derivative) over
+    the parts in use (both filtered), 0 for a joint that does not move; None when the log
+    has no velocities.
+    """
+    if not parts or parts[0].derivative is None:
+        return None
+    difference = sum(((p.dq - p.derivative)[p.inner()] ** 2).sum(axis=0) for p in parts)
+    speed = sum((p.derivative[p.inner()] ** 2).sum(axis=0) for p in parts)
+    count = sum(len(p.inner()) for p in parts)
+    moving = speed > count * STILL_SPEED**2
+    return np.where(moving, np.sqrt(difference / np.where(moving, speed, 1.0)), 0.0)
 
 
 def _prior_x(robot: Robot, columns: Columns, samples: Samples) -> tuple[np.ndarray, ...]:

@@ -5,17 +5,18 @@ Real logs are irregular: steps jitter (0.7 to 9 ms in a 1 kHz log), stamps repea
 sample can be logged twice, the logger can miss a stretch. Here:
 
 1. **Repeated stamps** (equal times) are merged into one sample, their mean; a **repeated
-   sample** (every value equal to the previous sample's, a logger that read a stale state)
-   is dropped.
+   sample** (every position equal to the previous sample's: a logger that read a stale
+   state, or joints still between two encoder counts) is dropped, so that the positions
+   are interpolated across it rather than held.
 2. **Gaps**: a step longer than ``max(4 median steps, 0.2 / cutoff)`` ends a segment; each
    segment is processed on its own, never interpolated across.
 3. Each segment is **resampled** onto an even grid at ``rate`` (linear interpolation;
    default the log's median rate) and **filtered** forwards and backwards (zero phase) by
    a Butterworth low-pass of ``order`` at ``cutoff`` [Hz]: positions, velocities and
    torques alike, so that both sides of the dynamics see the same filter.
-4. **Velocities** are the logged ones, filtered, or, when the log has none, the derivative
-   of the filtered positions; **accelerations** the derivative of the filtered velocities
-   (central differences).
+4. **Velocities** are the logged ones, filtered, or the derivative of the filtered
+   positions (when the log has none, or when asked); **accelerations** the derivative of
+   the filtered velocities (central differences).
 5. One cut-off period at each end of a segment (the filter's start) is left out of use.
 """
 
@@ -58,11 +59,9 @@ class Cleaning:
 
 def clean(log: RobotLog) -> tuple[RobotLog, Cleaning]:
     """``log`` with repeated stamps merged (mean of their samples) and repeated samples
-    (identical to the previous one in every signal) dropped.
+    (every position equal to the previous sample's) dropped.
     """
-    values = [log.q, log.tau] + ([] if log.dq is None else [log.dq])
-    stacked = np.hstack(values)
-    same = np.all(stacked[1:] == stacked[:-1], axis=1)
+    same = np.all(log.q[1:] == log.q[:-1], axis=1)
     keep = np.concatenate(([True], ~same))
     repeated_samples = int(np.sum(same))
     log = log.rows(keep)
@@ -104,6 +103,8 @@ class Segment:
         q, dq, ddq: filtered positions, their velocities and accelerations (n, k).
         tau: filtered torques (n, k).
         edge: samples at each end inside the filter's start (left out of use).
+        derivative: the derivative of the filtered positions (n, k) when ``dq`` is the
+            logged velocity, filtered; else None.
 
     """
 
@@ -113,6 +114,15 @@ class Segment:
     ddq: np.ndarray
     tau: np.ndarray
     edge: int
+    derivative: np.ndarray | None = None
+
+    def differentiated(self) -> Segment:
+        """This segment with the derivative of the filtered positions as its velocity."""
+        if self.derivative is None:
+            return self
+        step = float(self.t[1] - self.t[0])
+        ddq = np.gradient(self.derivative, step, axis=0)
+        return Segment(self.t, self.q, self.derivative, ddq, self.tau, self.edge)
 
     @property
     def start(self) -> float:
@@ -163,13 +173,15 @@ def smooth(
         return scipy.signal.sosfiltfilt(sos, resampled(x), axis=0, padlen=pad)
 
     q_f = filtered(q)
-    if dq is None or filtering.differentiate:
-        dq_f = np.gradient(q_f, step, axis=0)
-    else:
-        dq_f = filtered(dq)
-    ddq = np.gradient(dq_f, step, axis=0)
+    derivative = np.gradient(q_f, step, axis=0)
     edge = int(math.ceil(rate / filtering.cutoff))
-    return Segment(grid, q_f, dq_f, ddq, filtered(tau), edge)
+    if dq is None:
+        ddq = np.gradient(derivative, step, axis=0)
+        return Segment(grid, q_f, derivative, ddq, filtered(tau), edge)
+    dq_f = filtered(dq)
+    ddq = np.gradient(dq_f, step, axis=0)
+    segment = Segment(grid, q_f, dq_f, ddq, filtered(tau), edge, derivative)
+    return segment.differentiated() if filtering.differentiate else segment
 
 
 def segments(

@@ -574,7 +574,8 @@ def _data_report(robot: Robot, columns: Columns, A, b, nominal: Model) -> tuple[
     n_inertial = robot.dynamics_regressor.n_inertial
     inertial_base = [int(i) for i in base.independent if i < n_inertial]
     keep = np.concatenate((inertial_base, np.arange(n_inertial, A.shape[1]))).astype(int)
-    names = [base.names()[k] for k, i in enumerate(base.independent) if i < n_inertial]
+    base_names = base.names()
+    names = [base_names[k] for k, i in enumerate(base.independent) if i < n_inertial]
     names += columns.names
     W = A[:, keep]
     norms = np.linalg.norm(W, axis=0)

@@ -117,7 +117,7 @@ class Segment:
     derivative: np.ndarray | None = None
 
     def differentiated(self) -> Segment:
-        """This segment with the derivative of the filtered positions as its velocity."""
+        """The segment with the derivative of the filtered positions as its velocity."""
         if self.derivative is None:
             return self
         step = float(self.t[1] - self.t[0])

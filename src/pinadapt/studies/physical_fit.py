@@ -187,7 +187,8 @@ def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 500) -> Solut
     n_links = len(problem.links)
     H_data = (G * s).T @ (G * s)  # in w = z / s, where every variable is of order 1
     b_data = (G * s).T @ g
-    margins = [MARGIN * _scale_matrix(scale) for scale in problem.prior_scales]
+    margins = np.array([MARGIN * _scale_matrix(scale) for scale in problem.prior_scales])
+    margins = margins.reshape(n_links, 4, 4)
     bases = [_BASIS * scale[:, None, None] for scale in problem.prior_scales]  # dJ / dw
     bounded = np.flatnonzero(problem.x_bounded) + 10 * n_links
     z0 = np.concatenate(
@@ -202,29 +203,28 @@ def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 500) -> Solut
     w = np.concatenate((z0, x0)) / s
     barriers = n_links * 4 + bounded.size
 
-    def slack(w: np.ndarray) -> list[np.ndarray] | None:
-        """Each link's Cholesky factor of J - eps S, or None when one is not > 0."""
-        factors = []
-        for i in range(n_links):
-            K = pseudo_inertia(w[10 * i : 10 * i + 10] * s[10 * i : 10 * i + 10]) - margins[i]
-            try:
-                factors.append(np.linalg.cholesky(K))
-            except np.linalg.LinAlgError:
-                return None
+    def slack(w: np.ndarray) -> np.ndarray | None:
+        """Each link's Cholesky factor of J - eps S (n_links, 4, 4), or None when one is
+        not > 0 (or a bounded unknown is not).
+        """
         if bounded.size and np.any(w[bounded] <= 0):
             return None
-        return factors
+        z = (w[: 10 * n_links] * s[: 10 * n_links]).reshape(n_links, 10)
+        try:
+            return np.linalg.cholesky(pseudo_inertia(z) - margins)
+        except np.linalg.LinAlgError:
+            return None
 
-    def value(w: np.ndarray, factors: list[np.ndarray], mu: float) -> float:
+    def value(w: np.ndarray, factors: np.ndarray, mu: float) -> float:
         r = (G * s) @ w - g
-        log_det = sum(2 * np.log(np.diag(L)).sum() for L in factors)
+        log_det = 2 * float(np.log(np.diagonal(factors, axis1=1, axis2=2)).sum())
         return 0.5 * float(r @ r) - mu * (log_det + np.log(w[bounded]).sum())
 
     mu, steps = MU_START, 0
     start = slack(w)
     if start is None:
         raise SimulationError("the identification's start point is not inside the set")
-    factors: list[np.ndarray] = start
+    factors: np.ndarray = start
     precise = True  # False once a Newton system is beyond double precision
     while precise:
         for _ in range(50):

@@ -410,3 +410,22 @@ def test_lagging_logged_velocities_are_replaced_by_the_derivative_of_the_positio
     assert max(forced.held_out_rms("identified")) > 3 * max(auto.held_out_rms("identified"))
     clean = identify_log(robot, log)  # the same log with its velocities on time
     assert clean.preprocessing["velocities"] == "logged, filtered"
+
+
+def test_prefixed_or_shortened_joint_names_are_matched_when_unambiguous(ur5, rng):
+    from pinadapt.studies.log_matching import match
+
+    log = short_log(ur5, 0.1, rng)
+    short = [n.replace("_joint", "") for n in ur5.joint_names]  # shoulder_pan, ... no match
+    prefixed = [f"ur5/{n}" for n in ur5.joint_names]
+    with pytest.warns(pinadapt.PinadaptWarning, match="ur5/elbow_joint -> elbow_joint"):
+        matched = match(ur5, RobotLog(log.t, log.q, log.tau, tuple(prefixed)))
+    assert matched.log.joints == tuple(ur5.joint_names)
+    with pytest.raises(pinadapt.InputError, match="name no joint of ur5"):
+        match(ur5, RobotLog(log.t, log.q, log.tau, tuple(short)))
+    panda = pinadapt.load_robot("panda")
+    names = tuple(f"joint{i}" for i in range(1, 8))
+    log = RobotLog(log.t, np.zeros((len(log.t), 7)), np.zeros((len(log.t), 7)), names)
+    with pytest.warns(pinadapt.PinadaptWarning, match="joint1 -> panda_joint1"):
+        matched = match(panda, log)
+    assert matched.log.joints == tuple(f"panda_joint{i}" for i in range(1, 8))

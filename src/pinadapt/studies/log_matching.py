@@ -58,6 +58,16 @@ def match(robot: Robot, log: RobotLog, hold: dict[str, float] | None = None) -> 
         )
         log = RobotLog(log.t, log.q, log.tau, tuple(joints), log.dq, {}, log.source)
     followers = {c.follower: c.leader for c in robot.couplings}
+    renamed = _by_suffix(joints, [*names, *followers])
+    if renamed:
+        joints = [renamed.get(j, j) for j in joints]
+        warnings.warn(
+            f"{log.source}: columns matched to joints by the end of their names: "
+            + ", ".join(f"{a} -> {b}" for a, b in renamed.items()),
+            PinadaptWarning,
+            stacklevel=2,
+        )
+        log = RobotLog(log.t, log.q, log.tau, tuple(joints), log.dq, {}, log.source)
     ignored = [j for j in joints if j in followers]
     unknown = [j for j in joints if j not in names and j not in followers]
     if unknown:
@@ -106,6 +116,38 @@ def match(robot: Robot, log: RobotLog, hold: dict[str, float] | None = None) -> 
     _warn_degrees(robot, matched)
     held = {n: float(hold[n]) if n in hold else float("nan") for n in held_names}
     return Matched(robot, matched, held, ignored, positions)
+
+
+#: Separators after which a name may be prefixed (``panda_joint1``, ``arm/joint1``).
+_SEPARATORS = ("_", "/", ":", ".")
+
+
+def _by_suffix(columns: list[str], joints: list[str]) -> dict[str, str]:
+    """Columns that name no joint exactly but end one joint's name (``joint1`` for
+    ``panda_joint1``) or are one joint's name with a prefix (``left/elbow`` for ``elbow``):
+    column -> joint, where one joint matches, or, of several, the one that adds the prefix
+    the unambiguous matches share; a joint named by two columns is matched to neither.
+    """
+    exact = {c for c in columns if c in joints}
+
+    def candidates(column: str) -> list[str]:
+        return [
+            j
+            for j in joints
+            if j not in exact
+            and any(j.endswith(sep + column) or column.endswith(sep + j) for sep in _SEPARATORS)
+        ]
+
+    found = {c: m[0] for c in columns if c not in exact and len(m := candidates(c)) == 1}
+    prefixes = {j[: -len(c)] for c, j in found.items() if j.endswith(c)}
+    for column in columns:
+        if column in exact or column in found:
+            continue
+        preferred = [j for j in candidates(column) if j in {p + column for p in prefixes}]
+        if len(preferred) == 1:
+            found[column] = preferred[0]
+    targets = list(found.values())
+    return {c: j for c, j in found.items() if targets.count(j) == 1}
 
 
 def held_robot(robot: Robot, names: list[str], hold: dict[str, float]) -> tuple[Robot, dict]:

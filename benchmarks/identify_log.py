@@ -13,6 +13,10 @@ command (`pinadapt identify --log`, a new process, imports included).
     python benchmarks/identify_log.py [--json results/identify-log.json]
 """
 
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as the command runs (pinadapt.cli)
+
 import argparse
 import json
 import subprocess

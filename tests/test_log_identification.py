@@ -105,6 +105,12 @@ def test_the_truth_is_recovered_from_an_irregular_noisy_log(case):
         assert np.linalg.eigvalsh(J)[0] > 0, link.name
     summary = study.summary()
     assert summary["physically_consistent"] and summary["validation"]["samples"] > 3000
+    # Standard deviations: never above the prior's (data only adds information), and the
+    # prior's for the first link's mass, which no joint torque sees (its axis is vertical).
+    masses = [summary["links"][link.name] for link in study.links]
+    prior = [entry["urdf"]["mass"] * study.settings.prior for entry in masses]
+    assert all(e["mass_std"] <= p * 1.0001 for e, p in zip(masses, prior, strict=True))
+    assert masses[0]["mass_std"] > 0.99 * prior[0]
     assert summary["preprocessing"]["repeated_samples_dropped"] > 0
     json.dumps(summary, allow_nan=False)
 

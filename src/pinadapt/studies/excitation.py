@@ -113,7 +113,7 @@ def optimise_excitation(
 ) -> Excitation:
     """Fourier coefficients minimising :func:`scaled_condition_number` of the
     :class:`IdentificationMatrix` over one period (L-BFGS-B), within the position (low <= x
-    <= high) and speed (|dx| <= limit) bounds of :func:`joint_bounds` at the samples: each
+    <= high) and speed (``abs(dx) <= limit``) bounds of :func:`joint_bounds` at the samples: each
     joint's coefficients are scaled until one of its bounds is reached (a 16-norm over the
     samples, smooth and >= the maximum); the offset is the middle of each joint's allowed
     range.

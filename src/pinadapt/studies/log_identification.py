@@ -466,7 +466,8 @@ def consistent_fit(
     residual = A @ np.concatenate((solution.standard, x)) - b
     variance = float(residual @ residual) / max(A.shape[0] - solution.z.size, 1)
     correlated = max(1.0, (prepared.rate / prepared.step) / (2.0 * settings.cutoff))
-    covariance = solution.covariance * variance * correlated
+    scales = np.concatenate((prior_scales.reshape(-1), x_scale))
+    covariance = solution.covariance(variance * correlated, scales)
     link_std = np.array(
         [
             physical_std(solution.link(i), covariance[10 * i : 10 * i + 10, 10 * i : 10 * i + 10])

@@ -69,7 +69,7 @@ class LinkInertia:
 
     def scales(self, mass_floor: float, radius_floor: float) -> np.ndarray:
         """(10,): the link's mass m, m r for the first and m r^2 for the second moments,
-        r^2 = tr(I_c) / (2 m) + |c|^2 / 2 as for a body's adaptation scales, with m and r at
+        ``r^2 = tr(I_c) / (2 m) + |c|^2 / 2`` as for a body's adaptation scales, with m and r at
         least the floors [kg], [m].
         """
         m, h = self.nominal[0], self.nominal[1:4]
@@ -158,14 +158,16 @@ class Solution:
     Attributes:
         z: [pi_l ...; x], the links' parameters (10 each, in their frames) then the others.
         standard: the regressor's parameters (10 nb,).
-        covariance: of z, (G' G)^-1 (to be scaled by the residual variance).
+        information: the data's G_d' G_d (the data rows of G), for the covariance of z:
+            (G_d' G_d / c + S^-2)^-1 with c the variance of a data residual (1 when the
+            rows are weighted by their inverse standard deviation) and S the prior scales.
         cost: 1/2 ||G z - g||^2; newton: Newton steps taken; gap: final duality gap bound.
 
     """
 
     z: np.ndarray
     standard: np.ndarray
-    covariance: np.ndarray
+    information: np.ndarray
     cost: float
     newton: int
     gap: float
@@ -173,6 +175,10 @@ class Solution:
     def link(self, i: int) -> np.ndarray:
         """The parameters (10,) of link ``i``."""
         return self.z[10 * i : 10 * i + 10]
+
+    def covariance(self, data_variance: float, prior_scales: np.ndarray) -> np.ndarray:
+        """(G_d' G_d / data_variance + diag(prior_scales)^-2)^-1, the covariance of z."""
+        return np.linalg.pinv(self.information / data_variance + np.diag(prior_scales**-2.0))
 
 
 def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 500) -> Solution:
@@ -260,8 +266,10 @@ def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 500) -> Solut
         mu /= MU_FACTOR
     z = w * s
     r = G @ z - g
-    covariance = np.linalg.pinv(G.T @ G)
-    return Solution(z, problem.standard(z), covariance, 0.5 * float(r @ r), steps, mu * barriers)
+    rows = problem.R.shape[0]
+    information = G[:rows].T @ G[:rows]
+    return Solution(z, problem.standard(z), information, 0.5 * float(r @ r), steps, mu * barriers)
+
 
 
 def _newton_step(hessian: np.ndarray, gradient: np.ndarray) -> np.ndarray | None:

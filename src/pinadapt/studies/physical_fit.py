@@ -271,7 +271,6 @@ def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 500) -> Solut
     return Solution(z, problem.standard(z), information, 0.5 * float(r @ r), steps, mu * barriers)
 
 
-
 def _newton_step(hessian: np.ndarray, gradient: np.ndarray) -> np.ndarray | None:
     """-H^-1 g, solved with H scaled to a unit diagonal; None when that system is singular
     in double precision (the barrier's curvature at a nearly active constraint).

@@ -96,7 +96,7 @@ def test_two_link_base_set_relates_to_the_papers_six_parameters(two_link, rng):
     np.testing.assert_allclose(values["joint2.Ixx"], pi[1], rtol=1e-3)  # pi2
     np.testing.assert_allclose(values["joint1.mcy + joint2.m"], pi[3] + pi[4], rtol=1e-9)
     np.testing.assert_allclose(values["joint2.mcy"], pi[5], rtol=1e-9)  # = pi3 / l1
-    assert values["joint1.mcz"] == values["joint2.mcz"] == 0.0
+    assert abs(values["joint1.mcz"]) < 1e-12 and abs(values["joint2.mcz"]) < 1e-12  # none
     # The paper's pi4 and pi5 share a column: it has 5 identifiable combinations, ours 6.
     assert np.linalg.matrix_rank(Wp) == 5 and base.rank == 6
 
@@ -242,3 +242,31 @@ def test_a_joint_declared_without_limits_is_sampled_over_a_turn():
     q = np.array([s[0] for s in random_states(revolute.model, 100, np.random.default_rng(4))])
     assert np.abs(q).max() > 2.5
     assert revolute.base_parameters().rank == continuous.base_parameters().rank == 6
+
+
+def test_small_real_couplings_are_kept_iiwa_with_rpy_1_5708(rng):
+    """pybullet's kuka_iiwa writes pi/2 as 1.5708: dependent columns couple to the others
+    by 1e-15 to 1e-11 (scaled), which a cut at 1e-9 dropped (the base regressor then missed
+    the full one by 5e-12 relative, and the names hid the couplings). Against an
+    independent rank (SVD) and fresh states, to 1e-13."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        robot = pinadapt.load_robot("tests/data/urdfs/pybullet/kuka_iiwa.urdf")
+    base = robot.base_parameters()
+    W = stacked_regressor(robot.dynamics_regressor, robot.model, 300, np.random.default_rng(9))
+    norms = np.linalg.norm(W, axis=0)
+    moving = norms > 1e-12 * norms.max()
+    singular = np.linalg.svd(W[:, moving] / norms[moving], compute_uv=False)
+    assert base.rank == int(np.sum(singular > 1e-10 * singular[0]))
+    small = (np.abs(base.beta) > 0) & (np.abs(base.beta) < 1e-9)
+    assert small.sum() > 50  # the couplings the old cut dropped are there
+    pi = robot.parameters()
+    worst = 0.0
+    for state in random_states(robot.model, 40, rng):
+        Y = robot.dynamics_regressor(*state)
+        full = Y @ pi
+        worst = max(worst, np.abs(Y[:, base.independent] @ base.base(pi) - full).max())
+        scale = np.abs(full).max()
+    assert worst < 1e-13 * scale

@@ -25,6 +25,9 @@ from .regressor import Regressor
 RANK_TOLERANCE = 1e-10
 #: A column whose norm is below this fraction of the largest column's is zero.
 ZERO_COLUMN = 1e-12
+#: :meth:`BaseParameters.names` shows a dependent parameter's coupling (scaled to unit
+#: columns) from this size on; smaller ones are kept in ``beta`` but not written out.
+NAMED_COUPLING = 1e-12
 
 
 class BaseParameters:
@@ -85,8 +88,12 @@ class BaseParameters:
             W[:, self.dependent] / scale[self.dependent],
         )[0]
         beta = beta_scaled * scale[self.dependent] / scale[self.independent][:, None]
-        beta[np.abs(beta_scaled) < 1e-9] = 0.0  # structural zeros, not round-off
+        # No cut: couplings of 1e-15 to 1e-11 (scaled) are real on arms whose URDF writes
+        # pi/2 as 1.5708 (pybullet's kuka_iiwa), and round-off is as small; zeroing below
+        # 1e-9, as before, reproduced the full regressor to 5e-12 instead of 6e-15 there.
         self.beta = beta
+        self._named = np.abs(beta_scaled) >= NAMED_COUPLING
+        self._column_scale = scale
         self.to_base = np.zeros((r, p))
         self.to_base[np.arange(r), self.independent] = 1.0
         self.to_base[:, self.dependent] = beta
@@ -133,17 +140,22 @@ class BaseParameters:
             return basis
         import scipy.linalg
 
-        inside = scipy.linalg.null_space(basis[within:])
+        # In unit-norm columns (dimensionless), so that round-off couplings of the last
+        # parameters to the first (1e-16 scaled) do not count as a constraint.
+        scaled = basis[within:] * self._column_scale[within:, None]
+        inside = scipy.linalg.null_space(scaled / np.abs(scaled).max(initial=1.0), rcond=1e-12)
         return np.vstack((basis[:within] @ inside, np.zeros((p - within, inside.shape[1]))))
 
     def names(self, digits: int = 4) -> list[str]:
-        """One readable name per base parameter: ``"j3.m + 0.425 j4.m + ..."``."""
+        """One readable name per base parameter: ``"j3.m + 0.425 j4.m + ..."`` (couplings
+        below :data:`NAMED_COUPLING`, scaled, left out of the name).
+        """
         names = []
         for row, column in enumerate(self.independent):
             terms = [self.standard_names[column]]
             for k, j in enumerate(self.dependent):
                 c = self.beta[row, k]
-                if c != 0.0:
+                if self._named[row, k]:
                     sign = "-" if c < 0 else "+"
                     factor = "" if np.isclose(abs(c), 1.0) else f"{abs(c):.{digits}g} "
                     terms.append(f"{sign} {factor}{self.standard_names[j]}")

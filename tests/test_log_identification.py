@@ -435,3 +435,13 @@ def test_prefixed_or_shortened_joint_names_are_matched_when_unambiguous(ur5, rng
     with pytest.warns(pinadapt.PinadaptWarning, match="joint1 -> panda_joint1"):
         matched = match(panda, log)
     assert matched.log.joints == tuple(f"panda_joint{i}" for i in range(1, 8))
+
+
+def test_a_fit_stopped_at_its_step_limit_is_kept_inside_the_set():
+    problem = random_problem(np.random.default_rng(11), consistent_truth=False)
+    full = solve(problem, np.array([0.3, 0.3]))
+    stopped = solve(problem, np.array([0.3, 0.3]), max_newton=3)
+    assert full.converged and not stopped.converged and stopped.newton == 3
+    assert stopped.cost > full.cost
+    for i in range(2):
+        assert smallest_eigenvalue(stopped.link(i)) > 0

@@ -109,6 +109,8 @@ def from_log(args: argparse.Namespace, given: dict) -> int:
         f"{summary['base_parameter_count']} base parameters, condition number "
         + ("inf" if condition is None else f"{condition:.4g}")
     )
+    if not summary["fit"]["converged"]:
+        print("the consistent fit stopped at its step limit: the model is consistent, not optimal")
     if summary["unidentified"]:
         print(f"not identified by the data (held near the URDF): {summary['unidentified']}")
     if summary["validation"]["rms_torque"] is not None:

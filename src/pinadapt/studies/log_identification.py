@@ -270,6 +270,8 @@ class LogIdentification:
                 "samples": len(self.fit),
                 "newton_steps": self.identified.solution.newton,
                 "duality_gap": self.identified.solution.gap,
+                "converged": self.identified.solution.converged
+                and self.exported.solution.converged,
             },
             "links": self.identified.link_values(self.links),
             "links_massless": self.massless,

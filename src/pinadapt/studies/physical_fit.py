@@ -161,7 +161,8 @@ class Solution:
         information: the data's G_d' G_d (the data rows of G), for the covariance of z:
             (G_d' G_d / c + S^-2)^-1 with c the variance of a data residual (1 when the
             rows are weighted by their inverse standard deviation) and S the prior scales.
-        cost: 1/2 ||G z - g||^2; newton: Newton steps taken; gap: final duality gap bound.
+        cost: 1/2 ||G z - g||^2; newton: Newton steps taken; gap: final duality gap bound;
+        converged: False when the step limit stopped it first.
 
     """
 
@@ -171,6 +172,7 @@ class Solution:
     cost: float
     newton: int
     gap: float
+    converged: bool = True
 
     def link(self, i: int) -> np.ndarray:
         """The parameters (10,) of link ``i``."""
@@ -181,12 +183,15 @@ class Solution:
         return np.linalg.pinv(self.information / data_variance + np.diag(prior_scales**-2.0))
 
 
-def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 500) -> Solution:
+def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 2000) -> Solution:
     """Solve the program of the module from the URDF's links (lifted inside the set when
     they are not) and ``x_start`` (raised to a positive value where bounded).
 
     Raises:
-        SimulationError: when Newton's method does not converge in ``max_newton`` steps.
+        SimulationError: when the start is not inside the set (a bug: it is lifted there).
+
+    After ``max_newton`` Newton steps the iterate reached is returned (inside the set, not
+    optimal to the gap asked for) with ``converged`` False.
 
     """
     G, g, s = problem.linear()
@@ -232,7 +237,8 @@ def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 500) -> Solut
         raise SimulationError("the identification's start point is not inside the set")
     factors: np.ndarray = start
     precise = True  # False once a Newton system is beyond double precision
-    while precise:
+    converged = True
+    while precise and converged:
         for _ in range(50):
             gradient = H_data @ w - b_data
             hessian = H_data.copy()
@@ -257,10 +263,9 @@ def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 500) -> Solut
             if accepted is None:
                 break
             w, factors = accepted
-            if steps > max_newton:
-                raise SimulationError(
-                    f"the consistent identification did not converge in {max_newton} Newton steps"
-                )
+            if steps >= max_newton:
+                converged = False
+                break
         if mu * barriers < GAP * (1.0 + 0.5 * float(np.sum(((G * s) @ w - g) ** 2))):
             break
         mu /= MU_FACTOR
@@ -268,7 +273,8 @@ def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 500) -> Solut
     r = G @ z - g
     rows = problem.R.shape[0]
     information = G[:rows].T @ G[:rows]
-    return Solution(z, problem.standard(z), information, 0.5 * float(r @ r), steps, mu * barriers)
+    cost = 0.5 * float(r @ r)
+    return Solution(z, problem.standard(z), information, cost, steps, mu * barriers, converged)
 
 
 def _newton_step(hessian: np.ndarray, gradient: np.ndarray) -> np.ndarray | None:

@@ -90,29 +90,43 @@ def test_no_module_imports_from_a_higher_layer():
     assert upward == []
 
 
-def test_module_level_imports_have_no_cycle():
-    graph = {
-        module_name(p): {t for t in imports(p, module_level_only=True) if t in KNOWN}
-        for p in SOURCES
-    }
+def cycles(graph: dict[str, set[str]]) -> list[str]:
+    """The import cycles of ``graph`` (module -> modules it imports), one trail each; a
+    package importing its own submodules is not a cycle.
+    """
     state: dict[str, int] = {}
-    cycles = []
+    found = []
 
     def walk(node, trail):
         state[node] = 1
-        for nxt in graph.get(node, ()):
+        for nxt in sorted(graph.get(node, ())):
             if nxt == node or nxt.startswith(node + "."):
-                continue  # a package importing its own submodules
+                continue
             if state.get(nxt) == 1:
-                cycles.append(" -> ".join([*trail, nxt]))
+                found.append(" -> ".join([*trail, nxt]))
             elif nxt not in state:
                 walk(nxt, [*trail, nxt])
         state[node] = 2
 
-    for node in graph:
+    for node in sorted(graph):
         if node not in state:
             walk(node, [node])
-    assert cycles == []
+    return found
+
+
+def test_no_import_cycle_even_through_imports_inside_functions():
+    graph = {module_name(p): {t for t in imports(p) if t in KNOWN} for p in SOURCES}
+    assert cycles(graph) == []
+
+
+def test_the_cycle_check_finds_a_planted_cycle():
+    graph = {module_name(p): {t for t in imports(p) if t in KNOWN} for p in SOURCES}
+    # plant.py importing its subclass's module, as make_plant once did inside a function
+    graph["pinadapt.sim.plant"] = graph["pinadapt.sim.plant"] | {"pinadapt.sim.mujoco_plant"}
+    found = cycles(graph)
+    assert found and any("pinadapt.sim.mujoco_plant -> pinadapt.sim.plant" in c for c in found)
+    # a package importing its own submodule is not one
+    assert cycles({"a": {"a.b"}, "a.b": set()}) == []
 
 
 def test_the_law_of_the_contributing_guide_works_as_written():

@@ -13,7 +13,8 @@ import pytest
 import pinadapt
 from helpers import chain_urdf
 from pinadapt.cli import main
-from pinadapt.sim.plant import Plant, make_plant
+from pinadapt.sim.plant import Plant
+from pinadapt.sim.plants import make_plant
 from pinadapt.studies.scenario import Scenario, simulate_scenario
 
 mujoco = pytest.importorskip("mujoco", reason="mujoco (extra mujoco) is not installed")

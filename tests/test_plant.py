@@ -14,7 +14,7 @@ from pinadapt import InputError, SimulationError
 from pinadapt.model.friction import JointFriction
 from pinadapt.sim import Payload, Plant, SineDisturbance
 from pinadapt.sim.metrics import MEASURES
-from pinadapt.sim.plant import make_plant
+from pinadapt.sim.plants import make_plant
 from pinadapt.studies.paper import PaperProtocol, simulate_paper_case
 
 
@@ -325,3 +325,25 @@ def test_make_plant_builds_each_kind_with_its_options(two_link):
     from pinadapt.sim.mujoco_plant import MujocoPlant
 
     assert isinstance(make_plant("mujoco", two_link), MujocoPlant)
+
+
+def test_a_new_engine_is_one_registered_class(two_link):
+    """A plant registered under a new name is built by make_plant and satisfies the
+    protocol the closed loop runs; both shipped engines do too."""
+    from pinadapt.sim.mujoco_plant import MujocoPlant
+    from pinadapt.sim.plants import PLANTS, PlantProtocol, register_plant
+
+    assert PLANTS["pinocchio"] is Plant and PLANTS["mujoco"] is MujocoPlant
+    try:
+
+        @register_plant("test-engine")
+        class Engine(Plant):
+            pass
+
+        plant = make_plant("test-engine", two_link, substeps=2)
+        assert type(plant) is Engine and isinstance(plant, PlantProtocol)
+        with pytest.raises(ValueError, match="already registered"):
+            register_plant("test-engine")(Engine)
+    finally:
+        PLANTS.pop("test-engine", None)
+    assert isinstance(Plant(two_link), PlantProtocol)

@@ -2,25 +2,31 @@
 trajectories, the closed loop, its Result and the measures of a run.
 """
 
+from . import mujoco_plant  # registers the engine "mujoco" (MuJoCo loads when used)
 from .closed_loop import MeasurementNoise, simulate
 from .metrics import MEASURES, summary
 from .perturbations import Payload, SineDisturbance
 from .plant import Plant
+from .plants import PLANTS, PlantProtocol, make_plant, register_plant
 from .result import Result
 from .trajectory import PolynomialTrajectory, SineExcitation, Trajectory, cubic, quintic
 
 __all__ = [
     "MEASURES",
     "MeasurementNoise",
+    "PLANTS",
     "Payload",
     "Plant",
+    "PlantProtocol",
     "PolynomialTrajectory",
     "Result",
     "SineDisturbance",
     "SineExcitation",
     "Trajectory",
     "cubic",
+    "make_plant",
     "quintic",
+    "register_plant",
     "simulate",
     "summary",
 ]

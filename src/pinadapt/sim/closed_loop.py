@@ -13,7 +13,7 @@ from ..errors import InputError, Interrupted, PinadaptError
 from ..validation import gain_to_json, noise_amplitude
 from ..validation import periods as count_periods
 from .consistency import diagnostics
-from .plant import Plant
+from .plants import PlantProtocol
 from .result import DIAGNOSTICS, SERIES, Result
 from .trajectory import Trajectory
 
@@ -41,7 +41,7 @@ class MeasurementNoise:
 
 
 def simulate(
-    plant: Plant,
+    plant: PlantProtocol,
     controller: AdaptiveController,
     trajectory: Trajectory,
     duration: float,
@@ -167,7 +167,7 @@ def _measure(robot, q, dq, noise: MeasurementNoise, rng):
     return q_meas, dq + rng.uniform(-noise.velocity, noise.velocity, robot.nv)
 
 
-def _describe(plant: Plant, controller: AdaptiveController, duration, dt, noise) -> dict:
+def _describe(plant: PlantProtocol, controller: AdaptiveController, duration, dt, noise) -> dict:
     return {
         "robot": controller.robot.name,
         "law": controller.law_name,

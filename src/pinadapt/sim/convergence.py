@@ -34,7 +34,7 @@ from ..errors import InputError
 from ..model.base_parameters import BaseParameters, BaseRegressor
 from ..model.filtered import filtered_series
 from ..model.robot import Robot
-from .plant import Plant
+from .plants import PlantProtocol
 from .result import Result
 
 #: Bandwidth [1/s] of the diagnostic filters a / (s + a).
@@ -169,7 +169,7 @@ def base_estimates(
     return base, np.hstack((pi_b, result.friction_estimate))
 
 
-def true_base_parameters(plant: Plant, base: BaseParameters, t: np.ndarray) -> np.ndarray:
+def true_base_parameters(plant: PlantProtocol, base: BaseParameters, t: np.ndarray) -> np.ndarray:
     """pi_b(t) (N, r) of the plant at each time t (N,) [s]: its own inertias, and with each
     payload from the time it joins (as :meth:`~pinadapt.sim.plant.Plant.robot_at`).
     """
@@ -182,7 +182,7 @@ def true_base_parameters(plant: Plant, base: BaseParameters, t: np.ndarray) -> n
 
 def run_convergence(
     result: Result,
-    plant: Plant,
+    plant: PlantProtocol,
     controller: AdaptiveController,
     bandwidth: float = BANDWIDTH,
     windows: int = WINDOWS,
@@ -217,7 +217,9 @@ def run_convergence(
     return convergence(chunks, t, estimates, truth if estimates is not None else None, window)
 
 
-def attach_convergence(result: Result, plant: Plant, controller: AdaptiveController) -> Result:
+def attach_convergence(
+    result: Result, plant: PlantProtocol, controller: AdaptiveController
+) -> Result:
     """Set the diagnostics of :func:`run_convergence` on ``result`` (its fields of the same
     names) and return it; a run stopped by Ctrl-C is left without them, and Ctrl-C while they
     are computed returns the run without them, stopped by it

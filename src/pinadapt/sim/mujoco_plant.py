@@ -47,6 +47,7 @@ from ..model.friction import JointFriction
 from ..model.robot import Robot
 from .perturbations import Payload
 from .plant import Plant
+from .plants import register_plant
 
 #: Largest relative difference between MuJoCo's and Pinocchio's M(q) and bias forces.
 MATCH_TOLERANCE = 1e-9
@@ -199,6 +200,7 @@ class _Layout:
         return q
 
 
+@register_plant("mujoco")
 class MujocoPlant(Plant):
     """The plant integrated by MuJoCo (see the module notes); arguments as :class:`Plant`.
 

@@ -22,12 +22,10 @@ from ..model.mimic import MimicMap
 from ..model.robot import Robot
 from ..validation import vector
 from .perturbations import Payload, SineDisturbance
+from .plants import register_plant
 
 #: Speed (sum of ``|dq_i|``) [rad/s or m/s] beyond which the plant is declared diverged.
 DIVERGED_SPEED = 1e4
-#: The engines a plant can run on: pinadapt's own (RK4 with Pinocchio's ABA) and MuJoCo
-#: (:class:`~pinadapt.sim.mujoco_plant.MujocoPlant`, extra ``mujoco``).
-PLANTS = ("pinocchio", "mujoco")
 
 #: The most RK4 sub-steps per control period. Stiffer friction than that (a decay rate above
 #: MAX_SUBSTEPS / dt) is refused before the run: the work of a period stays bounded.
@@ -38,8 +36,10 @@ MAX_SUBSTEPS = 1000
 CHATTER_NAMED = 1e-2 * DIVERGED_SPEED
 
 
+@register_plant("pinocchio")
 class Plant:
-    """The robot being controlled, integrated over each control period.
+    """The robot being controlled, integrated over each control period (the engine
+    ``pinocchio``: RK4 with Pinocchio's ABA).
 
     The exact-sign Coulomb friction is integrated explicitly: a joint held at rest by it
     chatters, its speed changing by up to h Fc_i (M^-1)_ii per RK4 step of h [s]. A period
@@ -419,17 +419,6 @@ class Plant:
         )
         weights = self._rk4_weights * h  # h/6 (1, 2, 2, 1)
         return pin.integrate(model, q, weights @ V), v + weights @ A
-
-
-def make_plant(kind: str, robot: Robot, **options) -> Plant:
-    """A plant of the given kind (one of :data:`PLANTS`); ``options`` as :class:`Plant`."""
-    if kind == "pinocchio":
-        return Plant(robot, **options)
-    if kind == "mujoco":
-        from .mujoco_plant import MujocoPlant
-
-        return MujocoPlant(robot, **options)
-    raise InputError(f"plant must be one of {list(PLANTS)}, got {kind!r}")
 
 
 def _singular(M: np.ndarray) -> bool:

@@ -25,7 +25,7 @@ from ..sim.convergence import attach_convergence
 from ..sim.limits import Excursion, fit_excursion
 from ..sim.margins import Margins, PlannedPath, design_scaling, sampled_margins
 from ..sim.perturbations import Payload, SineDisturbance
-from ..sim.plant import PLANTS, Plant, make_plant
+from ..sim.plants import PLANTS, PlantProtocol, make_plant
 from ..sim.result import Result
 from ..sim.trajectory import SineExcitation, Trajectory, quintic
 from ..validation import (
@@ -95,7 +95,7 @@ class Scenario:
     disturbance_frequency: float = setting(0.5, "frequency of the disturbance", "Hz")
     torque_limit: str | None = setting(None, "clip torques to the URDF efforts", choices=("urdf",))
     plant: str = setting(
-        "pinocchio", "the simulating engine (mujoco: extra mujoco)", choices=PLANTS
+        "pinocchio", "the simulating engine (mujoco: extra mujoco)", choices=tuple(PLANTS)
     )
 
     def __post_init__(self):
@@ -131,7 +131,7 @@ class ScenarioParts:
     """
 
     robot: Robot
-    plant: Plant
+    plant: PlantProtocol
     trajectory: Trajectory
     K: np.ndarray | InertiaScaledGain
     Lambda: np.ndarray

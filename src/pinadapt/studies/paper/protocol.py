@@ -20,7 +20,7 @@ from ...model.loading import load_robot
 from ...model.robot import Robot
 from ...sim.closed_loop import MeasurementNoise, simulate
 from ...sim.perturbations import Payload, SineDisturbance
-from ...sim.plant import PLANTS, make_plant
+from ...sim.plants import PLANTS, make_plant
 from ...sim.result import Result
 from ...sim.trajectory import cubic
 from ...validation import check_numbers, count, noise_amplitude, periods
@@ -57,7 +57,7 @@ class PaperProtocol:
     seed: int = setting(0, "noise seed")
     substeps: int = setting(1, "least RK4 steps per control period")
     plant: str = setting(
-        "pinocchio", "the simulating engine (mujoco: extra mujoco)", choices=PLANTS
+        "pinocchio", "the simulating engine (mujoco: extra mujoco)", choices=tuple(PLANTS)
     )
 
     def __post_init__(self):

@@ -2,7 +2,7 @@
 trajectories, the closed loop, its Result and the measures of a run.
 """
 
-from . import mujoco_plant  # registers the engine "mujoco" (MuJoCo loads when used)
+from . import mujoco_plant as mujoco_plant  # registers "mujoco" (MuJoCo loads when used)
 from .closed_loop import MeasurementNoise, simulate
 from .metrics import MEASURES, summary
 from .perturbations import Payload, SineDisturbance

@@ -19,37 +19,37 @@ SRC = ROOT / "src" / "pinadapt"
 # (file, original text, buggy text, test)
 CASES = [
     (
-        "controller.py",
+        "controller/adaptive.py",
         'make_law(chosen if adapt_friction else "none")',
         "make_law(chosen)",
         "tests/test_controller.py::test_no_friction_adaptation_keeps_beta",
     ),
     (
-        "controller.py",
+        "controller/adaptive.py",
         "chosen = friction_law if friction_law is not None else law",
         "chosen = law",
         "tests/test_controller.py::test_a_different_friction_law_runs_beside_the_parameter_law",
     ),
     (
-        "controller.py",
-        "self._A.dot(self._x, self._y)",
-        "self._A.dot(self._x)",
+        "controller/period.py",
+        "self.A.dot(self._x, self._y)",
+        "self.A.dot(self._x)",
         "tests/test_controller.py::test_full_gains_and_smooth_sign_over_several_steps",
     ),
     (
-        "controller.py",
+        "controller/period.py",
         "sign(dq_r, self.sign_width, out=self._Yx_sign)",
         "sign(dq_r, None, out=self._Yx_sign)",
         "tests/test_controller.py::test_full_gains_and_smooth_sign_over_several_steps",
     ),
     (
-        "controller.py",
+        "controller/adaptive.py",
         "if self.regressor.nv != nv:",
         "if False:",
         "tests/test_controller.py::test_default_law_describe_and_regressor_size_check",
     ),
     (
-        "controller.py",
+        "controller/adaptive.py",
         'law: str | EstimationLaw = "exponential",',
         'law: str | EstimationLaw = "slotine-li",',
         "tests/test_controller.py::test_default_law_describe_and_regressor_size_check",

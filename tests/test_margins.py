@@ -8,8 +8,8 @@ import pytest
 
 import pinadapt
 from pinadapt.controller import InertiaScaledGain
+from pinadapt.controller.margins import design_scaling, sampled_margins
 from pinadapt.laws import SlotineLiLaw
-from pinadapt.sim.margins import design_scaling, sampled_margins
 from pinadapt.studies.scenario import Scenario, simulate_scenario
 
 
@@ -172,7 +172,7 @@ def test_check_reports_the_margins_the_lowered_gains_and_fails_past_the_limit(ca
 
 
 def test_margins_hold_strictly_below_their_limits_and_advise_by_how_much():
-    from pinadapt.sim.margins import Margins
+    from pinadapt.controller.margins import Margins
 
     def margins(rho, mu):
         return Margins(rho, 1.5, "j2", "j2.m", mu, 0.5, "j1", 1e-3)

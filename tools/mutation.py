@@ -72,7 +72,8 @@ CORE = [
     "pinadapt/sim/plant.py",
     "pinadapt/sim/closed_loop.py",
     "pinadapt/sim/metrics.py",
-    "pinadapt/sim/margins.py",
+    "pinadapt/controller/margins.py",
+    "pinadapt/controller/design.py",
     "pinadapt/sim/convergence.py",
 ]
 TEST_FILES = [

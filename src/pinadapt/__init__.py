@@ -29,8 +29,9 @@ from .errors import (
 )
 
 if TYPE_CHECKING:
-    from .controller import AdaptiveController
+    from .controller import AdaptiveController, MotionSamples, design
     from .laws import EstimationLaw, ExponentialLaw, FixedLaw, SlotineLiLaw, make_law
+    from .logs import RobotLog, read_log, write_log
     from .model import JointFriction, Regressor, Robot, SlotineLiRegressor, load_robot, robot_names
     from .sim import (
         MeasurementNoise,
@@ -52,6 +53,11 @@ if TYPE_CHECKING:
 #: one line) does not wait for Pinocchio.
 _LAZY = {
     "AdaptiveController": ".controller",
+    "MotionSamples": ".controller",
+    "design": ".controller",
+    "RobotLog": ".logs",
+    "read_log": ".logs",
+    "write_log": ".logs",
     "EstimationLaw": ".laws",
     "ExponentialLaw": ".laws",
     "FixedLaw": ".laws",
@@ -82,6 +88,7 @@ _SUBPACKAGES = (
     "compiled",
     "controller",
     "laws",
+    "logs",
     "model",
     "output",
     "sim",
@@ -121,6 +128,7 @@ __all__ = [
     "MarginWarning",
     "MeasurementNoise",
     "MissingExtraError",
+    "MotionSamples",
     "Payload",
     "PhysicalConsistencyWarning",
     "PinadaptError",
@@ -130,6 +138,7 @@ __all__ = [
     "Regressor",
     "Result",
     "Robot",
+    "RobotLog",
     "Scenario",
     "SimulationError",
     "SimulationWarning",
@@ -142,10 +151,13 @@ __all__ = [
     "URDFWarning",
     "UnknownRobotError",
     "cubic",
+    "design",
     "load_robot",
     "make_law",
     "quintic",
+    "read_log",
     "robot_names",
     "simulate",
     "simulate_scenario",
+    "write_log",
 ]

@@ -27,8 +27,8 @@ def main(args: argparse.Namespace) -> int:
     """Print each law's margins, the joint and parameter that limit them, and the motion's
     fit into the joint limits; 1 when a margin is exceeded.
     """
+    from ..controller.margins import MU_LIMIT, RHO_LIMIT
     from ..model import load_robot
-    from ..sim.margins import MU_LIMIT, RHO_LIMIT
     from ..studies.scenario import build_controllers, build_scenario, scenario_margins
     from ..studies.settings import with_changes
 

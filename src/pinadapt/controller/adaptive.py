@@ -33,8 +33,9 @@ from ..model.filtered import FilteredRegressor
 from ..model.regressor import Regressor, SlotineLiRegressor
 from ..model.robot import Robot
 from ..validation import gain_matrix, positive_scalar, vector
+from .design import Designer, robot_motion
 from .diagnostics import checked_inputs, plain, why_not_finite
-from .gains import InertiaScaledGain, gain_text, mass_matrix
+from .gains import DESIGN_DT, K_BANDWIDTH, LAMBDA, InertiaScaledGain, gain_text, mass_matrix
 from .period import TorquePeriod
 
 
@@ -48,8 +49,9 @@ class AdaptiveController:
             ``pinadapt laws`` lists the registered names.
             The running law is :attr:`estimator`, over [pi_hat; beta_hat].
         K: gain on sigma [N m s/rad], positive definite: scalar, (nv,) or (nv, nv), or an
-            :class:`~.gains.InertiaScaledGain` (K(q) = k M(q), recomputed every period).
-        Lambda: sliding-surface gain [1/s], same forms.
+            :class:`~.gains.InertiaScaledGain` (K(q) = k M(q), recomputed every period);
+            default K(q) = :data:`~.gains.K_BANDWIDTH` M(q).
+        Lambda: sliding-surface gain [1/s], same forms; default :data:`~.gains.LAMBDA`.
         adapt_friction: estimate viscous + Coulomb friction (else beta_hat stays initial).
         friction_law: law for beta_hat; default a fresh copy of ``law``.
         regressor: the parametrisation, a :class:`~pinadapt.model.regressor.Regressor`:
@@ -59,8 +61,12 @@ class AdaptiveController:
         initial_friction: beta_hat(0) (2 nv,) = [Fv_11..Fv_nn, Fc_11..Fc_nn]; default 0.
         sign_width: None for the exact sgn in Yf, else a tanh width [rad/s].
         scaling: each parameter's own unit for laws with ``units="own"``
-            (:func:`pinadapt.sim.margins.design_scaling` makes one for a planned motion);
-            None: the laws' gains are in SI units.
+            (:func:`pinadapt.design` makes the controller with one for a planned motion);
+            None: the laws' gains are in SI units, but for a law that needs a scaling (the
+            physically consistent ones, :meth:`~pinadapt.laws.EstimationLaw.needs_scaling`):
+            its gains are then designed as :func:`pinadapt.design` does, on
+            :func:`~.design.robot_motion` (the robot alone) for a period of
+            :data:`~.gains.DESIGN_DT`.
         compiled: run each period as one C++ call (:mod:`pinadapt.compiled`): None (default)
             when the extension is installed and supports the regressor and the laws, True to
             require it (:class:`~pinadapt.errors.CompiledUnavailableError` otherwise), False
@@ -74,8 +80,8 @@ class AdaptiveController:
         robot: Robot,
         law: str | EstimationLaw = "exponential",
         *,
-        K,
-        Lambda,
+        K=None,
+        Lambda=None,
         adapt_friction: bool = True,
         friction_law: str | EstimationLaw | None = None,
         regressor: Regressor | None = None,
@@ -86,6 +92,23 @@ class AdaptiveController:
         compiled: bool | None = None,
     ):
         nv = robot.nv
+        K = InertiaScaledGain(K_BANDWIDTH) if K is None else K
+        Lambda = LAMBDA if Lambda is None else Lambda
+        if scaling is None and _needs_scaling(law, friction_law, adapt_friction):
+            motion = robot_motion(robot)
+            designer = Designer.on(type(self), robot, motion, motion.duration, DESIGN_DT, K, Lambda)
+            built = designer.controller(
+                law,
+                adapt_friction=adapt_friction,
+                friction_law=friction_law,
+                regressor=regressor,
+                initial_parameters=initial_parameters,
+                initial_friction=initial_friction,
+                sign_width=sign_width,
+                compiled=compiled,
+            )
+            self.__dict__.update(built.__dict__)
+            return
         self.robot = robot
         self.K_schedule = K if isinstance(K, InertiaScaledGain) else None
         self._data = robot.model.createData()
@@ -372,6 +395,14 @@ class AdaptiveController:
         if np.isfinite(tau).all():
             return err
         return SimulationError(why_not_finite(self._arithmetic, tau, dq, estimate), err.time)
+
+
+def _needs_scaling(
+    law: str | EstimationLaw, friction_law: str | EstimationLaw | None, adapt_friction: bool
+) -> bool:
+    """Whether the parameter law, or the friction law, needs a scaling to start."""
+    laws = [law] + ([friction_law] if adapt_friction and friction_law is not None else [])
+    return any(make_law(one).needs_scaling() for one in laws)
 
 
 def _quiet_context() -> contextvars.Context:

@@ -12,6 +12,14 @@ import pinocchio as pin
 from ..model.robot import Robot
 from ..validation import diagonal_of, positive_scalar
 
+#: The defaults of a controller built from the robot alone (and of the default scenario):
+#: K(q) = K_BANDWIDTH M(q) [1/s], Lambda [1/s], the design margin of unit gains in own
+#: units, and the control period [s] the gains of a law that needs a scaling are designed for.
+K_BANDWIDTH = 100.0
+LAMBDA = 20.0
+MARGIN = 0.2
+DESIGN_DT = 1e-3
+
 
 @dataclass(frozen=True)
 class InertiaScaledGain:

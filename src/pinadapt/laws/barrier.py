@@ -123,6 +123,10 @@ class BarrierLaw(EstimationLaw):
         self._weights = np.zeros(0)
         self._inverse_gain = np.zeros((0, 0))
 
+    def needs_scaling(self) -> bool:
+        """True: its estimate is per body, which the scaling's layout says."""
+        return True
+
     def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
         """Start from ``initial`` (n,); needs ``scaling.layout`` to know the bodies, and uses
         ``scaling.unidentifiable`` when given.

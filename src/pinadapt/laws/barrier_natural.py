@@ -128,6 +128,10 @@ class BarrierNaturalLaw(EstimationLaw):
         law._parts = None
         return law
 
+    def needs_scaling(self) -> bool:
+        """True: its estimate is per body, which the scaling's layout says."""
+        return True
+
     def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
         """Start each part from its share of ``initial`` (n,); needs ``scaling.layout``."""
         estimate, _ = checked_layout(self.name, initial, scaling)

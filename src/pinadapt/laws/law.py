@@ -86,7 +86,7 @@ class AdaptationScaling:
     With theta_i = scales_i theta'_i, a law run on theta' with gain ``gamma`` (dimensionless)
     times ``reference`` x ``weights_i`` is, back in SI units, the law with per-parameter gain
     gamma * :meth:`unit_gain`_i = gamma * reference * weights_i * scales_i^2.
-    :func:`pinadapt.sim.margins.design_scaling` chooses ``reference`` and ``weights`` from
+    :func:`pinadapt.controller.margins.design_scaling` chooses ``reference`` and ``weights`` from
     the sampled-loop margin of a planned motion. Bounded laws bound each parameter's change
     by its ``extents`` (the exponential law: + extents_i / 2).
 
@@ -98,7 +98,7 @@ class AdaptationScaling:
             parameter (a payload can land on any link); None: the scales.
         layout: which entries are bodies, armature and friction (None: unknown).
         weights: (n,) > 0, each parameter's gain multiple in its own unit, balancing how
-            fast the parameters adapt (:func:`~pinadapt.sim.margins.design_scaling`);
+            fast the parameters adapt (:func:`~pinadapt.controller.margins.design_scaling`);
             None: all 1.
         unidentifiable: a basis (n, k) of directions no torque sees (Y N = 0 at every
             state), for laws that use it (:meth:`EstimationLaw.uses_unidentifiable`; the
@@ -150,7 +150,7 @@ def checked_layout(
     if scaling is None or scaling.layout is None:
         raise InputError(
             f"the {law} law needs the parameter layout (which entries are bodies): "
-            "give the controller scaling=pinadapt.sim.margins.design_scaling(...)"
+            "give the controller a scaling (pinadapt.design(robot, law, motion) designs one)"
         )
     layout = scaling.layout
     if layout.size != estimate.size or scaling.scales.shape != estimate.shape:
@@ -244,10 +244,16 @@ class EstimationLaw(ABC):
         """
         return False
 
+    def needs_scaling(self) -> bool:
+        """Whether :meth:`reset` needs a scaling (the parameter layout, own units): a
+        controller given none then designs one from its robot alone.
+        """
+        return False
+
     def small_signal_gain(self) -> np.ndarray:
         """The gain G of the law linearised at its current state, d estimate = G u dt:
         (n, n), or (n,) for a diagonal one. The sampled-loop margins
-        (:mod:`pinadapt.sim.margins`) use it; a law that cannot say raises
+        (:mod:`pinadapt.controller.margins`) use it; a law that cannot say raises
         NotImplementedError.
         """
         raise NotImplementedError(f"{type(self).__name__} has no small-signal gain")

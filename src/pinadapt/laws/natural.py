@@ -116,6 +116,10 @@ class NaturalLaw(EstimationLaw):
         self._lower = self._initial = np.zeros(0)
         self._prior_factor = self._factor
 
+    def needs_scaling(self) -> bool:
+        """True: its estimate is per body, which the scaling's layout says."""
+        return True
+
     def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
         """Start from ``initial`` (n,); needs ``scaling.layout`` to know the bodies."""
         estimate, layout = checked_layout("natural", initial, scaling)

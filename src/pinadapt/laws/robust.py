@@ -81,6 +81,10 @@ class Modifier(EstimationLaw):
         """The base law's."""
         return self.base.uses_unidentifiable()
 
+    def needs_scaling(self) -> bool:
+        """The base law's."""
+        return self.base.needs_scaling()
+
     def design_multiple(self) -> float | None:
         """The base law's."""
         return self.base.design_multiple()

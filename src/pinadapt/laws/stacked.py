@@ -94,6 +94,10 @@ class StackedLaw(EstimationLaw):
         """Whether one of the laws does."""
         return any(law.uses_unidentifiable() for law in self.laws)
 
+    def needs_scaling(self) -> bool:
+        """Whether one of the laws does."""
+        return any(law.needs_scaling() for law in self.laws)
+
     def describe(self) -> str:
         """Each law's description, in order."""
         return " + ".join(law.describe() for law in self.laws)

@@ -11,11 +11,14 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from ..controller import AdaptiveController, InertiaScaledGain
+from ..controller.design import Designer
+from ..controller.gains import K_BANDWIDTH, LAMBDA, MARGIN
+from ..controller.margins import Margins, PlannedPath
 from ..errors import InputError, MarginWarning, SimulationWarning
 from ..laws import AdaptationScaling, EstimationLaw
 from ..model.friction import JointFriction
@@ -23,7 +26,6 @@ from ..model.robot import Robot
 from ..sim.closed_loop import MeasurementNoise, simulate
 from ..sim.convergence import attach_convergence
 from ..sim.limits import Excursion, fit_excursion
-from ..sim.margins import Margins, PlannedPath, design_scaling, sampled_margins
 from ..sim.perturbations import Payload, SineDisturbance
 from ..sim.plants import PLANTS, PlantProtocol, make_plant
 from ..sim.result import Result
@@ -62,7 +64,9 @@ class Scenario:
         0.5, "excursion per joint (excitation peak, quintic move)", "rad or m"
     )
     frequency: float = setting(0.25, "excitation base frequency", "Hz")
-    K_bandwidth: float = setting(100.0, "K(q) = K_bandwidth * M(q) when K is not given", "1/s")
+    K_bandwidth: float = setting(
+        K_BANDWIDTH, "K(q) = K_bandwidth * M(q) when K is not given", "1/s"
+    )
     K: object = setting(
         None,
         "constant gain K on sigma (default K_bandwidth M(q), scheduled)",
@@ -70,10 +74,10 @@ class Scenario:
         vector=True,
     )
     adaptation_margin: float = setting(
-        0.2,
+        MARGIN,
         "worst sampled adaptation margin rho_K that unit gains in own units are designed for",
     )
-    Lambda: object = setting(20.0, "sliding-surface gain Lambda", "1/s", vector=True)
+    Lambda: object = setting(LAMBDA, "sliding-surface gain Lambda", "1/s", vector=True)
     payload_mass: float | None = setting(None, "payload (default 20 % of the robot's mass)", "kg")
     payload_time: float | None = setting(None, "when the payload joins (default duration / 3)", "s")
     payload_link: str | None = setting(
@@ -141,6 +145,23 @@ class ScenarioParts:
     settings: dict
     design_path: PlannedPath | None = None
 
+    def designer(self) -> Designer:
+        """The design every law of the run shares (:class:`~pinadapt.controller.Designer`)."""
+        settings = self.settings
+        return Designer(
+            AdaptiveController,
+            self.robot,
+            self.trajectory,
+            settings["duration"],
+            settings["dt"],
+            self.K,
+            self.Lambda,
+            settings["adaptation_margin"],
+            self.path,
+            self.scaling,
+            self.design_path,
+        )
+
 
 def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
     """Derive every default of ``scenario`` for ``robot`` and build plant and trajectory.
@@ -202,24 +223,17 @@ def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
     except InputError as err:  # say which settings made the plant (they are not in the API's)
         raise InputError(_with_plant_settings(str(err), scenario)) from None
     trajectory, excursion = _trajectory(robot, scenario)
-    designer = AdaptiveController(robot, "none", K=K, Lambda=Lambda)
-    try:  # gains near the largest double overflow the margins' products: say so, no traceback
-        with np.errstate(over="raise", invalid="raise", divide="raise"):
-            path = PlannedPath.of(designer, trajectory, scenario.duration)
-            scaling = design_scaling(
-                designer,
-                trajectory,
-                scenario.duration,
-                scenario.dt,
-                scenario.adaptation_margin,
-                path=path,
-            )
-    except (np.linalg.LinAlgError, FloatingPointError):
-        raise InputError(
-            f"the sampled-loop margins of K = {scenario.K!r} (None: K_bandwidth M(q)), "
-            f"Lambda = {scenario.Lambda!r} cannot be computed: a gain this large or this small "
-            "leaves double precision"
-        ) from None
+    designer = Designer.on(
+        AdaptiveController,
+        robot,
+        trajectory,
+        scenario.duration,
+        scenario.dt,
+        K,
+        Lambda,
+        scenario.adaptation_margin,
+    )
+    scaling, path = designer.scaling, designer.path
     noise = None
     if scenario.noise_position > 0 or scenario.noise_velocity > 0:
         noise = MeasurementNoise(scenario.noise_position, scenario.noise_velocity, scenario.seed)
@@ -229,7 +243,7 @@ def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
         "excursion": excursion.amplitude.tolist(),
         "limits": list(excursion.notes) or "every joint moves as asked, inside its limits",
         "gain_reference": scaling.reference,
-        "lowered_gains": _lowered(designer, scaling),
+        "lowered_gains": _lowered(robot, scaling),
         "Lambda": gain_to_json(Lambda),
         "payload_mass": mass,
         "payload_time": payload_time,
@@ -261,11 +275,12 @@ def _with_plant_settings(message: str, scenario: Scenario) -> str:
     return f"{message} (with {', '.join(given)})" if given else message
 
 
-def _lowered(controller: AdaptiveController, scaling: AdaptationScaling) -> dict[str, float]:
+def _lowered(robot: Robot, scaling: AdaptationScaling) -> dict[str, float]:
     """{parameter name: weight} of the parameters whose own-unit gain the design lowered."""
     if scaling.weights is None:
         return {}
-    names = controller.parameter_names + controller.friction_names
+    joints = robot.joint_names
+    names = robot.parameter_names() + [f"{j}.Fv" for j in joints] + [f"{j}.Fc" for j in joints]
     return {names[i]: float(w) for i, w in enumerate(scaling.weights) if w < 1.0}
 
 
@@ -305,13 +320,10 @@ def build_controllers(
         controller_options: passed on to :class:`~pinadapt.controller.AdaptiveController`.
 
     """
-    controller_options.setdefault("scaling", parts.scaling)
+    designer = parts.designer()
     controllers = {}
     for label, law in laws.items() if isinstance(laws, Mapping) else ((None, law) for law in laws):
-        controller = AdaptiveController(
-            parts.robot, law, K=parts.K, Lambda=parts.Lambda, **controller_options
-        )
-        controller = _at_design_margin(controller, law, parts, controller_options)
+        controller = designer.controller(law, **controller_options)
         label = controller.law_name if label is None else label
         if label in controllers:
             raise InputError(f"the laws of a run must differ in name, {label!r} is given twice")
@@ -319,84 +331,14 @@ def build_controllers(
     return controllers
 
 
-def _at_design_margin(
-    controller: AdaptiveController, law: str | EstimationLaw, parts: ScenarioParts, options: dict
-) -> AdaptiveController:
-    """``controller``, or when its law's rho_K is not gamma x the design margin by
-    construction (:meth:`~pinadapt.laws.EstimationLaw.design_multiple`), the same law with
-    gamma_ref rescaled so that it is, on the scenario's planned motion (rho_K is linear in
-    gamma_ref). A law made of parts designed each on its own (``design_components``, e.g.
-    :class:`~pinadapt.laws.BarrierNaturalLaw`) first gets each part's factor.
-    """
-    multiple = controller.estimator.design_multiple()
-    if multiple is None or controller.scaling is None or not _same_path(controller, parts):
-        return controller
-    components = controller.estimator.design_components()
-    if components is not None:
-        factors = [
-            _margin_factor(
-                AdaptiveController(
-                    parts.robot, component, K=parts.K, Lambda=parts.Lambda, **options
-                ),
-                parts,
-                1.0,
-            )
-            or 1.0
-            for component in components
-        ]
-        law = controller.estimator.designed(factors)
-        controller = AdaptiveController(parts.robot, law, K=parts.K, Lambda=parts.Lambda, **options)
-    factor = _margin_factor(controller, parts, multiple)
-    if factor is None:
-        return controller
-    scaling = controller.scaling
-    assert scaling is not None  # checked above, the same for the designed law
-    options = options | {"scaling": replace(scaling, reference=scaling.reference * factor)}
-    return AdaptiveController(parts.robot, law, K=parts.K, Lambda=parts.Lambda, **options)
-
-
-def _margin_factor(
-    controller: AdaptiveController, parts: ScenarioParts, multiple: float
-) -> float | None:
-    """The factor on gamma_ref that puts ``controller``'s rho_K on the scenario's planned
-    motion at ``multiple`` x the design margin; None when it has no rho_K.
-    """
-    settings = parts.settings
-    path = parts.design_path or parts.path
-    rho = sampled_margins(
-        controller, parts.trajectory, settings["duration"], settings["dt"], path=path
-    ).rho_K
-    return multiple * settings["adaptation_margin"] / rho if rho else None
-
-
 def scenario_margins(
     controllers: Mapping[str, AdaptiveController], parts: ScenarioParts, scenario: Scenario
 ) -> dict[str, Margins]:
     """The sampled-loop margins of each controller along the scenario's planned motion
-    (the scenario's path where a controller has the scenario's regressor and sign).
+    (:meth:`~pinadapt.controller.Designer.margins`).
     """
-    designed = parts.path
-    return {
-        label: sampled_margins(
-            controller,
-            parts.trajectory,
-            scenario.duration,
-            scenario.dt,
-            path=designed if _same_path(controller, parts) else None,
-        )
-        for label, controller in controllers.items()
-    }
-
-
-def _same_path(controller: AdaptiveController, parts: ScenarioParts) -> bool:
-    """Whether the scenario's planned path holds for ``controller`` (built by
-    :func:`build_controllers`, so with the scenario's gains): the robot's own regressor and
-    the exact sign, as the path was computed with.
-    """
-    return (
-        controller.regressor is controller.robot.dynamics_regressor
-        and controller.sign_width is None
-    )
+    designer = parts.designer()
+    return {label: designer.margins(controller) for label, controller in controllers.items()}
 
 
 def simulate_scenario(

@@ -23,14 +23,72 @@ and cheap to check before a run.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from ..controller import AdaptiveController
 from ..errors import InputError
 from ..laws import AdaptationScaling
 from ..model.friction import sign
-from .trajectory import Trajectory
+from ..validation import positive_scalar
+
+if TYPE_CHECKING:
+    from .adaptive import AdaptiveController
+
+
+class Motion(Protocol):
+    """A planned motion: any object that samples (q (N, nq), dq, ddq (N, nv)) at times (N,)
+    [s], as every :class:`~pinadapt.sim.trajectory.Trajectory` does.
+    """
+
+    def sample(self, times) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """q, dq, ddq at ``times``."""
+        ...
+
+
+@dataclass(frozen=True)
+class MotionSamples:
+    """A planned motion given as samples, e.g. a robot program's own q_des(t).
+
+    Attributes:
+        t: times (N,) [s], increasing; q: configurations (N, nq); dq, ddq: (N, nv).
+
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+
+    def __post_init__(self):
+        t = np.asarray(self.t, dtype=float)
+        if t.ndim != 1 or t.size < 2 or not np.all(np.diff(t) > 0) or not np.isfinite(t).all():
+            raise InputError("a motion's times must be finite and increasing, at least 2")
+        for name in ("q", "dq", "ddq"):
+            x = np.asarray(getattr(self, name), dtype=float)
+            if x.ndim != 2 or len(x) != t.size or not np.isfinite(x).all():
+                raise InputError(
+                    f"the motion's {name} must be finite, one row per time ({t.size}), got "
+                    f"shape {x.shape}"
+                )
+
+    @property
+    def duration(self) -> float:
+        """The last time [s]."""
+        return float(self.t[-1])
+
+    def sample(self, times) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """q, dq, ddq at ``times`` (N,) [s], linearly interpolated between the samples (held
+        outside them).
+        """
+        times = np.asarray(times, dtype=float)
+
+        def at(x) -> np.ndarray:
+            x = np.asarray(x, dtype=float)
+            return np.column_stack([np.interp(times, self.t, x[:, j]) for j in range(x.shape[1])])
+
+        return at(self.q), at(self.dq), at(self.ddq)
+
 
 #: Largest adaptation margin rho_K that is stable (forward Euler of a first-order decay).
 RHO_LIMIT = 1.0
@@ -116,13 +174,15 @@ class PlannedPath:
     def of(
         cls,
         controller: AdaptiveController,
-        trajectory: Trajectory,
+        trajectory: Motion,
         duration: float,
         samples: int = 100,
     ) -> PlannedPath:
-        """The path of ``trajectory`` over ``duration`` [s] at ``samples`` instants, for the
+        """The path of ``trajectory`` (a :class:`Motion`: a trajectory or
+        :class:`MotionSamples`) over ``duration`` [s] at ``samples`` instants, for the
         regressor and gains of ``controller``.
         """
+        positive_scalar(duration, "duration")
         times = np.linspace(0.0, duration, samples)
         factors, mu = [], []
         for q, dq, ddq in zip(*trajectory.sample(times), strict=True):
@@ -155,7 +215,7 @@ def _adaptation(root: np.ndarray, A: np.ndarray, gain: np.ndarray):
 
 def sampled_margins(
     controller: AdaptiveController,
-    trajectory: Trajectory,
+    trajectory: Motion,
     duration: float,
     dt: float,
     samples: int = 100,
@@ -190,7 +250,7 @@ def sampled_margins(
 
 def design_scaling(
     controller: AdaptiveController,
-    trajectory: Trajectory,
+    trajectory: Motion,
     duration: float,
     dt: float,
     margin: float,

@@ -60,12 +60,17 @@ def run(
     timeout: float = TIMEOUT,
     interrupt_after: float | None = None,
     interrupt_cpu: float | None = None,
+    interrupt_on: str | None = None,
+    interrupt_signal: int = signal.SIGINT,
 ) -> dict:
     """Run ``argv`` in its own process group; with ``interrupt_after`` [s] of wall time, or
-    ``interrupt_cpu`` [s] of the command's own CPU time (independent of the machine's load),
-    send Ctrl-C (SIGINT to the group) then. Returns rc, timed_out, stdout, stderr,
-    after_sigint [s].
+    ``interrupt_cpu`` [s] of the command's own CPU time, or 0.5 s after the command printed
+    ``interrupt_on`` on stderr (a point it announces: independent of the machine's load),
+    send ``interrupt_signal`` (Ctrl-C's SIGINT) to the group then. Returns rc, timed_out,
+    stdout, stderr, after_sigint [s].
     """
+    if interrupt_on is not None:
+        return _run_until_announced(argv, cwd, timeout, interrupt_on, interrupt_signal)
     env = dict(os.environ, MPLBACKEND="Agg", PYTHONUNBUFFERED="1")
     proc = subprocess.Popen(
         argv,
@@ -109,6 +114,62 @@ def run(
         timed_out=timed_out,
         stdout=out.decode(errors="replace"),
         stderr=err.decode(errors="replace"),
+        after_sigint=None if sent is None else time.monotonic() - sent,
+    )
+
+
+def _run_until_announced(argv, cwd, timeout: float, announced: str, signum: int) -> dict:
+    """:func:`run` with the signal sent 0.5 s after ``announced`` appears on stderr."""
+    import threading
+
+    env = dict(os.environ, MPLBACKEND="Agg", PYTHONUNBUFFERED="1")
+    proc = subprocess.Popen(
+        argv,
+        cwd=cwd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        stdin=subprocess.DEVNULL,
+        env=env,
+        preexec_fn=_limits,
+        start_new_session=True,
+    )
+    lines: list[bytes] = []
+    seen = threading.Event()
+
+    def read() -> None:
+        for line in proc.stderr:
+            lines.append(line)
+            if announced.encode() in line:
+                seen.set()
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    sent = None
+    deadline = time.monotonic() + timeout
+    try:
+        if seen.wait(timeout):
+            time.sleep(0.5)
+            if proc.poll() is None:
+                os.killpg(proc.pid, signum)
+                sent = time.monotonic()
+        out = proc.stdout.read() if proc.stdout else b""
+        proc.wait(timeout=max(1.0, deadline - time.monotonic()))
+        timed_out = False
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+        out, timed_out = b"", True
+    finally:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+    reader.join(timeout=5)
+    return dict(
+        rc=proc.returncode,
+        timed_out=timed_out,
+        stdout=out.decode(errors="replace"),
+        stderr=b"".join(lines).decode(errors="replace"),
         after_sigint=None if sent is None else time.monotonic() - sent,
     )
 

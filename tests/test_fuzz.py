@@ -342,13 +342,11 @@ INTERRUPTS = [
     # 400 s per law: each law left would take tens of seconds even compiled, so a command that
     # goes on with the other laws fails the bound below; within it, the finished samples of
     # the interrupted law are written (a few seconds on a busy first run).
-    # The trigger: (wall seconds, None) or (None, CPU seconds of the command itself).
-    # The first law starts after about 2.5 CPU s here (imports 1.2 s, the 400 s trajectory
-    # 1.2 s); at 8 s the Ctrl-C lands in its periods or in the diagnostics after them (its
-    # consistency and convergence diagnostics, then its files, take a few seconds: a Ctrl-C
-    # there once lost the finished law, which failed this test in CI).
+    # The trigger: a line the command prints on stderr (the Ctrl-C goes 0.5 s after it, at
+    # any load), or (wall seconds, None), or (None, CPU seconds of the command itself). A
+    # fixed CPU time once landed before the first law started on a loaded machine (CI).
     ("run, 3 laws", ["run", "--robot", "two_link", *LAWS3, "--duration", "400", "--out", "o",
-                     "--no-figures"], (None, 8.0), "o/metrics.json"),  # its own CPU: any load
+                     "--no-figures"], "running law", "o/metrics.json"),  # when it says so
 ]  # fmt: skip
 if LONG:
     # Sweeps of 16 runs of 40 s (about 2.5 s each compiled): the Ctrl-C lands mid-sweep.
@@ -366,15 +364,20 @@ if LONG:
 def test_ctrl_c_stops_the_command_keeps_finished_results_one_line(
     tmp_path, label, args, after, kept
 ):
-    wall, cpu = after
     command = pinadapt_command() + args
-    result = run(command, tmp_path, timeout=90, interrupt_after=wall, interrupt_cpu=cpu)
+    if isinstance(after, str):  # a line the command prints: sent at that point, at any load
+        result = run(command, tmp_path, timeout=90, interrupt_on=after)
+    else:
+        wall, cpu = after
+        result = run(command, tmp_path, timeout=90, interrupt_after=wall, interrupt_cpu=cpu)
     assert result["after_sigint"] is not None, f"{label}: finished before Ctrl-C"
     assert not result["timed_out"], f"{label}: still running after Ctrl-C"
     assert result["after_sigint"] < 15, f"{label}: went on {result['after_sigint']:.1f} s"
     assert result["rc"] == 130, f"{label}: exit {result['rc']}"
     lines = [line for line in result["stderr"].splitlines() if line.strip()]
-    lines = [line for line in lines if not line.startswith("pinadapt: warning")]
+    lines = [
+        line for line in lines if not line.startswith(("pinadapt: warning", "pinadapt: running"))
+    ]
     assert len(lines) == 1 and lines[0].startswith("pinadapt: interrupted"), result["stderr"]
     assert (tmp_path / kept).exists(), f"{label}: {kept} (finished work) not written"
     if kept.endswith(".json"):

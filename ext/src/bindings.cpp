@@ -117,6 +117,7 @@ BOOST_PYTHON_MODULE(_period) {
            "Y (nv, 10 per body) of the period's regressor, without the armature columns.")
       .def("estimate", &estimate)
       .def("exponential_state", &Period::exponential_state)
+      .def("restore", &Period::restore, (bp::arg("self"), "theta", "z", "time"))
       .add_property("time", &Period::time);
 
   bp::class_<Rk4Plant, boost::noncopyable>(

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
@@ -120,6 +121,16 @@ void Period::reset() {
   for (Segment& s : segments_)
     if (s.kind == Segment::Exponential) s.z.setZero();
   time_ = 0.0;
+}
+
+void Period::restore(const Eigen::Ref<const Vector>& theta, const Eigen::Ref<const Vector>& z,
+                     double time) {
+  if (theta.size() != n_ || z.size() != n_)
+    throw std::invalid_argument("restore: theta and z must have the estimate's size");
+  theta_ = theta;
+  for (Segment& s : segments_)
+    if (s.kind == Segment::Exponential) s.z = z.segment(s.start, s.size);
+  time_ = time;
 }
 
 Vector Period::exponential_state() const {

@@ -86,6 +86,9 @@ class Period {
   const Vector& estimate() const { return theta_; }
   // The exponential segments' state z = -g s / (2c) (0 elsewhere).
   Vector exponential_state() const;
+  // Put back a state read with estimate(), exponential_state() and time() (a restart).
+  void restore(const Eigen::Ref<const Vector>& theta, const Eigen::Ref<const Vector>& z,
+               double time);
   double time() const { return time_; }
   bool covered() const;  // whether the segments cover theta exactly once
 

@@ -4,12 +4,16 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from ..errors import InputError, Interrupted
 from ..studies.scenario import Scenario
 from ..validation import output_folder
 from .options import add_law_arguments, add_settings, given_settings, laws_from
+
+#: Runs of at least this many simulated seconds say on stderr as each law starts.
+ANNOUNCED_DURATION = 10.0
 
 #: Settings printed before the table.
 SHOWN = (
@@ -78,7 +82,14 @@ def main(args: argparse.Namespace) -> int:
     laws = laws_from(args, default="exponential")
     robot = load_robot(args.robot)
     run = simulate_drift if args.drift else simulate_scenario
-    results, settings = run(robot, laws, scenario, adapt_friction=not args.no_friction_adaptation)
+
+    def announce(label: str) -> None:  # a run long enough to wait for says where it is
+        if scenario.duration >= ANNOUNCED_DURATION:
+            print(f"pinadapt: running law {label} ({scenario.duration:g} s)", file=sys.stderr)
+
+    results, settings = run(
+        robot, laws, scenario, announce, adapt_friction=not args.no_friction_adaptation
+    )
     metrics = {name: result.metrics() for name, result in results.items()}
     shown = {k: settings[k] for k in SHOWN}
     print(f"{robot!r}: {json.dumps(shown)}")

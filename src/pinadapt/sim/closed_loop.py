@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -48,11 +49,13 @@ def simulate(
     dt: float = 1e-3,
     noise: MeasurementNoise | None = None,
     initial_state: tuple | None = None,
+    on_start: Callable[[], None] | None = None,
 ) -> Result:
     """Run the closed loop for ``duration`` [s] with control period ``dt`` [s].
 
     The plant starts at rest on the trajectory (or at ``initial_state`` = (q, dq)); the
     controller restarts from its initial estimates. Samples are taken at t = 0, dt, ..., T.
+    ``on_start()`` is called as the first period starts (everything before is preparation).
     If a step fails (estimator overflow, plant divergence, Ctrl-C), the Result keeps the
     samples computed so far and says when and why it stopped (``interrupted`` for Ctrl-C).
 
@@ -102,6 +105,8 @@ def simulate(
     model = robot.model
     limited = plant.torque_limit is not None
     done, failure = rows, None
+    if on_start is not None:
+        on_start()
     for k in range(rows):
         t = k * dt
         try:

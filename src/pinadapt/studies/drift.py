@@ -11,7 +11,7 @@ user running both would have), not designed on this poor motion, which would rai
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
 
 from ..laws import EstimationLaw
@@ -36,6 +36,7 @@ def simulate_drift(
     robot: Robot,
     laws: Sequence[str | EstimationLaw] | Mapping[str, str | EstimationLaw],
     scenario: Scenario = DRIFT,
+    on_start: Callable[[str], None] | None = None,
     **controller_options,
 ) -> tuple[dict[str, Result], dict]:
     """Run ``scenario`` (default :data:`DRIFT`) once per law, the adaptation gains designed
@@ -58,4 +59,4 @@ def simulate_drift(
     parts.scaling, parts.design_path = designed.scaling, designed.path
     parts.settings["gain_reference"] = parts.scaling.reference
     parts.settings["gains_designed_on"] = "the default scenario's motion"
-    return simulate_parts(parts, laws, scenario, **controller_options)
+    return simulate_parts(parts, laws, scenario, on_start, **controller_options)

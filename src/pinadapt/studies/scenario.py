@@ -10,8 +10,9 @@ same defaults suit a 2-link arm and a 7-DOF one.
 from __future__ import annotations
 
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
+from functools import partial
 
 import numpy as np
 
@@ -345,6 +346,7 @@ def simulate_scenario(
     robot: Robot,
     laws: Sequence[str | EstimationLaw] | Mapping[str, str | EstimationLaw],
     scenario: Scenario | None = None,
+    on_start: Callable[[str], None] | None = None,
     **controller_options,
 ) -> tuple[dict[str, Result], dict]:
     """Simulate ``scenario`` once per law on the same plant; warn
@@ -353,6 +355,7 @@ def simulate_scenario(
 
     Args:
         laws: see :func:`build_controllers`.
+        on_start: called with each law's label as it starts its periods.
         controller_options: passed on to :class:`~pinadapt.controller.AdaptiveController`.
 
     Returns:
@@ -364,17 +367,20 @@ def simulate_scenario(
 
     """
     scenario = scenario or Scenario()
-    return simulate_parts(build_scenario(robot, scenario), laws, scenario, **controller_options)
+    parts = build_scenario(robot, scenario)
+    return simulate_parts(parts, laws, scenario, on_start, **controller_options)
 
 
 def simulate_parts(
     parts: ScenarioParts,
     laws: Sequence[str | EstimationLaw] | Mapping[str, str | EstimationLaw],
     scenario: Scenario,
+    on_start: Callable[[str], None] | None = None,
     **controller_options,
 ) -> tuple[dict[str, Result], dict]:
     """Run ``scenario`` made concrete as ``parts`` once per law (warning first where a
-    margin is exceeded), as :func:`simulate_scenario` does after :func:`build_scenario`.
+    margin is exceeded), as :func:`simulate_scenario` does after :func:`build_scenario`;
+    ``on_start(label)`` is called as each law starts its periods.
     """
     controllers = build_controllers(laws, parts, **controller_options)
     margins = scenario_margins(controllers, parts, scenario)
@@ -392,6 +398,7 @@ def simulate_parts(
                 scenario.duration,
                 scenario.dt,
                 parts.noise,
+                on_start=None if on_start is None else partial(on_start, label),
             ),
             parts.plant,
             controller,

@@ -17,6 +17,8 @@ from .errors import (
     InputError,
     Interrupted,
     MarginWarning,
+    MeasurementError,
+    MeasurementWarning,
     MissingExtraError,
     PhysicalConsistencyWarning,
     PinadaptError,
@@ -29,7 +31,7 @@ from .errors import (
 )
 
 if TYPE_CHECKING:
-    from .controller import AdaptiveController, MotionSamples, design
+    from .controller import AdaptiveController, MeasurementGuard, MotionSamples, design
     from .laws import EstimationLaw, ExponentialLaw, FixedLaw, SlotineLiLaw, make_law
     from .logs import RobotLog, read_log, write_log
     from .model import JointFriction, Regressor, Robot, SlotineLiRegressor, load_robot, robot_names
@@ -54,6 +56,7 @@ if TYPE_CHECKING:
 _LAZY = {
     "AdaptiveController": ".controller",
     "MotionSamples": ".controller",
+    "MeasurementGuard": ".controller",
     "design": ".controller",
     "RobotLog": ".logs",
     "read_log": ".logs",
@@ -126,7 +129,10 @@ __all__ = [
     "Interrupted",
     "JointFriction",
     "MarginWarning",
+    "MeasurementError",
+    "MeasurementGuard",
     "MeasurementNoise",
+    "MeasurementWarning",
     "MissingExtraError",
     "MotionSamples",
     "Payload",

@@ -156,6 +156,19 @@ def write_back(law: EstimationLaw, theta: np.ndarray, z: np.ndarray) -> None:
     law._publish(np.array(theta, dtype=float))
 
 
+def exponential_state(law: EstimationLaw, size: int) -> np.ndarray:
+    """The z (size,) of ``law``'s exponential elements (0 elsewhere), as the compiled
+    period keeps it: what :func:`write_back` puts into the law, read back out.
+    """
+    z = np.zeros(size)
+    if type(law) is StackedLaw:
+        for sub, part in zip(law.laws, law.slices, strict=True):
+            z[part] = exponential_state(sub, part.stop - part.start)
+    elif isinstance(law, ExponentialLaw):
+        z[:] = law._z
+    return z
+
+
 def make_rk4(
     models: list[pin.Model],
     viscous: np.ndarray,

@@ -127,6 +127,22 @@ class EstimatorOverflowError(SimulationError):
         return EstimatorOverflowError(parameter, self.integral, time, self.limit, self.dt)
 
 
+class MeasurementError(PinadaptError, RuntimeError):
+    """A control period whose measurement the controller's guard refused (a period that is
+    not positive or far from the nominal one, a non-finite state, a jump).
+
+    Attributes:
+        reason: what was wrong, in words.
+        time: controller time [s] of the period.
+
+    """
+
+    def __init__(self, reason: str, time: float):
+        self.reason = reason
+        self.time = time
+        super().__init__(f"t = {time:.6g} s: measurement refused: {reason}")
+
+
 class EngineMismatchError(PinadaptError, RuntimeError):
     """Another physics engine's model of the robot disagrees with Pinocchio's; the message
     names the joint or body and the quantity (mass matrix, bias forces).
@@ -178,6 +194,10 @@ class CompiledUnavailableWarning(PinadaptWarning):
 
 class MarginWarning(PinadaptWarning):
     """A sampled-loop margin of the chosen gains is exceeded along the planned motion."""
+
+
+class MeasurementWarning(PinadaptWarning):
+    """A control period whose measurement the guard refused, answered as its policy says."""
 
 
 class SimulationWarning(PinadaptWarning):

@@ -1,7 +1,9 @@
 """The controller layer: :class:`AdaptiveController` (the only place where a regressor and a
 law meet), its gains (:mod:`.gains`), the Python period's arithmetic (:mod:`.period`), its
 input checks and diagnoses (:mod:`.diagnostics`), the sampled-loop margins of a planned
-motion (:mod:`.margins`) and the design of its adaptation gains for one (:mod:`.design`).
+motion (:mod:`.margins`) and the design of its adaptation gains for one (:mod:`.design`),
+its safety on hardware (:mod:`.safety`: torque limits, the measurement guard) and its
+state on disk (:mod:`.state`).
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from .design import Design, Designer, robot_motion
 from .design import design as _design
 from .gains import InertiaScaledGain
 from .margins import Margins, MotionSamples
+from .safety import MeasurementGuard
 
 
 def design(robot, law, motion=None, dt: float = 1e-3, **options) -> Design:
@@ -29,6 +32,7 @@ __all__ = [
     "Designer",
     "InertiaScaledGain",
     "Margins",
+    "MeasurementGuard",
     "MotionSamples",
     "design",
     "robot_motion",

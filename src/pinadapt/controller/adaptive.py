@@ -22,25 +22,48 @@ import contextvars
 import copy
 import dataclasses
 import math
+import warnings
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from ..compiled import choose, make_period, unavailable_reason, warn_unavailable, write_back
-from ..errors import CompiledUnavailableError, EstimatorOverflowError, InputError, SimulationError
+from ..compiled import (
+    choose,
+    exponential_state,
+    make_period,
+    unavailable_reason,
+    warn_unavailable,
+    write_back,
+)
+from ..errors import (
+    CompiledUnavailableError,
+    EstimatorOverflowError,
+    InputError,
+    MeasurementError,
+    MeasurementWarning,
+    SimulationError,
+)
 from ..laws import AdaptationScaling, EstimationLaw, ParameterLayout, make_law, stack
 from ..model.base_parameters import BaseParameters
 from ..model.filtered import FilteredRegressor
 from ..model.regressor import Regressor, SlotineLiRegressor
 from ..model.robot import Robot
 from ..validation import gain_matrix, positive_scalar, vector
+from . import state
 from .design import Designer, robot_motion
 from .diagnostics import checked_inputs, plain, why_not_finite
 from .gains import DESIGN_DT, K_BANDWIDTH, LAMBDA, InertiaScaledGain, gain_text, mass_matrix
 from .period import TorquePeriod
+from .safety import MeasurementGuard
 
 
 class AdaptiveController:
     """One control period at a time, for any plant: it never reads the plant.
+
+    A controller can be frozen (:attr:`adapting` False: the torque of the current estimate,
+    no adaptation), returned to its initial estimate (:meth:`reset_estimate`), and saved
+    and loaded with its whole state (:meth:`save`, :meth:`load`).
 
     Args:
         robot: the controller's model of the robot (kinematics and nominal parameters).
@@ -72,6 +95,11 @@ class AdaptiveController:
             require it (:class:`~pinadapt.errors.CompiledUnavailableError` otherwise), False
             for the Python period; None defers to ``pinadapt.compiled.default`` (environment
             variable PINADAPT_COMPILED=0/1). :attr:`compiled` tells which one runs.
+        torque_limit: None, ``"urdf"`` (the URDF's effort limits) or (nv,) [N m or N]: the
+            command is clipped, and a clipped joint's sigma is left out of the adaptation
+            (anti-windup, :mod:`.safety`); runs the Python period.
+        guard: a :class:`~.safety.MeasurementGuard`: every period's dt and state are checked
+            first, a refused one answered by its policy without touching the estimate.
 
     """
 
@@ -90,6 +118,8 @@ class AdaptiveController:
         sign_width: float | None = None,
         scaling: AdaptationScaling | None = None,
         compiled: bool | None = None,
+        torque_limit=None,
+        guard: MeasurementGuard | None = None,
     ):
         nv = robot.nv
         K = InertiaScaledGain(K_BANDWIDTH) if K is None else K
@@ -106,6 +136,8 @@ class AdaptiveController:
                 initial_friction=initial_friction,
                 sign_width=sign_width,
                 compiled=compiled,
+                torque_limit=torque_limit,
+                guard=guard,
             )
             self.__dict__.update(built.__dict__)
             return
@@ -176,10 +208,22 @@ class AdaptiveController:
         ):
             scaling = dataclasses.replace(scaling, unidentifiable=self.unidentifiable())
         self.scaling = scaling
-        self._period = None
+        self._limit = _torque_limit(robot, torque_limit)
+        if guard is not None and not isinstance(guard, MeasurementGuard):
+            raise InputError(f"guard must be a MeasurementGuard, got {type(guard).__name__}")
+        self.guard = guard
+        self._adapting = True
+        self._last_q: np.ndarray | None = None
+        self._last_tau = np.zeros(nv)
+        self._refused = 0
+        self._period: Any = None  # the compiled period (a C++ object), or None
         self._time = 0.0
         self.reset()
         compiled = choose(compiled)
+        if self._limit is not None:
+            if compiled:
+                raise CompiledUnavailableError("a torque limit runs in the Python period")
+            compiled = False
         if compiled is not False:
             self._period, reason = make_period(self)
             if self._period is None and compiled:
@@ -188,11 +232,37 @@ class AdaptiveController:
                 warn_unavailable()
 
     def __getstate__(self) -> dict:
-        return {k: v for k, v in self.__dict__.items() if k != "_quiet"}
+        """The controller's state for copy and pickle: the compiled period (a C++ object)
+        is left out, its state written back into the Python law, and made again on load.
+        """
+        compiled_time = None
+        if self._period is not None:
+            compiled_time = self.time
+            self.estimator  # noqa: B018 - brings the Python law up to date
+        skipped = ("_quiet", "_period")
+        state = {k: v for k, v in self.__dict__.items() if k not in skipped}
+        state["_compiled_time"] = compiled_time
+        return state
 
     def __setstate__(self, state: dict) -> None:
+        compiled_time = state.pop("_compiled_time", None)
         self.__dict__.update(state)
         self._quiet = _quiet_context()
+        self._period = None
+        if compiled_time is None:
+            return
+        running = self._estimator
+        self._estimator = copy.deepcopy(running)  # at its reset, the period's origin
+        initial = np.concatenate((self._initial_parameters, self._initial_friction))
+        self._estimator.reset(initial, self.scaling)
+        period, _ = make_period(self)
+        self._estimator = running
+        if period is None:  # the extension is gone: the Python period goes on from here
+            self._time = compiled_time
+            return
+        estimate = np.array(running.estimate)
+        period.restore(estimate, exponential_state(running, estimate.size), compiled_time)
+        self._period = period
 
     @property
     def compiled(self) -> bool:
@@ -202,14 +272,18 @@ class AdaptiveController:
     @property
     def time(self) -> float:
         """Controller time [s]: the sum of the dt of the periods run since :meth:`reset`."""
-        return self._period.time if self._period is not None else self._time
+        return self._period.time if self._compiled_runs() else self._time
+
+    def _compiled_runs(self) -> bool:
+        """Whether this period runs compiled (not while frozen)."""
+        return self._period is not None and self._adapting
 
     @property
     def estimator(self) -> EstimationLaw:
         """The running law over [pi_hat; beta_hat] (with the compiled period, its state is
         brought up to date when read).
         """
-        if self._period is not None:
+        if self._compiled_runs():
             write_back(self._estimator, self._period.estimate(), self._period.exponential_state())
         return self._estimator
 
@@ -219,11 +293,57 @@ class AdaptiveController:
         self._estimator.reset(initial, self.scaling)
         self._checks_estimate = not self._estimator.finite_estimates
         self._time = 0.0
+        self._last_q = None
         if self._period is not None:
             self._period.reset()
         if self.prediction is not None:
             self.prediction.reset()
             self._torque = np.zeros(self.robot.nv)
+
+    def reset_estimate(self) -> None:
+        """Back to the initial estimates (the prior), keeping the time and the filters."""
+        time = self.time
+        initial = np.concatenate((self._initial_parameters, self._initial_friction))
+        self._estimator.reset(initial, self.scaling)
+        if self._period is not None:
+            estimate = np.array(self._estimator.estimate)
+            self._period.restore(estimate, np.zeros(estimate.size), time)
+
+    @property
+    def adapting(self) -> bool:
+        """Whether the estimates adapt; set False to freeze them (the torque is then the
+        current estimate's, on the Python period), True to go on.
+        """
+        return self._adapting
+
+    @adapting.setter
+    def adapting(self, value: bool) -> None:
+        value = bool(value)
+        if value == self._adapting:
+            return
+        if self._period is not None:
+            if not value:  # the Python period runs while frozen: bring it up to date
+                self._time = self._period.time
+                self.estimator  # noqa: B018 - writes the compiled state back
+            else:
+                estimate = np.array(self._estimator.estimate)
+                z = exponential_state(self._estimator, estimate.size)
+                self._period.restore(estimate, z, self._time)
+        self._adapting = value
+
+    def save(self, path) -> Path:
+        """Write the whole state (estimate, the law's internal state, gains, filters, time)
+        to ``path`` (.npz), with the robot's fingerprint (:mod:`.state`).
+        """
+        return state.save(self, path)
+
+    @classmethod
+    def load(cls, path, robot: Robot) -> AdaptiveController:
+        """The controller saved in ``path``, refused (InputError, naming the difference)
+        when ``robot``'s joints, kinematics or parameter layout are not the saved ones; it
+        produces the torques the saved one would have produced next.
+        """
+        return state.load(path, robot)
 
     def parameter_scales(self) -> np.ndarray:
         """Each estimated parameter's own magnitude, (p + 2 nv,): the regressor's, then
@@ -277,14 +397,14 @@ class AdaptiveController:
     @property
     def parameter_estimate(self) -> np.ndarray:
         """pi_hat (p,), read-only."""
-        if self._period is not None:
+        if self._compiled_runs():
             return _read_only(self._period.estimate()[: self._p])
         return self._estimator.estimate[: self._p]
 
     @property
     def friction_estimate(self) -> np.ndarray:
         """beta_hat (2 nv,) = [Fv_11..Fv_nn, Fc_11..Fc_nn], read-only."""
-        if self._period is not None:
+        if self._compiled_runs():
             return _read_only(self._period.estimate()[self._p :])
         return self._estimator.estimate[self._p :]
 
@@ -306,13 +426,25 @@ class AdaptiveController:
             q_des (nq,), dq_des (nv,), ddq_des (nv,): the desired motion at this instant.
 
         Raises:
-            InputError: mis-sized or non-finite input, dt <= 0.
+            InputError: mis-sized or non-finite input, dt <= 0 (without a guard).
+            MeasurementError: a measurement the guard refused, with the policy ``"raise"``.
             SimulationError: the torque would not be finite.
             EstimatorOverflowError: the exponential law left double precision (the
                 estimates keep their last finite values).
 
         """
-        if self._period is not None:
+        if self.guard is not None:
+            refused = self._refused_torque(q, dq, dt)
+            if refused is not None:
+                return refused
+            tau = self._step(q, dq, q_des, dq_des, ddq_des, dt)
+            self._last_q, self._last_tau[:] = np.array(q, dtype=float), tau
+            return tau
+        return self._step(q, dq, q_des, dq_des, ddq_des, dt)
+
+    def _step(self, q, dq, q_des, dq_des, ddq_des, dt: float) -> np.ndarray:
+        """:meth:`step` past the guard."""
+        if self._period is not None and self._adapting:
             try:
                 return self._period.step_checked(q, dq, q_des, dq_des, ddq_des, dt)
             except TypeError:  # not float arrays (a list, a string): the Python checks below
@@ -322,23 +454,59 @@ class AdaptiveController:
                 raise self._diagnosed(err, q, dq, q_des, dq_des, ddq_des) from None
         if not plain(self._shapes, q, dq, q_des, dq_des, ddq_des, dt):
             inputs = checked_inputs(self.robot, q, dq, q_des, dq_des, ddq_des, dt)
-            return self.step_unchecked(*inputs)
+            return self._unchecked(*inputs)
         robot = self.robot
         try:
             if not self._euclidean:
                 q, q_des = robot.normalized(q, "q"), robot.normalized(q_des, "q_des")
-            if self._period is None:  # step_unchecked's Python period, one call less
+            if self._period is None or not self._adapting:  # the Python period, one call less
                 return self._quiet.run(self._python_step, q, dq, q_des, dq_des, ddq_des, dt)
-            return self.step_unchecked(q, dq, q_des, dq_des, ddq_des, dt)
+            return self._unchecked(q, dq, q_des, dq_des, ddq_des, dt)
         except Exception:  # perhaps from a non-finite input or a zero (cos, sin) pair: named
             checked_inputs(self.robot, q, dq, q_des, dq_des, ddq_des, dt)
             raise
 
     def step_unchecked(self, q, dq, q_des, dq_des, ddq_des, dt: float) -> np.ndarray:
         """:meth:`step` without the input checks, for loops whose inputs are known good
-        (float arrays of the right sizes).
+        (float arrays of the right sizes); the guard, when there is one, still checks.
         """
-        if self._period is not None:
+        if self.guard is not None:
+            refused = self._refused_torque(q, dq, dt)
+            if refused is not None:
+                return refused
+            tau = self._unchecked(q, dq, q_des, dq_des, ddq_des, dt)
+            self._last_q, self._last_tau[:] = np.array(q, dtype=float), tau
+            return tau
+        return self._unchecked(q, dq, q_des, dq_des, ddq_des, dt)
+
+    def _refused_torque(self, q, dq, dt) -> np.ndarray | None:
+        """None when the guard accepts this period; else its policy's torque (nv,), or the
+        MeasurementError it raises. The estimate is not touched.
+        """
+        guard = self.guard
+        assert guard is not None
+        problem = guard.problem(q, dq, dt, self._last_q)
+        if problem is None:
+            return None
+        if guard.policy == "raise":
+            raise MeasurementError(problem, self.time)
+        self._refused += 1
+        if self._refused % 1000 == 1:
+            warnings.warn(
+                f"t = {self.time:.6g} s: measurement refused ({problem}); the controller "
+                f"answers with {guard.policy} ({self._refused} refused so far)",
+                MeasurementWarning,
+                stacklevel=3,
+            )
+        if guard.policy == "hold":
+            return self._last_tau.copy()
+        velocity = np.asarray(dq, dtype=float)
+        velocity = np.where(np.isfinite(velocity), velocity, 0.0)
+        return -np.diag(self.K) * velocity
+
+    def _unchecked(self, q, dq, q_des, dq_des, ddq_des, dt: float) -> np.ndarray:
+        """:meth:`step_unchecked` past the guard."""
+        if self._period is not None and self._adapting:
             try:
                 return self._period.step(q, dq, q_des, dq_des, ddq_des, dt)
             except SimulationError as err:
@@ -359,9 +527,19 @@ class AdaptiveController:
             raise SimulationError(
                 why_not_finite(arithmetic, tau, dq, estimator.estimate), self.time
             )
+        if self._limit is not None:  # anti-windup: a clipped joint's sigma does not adapt
+            clipped = np.abs(tau) > self._limit
+            if clipped.any():
+                np.clip(tau, -self._limit, self._limit, out=tau)
+                sigma = np.where(clipped, 0.0, sigma)
         if self.prediction is not None:  # the torque of the period that just ended
-            estimator.observe(*self.prediction.update(q, dq, self._torque, dt))
+            filtered = self.prediction.update(q, dq, self._torque, dt)
+            if self._adapting:
+                estimator.observe(*filtered)
             self._torque = tau
+        if not self._adapting:
+            self._time += dt
+            return tau
         try:
             if self._observes_sigma:
                 estimator.observe_sigma(sigma)
@@ -395,6 +573,23 @@ class AdaptiveController:
         if np.isfinite(tau).all():
             return err
         return SimulationError(why_not_finite(self._arithmetic, tau, dq, estimate), err.time)
+
+
+def _torque_limit(robot: Robot, limit) -> np.ndarray | None:
+    """The torque limit (nv,) [N m or N] of ``limit``: None, ``"urdf"`` or a vector > 0."""
+    if limit is None:
+        return None
+    if isinstance(limit, str):
+        if limit != "urdf":
+            raise InputError(f"torque_limit must be 'urdf' or numbers, got {limit!r}")
+        effort = robot.effort_limit
+        return np.where(effort > 0, effort, np.inf)
+    values = vector(
+        np.broadcast_to(np.asarray(limit, dtype=float), (robot.nv,)), robot.nv, "torque_limit"
+    )
+    if not np.all(values > 0):
+        raise InputError(f"torque_limit must be > 0, got {values.tolist()}")
+    return values
 
 
 def _needs_scaling(

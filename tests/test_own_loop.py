@@ -1,0 +1,186 @@
+"""The controller in someone else's loop: its state saved and restored, frozen and reset,
+a torque limit without windup, a guard against measurements that cannot be right."""
+
+import contextlib
+import warnings
+
+import numpy as np
+import pytest
+
+import pinadapt
+import pinadapt.errors
+from pinadapt.compiled import load
+from pinadapt.controller import AdaptiveController
+from pinadapt.controller.safety import MeasurementGuard
+from pinadapt.errors import MeasurementError, MeasurementWarning
+
+COMPILED = [False] + ([True] if load() is not None else [])
+
+
+def _quiet():
+    """A block that must not warn."""
+    stack = contextlib.ExitStack()
+    stack.enter_context(warnings.catch_warnings())
+    warnings.simplefilter("error")
+    return stack
+
+
+def inputs(robot, k, rng=None):
+    """The state and desired motion of period k of a slow sine on every joint."""
+    t = 1e-3 * k
+    x = 0.3 * np.sin(2 * np.pi * 0.5 * t + np.arange(robot.nv))
+    dx = 0.3 * 2 * np.pi * 0.5 * np.cos(2 * np.pi * 0.5 * t + np.arange(robot.nv))
+    q_des = robot.integrate(robot.q0, x)
+    q = robot.integrate(q_des, 0.01 * np.cos(3 * t + np.arange(robot.nv)))
+    return q, dx + 0.05 * np.sin(5 * t), q_des, dx, -x
+
+
+def run(controller, robot, start, stop):
+    return np.array([controller.step(*inputs(robot, k), 1e-3) for k in range(start, stop)])
+
+
+# The laws with a compiled form, on both periods; the others (filters, parts) on Python's.
+RESTORED = [(law, c) for law in ("exponential", "slotine-li") for c in COMPILED] + [
+    ("composite", False),
+    ("barrier-natural", False),
+]
+
+
+@pytest.mark.parametrize(
+    "law, compiled", RESTORED, ids=[f"{law}-{'compiled' if c else 'python'}" for law, c in RESTORED]
+)
+def test_a_restored_controller_gives_the_same_torques(ur5, tmp_path, law, compiled):
+    original = AdaptiveController(ur5, law, compiled=compiled)
+    run(original, ur5, 0, 300)
+    original.save(tmp_path / "state.npz")
+    restored = AdaptiveController.load(tmp_path / "state.npz", pinadapt.load_robot("ur5"))
+    assert restored.compiled == original.compiled
+    assert restored.time == pytest.approx(original.time, abs=1e-15)
+    np.testing.assert_array_equal(restored.parameter_estimate, original.parameter_estimate)
+    went_on = run(original, ur5, 300, 500)
+    again = run(restored, ur5, 300, 500)
+    np.testing.assert_allclose(again, went_on, rtol=0, atol=1e-12 * np.abs(went_on).max())
+    assert np.abs(went_on).max() > 1.0
+
+
+def test_a_state_is_refused_for_another_robot_by_name(ur5, tmp_path, two_link):
+    controller = AdaptiveController(ur5, "slotine-li", compiled=False)
+    controller.save(tmp_path / "state.npz")
+    with pytest.raises(pinadapt.InputError, match=r"saved for 'ur5' with other joints"):
+        AdaptiveController.load(tmp_path / "state.npz", two_link)
+    ur10 = pinadapt.load_robot("ur10")
+    with pytest.raises(pinadapt.InputError, match="kinematics"):
+        AdaptiveController.load(tmp_path / "state.npz", ur10)
+    (tmp_path / "other.npz").write_bytes(b"not a state")
+    with pytest.raises(pinadapt.InputError, match="not a pinadapt controller state"):
+        AdaptiveController.load(tmp_path / "other.npz", ur5)
+    with pytest.raises(pinadapt.InputError, match=r"\.npz"):
+        controller.save(tmp_path / "state.pkl")
+
+
+@pytest.mark.parametrize("compiled", COMPILED, ids=lambda c: "compiled" if c else "python")
+def test_frozen_adaptation_holds_the_estimate_and_resumes(ur5, compiled):
+    controller = AdaptiveController(ur5, "exponential", compiled=compiled)
+    reference = AdaptiveController(ur5, "exponential", compiled=False)
+    run(controller, ur5, 0, 200)
+    run(reference, ur5, 0, 200)
+    controller.adapting = False
+    held = controller.parameter_estimate.copy()
+    frozen = run(controller, ur5, 200, 300)
+    np.testing.assert_array_equal(controller.parameter_estimate, held)
+    # While frozen, the torque is the held estimate's: a 'none' law from that estimate.
+    fixed = AdaptiveController(
+        ur5,
+        "none",
+        initial_parameters=held,
+        initial_friction=controller.friction_estimate,
+        compiled=False,
+    )
+    np.testing.assert_allclose(frozen, run(fixed, ur5, 200, 300), atol=1e-12)
+    assert controller.time == pytest.approx(0.3)
+    controller.adapting = True
+    run(controller, ur5, 300, 350)
+    assert not np.array_equal(controller.parameter_estimate, held)
+    assert controller.time == pytest.approx(0.35)
+
+
+@pytest.mark.parametrize("compiled", COMPILED, ids=lambda c: "compiled" if c else "python")
+def test_reset_estimate_returns_to_the_prior_mid_run(ur5, compiled):
+    controller = AdaptiveController(ur5, "exponential", compiled=compiled)
+    fresh = AdaptiveController(ur5, "exponential", compiled=compiled)
+    prior = controller.parameter_estimate.copy()
+    run(controller, ur5, 0, 200)
+    assert not np.array_equal(controller.parameter_estimate, prior)
+    controller.reset_estimate()
+    np.testing.assert_array_equal(controller.parameter_estimate, prior)
+    assert controller.time == pytest.approx(0.2)  # time goes on
+    # From the prior, the next periods are those of a fresh controller at the same states.
+    np.testing.assert_allclose(
+        run(controller, ur5, 200, 260), run(fresh, ur5, 200, 260), atol=1e-12
+    )
+
+
+def test_a_torque_limit_clips_and_does_not_wind_up(ur5):
+    prior = ur5.parameters()
+    free = AdaptiveController(ur5, "slotine-li", compiled=False)
+    free_taus = run(free, ur5, 0, 200)
+    # Below what every joint needs in every period: all clipped, so nothing adapts at all.
+    tiny = np.full(ur5.nv, 1e-6)
+    stuck = AdaptiveController(ur5, "slotine-li", torque_limit=tiny)
+    assert not stuck.compiled
+    taus = run(stuck, ur5, 0, 200)
+    np.testing.assert_array_equal(np.abs(taus), np.broadcast_to(tiny, taus.shape))
+    np.testing.assert_array_equal(stuck.parameter_estimate, prior)
+    # Where only some joints are clipped, the others adapt: the estimate moves, less far.
+    some = AdaptiveController(ur5, "slotine-li", torque_limit=np.full(ur5.nv, 5.0))
+    taus = run(some, ur5, 0, 200)
+    assert np.all(np.abs(taus) <= 5.0) and np.any(np.abs(free_taus) > 5.0)
+    moved = np.linalg.norm(some.parameter_estimate - prior)
+    assert 0 < moved < np.linalg.norm(free.parameter_estimate - prior)
+    with pytest.raises(pinadapt.errors.CompiledUnavailableError, match="torque limit"):
+        AdaptiveController(ur5, "slotine-li", torque_limit="urdf", compiled=True)
+    urdf = AdaptiveController(ur5, "slotine-li", torque_limit="urdf")
+    np.testing.assert_array_equal(urdf._limit, ur5.effort_limit)
+    for bad in (0.0, -1.0, "max"):
+        with pytest.raises(pinadapt.InputError, match="torque_limit"):
+            AdaptiveController(ur5, "slotine-li", torque_limit=bad)
+
+
+@pytest.mark.parametrize("policy", ["hold", "damp", "raise"])
+def test_the_guard_answers_bad_measurements_and_keeps_the_estimate(ur5, policy):
+    guard = MeasurementGuard(dt=1e-3, max_jump=0.05, policy=policy)
+    controller = AdaptiveController(ur5, "exponential", guard=guard)
+    run(controller, ur5, 0, 50)
+    last = controller.step(*inputs(ur5, 50), 1e-3)
+    estimate = controller.parameter_estimate.copy()
+    q, dq, q_des, dq_des, ddq_des = inputs(ur5, 51)
+    jumped = ur5.integrate(q, np.full(ur5.nv, 0.2))
+    first = True  # the first refusal warns, the next ones (before the 1000th) do not
+    bad_dq = dq.copy()
+    bad_dq[2] = np.nan
+    for case in (
+        (q, dq, q_des, dq_des, ddq_des, 0.0),  # a period that is not positive
+        (q, dq, q_des, dq_des, ddq_des, 5e-3),  # 5x the nominal
+        (q, bad_dq, q_des, dq_des, ddq_des, 1e-3),  # a NaN velocity
+        (jumped, dq, q_des, dq_des, ddq_des, 1e-3),  # a jump of 0.2 rad
+    ):
+        if policy == "raise":
+            with pytest.raises(MeasurementError, match="measurement refused"):
+                controller.step(*case)
+            continue
+        with pytest.warns(MeasurementWarning) if case is not None and first else _quiet():
+            tau = controller.step(*case)
+        first = False
+        if policy == "hold":
+            np.testing.assert_array_equal(tau, last)
+        else:
+            damped = -np.diag(controller.K) * np.where(np.isfinite(case[1]), case[1], 0.0)
+            np.testing.assert_allclose(tau, damped)
+        np.testing.assert_array_equal(controller.parameter_estimate, estimate)
+    # A good period goes on from where the estimate was.
+    tau = controller.step(q, dq, q_des, dq_des, ddq_des, 1e-3)
+    assert np.isfinite(tau).all()
+    assert not np.array_equal(controller.parameter_estimate, estimate)
+    for bad in (dict(dt=0.0), dict(dt=1e-3, policy="ignore"), dict(dt=1e-3, max_jump=0.0)):
+        with pytest.raises(pinadapt.InputError):
+            MeasurementGuard(**bad)

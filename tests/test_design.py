@@ -36,11 +36,9 @@ def test_every_law_starts_from_the_robot_alone(robot, law):
 
 
 def test_the_robot_only_motion_stays_inside_the_limits(robot):
-    from pinadapt.studies.excitation import robot_angles
-
     motion = robot_motion(robot)
     lower, upper = robot.position_limits()
-    position = robot_angles(robot, motion.q)
+    position = robot.angles(motion.q)
     assert np.all(position >= lower - 1e-12) and np.all(position <= upper + 1e-12)
     assert np.all(np.abs(motion.dq) <= robot.velocity_limit)
     assert np.ptp(position, axis=0).max() > 0.1  # it moves

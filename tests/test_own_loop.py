@@ -184,3 +184,64 @@ def test_the_guard_answers_bad_measurements_and_keeps_the_estimate(ur5, policy):
     for bad in (dict(dt=0.0), dict(dt=1e-3, policy="ignore"), dict(dt=1e-3, max_jump=0.0)):
         with pytest.raises(pinadapt.InputError):
             MeasurementGuard(**bad)
+
+
+def test_a_streamed_log_reads_back_and_survives_a_stop(tmp_path, ur5):
+    from pinadapt.logs import LogWriter, read_log
+
+    path = tmp_path / "loop.csv"
+    rows = []
+    with LogWriter(path, ur5, desired=True, flush_rows=64) as log:
+        for k in range(150):
+            q, dq, q_des, dq_des, _ = inputs(ur5, k)
+            tau = np.sin(k + np.arange(6))
+            log.add(1e-3 * k, q, dq, tau, q_des, dq_des)
+            rows.append((q, dq, tau))
+            if k == 100:  # on disk: the header and the rows of the flushes so far
+                assert log.rows_written == 64 and read_log(path).samples == 64
+    back = read_log(path)
+    assert back.joints == tuple(ur5.joint_names) and back.samples == 150
+    np.testing.assert_array_equal(back.q, np.array([r[0] for r in rows]))
+    np.testing.assert_array_equal(back.tau, np.array([r[2] for r in rows]))
+    np.testing.assert_array_equal(back.desired["q_des"][5], inputs(ur5, 5)[2])
+    # A log cut short inside its last line (the process killed as it wrote): that line
+    # is left out, with a warning; the rows before it are whole.
+    text = path.read_text()
+    path.write_text(text[: len(text) - 40])
+    with pytest.warns(pinadapt.logs.LogWarning, match="cut short"):
+        cut = read_log(path)
+    assert cut.samples == 149
+    with pytest.raises(pinadapt.InputError, match="csv"):
+        LogWriter(tmp_path / "loop.npz", ur5)
+    with pytest.raises(pinadapt.InputError, match="q_des"):
+        with LogWriter(tmp_path / "other.csv", ur5, desired=True) as other:
+            other.add(0.0, *inputs(ur5, 0)[:2], np.zeros(6))
+
+
+@pytest.mark.parametrize("name, seconds", [("ur5", 8.0), ("panda", 5.0)])
+def test_run_log_identify_run_again_tracks_better(tmp_path, name, seconds):
+    """The chain a lab runs: a controller on a wrong model (every link 50 % lighter than
+    the robot) runs, logs, is identified from its log, and runs again on the identified
+    URDF, against the same true robot: its error falls."""
+    from pinadapt.cli import main
+    from pinadapt.sim import simulate
+    from pinadapt.studies.scenario import Scenario, build_scenario
+
+    args = ["--duration", str(seconds), "--payload-mass", "0", "--mass-scale", "1.5"]
+    log = tmp_path / "run.csv"
+    assert main(["run", "--robot", name, "--law", "none", *args, "--log", str(log)]) == 0
+    out = tmp_path / "ident"
+    assert main(["identify", "--robot", name, "--log", str(log), "--out", str(out)]) == 0
+    robot = pinadapt.load_robot(name)
+    scenario = Scenario(duration=seconds, payload_mass=0.0, mass_scale=1.5)
+    parts = build_scenario(robot, scenario)
+    first = pinadapt.read_log(log)
+    identified = pinadapt.load_robot(out / "identified.urdf")
+    friction = np.concatenate((identified.damping, identified.coulomb_friction))
+    controller = AdaptiveController(
+        identified, "none", K=parts.K, Lambda=parts.Lambda, initial_friction=friction
+    )
+    second = simulate(parts.plant, controller, parts.trajectory, seconds, scenario.dt)
+    before = np.sqrt(np.mean((first.desired["q_des"] - first.q) ** 2))
+    after = np.sqrt(np.mean(second.error**2))
+    assert after < 0.2 * before, (before, after)

@@ -52,6 +52,12 @@ def add_parser(commands) -> argparse.ArgumentParser:
     parser.add_argument("--out", type=Path, help="write metrics.json, .npz and PNGs here")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNGs")
     parser.add_argument(
+        "--log",
+        type=Path,
+        help="write each law's run as the log a robot writes (.csv or .npz; several laws: "
+        "FILE-<law>), which pinadapt identify --log reads",
+    )
+    parser.add_argument(
         "--html",
         type=Path,
         help="write the first law's run as a standalone MeshCat page (extra viz)",
@@ -70,6 +76,13 @@ def main(args: argparse.Namespace) -> int:
 
     if args.out is not None:
         output_folder(args.out)  # before the work: a run never ends unable to save
+    if args.log is not None:
+        if args.log.suffix.lower() not in (".csv", ".npz"):
+            raise InputError(f"--log {str(args.log)!r}: a log is a .csv or .npz file")
+        try:
+            output_folder(args.log.parent)
+        except InputError as err:
+            raise InputError(f"--log {str(args.log)!r}: {err}") from None
     if args.html is not None:
         if args.html.is_dir():
             raise InputError(f"--html {str(args.html)!r} is a folder: give a file name")
@@ -111,6 +124,20 @@ def main(args: argparse.Namespace) -> int:
             f"{physics}{result.status}"
         )
     interrupted = next((n for n, r in results.items() if r.interrupted), None)
+    if args.log is not None:
+        from ..output.files import file_stem, write_run_log
+
+        shown_robot = (
+            robot.with_locked_joints(settings["locked_joints"])
+            if settings["locked_joints"]
+            else robot
+        )
+        for name, result in results.items():
+            path = args.log
+            if len(results) > 1:
+                path = path.with_name(f"{path.stem}-{file_stem(name)}{path.suffix}")
+            write_run_log(result, shown_robot, path)
+            print(f"wrote the log {path}")
     if args.out is not None:
         document = {
             "cases": metrics,

@@ -340,8 +340,9 @@ def _read_csv(path: Path) -> RobotLog:
         raise InputError(
             f"{source}: more than {MAX_LOG_ROWS:,} samples (rows), the most a log may hold"
         )
+    rows -= _cut_short(path, len(names))
     try:
-        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, encoding="utf-8")
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, encoding="utf-8", max_rows=rows)
     except ValueError as err:
         raise InputError(f"{source}: {_csv_problem(str(err), names)}") from None
     if data.shape[1] != len(names):
@@ -356,6 +357,26 @@ def _read_csv(path: Path) -> RobotLog:
     desired = {k: signal(k) for k in ("q_des", "dq_des", "ddq_des") if columns[k]}
     dq = signal("dq") if columns["dq"] else None
     return RobotLog(t, signal("q"), signal("tau"), tuple(joints), dq, desired, source)
+
+
+def _cut_short(path: Path, columns: int) -> int:
+    """1 when the file's last line has no newline and fewer values than the header (a log
+    stopped while it was written: left out, with a warning), else 0.
+    """
+    with path.open("rb") as file:
+        file.seek(max(0, path.stat().st_size - 65536))
+        tail = file.read()
+    if not tail or tail.endswith(b"\n"):
+        return 0
+    last = tail.rsplit(b"\n", 1)[-1]
+    if last.count(b",") + 1 >= columns:
+        return 0
+    warnings.warn(
+        f"{path}: its last line is cut short (a log stopped while it was written): left out",
+        LogWarning,
+        stacklevel=4,
+    )
+    return 1
 
 
 def _csv_problem(message: str, names: list[str]) -> str:

@@ -180,6 +180,18 @@ class Robot:
                 )
         return pin.normalize(self.model, q) if self._unbounded_joints else q
 
+    def angles(self, q: np.ndarray) -> np.ndarray:
+        """Joint positions (N, nv) [rad or m] of configurations q (N, nq): the value of each
+        1-DOF joint, the angle of each continuous one (from its (cos, sin) pair, unwrapped
+        along the rows).
+        """
+        q = np.asarray(q, dtype=float)
+        neutral = pin.neutral(self.model)
+        if self.nq == self.nv:
+            return q - neutral
+        angles = np.array([pin.difference(self.model, neutral, row) for row in q])
+        return np.unwrap(angles, axis=0)
+
     def difference(self, q: np.ndarray, q_goal: np.ndarray) -> np.ndarray:
         """q_goal - q in the tangent space, (nv,): ``pinocchio.difference(model, q, q_goal)``."""
         return pin.difference(self.model, q, q_goal)

@@ -115,3 +115,23 @@ class RowWriter:
         if self._file is not None:
             self._file.close()
             self._file = None
+
+
+def write_run_log(result, robot, path: Path) -> Path:
+    """The run's log as a robot would have written it (:mod:`pinadapt.logs`): t, the
+    measured q (as joint angles) and dq, the torque applied, q_des and dq_des; ``.csv`` or
+    ``.npz`` by the suffix of ``path``, whole or not at all.
+    """
+    from ..logs import RobotLog, write_log
+
+    done = len(result.t)  # a run that stopped early holds its samples up to then
+    log = RobotLog(
+        result.t,
+        robot.angles(result.q),
+        result.tau_applied,
+        tuple(robot.joint_names),
+        result.dq,
+        {"q_des": robot.angles(result.q_des[:done]), "dq_des": result.dq_des[:done]},
+        str(path),
+    )
+    return write_log(log, path)

@@ -8,7 +8,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 import scipy.optimize
 
 from ..errors import InputError
@@ -258,7 +257,7 @@ def export_excitation(
     ramped = RampedTrajectory(excitation.trajectory, duration, ramp)
     x, dx, ddx = ramped.tangent(t)
     lower, upper = robot.position_limits()
-    home = robot_angles(robot, robot.q0[None])[0]
+    home = robot.angles(robot.q0[None])[0]
     low, high = lower - home, upper - home
     # Scaling x toward 0 (toward q0) keeps positions between q0 and a feasible point.
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -288,16 +287,5 @@ def export_excitation(
     base = robot.base_parameters()
     every = max(1, len(t) // 2000)
     W = IdentificationMatrix(robot, base)(q[::every], dq[::every], ddq[::every])
-    angles = robot_angles(robot, q)
+    angles = robot.angles(q)
     return ExportedExcitation(ramped, t, angles, dq, ddq, scaled_condition_number(W), limits)
-
-
-def robot_angles(robot: Robot, q: np.ndarray) -> np.ndarray:
-    """Joint positions (N, nv) [rad or m] of configurations q (N, nq): the angle of each
-    continuous joint (unwrapped along the rows), the value of the others.
-    """
-    neutral = pin.neutral(robot.model)
-    if robot.nq == robot.nv:
-        return q - neutral
-    angles = np.array([pin.difference(robot.model, neutral, row) for row in q])
-    return np.unwrap(angles, axis=0)

@@ -18,7 +18,6 @@ import pinocchio as pin
 from ..logs import RobotLog
 from ..model.robot import Robot
 from ..sim.trajectory import Trajectory
-from .excitation import robot_angles
 
 
 @dataclass(frozen=True)
@@ -85,7 +84,7 @@ def simulated_log(
         )
     if friction is not None:
         tau = tau + friction(dq)
-    angles = robot_angles(truth, q)
+    angles = truth.angles(q)
     angles = angles + rng.uniform(-noise.position, noise.position, angles.shape)
     measured_dq = dq + rng.uniform(-noise.velocity, noise.velocity, dq.shape)
     tau = tau + rng.normal(0.0, noise.torque, tau.shape)

@@ -70,8 +70,8 @@ weak-tests: $(STAMP)
 
 # ruff (style, imports, docstrings) and mypy (types) over the package, tests and benchmarks.
 lint: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks tools
-	$(BIN)/ruff format --check src tests benchmarks tools
+	$(BIN)/ruff check src tests benchmarks tools examples
+	$(BIN)/ruff format --check src tests benchmarks tools examples
 	$(BIN)/mypy
 
 # The API reference from the docstrings, warnings as errors: docs/api/_build/index.html.

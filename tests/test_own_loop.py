@@ -177,8 +177,15 @@ def test_the_guard_answers_bad_measurements_and_keeps_the_estimate(ur5, policy):
             damped = -np.diag(controller.K) * np.where(np.isfinite(case[1]), case[1], 0.0)
             np.testing.assert_allclose(tau, damped)
         np.testing.assert_array_equal(controller.parameter_estimate, estimate)
-    # A good period goes on from where the estimate was.
-    tau = controller.step(q, dq, q_des, dq_des, ddq_des, 1e-3)
+    # After the jump, the first good sample jumps back: refused too; the next one runs,
+    # from where the estimate was.
+    if policy == "raise":
+        with pytest.raises(MeasurementError, match="jumped"):
+            controller.step(q, dq, q_des, dq_des, ddq_des, 1e-3)
+    else:
+        controller.step(q, dq, q_des, dq_des, ddq_des, 1e-3)
+        np.testing.assert_array_equal(controller.parameter_estimate, estimate)
+    tau = controller.step(*inputs(ur5, 52), 1e-3)
     assert np.isfinite(tau).all()
     assert not np.array_equal(controller.parameter_estimate, estimate)
     for bad in (dict(dt=0.0), dict(dt=1e-3, policy="ignore"), dict(dt=1e-3, max_jump=0.0)):

@@ -438,7 +438,7 @@ class AdaptiveController:
             if refused is not None:
                 return refused
             tau = self._step(q, dq, q_des, dq_des, ddq_des, dt)
-            self._last_q, self._last_tau[:] = np.array(q, dtype=float), tau
+            self._last_tau[:] = tau
             return tau
         return self._step(q, dq, q_des, dq_des, ddq_des, dt)
 
@@ -475,7 +475,7 @@ class AdaptiveController:
             if refused is not None:
                 return refused
             tau = self._unchecked(q, dq, q_des, dq_des, ddq_des, dt)
-            self._last_q, self._last_tau[:] = np.array(q, dtype=float), tau
+            self._last_tau[:] = tau
             return tau
         return self._unchecked(q, dq, q_des, dq_des, ddq_des, dt)
 
@@ -486,6 +486,9 @@ class AdaptiveController:
         guard = self.guard
         assert guard is not None
         problem = guard.problem(q, dq, dt, self._last_q)
+        measured = np.array(q, dtype=float)
+        if measured.shape == self._shapes[0] and np.isfinite(measured).all():
+            self._last_q = measured  # a jump is judged against the last finite measurement
         if problem is None:
             return None
         if guard.policy == "raise":

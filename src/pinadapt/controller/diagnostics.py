@@ -72,5 +72,5 @@ def why_not_finite(period: TorquePeriod, tau: np.ndarray, dq: np.ndarray, estima
 
 
 def largest(x: np.ndarray) -> str:
-    """The largest |entry| of ``x`` in 3 digits, or ``inf``."""
+    """The largest magnitude in ``x``, in 3 digits, or ``inf``."""
     return f"{np.abs(x).max():.3g}" if np.isfinite(x).all() else "inf"

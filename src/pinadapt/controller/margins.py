@@ -10,7 +10,7 @@ regressor is held for one period):
   e+ = e - dt G Yx' K^-1 Yx e once sigma has settled to K^-1 Yx e; forward Euler of that is
   stable for rho_K < 2 and free of overshoot for rho_K < 1. Across robots the critical
   scalar gain ranks with rho_K, whatever the units of the parameters.
-- the **velocity-loop margin** mu = dt |lambda|_max(M^-1 (Lambda M_hat + K)): the sampled
+- the **velocity-loop margin** ``mu = dt |lambda|_max(M^-1 (Lambda M_hat + K))``: the sampled
   sigma-dynamics M dsigma/dt = -(Lambda M_hat + K) dq~ + ... is stable for mu < 2.
   M_hat = M here (the controller's own model); an estimate that grows (a light wrist inertia
   adapted 10^3 times larger) raises mu as the run goes.
@@ -162,7 +162,7 @@ class PlannedPath:
         times: (N,) [s].
         factors: per instant, (L, A): L the Cholesky factor of K(q) (L L' = K), A = L^-1 Yx
             with Yx the extended regressor (nv, n) on the path.
-        mu: per instant, (|lambda|_max of M^-1 (Lambda M + K), index of its joint).
+        mu: per instant, (``|lambda|_max`` of M^-1 (Lambda M + K), index of its joint).
 
     """
 
@@ -262,7 +262,7 @@ def design_scaling(
     unit-gain law (Gamma = gamma_ref diag(w l^2)) at ``margin`` along ``trajectory``.
 
     Column i of the extended regressor alone has the margin r_i = max_t dt l_i^2
-    |K^-1/2 Yx_i|^2 at unit gain (its share of rho_K; it does not depend on the unit of
+    ``|K^-1/2 Yx_i|^2`` at unit gain (its share of rho_K; it does not depend on the unit of
     parameter i). Own units leave a few r_i decades above the rest on some robots (the
     friction of a near-massless wrist joint, where K = K_bandwidth M(q) is tiny): the margin
     is then spent on them and every other parameter learns slowly. A column whose r_i exceeds

@@ -8,7 +8,9 @@ not act on), and the other joints' adapt as usual.
 
 **Measurement guard.** Before a period runs, its dt and measured state are checked: dt must
 be positive and within ``dt_tolerance`` (relative) of the nominal period, q and dq finite,
-and no joint may move more than ``max_jump`` [rad or m] since the last accepted period. A
+and no joint may move more than ``max_jump`` [rad or m] since the last finite measurement
+(so one wrong sample is refused with the one after it, and a lasting jump, a restart at
+another pose, only once). A
 refused period never reaches the law (the estimate is unchanged) and is answered by the
 ``policy``: ``"hold"`` the last accepted torque, ``"damp"`` a damping torque -D dq (D the
 diagonal of K, zero where dq is not finite), ``"raise"`` a
@@ -37,8 +39,8 @@ class MeasurementGuard:
     Attributes:
         dt: the nominal control period [s].
         dt_tolerance: the largest relative difference of a period from ``dt``.
-        max_jump: the largest change of any joint's position [rad or m] between accepted
-            periods (inf: no check).
+        max_jump: the largest change of any joint's position [rad or m] from the last finite
+            measurement (inf: no check).
         policy: ``"hold"``, ``"damp"`` or ``"raise"``.
 
     """

@@ -14,6 +14,7 @@ import io
 import os
 from collections.abc import Sequence
 from pathlib import Path
+from typing import IO
 
 import numpy as np
 
@@ -32,6 +33,7 @@ class LogWriter:
         flush_rows: rows kept in memory before they are written out.
 
     Use it as a context manager, or call :meth:`close` at the end.
+
     """
 
     def __init__(
@@ -56,7 +58,7 @@ class LogWriter:
         self._rows = np.empty((flush_rows, len(header)))
         self._count = 0
         self.rows_written = 0
-        self._file = self.path.open("w", encoding="utf-8", newline="")
+        self._file: IO[str] | None = self.path.open("w", encoding="utf-8", newline="")
         self._file.write(",".join(header) + "\n")
         self._file.flush()
 

@@ -69,20 +69,65 @@ class SimulationError(PinadaptError, RuntimeError):
         super().__init__(message if time is None else f"t = {time:.6g} s: {message}")
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP (a batch scheduler, ``docker stop``, ``timeout``, a closed
+    terminal), raised where the signal lands so that it stops everything Ctrl-C stops, the
+    same way.
+
+    Attributes:
+        signum: the signal's number; name: its name (``"SIGTERM"``).
+
+    """
+
+    def __init__(self, signum: int):
+        import signal
+
+        self.signum = int(signum)
+        self.name = signal.Signals(signum).name
+        super().__init__(f"terminated ({self.name})")
+
+
+#: The signal that is stopping the process (set by the ``pinadapt`` command's handlers
+#: of SIGTERM and SIGHUP before they raise :class:`Terminated`); Ctrl-C when not set.
+_STOP = {"signum": 2}
+
+
+def record_stop(signum: int) -> None:
+    """Note that the process is stopping on ``signum`` (what :func:`stop_words` says)."""
+    _STOP["signum"] = int(signum)
+
+
+def stopping_signal() -> int:
+    """The signal the process is stopping on (2, SIGINT, for Ctrl-C)."""
+    return _STOP["signum"]
+
+
+def stop_words() -> str:
+    """``"interrupted (Ctrl-C)"``, or ``"terminated (SIGTERM)"`` (or SIGHUP) when that is
+    the signal the process is stopping on.
+    """
+    signum = _STOP["signum"]
+    if signum == 2:
+        return "interrupted (Ctrl-C)"
+    import signal
+
+    return f"terminated ({signal.Signals(signum).name})"
+
+
 class Interrupted(SimulationError):
-    """The user pressed Ctrl-C: the run (or the command) stopped, what was finished is kept.
+    """Ctrl-C, SIGTERM or SIGHUP stopped the run (or the command); what was finished is kept.
 
     Attributes:
         partial: what was finished when it stopped (rows of a sweep, results of a run), or
             None.
+        signum: the signal that stopped it (SIGINT for Ctrl-C).
 
     """
 
-    def __init__(
-        self, message: str = "interrupted (Ctrl-C)", time: float | None = None, partial=None
-    ):
+    def __init__(self, message: str | None = None, time: float | None = None, partial=None):
         self.partial = partial
-        super().__init__(message, time)
+        self.signum = stopping_signal()
+        super().__init__(stop_words() if message is None else message, time)
 
 
 class EstimatorOverflowError(SimulationError):
@@ -141,6 +186,21 @@ class MeasurementError(PinadaptError, RuntimeError):
         self.reason = reason
         self.time = time
         super().__init__(f"t = {time:.6g} s: measurement refused: {reason}")
+
+
+class OutputError(PinadaptError, OSError):
+    """A file pinadapt writes cannot be written: a full disk, a read-only or vanished
+    folder, no permission. What was written before stays readable.
+
+    Attributes:
+        path: the file; cause: the system's reason (``"No space left on device"``).
+
+    """
+
+    def __init__(self, path, cause: str):
+        self.path = str(path)
+        self.cause = cause
+        super().__init__(f"{self.path}: cannot be written: {cause}")
 
 
 class EngineMismatchError(PinadaptError, RuntimeError):

@@ -196,6 +196,27 @@ def output_folder(path) -> Path:
     return folder
 
 
+def free_space(folder: Path, needed: float, what: str) -> None:
+    """Refuse before the work when ``folder``'s disk has less than ``needed`` bytes free
+    for ``what``.
+
+    Raises:
+        OutputError: naming the folder, what needs the space, and how much is free.
+
+    """
+    import shutil
+
+    from .errors import OutputError
+
+    free = shutil.disk_usage(folder).free
+    if free < needed:
+        raise OutputError(
+            folder,
+            f"{what} need about {needed / 2**20:.3g} MiB and its disk has "
+            f"{free / 2**20:.3g} MiB free",
+        )
+
+
 def noise_amplitude(value, name: str) -> float:
     """A noise amplitude a >= 0 whose draws U(-a, a) stay finite (2a finite).
 

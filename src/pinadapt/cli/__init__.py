@@ -8,6 +8,7 @@ Pinocchio takes a few tenths of a second) is answered like one during the work.
 from __future__ import annotations
 
 import os
+import signal
 import sys
 
 #: Exit status after Ctrl-C (128 + SIGINT, as a shell reports it).
@@ -30,13 +31,40 @@ def main(argv: list[str] | None = None) -> int:
     """
     for name in ONE_THREAD:
         os.environ.setdefault(name, "1")
+    previous = _stop_on_signals()
     try:
         from .dispatch import main as dispatch
 
         return dispatch(argv)
     except KeyboardInterrupt:
-        print("pinadapt: interrupted (Ctrl-C)", file=sys.stderr)
-        return INTERRUPTED
+        from ..errors import stop_words, stopping_signal
+
+        print(f"pinadapt: {stop_words()}", file=sys.stderr)
+        return 128 + stopping_signal()
     except BrokenPipeError:  # `pinadapt laws | head`: the reader left, nothing to report
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+
+
+def _stop_on_signals() -> dict:
+    """SIGTERM and SIGHUP stop the command as Ctrl-C does (what finished is written, one
+    line, exit 128 + the signal): each raises :class:`~pinadapt.errors.Terminated` where it
+    lands. Returns the handlers that were there (in the main thread only).
+    """
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    from ..errors import Terminated, record_stop
+
+    def stop(signum, frame):
+        record_stop(signum)
+        raise Terminated(signum)
+
+    previous = {}
+    for signum in (signal.SIGTERM, signal.SIGHUP):
+        previous[signum] = signal.signal(signum, stop)
+    return previous

@@ -94,6 +94,15 @@ def main(args: argparse.Namespace) -> int:
     scenario = with_changes(base, given_settings(args, Scenario))
     laws = laws_from(args, default="exponential")
     robot = load_robot(args.robot)
+    if args.out is not None:  # the time series, with room for the figures
+        from ..validation import free_space, periods
+
+        rows = periods(scenario.duration, scenario.dt) + 1
+        floats = 2 * robot.nq + 8 * robot.nv + 3 * (robot.n_parameters + 2 * robot.nv)
+        figures = 0 if args.no_figures else 4 * 2**20  # a run's PNGs: 1-3 MiB measured
+        needed = 1.5 * len(laws) * rows * floats * 8 + figures
+        what = f"the files of {len(laws)} law(s) over {rows} samples"
+        free_space(args.out, needed, what)
     run = simulate_drift if args.drift else simulate_scenario
 
     def announce(label: str) -> None:  # a run long enough to wait for says where it is
@@ -154,7 +163,7 @@ def main(args: argparse.Namespace) -> int:
     if interrupted is not None:
         kept = f"; kept {len(results)} run(s) in {args.out}" if args.out is not None else ""
         raise Interrupted(
-            f"interrupted (Ctrl-C) in law {interrupted} at t = "
+            f"{results[interrupted].message} in law {interrupted} at t = "
             f"{results[interrupted].stopped_at:.6g} s{kept}"
         )
     if args.html is not None:

@@ -59,7 +59,7 @@ def main(args: argparse.Namespace) -> int:
     Returns 130 after Ctrl-C (the finished rows stay in the CSV).
     """
     from ..model.loading import load_robot
-    from ..output.figures import sweep_figure
+    from ..output.figures import save_png, sweep_figure
     from ..output.files import RowWriter
     from ..studies.executors import SweepInterrupted, run_sweep
     from ..studies.sweep import CASE_KEYS, grid
@@ -101,7 +101,7 @@ def main(args: argparse.Namespace) -> int:
     writer.rewrite(rows)  # in grid order
     writer.close()
     figure = args.out / "sweep.png"
-    sweep_figure(rows).savefig(figure, dpi=110)
+    save_png(sweep_figure(rows), figure)
     stopped = [r for r in rows if r["status"] != "completed"]
     print(
         f"{len(rows)} runs in {elapsed:.1f} s ({len(rows) / elapsed:.3g} runs/s, "

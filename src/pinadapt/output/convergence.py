@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .figures import convergence, new_figure
+from .figures import convergence, new_figure, save_png
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -61,7 +61,5 @@ def save_identification_figures(study: Identification, out: Path) -> list[Path]:
         ("convergence", convergence_figure(study)),
         ("friction", friction_figure(study)),
     ):
-        path = out / f"{stem}.png"
-        fig.savefig(path, dpi=110)
-        paths.append(path)
+        paths.append(save_png(fig, out / f"{stem}.png"))
     return paths

@@ -23,6 +23,15 @@ if TYPE_CHECKING:
     from ..sim.result import Result
 
 
+def save_png(fig: Figure, path: Path, dpi: int = 110) -> Path:
+    """Write ``fig`` to ``path`` as a PNG, whole or not at all; returns the path."""
+    from ..atomic import atomic_file
+
+    with atomic_file(path) as file:
+        fig.savefig(file, dpi=dpi, format="png")
+    return path
+
+
 def new_figure(rows: int, cols: int = 1, height: float = 2.6, width: float = 7.5, **kwargs):
     """A constrained-layout Figure and its (rows, cols) array of axes; sizes in inches."""
     try:
@@ -345,8 +354,7 @@ def save_figures(
         figures["friction-estimates"] = friction_comparison(results, friction_names, true_friction)
     paths = []
     for stem, fig in figures.items():
-        path = out / f"{stem}.png"
-        fig.savefig(path, dpi=110)
+        path = save_png(fig, out / f"{stem}.png")
         paths.append(path)
     return paths
 

@@ -13,6 +13,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import IO
 
+from ..atomic import write_text
+
 
 def file_stem(label: str) -> str:
     """``label`` (a law name or spec such as ``slotine-li:gamma=0.1``) as a portable file
@@ -30,31 +32,42 @@ def write_outputs(out: Path, document: dict, results: dict) -> list[Path]:
     written = [out / "metrics.json"]
     text = json.dumps(document, indent=2, allow_nan=False) + "\n"
     with ctrl_c_deferred():
-        written[0].write_text(text)
+        write_text(written[0], text)
         for name, result in results.items():
             written.append(result.to_npz(out / f"timeseries-{file_stem(name)}.npz"))
     return written
 
 
+#: The signals held while files are written (each stops the command once they are whole).
+HELD = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
 @contextmanager
 def ctrl_c_deferred() -> Iterator[None]:
-    """Hold a Ctrl-C (SIGINT) that arrives inside the block until it ends, then raise the
-    KeyboardInterrupt (or call the handler that was there); outside the main thread, where
-    no signal arrives, or when Python does not handle SIGINT, nothing changes.
+    """Hold Ctrl-C (SIGINT), SIGTERM and SIGHUP that arrive inside the block until it ends,
+    then answer the first as its handler would have (KeyboardInterrupt, or the command's
+    :class:`~pinadapt.errors.Terminated`); outside the main thread, where no signal
+    arrives, nothing changes, and a signal Python does not handle is left alone.
     """
     main = threading.current_thread() is threading.main_thread()
-    previous = signal.getsignal(signal.SIGINT) if main else None
-    if not callable(previous):
+    if not main:
         yield
         return
+    previous = {s: signal.getsignal(s) for s in HELD}
     held: list[tuple] = []
-    signal.signal(signal.SIGINT, lambda *received: held.append(received))
+    for signum, handler in previous.items():
+        if callable(handler):
+            signal.signal(signum, lambda *received: held.append(received))
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for signum, handler in previous.items():
+            if callable(handler):
+                signal.signal(signum, handler)
     if held:
-        previous(*held[0])
+        handler = previous[held[0][0]]
+        assert callable(handler)  # only callable handlers were replaced
+        handler(*held[0])
 
 
 def write_csv(rows: Sequence[Mapping], path: Path) -> Path:

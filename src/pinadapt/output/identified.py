@@ -129,8 +129,7 @@ def write_identification(study: LogIdentification, out: Path, figures: bool = Tr
         file.write(text)
     written.append(out / JSON)
     if figures and len(study.validation):
-        fig = torque_figure(study)
-        with atomic_file(out / FIGURE) as file:
-            fig.savefig(file, dpi=110, format="png")
-        written.append(out / FIGURE)
+        from .figures import save_png
+
+        written.append(save_png(torque_figure(study), out / FIGURE))
     return written

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
+from ..atomic import write_text
 from ..errors import InputError, MissingExtraError
 
 if TYPE_CHECKING:
@@ -292,8 +293,7 @@ def export_html(
     finally:
         close(viewer)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(html, encoding="utf-8")
-    return path
+    return write_text(path, html)
 
 
 def close(viewer) -> None:

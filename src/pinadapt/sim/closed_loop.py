@@ -104,39 +104,38 @@ def simulate(
     )
     model = robot.model
     limited = plant.torque_limit is not None
-    done, failure = rows, None
+    failure: PinadaptError | None = None
+    recorded = 0  # samples stored whole: a stop between two statements loses no other
     if on_start is not None:
         on_start()
-    for k in range(rows):
-        t = k * dt
-        try:
-            q, dq = plant.q, plant.dq
-            q_des, dq_des, ddq_des = desired[0][k], desired[1][k], desired[2][k]
-            pi_out[k] = controller.parameter_estimate  # the estimates this period uses
-            beta_out[k] = controller.friction_estimate
-            q_meas, dq_meas = (q, dq) if noise is None else _measure(robot, q, dq, noise, rng)
-            tau = controller.step_unchecked(q_meas, dq_meas, q_des, dq_des, ddq_des, dt)
-        except PinadaptError as err:
-            done, failure = k, err
-            break
-        except KeyboardInterrupt:
-            done, failure = k, Interrupted(time=t)
-            break
-        q_out[k], dq_out[k] = q, dq
-        error_out[k] = pin.difference(model, q, q_des)
-        tau_out[k] = tau
-        if limited:
-            applied_out[k] = plant.applied_torque(tau)
-        if k == periods:
-            break
-        try:
-            plant.advance(tau, dt)
-        except PinadaptError as err:
-            done, failure = k + 1, err
-            break
-        except KeyboardInterrupt:
-            done, failure = k + 1, Interrupted(time=t + dt)
-            break
+    try:
+        for k in range(rows):
+            try:
+                q, dq = plant.q, plant.dq
+                q_des, dq_des, ddq_des = desired[0][k], desired[1][k], desired[2][k]
+                pi_out[k] = controller.parameter_estimate  # the estimates this period uses
+                beta_out[k] = controller.friction_estimate
+                q_meas, dq_meas = (q, dq) if noise is None else _measure(robot, q, dq, noise, rng)
+                tau = controller.step_unchecked(q_meas, dq_meas, q_des, dq_des, ddq_des, dt)
+            except PinadaptError as err:
+                failure = err
+                break
+            q_out[k], dq_out[k] = q, dq
+            error_out[k] = pin.difference(model, q, q_des)
+            tau_out[k] = tau
+            if limited:
+                applied_out[k] = plant.applied_torque(tau)
+            recorded = k + 1
+            if k == periods:
+                break
+            try:
+                plant.advance(tau, dt)
+            except PinadaptError as err:
+                failure = err
+                break
+    except KeyboardInterrupt:  # Ctrl-C, SIGTERM or SIGHUP: the samples stored are kept
+        failure = Interrupted(time=recorded * dt)
+    done = recorded if failure is not None else rows
 
     if not limited:
         np.copyto(series["tau_applied"], series["tau"])

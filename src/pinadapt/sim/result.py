@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -9,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from ..atomic import write_bytes
 from ..errors import Interrupted
 
 #: The arrays of a Result, in the order they are written to .npz.
@@ -98,7 +100,7 @@ class Result:
             self,
             **without,
             completed=False,
-            message=Interrupted().reason,
+            message=Interrupted().reason,  # interrupted (Ctrl-C), or terminated (SIGTERM)
             stopped_at=float(self.t[-1]),
             interrupted=True,
         )
@@ -125,8 +127,10 @@ class Result:
             "interrupted": self.interrupted,
             "info": self.info,
         }
-        np.savez_compressed(path, **arrays, meta=np.array(json.dumps(meta, allow_nan=False)))
-        return path
+        buffer = io.BytesIO()
+        meta_text = np.array(json.dumps(meta, allow_nan=False))
+        np.savez_compressed(buffer, **arrays, meta=meta_text)
+        return write_bytes(path, buffer.getvalue())
 
     @classmethod
     def from_npz(cls, path: str | Path) -> Result:

@@ -25,7 +25,7 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any
 
-from ..errors import InputError, MissingExtraError, PinadaptError
+from ..errors import InputError, MissingExtraError, PinadaptError, stop_words
 from ..validation import count
 from .sweep import CASE_KEYS, check_case, simulate_case
 
@@ -46,7 +46,7 @@ class SweepInterrupted(PinadaptError):
     def __init__(self, rows: dict[int, dict], total: int):
         self.rows = rows
         self.total = total
-        super().__init__(f"interrupted (Ctrl-C): {len(rows)} of {total} runs finished")
+        super().__init__(f"{stop_words()}: {len(rows)} of {total} runs finished")
 
 
 def simulate_chunk(chunk: Sequence[tuple[int, Mapping]]) -> list[tuple[int, dict]]:
@@ -147,9 +147,17 @@ def _chunks(indexed: list, workers: int, chunk_size: int | None) -> list[list]:
     return [indexed[i : i + size] for i in range(0, len(indexed), size)]
 
 
+#: What a sweep's worker leaves to its parent: Ctrl-C, SIGTERM, SIGHUP (the parent cancels
+#: the sweep, keeps the finished rows, and stops the workers).
+STOPS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
 def _ignore_interrupts() -> None:
-    """Worker initializer: Ctrl-C is the parent's to handle (it cancels the sweep)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    """Worker initializer: the stop signals are the parent's to handle (it cancels the
+    sweep).
+    """
+    for signum in STOPS:
+        signal.signal(signum, signal.SIG_IGN)
 
 
 @contextlib.contextmanager
@@ -160,11 +168,12 @@ def _interrupts_ignored():
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    previous = {signum: signal.signal(signum, signal.SIG_IGN) for signum in STOPS}
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
 
 
 def _run_on_pool(indexed, workers: int, chunk_size, finished) -> None:

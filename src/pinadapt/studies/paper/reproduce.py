@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from dataclasses import asdict
 
-from ...errors import Interrupted
+from ...errors import Interrupted, stop_words
 from ...sim.result import Result
 from . import tables
 from .protocol import CASES, PaperProtocol, simulate_paper_case
@@ -35,7 +35,7 @@ def reproduce(protocol: PaperProtocol | None = None) -> tuple[dict, dict[str, Re
         results[name] = simulate_paper_case(law, regressor, protocol)
         if results[name].interrupted:
             raise Interrupted(
-                f"interrupted (Ctrl-C) in {name} at t = {results[name].stopped_at:.6g} s",
+                f"{stop_words()} in {name} at t = {results[name].stopped_at:.6g} s",
                 partial=results,
             )
     document = {

@@ -60,12 +60,13 @@ def run(
     timeout: float = TIMEOUT,
     interrupt_after: float | None = None,
     interrupt_cpu: float | None = None,
-    interrupt_on: str | None = None,
+    interrupt_on=None,
     interrupt_signal: int = signal.SIGINT,
 ) -> dict:
     """Run ``argv`` in its own process group; with ``interrupt_after`` [s] of wall time, or
     ``interrupt_cpu`` [s] of the command's own CPU time, or 0.5 s after the command printed
-    ``interrupt_on`` on stderr (a point it announces: independent of the machine's load),
+    ``interrupt_on`` on stderr, or after ``interrupt_on()`` holds (a point it announces, or
+    a file it has written: independent of the machine's load),
     send ``interrupt_signal`` (Ctrl-C's SIGINT) to the group then. Returns rc, timed_out,
     stdout, stderr, after_sigint [s].
     """
@@ -118,8 +119,10 @@ def run(
     )
 
 
-def _run_until_announced(argv, cwd, timeout: float, announced: str, signum: int) -> dict:
-    """:func:`run` with the signal sent 0.5 s after ``announced`` appears on stderr."""
+def _run_until_announced(argv, cwd, timeout: float, announced, signum: int) -> dict:
+    """:func:`run` with the signal sent 0.5 s after ``announced`` appears on stderr (a
+    string), or after ``announced()`` is true (a callable: e.g. a file it writes).
+    """
     import threading
 
     env = dict(os.environ, MPLBACKEND="Agg", PYTHONUNBUFFERED="1")
@@ -139,11 +142,19 @@ def _run_until_announced(argv, cwd, timeout: float, announced: str, signum: int)
     def read() -> None:
         for line in proc.stderr:
             lines.append(line)
-            if announced.encode() in line:
+            if not callable(announced) and announced.encode() in line:
                 seen.set()
+
+    def watch() -> None:  # a file the command writes, instead of a line it prints
+        while proc.poll() is None and not seen.is_set():
+            if announced():
+                seen.set()
+            time.sleep(0.05)
 
     reader = threading.Thread(target=read, daemon=True)
     reader.start()
+    if callable(announced):
+        threading.Thread(target=watch, daemon=True).start()
     sent = None
     deadline = time.monotonic() + timeout
     try:

@@ -152,3 +152,23 @@ def test_a_lock_left_by_a_process_that_died_is_taken_over(tmp_path):
         with pytest.raises(pinadapt.InputError, match="in use by another pinadapt run"):
             with folder_lock(tmp_path):
                 pass
+
+
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_sigterm_stops_a_sweep_and_keeps_its_finished_rows(tmp_path, workers):
+    table = tmp_path / "s" / "sweep.csv"
+
+    def a_row_is_written():
+        return table.exists() and len(table.read_text().splitlines()) >= 2
+
+    command = pinadapt_command() + ["sweep", "--workers", workers, "--seeds", "12",
+                                    "--duration", "2", "--no-progress", "--out", "s"]  # fmt: skip
+    result = run(command, tmp_path, 120, interrupt_on=a_row_is_written,
+                 interrupt_signal=signal.SIGTERM)  # fmt: skip
+    lines = [line for line in result["stderr"].splitlines() if "warning" not in line]
+    assert result["rc"] == 143, result["stderr"]
+    assert len(lines) == 1 and lines[0].startswith("pinadapt: terminated (SIGTERM)"), lines
+    rows = table.read_text().splitlines()
+    assert 2 <= len(rows) < 13  # the header and the finished rows, every one whole
+    assert all(row.count(",") == rows[0].count(",") for row in rows)
+    assert leftovers(tmp_path) == [] and not (tmp_path / "s" / LOCK_NAME).exists()

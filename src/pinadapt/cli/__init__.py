@@ -11,9 +11,6 @@ import os
 import signal
 import sys
 
-#: Exit status after Ctrl-C (128 + SIGINT, as a shell reports it).
-INTERRUPTED = 130
-
 #: The BLAS thread pools the command gives one thread each, unless the environment sets
 #: them: pinadapt's matrices are at most about 1000 wide and a control period is a chain of
 #: small solves, where BLAS threads that share the cores with other work cost far more than

@@ -93,8 +93,10 @@ def main(args: argparse.Namespace) -> int:
             chunk_size=args.chunk_size,
         )
     except SweepInterrupted as stop:
+        from ..errors import stopping_signal
+
         print(f"pinadapt: {stop}; their rows are in {table}", file=sys.stderr)
-        return 130
+        return 128 + stopping_signal()
     finally:
         writer.close()
     elapsed = time.perf_counter() - start

@@ -1,24 +1,31 @@
-# The two set-up commands of the README: `make demo` and `make test`.
-# Each creates .venv when missing, (re)installs the project when pyproject.toml changed, and
-# builds the optional compiled control period (ext/) when its sources or the install changed.
-# A failed build of ext/ (no compiler, no network) is reported and the Python period is used.
+# The two set-up commands of the README: `make demo` and `make test`. Each creates .venv when
+# missing and (re)installs the project when pyproject.toml changed. `make demo` installs the
+# core package only and runs the main job (about a minute on a fresh clone); `make test`
+# installs the development extras and builds the optional compiled control period (ext/)
+# when its sources or the install changed. A failed build of ext/ (no compiler, no network)
+# is reported and the Python period is used.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+CORE := $(VENV)/.installed-core
 COMPILED := $(VENV)/.compiled
 EXT_SOURCES := ext/CMakeLists.txt ext/pyproject.toml ext/pinadapt_compiled/__init__.py \
 	$(wildcard ext/src/*.cpp ext/src/*.hpp)
 
-.PHONY: demo test fuzz fuzz-campaign lint docs dist-check compiled robot-matrix mutation weak-tests clean
+.PHONY: demo test fuzz fuzz-campaign lint docs tables dist-check compiled robot-matrix mutation weak-tests clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
+$(CORE): pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet -e .
+	touch $(CORE)
+
 $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e ".[dev]"
-	touch $(STAMP)
+	touch $(STAMP) $(CORE)
 
 # Built against the venv's own pin (no build isolation): the extension works only with the
 # exact pin it was built against, so a reinstall of the project rebuilds it.
@@ -38,7 +45,7 @@ compiled: $(STAMP)
 	rm -f $(COMPILED)
 	$(MAKE) $(COMPILED)
 
-demo: $(COMPILED)
+demo: $(CORE)
 	$(BIN)/pinadapt reproduce --out results
 
 test: $(COMPILED)
@@ -74,10 +81,18 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check src tests benchmarks tools examples
 	$(BIN)/mypy
 
-# The API reference from the docstrings, warnings as errors: docs/api/_build/index.html.
+# The user guide and the API reference, warnings as errors: docs/_build/index.html. First the
+# quick tables are rerun and compared with docs/tables/ (a number that drifted fails the
+# build; `make tables` writes them again) and the guide's figures are drawn (a few minutes).
 docs: $(STAMP)
-	rm -rf docs/api/_build
-	$(BIN)/sphinx-build -W --keep-going -q -b html docs/api docs/api/_build
+	$(BIN)/python benchmarks/tables.py --check
+	$(BIN)/python tools/doc_figures.py
+	rm -rf docs/_build
+	$(BIN)/sphinx-build -W --keep-going -q -b html docs docs/_build
+
+# The guide's quick tables (docs/tables/), measured again and written.
+tables: $(STAMP)
+	$(BIN)/python benchmarks/tables.py
 
 # Build the sdist and the wheel, install the wheel alone in a clean venv, run the main job.
 dist-check: $(STAMP)
@@ -90,4 +105,4 @@ robot-matrix: $(STAMP)
 	$(BIN)/python benchmarks/robot_matrix.py --urdfs .cache/urdfs --json results/robot-matrix.json --readme README.md
 
 clean:
-	rm -rf $(VENV) results dist build docs/api/_build ext/build
+	rm -rf $(VENV) results dist build docs/_build docs/_generated ext/build

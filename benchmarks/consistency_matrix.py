@@ -28,6 +28,7 @@ import warnings  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
+import tables  # noqa: E402
 from robot_matrix import measure_all, select  # noqa: E402
 
 LAWS = ("slotine-li", "natural", "barrier")
@@ -146,6 +147,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--json", type=Path, help="write every row here")
+    parser.add_argument("--table", help="write the table into docs/tables/NAME.md")
     args = parser.parse_args(argv)
     laws = tuple(args.laws.split(","))
     import pinadapt
@@ -158,7 +160,11 @@ def main(argv: list[str] | None = None) -> int:
     rows = measure_all(
         items, args.jobs, args.json, measure, args.duration, args.drift_duration, laws
     )
-    print(markdown(rows))
+    table = markdown(rows)
+    print(table)
+    if args.table:
+        body, _, note = table.partition("\n\n")
+        tables.write_table(args.table, body, tables.invoked(), note)
     return 0
 
 

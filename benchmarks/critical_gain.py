@@ -15,6 +15,7 @@ import argparse
 import warnings
 
 import numpy as np
+import tables
 
 import pinadapt
 from pinadapt.laws import SlotineLiLaw
@@ -43,14 +44,21 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--robots", default="two_link,ur5,ur10,panda,kinova,xarm7,z1,baxter")
     parser.add_argument("--duration", type=float, default=1.5)
+    parser.add_argument("--table", help="write the table into docs/tables/NAME.md")
     args = parser.parse_args()
-    print("| robot | critical Gamma, SI | its rho_K | critical gamma, own units | its rho_K |")
-    print("|---|---|---|---|---|")
+    lines = [
+        "| robot | critical Gamma, SI | its rho_K | critical gamma, own units | its rho_K |",
+        "|---|---|---|---|---|",
+    ]
+    print("\n".join(lines))
     for name in args.robots.split(","):
         robot = pinadapt.load_robot(name)
         si, si_rho = critical(robot, "si", args.duration)
         own, own_rho = critical(robot, "own", args.duration)
-        print(f"| {name} | {si:.3g} | {si_rho:.3g} | {own:.3g} | {own_rho:.3g} |", flush=True)
+        lines.append(f"| {name} | {si:.3g} | {si_rho:.3g} | {own:.3g} | {own_rho:.3g} |")
+        print(lines[-1], flush=True)
+    if args.table:
+        tables.write_table(args.table, "\n".join(lines), tables.invoked())
 
 
 if __name__ == "__main__":

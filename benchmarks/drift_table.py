@@ -16,6 +16,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import tables
 
 
 def law_rows(folder: Path, times: list[float]) -> tuple[str, dict[str, str]]:
@@ -40,15 +41,19 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("folders", type=Path, nargs="+")
     parser.add_argument("--times", default="15,30,45,60", help="comma-separated times [s]")
+    parser.add_argument("--table", help="write the table into docs/tables/NAME.md")
     args = parser.parse_args()
     times = [float(x) for x in args.times.split(",")]
     runs = [law_rows(folder, times) for folder in args.folders]
     when = "/".join(f"{s:g}" for s in times)
     header = "| law | " + " | ".join(f"{robot} change {when} s | consistent" for robot, _ in runs)
-    print(header + " |")
-    print("|---" * (1 + 2 * len(runs)) + "|")
+    lines = [header + " |", "|---" * (1 + 2 * len(runs)) + "|"]
     for law in runs[0][1]:
-        print(f"| {law} | " + " | ".join(cells.get(law, "- | -") for _, cells in runs) + " |")
+        row = " | ".join(cells.get(law, "- | -") for _, cells in runs)
+        lines.append(f"| {law} | {row} |")
+    print("\n".join(lines))
+    if args.table:
+        tables.write_table(args.table, "\n".join(lines), tables.invoked())
 
 
 if __name__ == "__main__":

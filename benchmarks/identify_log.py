@@ -45,6 +45,7 @@ GAZ = (
 )
 NOISE = LogNoise(position=1e-4, velocity=1e-3, torque=0.05)
 DURATION = 20.0
+CASES = (("ur5", True), ("panda", True), ("panda", False))  # (robot, velocities logged)
 
 
 def wrong_urdf(robot, path):
@@ -57,7 +58,7 @@ def wrong_urdf(robot, path):
     return write_urdf(robot.files.urdf, path, inertials, {}, package_dirs=robot.files.package_dirs)
 
 
-def case(name, velocities, folder):
+def case(name, velocities, folder, timed=True):
     robot = pinadapt.load_robot(name)
     fingers = [j for j in robot.joint_names if "finger" in j]
     arm = robot.with_locked_joints(fingers) if fingers else robot
@@ -69,20 +70,22 @@ def case(name, velocities, folder):
     urdf = wrong_urdf(robot, folder / f"{name}-wrong.urdf")
     given = pinadapt.load_robot(urdf)
     times = []
-    for _ in range(3):
+    for _ in range(3 if timed else 1):
         start = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             study = identify_log(given, log)
         times.append(time.perf_counter() - start)
-    path = write_log(log, folder / f"{name}.npz")
-    start = time.perf_counter()
-    subprocess.run(
-        [sys.executable, "-m", "pinadapt", "identify", "--robot", str(urdf), "--log", str(path),
-         "--out", str(folder / name)],
-        check=True, capture_output=True,
-    )  # fmt: skip
-    command = time.perf_counter() - start
+    command = None
+    if timed:
+        path = write_log(log, folder / f"{name}.npz")
+        start = time.perf_counter()
+        subprocess.run(
+            [sys.executable, "-m", "pinadapt", "identify", "--robot", str(urdf), "--log",
+             str(path), "--out", str(folder / name)],
+            check=True, capture_output=True,
+        )  # fmt: skip
+        command = time.perf_counter() - start
     base = study.robot.base_parameters()
     truth = base.base(arm.parameters())
     found = study.base_parameters(study.identified.model.standard)
@@ -107,7 +110,7 @@ def main() -> None:
     args = parser.parse_args()
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        for name, velocities in (("ur5", True), ("panda", True), ("panda", False)):
+        for name, velocities in CASES:
             rows.append(case(name, velocities, Path(tmp)))
     print(
         "| robot | samples | dq logged | base parameter error | held-out RMS / noise | "

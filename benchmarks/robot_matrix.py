@@ -2,7 +2,7 @@
 example-robot-data and on third-party URDFs loaded as shipped.
 
     python benchmarks/robot_matrix.py [--urdfs DIR ...] [--duration 3] [--jobs 2]
-        [--plant pinocchio|mujoco] [--json FILE] [--readme README.md]
+        [--plant pinocchio|mujoco] [--json FILE] [--table NAME]
 
 For each robot: whether it loads; per law (exponential, slotine-li, none) whether the run
 completes and the sum over joints of the sampled error norm; the same with a 50 % inertia
@@ -34,6 +34,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
+import tables  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 LAWS = ("exponential", "slotine-li", "none")
@@ -146,7 +147,7 @@ def cell(cells: dict, law: str) -> str:
 
 
 def markdown(rows: list[dict]) -> str:
-    """The table for the README."""
+    """The table for the guide (docs/tables/robot-matrix.md)."""
     lines = [
         "| robot | nq/nv | exponential | slotine-li | none | mismatch+noise: exp / s-l / none "
         "| rho_K | mu | passes |",
@@ -211,17 +212,6 @@ def measure_all(
     return rows
 
 
-def write_readme(path: Path, table: str, plant: str = "pinocchio") -> None:
-    text = path.read_text()
-    name = "robot-matrix" if plant == "pinocchio" else f"robot-matrix-{plant}"
-    start, end = f"<!-- {name}:start -->", f"<!-- {name}:end -->"
-    if start not in text:
-        raise SystemExit(f"{path} has no {start} marker")
-    before, rest = text.split(start)
-    after = rest.split(end)[1]
-    path.write_text(f"{before}{start}\n{table}\n{end}{after}")
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--urdfs", type=Path, action="append", help="folders of *.urdf")
@@ -231,14 +221,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--plant", default="pinocchio", choices=("pinocchio", "mujoco"))
     parser.add_argument("--json", type=Path, help="write every row here")
-    parser.add_argument("--readme", type=Path, help="write the table into this README")
+    parser.add_argument("--table", help="write the table into docs/tables/NAME.md")
     args = parser.parse_args(argv)
     items = select(args.urdfs, args.only)
     rows = measure_all(items, args.jobs, args.json, measure, args.duration, args.margin, args.plant)
     table = markdown(rows)
     print(table)
-    if args.readme:
-        write_readme(args.readme, table, args.plant)
+    if args.table:
+        body, _, note = table.partition("\n\n")
+        tables.write_table(args.table, body, tables.invoked(), note)
     return 0
 
 

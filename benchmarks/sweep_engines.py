@@ -14,6 +14,8 @@ import argparse
 import os
 import time
 
+import tables
+
 from pinadapt.studies.executors import run_sweep
 from pinadapt.studies.sweep import grid
 
@@ -35,6 +37,7 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=200)
     parser.add_argument("--duration", type=float, default=1.0)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--table", help="write the table into docs/tables/NAME.md")
     args = parser.parse_args()
     seeds = max(1, args.runs // 5)
     cases = grid(
@@ -56,12 +59,17 @@ def main() -> None:
             "chunk_size": 1,
         },
     }
-    print("| backend | runs/s (whole sweep) | runs/s (steady) | load average |")
-    print("|---|---|---|---|")
+    lines = [
+        "| backend | runs/s (whole sweep) | runs/s (steady) | load average |",
+        "|---|---|---|---|",
+    ]
+    print("\n".join(lines))
     for name, options in backends.items():
         whole, steady = measure(cases, **options)
-        load = os.getloadavg()[0]
-        print(f"| {name} | {whole:.3g} | {steady:.3g} | {load:.1f} |", flush=True)
+        lines.append(f"| {name} | {whole:.3g} | {steady:.3g} | {os.getloadavg()[0]:.1f} |")
+        print(lines[-1], flush=True)
+    if args.table:
+        tables.write_table(args.table, "\n".join(lines), tables.invoked())
 
 
 if __name__ == "__main__":

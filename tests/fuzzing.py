@@ -345,7 +345,7 @@ def judge_api(result, expect: str, hints=()) -> str:
     return "stderr-noise: " + noise[0][:200] if noise else "ok-equal"
 
 
-# --- an independent reading of a URDF (the loader's documented rules, README) ---------------
+# --- an independent reading of a URDF (the loader's documented rules, docs/guide/urdf.md) ----
 
 #: A number as the loader reads it: ASCII decimal, surrounding spaces allowed (warned).
 STRICT = re.compile(r"\s*[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\s*\Z", re.ASCII)

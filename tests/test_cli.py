@@ -111,55 +111,6 @@ def test_errors_are_one_line_with_status_2(capsys):
     assert err.startswith("pinadapt: error: 'no_such_robot' is not") and err.count("\n") == 1
 
 
-def test_readme_table5_is_what_reproduce_measures(reproduced):
-    """The README's numbers must be those of a fresh run (4 significant digits)."""
-    from pathlib import Path
-
-    _, out = reproduced
-    document = json.loads((out / "metrics.json").read_text())
-    readme = (Path(__file__).parents[1] / "README.md").read_text()
-    table = readme.split("<!-- table5:start -->")[1].split("<!-- table5:end -->")[0]
-    rows = [line.split("|")[1:-1] for line in table.strip().splitlines()[2:]]
-    keys = {
-        "max abs error": "max_abs_error",
-        "2-norm of sampled error": "error_norm_sampled",
-        "RMS error": "error_rms",
-        "2-norm of sampled effort": "effort_norm_sampled",
-    }
-    assert len(rows) == 8
-    for label, joint, ours1, paper1, ours2, paper2 in (map(str.strip, r) for r in rows):
-        measure = next(v for k, v in keys.items() if label.startswith(k))
-        j = int(joint) - 1
-        assert float(ours1) == pytest.approx(document["cases"]["exponential"][measure][j], rel=1e-3)
-        assert float(ours2) == pytest.approx(document["cases"]["slotine-li"][measure][j], rel=1e-3)
-        if paper1 != "-":
-            assert float(paper1) == pytest.approx(document["paper"]["exponential"][measure][j])
-            assert float(paper2) == pytest.approx(document["paper"]["slotine-li"][measure][j])
-
-
-def test_readme_gives_the_two_make_commands():
-    from pathlib import Path
-
-    root = Path(__file__).parents[1]
-    readme, makefile = (root / "README.md").read_text(), (root / "Makefile").read_text()
-    assert "make demo" in readme and "make test" in readme
-    assert "\ndemo:" in makefile and "\ntest:" in makefile
-    assert "pinadapt reproduce" in makefile
-
-
-def test_readme_python_examples_run(tmp_path, monkeypatch):
-    """Every ```python block of the README runs as written."""
-    from pathlib import Path
-
-    readme = (Path(__file__).parents[1] / "README.md").read_text()
-    blocks = [part.split("```")[0] for part in readme.split("```python")[1:]]
-    assert len(blocks) >= 2
-    monkeypatch.chdir(tmp_path)
-    for block in blocks:
-        exec(compile(block, "README.md", "exec"), {})
-    assert (tmp_path / "run.npz").exists()
-
-
 @pytest.mark.parametrize(
     ("args", "message"),
     [

@@ -169,6 +169,6 @@ def test_sigterm_stops_a_sweep_and_keeps_its_finished_rows(tmp_path, workers):
     assert result["rc"] == 143, result["stderr"]
     assert len(lines) == 1 and lines[0].startswith("pinadapt: terminated (SIGTERM)"), lines
     rows = table.read_text().splitlines()
-    assert 2 <= len(rows) < 13  # the header and the finished rows, every one whole
+    assert 2 <= len(rows) < 1 + 24  # the header and some of the 2 x 12 runs, every row whole
     assert all(row.count(",") == rows[0].count(",") for row in rows)
     assert leftovers(tmp_path) == [] and not (tmp_path / "s" / LOCK_NAME).exists()

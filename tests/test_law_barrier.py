@@ -504,7 +504,7 @@ def test_on_a_third_party_arm_it_tracks_within_1_2_of_slotine_li_every_sample_co
 
     # koch's follower arm as mani-skill ships it: plain Slotine-Li leaves the consistent set
     # at once; the barrier law without the unidentifiable directions tracked 1.28x its error
-    # (README, before them), with them 1.14x (measured)
+    # (before them), with them 1.14x (measured)
     robot = pinadapt.load_robot(
         Path(__file__).parent / "data" / "urdfs" / "mani-skill" / "follower_arm_v1.1.urdf"
     )

@@ -152,10 +152,10 @@ def test_reproduce_on_mujoco_matches_the_internal_plant(capsys, tmp_path):
         ours = np.array(document["cases"][law]["max_abs_error"])
         internal = np.array(document["internal_plant"]["cases"][law]["max_abs_error"])
         assert np.all(np.abs(ours / internal - 1) < 0.25), (law, ours, internal)
-    # The README's table is this run's (4 significant digits).
-    readme = (Path(__file__).parents[1] / "README.md").read_text()
-    table = readme.split("<!-- table5-mujoco:start -->")[1].split("<!-- table5-mujoco:end -->")[0]
-    rows = [[c.strip() for c in line.split("|")[1:-1]] for line in table.strip().splitlines()[2:]]
+    # The guide's table is this run's (4 significant digits).
+    table = (Path(__file__).parents[1] / "docs" / "tables" / "table5-mujoco.md").read_text()
+    rows = [[c.strip() for c in line.split("|")[1:-1]] for line in table.splitlines()[2:]]
+    rows = [row for row in rows if row]
     keys = {
         "max abs": "max_abs_error",
         "2-norm of sampled error": "error_norm_sampled",
@@ -222,3 +222,19 @@ def test_a_mimic_joint_follows_its_leader_in_mujoco():
     assert worst < 1e-6
     assert abs(ours.q[-1] - panda.q0[-1]) > 1e-3  # the fingers did move
     np.testing.assert_allclose(theirs.q, ours.q, atol=1e-4)
+
+
+def test_mujoco_writes_no_log_file_and_its_warnings_are_reported(two_link, tmp_path, monkeypatch):
+    # MuJoCo's own handler appends every warning to MUJOCO_LOG.TXT in the working folder.
+    monkeypatch.chdir(tmp_path)
+    plant = MujocoPlant(two_link)
+    plant.reset(two_link.q0, np.zeros(2))
+    with pytest.raises(pinadapt.SimulationError, match="bad acceleration"):
+        plant.advance(np.array([1e300, -1e300]), 1e-3)
+    assert list(tmp_path.iterdir()) == []
+    from pinadapt.sim import mujoco_plant
+
+    with pytest.warns(pinadapt.SimulationWarning, match="two_link: MuJoCo: a test message"):
+        mujoco.get_mju_user_warning()("a test message")  # as MuJoCo calls it, compiling
+        mujoco_plant._compile(mujoco, two_link)
+    assert list(tmp_path.iterdir()) == []

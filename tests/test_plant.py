@@ -108,7 +108,7 @@ def test_torque_limits_clip(two_link):
 
 
 def test_halving_the_substep_changes_table5_by_less_than_0_01_percent():
-    """Justifies RK4 with one sub-step per 1 ms period (the default); README's claim.
+    """Justifies RK4 with one sub-step per 1 ms period (the default), as the guide says.
     Measured: at most 2.2e-6 relative."""
     coarse = simulate_paper_case("exponential", protocol=PaperProtocol(substeps=1)).metrics()
     fine = simulate_paper_case("exponential", protocol=PaperProtocol(substeps=2)).metrics()

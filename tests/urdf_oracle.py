@@ -4,7 +4,8 @@ of the fuzz campaign (tools/fuzz_campaign/harness.py, which puts tests/ on its p
 
 No pinadapt, Pinocchio or yourdfpy code is used here: the XML is read with the standard
 library's ElementTree (expat) and every number with a strict grammar. The verdict follows the
-loader's documented rules (README, "What the loader guarantees"), not the loader's code:
+loader's documented rules (docs/guide/urdf.md, "What the loader accepts, refuses and warns
+about"), not the loader's code:
 surrounding spaces of a number, mass 0 with a nonzero inertia, an undeclared namespace prefix
 or a default namespace, a ``<limit>`` without effort or velocity, an undefined ``world``
 parent and an indefinite inertia that the moving body carrying it makes definite are

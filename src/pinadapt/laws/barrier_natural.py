@@ -62,7 +62,8 @@ class BarrierNaturalLaw(EstimationLaw):
         gamma: positive scalar, times the designed gamma_ref (dimensionless).
         share: a in (0, 1), the natural part's share of the gain and of the prior
             (dimensionless). The default 0.1 met 1.2x Slotine-Li's error on every arm of
-            the robot matrix's default scenario (README, "Estimates that stay physical").
+            the robot matrix's default scenario (the guide's Validation page, "Physical
+            consistency").
         cap: C > 0, the natural part's gain stays below C gamma Gamma (dimensionless).
         barrier: epsilon of the barrier part (:class:`~pinadapt.laws.barrier.BarrierLaw`).
         unidentifiable: delta of the barrier part.

@@ -7,9 +7,9 @@ The Slotine-Li (passivity) regressor Y(q, dq, dq_r, ddq_r) satisfies
 with C the Christoffel-form Coriolis matrix (Mdot - 2C skew). Pinocchio's
 ``computeJointTorqueRegressor(q, v, a)`` gives Yt with Yt pi = M a + B(v, v) + g, where
 B(v, w) = C(q, v) w is a symmetric bilinear form in (v, w) (Christoffel symbols). Polarisation
-of B gives the Slotine-Li term from two calls (PAPER-NOTES section 7 has the three-call form
-Yt(q, 0, ddq_r) + (Yt(q, dq + dq_r, 0) - Yt(q, dq - dq_r, 0)) / 4). With
-u = (dq + dq_r) / 2 and w = (dq - dq_r) / 2,
+of B gives the Slotine-Li term from two calls (the guide's Theory page, "The regressor",
+has the three-call form Yt(q, 0, ddq_r) + (Yt(q, dq + dq_r, 0) - Yt(q, dq - dq_r, 0)) / 4).
+With u = (dq + dq_r) / 2 and w = (dq - dq_r) / 2,
 
     B(u, u) - B(w, w) = (B(dq, dq) + 2 B(dq, dq_r) + B(dq_r, dq_r)) / 4
                         - (B(dq, dq) - 2 B(dq, dq_r) + B(dq_r, dq_r)) / 4 = B(dq, dq_r),

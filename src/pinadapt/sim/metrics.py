@@ -1,9 +1,9 @@
 """The paper's performance measures, named for what they compute.
 
 Every per-joint measure takes a (samples, nv) array and returns (nv,). The paper's
-"2 norm" is the plain 2-norm of the sampled signal (PAPER-NOTES section 6): its printed
-values are sqrt(sum_k x(t_k)^2) over the 3001 samples, not the time-normalised RMS that its
-text defines; both are here, under different names.
+"2 norm" is the plain 2-norm of the sampled signal (the guide's Theory page, "The paper's
+protocol"): its printed values are sqrt(sum_k x(t_k)^2) over the 3001 samples, not the
+time-normalised RMS that its text defines; both are here, under different names.
 """
 
 from __future__ import annotations

@@ -35,6 +35,7 @@ a joint reverses.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
 from xml.etree import ElementTree
@@ -42,7 +43,13 @@ from xml.etree import ElementTree
 import numpy as np
 import pinocchio as pin
 
-from ..errors import EngineMismatchError, InputError, MissingExtraError, SimulationError
+from ..errors import (
+    EngineMismatchError,
+    InputError,
+    MissingExtraError,
+    SimulationError,
+    SimulationWarning,
+)
 from ..model.friction import JointFriction
 from ..model.robot import Robot
 from .perturbations import Payload
@@ -55,12 +62,26 @@ MATCH_TOLERANCE = 1e-9
 CHECKED_STATES = 3
 
 
+#: MuJoCo's warnings not yet reported (its own handler would append them to MUJOCO_LOG.TXT
+#: in the working folder): a compile warns them, a period clears them (its bad
+#: acceleration is an error of its own).
+_ENGINE_MESSAGES: list[str] = []
+
+
 def _mujoco():
     try:
         import mujoco
     except ImportError as err:
         raise MissingExtraError("mujoco", "mujoco") from err
+    if mujoco.get_mju_user_warning() is None:  # a handler the user installed is kept
+        mujoco.set_mju_user_warning(_keep_engine_message)
     return mujoco
+
+
+def _keep_engine_message(message: str) -> None:
+    """MuJoCo's warning handler: keep the message (at most 100) for :func:`_compile`."""
+    if len(_ENGINE_MESSAGES) < 100:
+        _ENGINE_MESSAGES.append(str(message).strip())
 
 
 def _full_mass_matrix(mujoco, m, d, out: np.ndarray) -> None:
@@ -113,6 +134,16 @@ def _compile(mujoco, robot: Robot) -> Any:
     """MuJoCo's model of the robot: :func:`mujoco_xml`, and a joint equality per mimic
     joint the robot models (q_f = a q_l + b), as stiff as MuJoCo allows.
     """
+    model = _compile_model(mujoco, robot)
+    for message in dict.fromkeys(_ENGINE_MESSAGES):  # each once, in order
+        if "limit ignored" in message:  # the plant has joint limits off anyway
+            continue
+        warnings.warn(f"{robot.name}: MuJoCo: {message}", SimulationWarning, stacklevel=4)
+    _ENGINE_MESSAGES.clear()
+    return model
+
+
+def _compile_model(mujoco, robot: Robot) -> Any:
     xml = mujoco_xml(robot)
     if robot.mimic is None:
         return mujoco.MjModel.from_xml_string(xml)
@@ -352,14 +383,15 @@ class MujocoPlant(Plant):
         steps = self.steps_per_period(dt)
         h = dt / steps
         m.opt.timestep = h
-        warnings = d.warning[self._bad_acceleration].number
+        bad_accelerations = d.warning[self._bad_acceleration].number
         t = self.t
         for _ in range(steps):
             applied = tau if self.disturbance is None else tau - self.disturbance(t + 0.5 * h)
             d.qfrc_applied[dofs] = applied
             self._mj.mj_step(m, d)
             t += h
-        if d.warning[self._bad_acceleration].number != warnings:
+        _ENGINE_MESSAGES.clear()  # the bad acceleration below says it
+        if d.warning[self._bad_acceleration].number != bad_accelerations:
             raise SimulationError(
                 "the plant diverged: MuJoCo found a bad acceleration and reset its state; "
                 "try lower K, Lambda or Gamma",

@@ -1,8 +1,9 @@
 """Ohri & Dewan (2009), Section 4: the 2-link arm in the paper's own 6 parameters.
 
-The closed form here is the corrected one of PAPER-NOTES section 6: row 2 of the regressor
-uses ddq_r (the paper prints ddq), and Y13 uses the skew-consistent (Christoffel) Coriolis
-factorisation. pi4 and pi5 multiply the same column, so only their sum is identifiable.
+The closed form here is the corrected one of the guide's Theory page ("The paper's 2-link
+arm"): row 2 of the regressor uses ddq_r (the paper prints ddq), and Y13 uses the
+skew-consistent (Christoffel) Coriolis factorisation. pi4 and pi5 multiply the same column,
+so only their sum is identifiable.
 """
 
 from __future__ import annotations

@@ -1,4 +1,5 @@
-"""The protocol of the paper's simulation study (Section 4, PAPER-NOTES section 6).
+"""The protocol of the paper's simulation study (Section 4; the guide's Theory page, "The
+paper's protocol").
 
 Protocol: cubic from (0, 0) to (2.5, 2.5) rad in 3 s, 1 ms period, disturbance
 5 sin(200 t) N m on both joints, +5 kg at link 2's centre of mass from t = 1 s, true friction

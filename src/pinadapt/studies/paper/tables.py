@@ -1,4 +1,6 @@
-"""Tables 1-5 of Ohri & Dewan (2009) as printed (PAPER-NOTES section 6), as data only."""
+"""Tables 1-5 of Ohri & Dewan (2009) as printed, as data only (the guide's Theory page
+says how to read them).
+"""
 
 from __future__ import annotations
 

@@ -14,6 +14,7 @@ ROOT = Path(__file__).parents[1]
 #: Layer of each top-level part of the package, bottom up.
 LAYERS = {
     "errors": 0,
+    "version": 0,
     "validation": 0,
     "atomic": 0,
     "logs": 1,

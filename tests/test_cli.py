@@ -93,10 +93,14 @@ def test_run_a_user_urdf_with_options(two_link, tmp_path, capsys):
             "0.5",
             "--noise-position",
             "1e-4",
+            "--out",
+            str(tmp_path),
         ]
     )
     assert status == 0
-    assert '"K": [50.0, 20.0]' in capsys.readouterr().out
+    assert "a 1 kg payload on tip at 0.0667 s, the friction given" in capsys.readouterr().out
+    settings = json.loads((tmp_path / "metrics.json").read_text())["scenario"]
+    assert settings["K"] == [50.0, 20.0] and settings["viscous"] == [1.0, 1.0]
 
 
 def test_robots_lists_names(capsys):
@@ -251,3 +255,101 @@ def test_run_ctrl_c_after_a_laws_periods_writes_it_and_exits_130(tmp_path, monke
     assert err == [
         f"pinadapt: interrupted (Ctrl-C) in law slotine-li at t = 0.05 s; kept 1 run(s) in {out}"
     ]
+
+
+def test_help_is_grouped_short_and_says_each_default_once(capsys):
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    text = capsys.readouterr().out
+    flat = " ".join(text.split())  # the columns argparse wraps to
+    assert len(text.splitlines()) <= 125
+    for group in ("robot and output:", "laws:", "law options:", "scenario:", "examples:"):
+        assert group in text
+    assert "exit status: 0 done; 1 a run stopped early" in text
+    assert "[N m s/rad]; default from --friction" in flat  # once, after the unit
+    assert "(default K_bandwidth" not in text and "derived from the robot" not in text
+    assert "--payload-mass X payload [kg]; default 20 % of the robot's mass" in flat
+    assert "--rate X" in text and "default 1.0" not in text  # leak's rate is 0.2: not one
+
+
+def test_a_misspelt_option_is_answered_in_three_lines(capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["run", "--robot", "ur5", "--duraton", "3"])
+    assert stop.value.code == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 3 and lines[0].startswith("usage: pinadapt run --robot ROBOT")
+    assert lines[1].endswith("unrecognized arguments: --duraton 3 (did you mean --duration?)")
+    with pytest.raises(SystemExit):
+        main(["run", "--robot", "ur5", "--trajectory", "nope"])
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 3 and "invalid choice: 'nope'" in lines[1] and "did you" not in lines[1]
+    with pytest.raises(SystemExit) as stop:
+        main(["--version"])
+    assert stop.value.code == 0 and capsys.readouterr().out.startswith("pinadapt 0.")
+
+
+def test_an_option_no_chosen_law_takes_is_an_error(capsys):
+    assert main(["run", "--robot", "two_link", "--rate", "0.5", "--duration", "0.01"]) == 2
+    err = capsys.readouterr().err
+    assert "--rate is an option of natural, leak" in err
+    assert "none of this run's laws (exponential, slotine-li) takes it" in err
+
+
+def test_a_robot_name_stays_a_name_beside_a_folder_of_that_name(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "--robot", "two_link", "--duration", "0.05", "--no-figures",
+                 "--out", "two_link"]) == 0  # fmt: skip
+    assert main(["check", "--robot", "two_link"]) == 0  # the folder two_link/ is there
+    (tmp_path / "ur5").mkdir()
+    assert main(["check", "--robot", "ur5"]) == 0
+    assert "Robot('ur5'" in capsys.readouterr().out
+
+
+def test_an_out_folder_of_another_run_is_refused_unless_overwrite(tmp_path, capsys):
+    out = tmp_path / "o"
+    base = ["run", "--duration", "0.05", "--no-figures", "--out", str(out)]
+    assert main([*base, "--robot", "ur5"]) == 0
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["command"].startswith("pinadapt run --duration 0.05")
+    assert set(manifest["files"]) == {p.name for p in out.iterdir()} - {"manifest.json"}
+    (out / "notes.txt").write_text("mine")
+    capsys.readouterr()
+    assert main([*base, "--robot", "two_link", "--no-baseline"]) == 2
+    assert "holds the files of another run (pinadapt run" in capsys.readouterr().err
+    assert (out / "timeseries-none.npz").exists()  # untouched
+    assert main([*base, "--robot", "two_link", "--no-baseline", "--overwrite"]) == 0
+    names = {p.name for p in out.iterdir()}
+    assert "timeseries-none.npz" not in names  # the earlier run's, removed
+    assert "notes.txt" in names  # the user's own, kept
+    assert json.loads((out / "metrics.json").read_text())["scenario"]["robot"] == "two_link"
+    assert main(["run", "--robot", "nope", "--out", str(tmp_path / "new")]) == 2
+    assert not (tmp_path / "new").exists()  # no empty folder left by a refused run
+
+
+def test_robots_details_counts_warnings_in_one_line_each(monkeypatch, capsys):
+    import pinadapt.model
+
+    monkeypatch.setattr(pinadapt.model, "robot_names", lambda: ["two_link", "ur3"])
+    assert main(["robots", "--details"]) == 0
+    captured = capsys.readouterr()
+    lines = captured.out.splitlines()
+    assert len(lines) == 2 and lines[1].startswith("ur3") and "warnings=1" in lines[1]
+    assert "site-packages" not in captured.out + captured.err and captured.err == ""
+
+
+def test_run_says_per_law_how_it_compares_with_no_adaptation(tmp_path, capsys):
+    assert main(["run", "--robot", "ur5", "--duration", "1", "--no-figures", "--out",
+                 str(tmp_path)]) == 0  # fmt: skip
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("ur5 (6 joints): exponential, slotine-li, none; 1 s of excitation")
+    assert out[1].split()[:3] == ["law", "error", "vs"]
+    cases = json.loads((tmp_path / "metrics.json").read_text())["cases"]
+    total = {law: sum(m["error_norm_sampled"]) for law, m in cases.items()}
+    for line, law in zip(out[2:5], ("exponential", "slotine-li", "none"), strict=True):
+        cells = line.split()
+        assert cells[0] == law and float(cells[1]) == pytest.approx(total[law], rel=1e-3)
+        assert float(cells[2]) == pytest.approx(total[law] / total["none"], abs=0.006)
+        assert cells[-1] == "completed"
+    best = min(("exponential", "slotine-li"), key=total.get)
+    assert f"adaptation helped: {best}'s error is" in out[6]
+    assert out[-1].startswith(f"wrote {tmp_path}/: metrics.json, timeseries-exponential.npz")

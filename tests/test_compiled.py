@@ -144,7 +144,7 @@ def test_compiled_plant_integrates_as_the_python_one(robot, sign_width, rng):
     several RK4 sub-steps: the same states to 1e-12 over 1500 periods of random torques.
     """
     nv = robot.nv
-    link = robot.last_revolute_link()
+    link = robot.tool_link()
     friction = pinadapt.JointFriction(
         rng.uniform(0.1, 1.0, nv), rng.uniform(0.1, 1.0, nv), sign_width
     )
@@ -345,6 +345,19 @@ def test_missing_extension_falls_back_once_with_a_warning(monkeypatch, two_link)
         AdaptiveController(two_link, K=10, Lambda=5)  # said once only
     with pytest.raises(CompiledUnavailableError, match="not installed"):
         AdaptiveController(two_link, K=10, Lambda=5, compiled=True)
+
+
+def test_an_installed_wheel_says_nothing_of_the_missing_extension(monkeypatch, two_link):
+    assert compiled.in_clone()  # the tests run from the repository, where ext/ is
+    monkeypatch.setattr(compiled, "in_clone", lambda: False)  # as in site-packages
+    monkeypatch.setattr(compiled, "default", None)
+    monkeypatch.setitem(sys.modules, "pinadapt_compiled", None)
+    monkeypatch.setattr(compiled, "_module", None)
+    monkeypatch.setattr(compiled, "_reason", None)
+    monkeypatch.setattr(compiled, "_warned", False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert not AdaptiveController(two_link, K=10, Lambda=5).compiled
 
 
 @pytest.mark.parametrize(

@@ -85,7 +85,7 @@ def test_a_run_onto_a_full_disk_is_refused_before_the_work(tiny_disk, tmp_path):
     lines = [line for line in result["stderr"].splitlines() if "warning" not in line]
     assert result["rc"] == 1 and len(lines) == 1, result["stderr"]
     assert "MiB free" in lines[0] and str(tiny_disk / "D") in lines[0]
-    assert sorted(p.name for p in (tiny_disk / "D").iterdir()) == []
+    assert not (tiny_disk / "D").exists()  # the folder it made for nothing is gone
 
 
 @pytest.mark.parametrize("signum, code", [(signal.SIGTERM, 143), (signal.SIGHUP, 129)])

@@ -1,5 +1,7 @@
 """Robust modifiers over any law: leakage bounds, dead zone, projection stays in its box."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -183,8 +185,11 @@ def test_run_drift_from_the_command_line(tmp_path, capsys):
         ]
     )
     assert code == 0
-    out = capsys.readouterr().out
-    assert "leak (rate 0.2) over slotine-li (Gamma 0.5" in out and "consistent at" in out
+    document = json.loads((tmp_path / "metrics.json").read_text())
+    leak = document["controllers"]["leak:base=slotine-li:gamma=0.5"]
+    assert "leak (rate 0.2) over slotine-li (Gamma 0.5" in leak
+    assert document["status"] == {law: "completed" for law in document["controllers"]}
+    assert list(document["controllers"]) == ["leak:base=slotine-li:gamma=0.5", "projection", "none"]
 
 
 def test_modifiers_report_their_base_laws_gains():

@@ -177,7 +177,8 @@ def test_reproduce_on_mujoco_matches_the_internal_plant(capsys, tmp_path):
 def test_run_on_mujoco_with_both_laws(capsys):
     argv = ["run", "--robot", "panda", "--plant", "mujoco", "--duration", "0.2"]
     assert main([*argv, "--law", "exponential", "--law", "slotine-li"]) == 0
-    assert capsys.readouterr().out.count("; completed") == 2
+    out = capsys.readouterr().out
+    assert [line.split()[-1] for line in out.splitlines()[2:5]] == ["completed"] * 3
 
 
 def test_without_mujoco_the_extra_is_named(monkeypatch, two_link):

@@ -20,7 +20,7 @@ assert results["exponential"].friction_estimate.max() <= 0.5  # the printed law'
 """,
     "2-ur5-payload-friction": """
 assert total["exponential"] < 0.7 * total["none"] and total["slotine-li"] < 0.7 * total["none"]
-assert page.stat().st_size > 0
+assert 0 < page.stat().st_size < 3e6 and "slotine-li" in page.read_text()
 """,
     "3-bring-your-own-urdf": """
 assert np.allclose(Y @ robot.parameters(), M @ ddq_r + C @ dq_r + g, atol=1e-12)

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pinocchio as pin
+import pytest
 
 import pinadapt
 from helpers import chain_urdf
@@ -83,3 +84,94 @@ def test_srdf_reference_pose_and_armature():
     arm = pinadapt.load_robot("talos_arm")
     assert np.any(arm.q0 != 0)
     np.testing.assert_allclose(arm.model.armature[:6], 0.1)
+
+
+def _tree_urdf(bodies):
+    """A URDF of a tree: bodies = [(link, parent, joint type, mass [kg])], revolute about z."""
+    parts = ['<?xml version="1.0"?>\n<robot name="tree">\n  <link name="base"/>\n']
+    for link, parent, kind, mass in bodies:
+        limit = '<limit lower="-1" upper="1" effort="10" velocity="1"/>'
+        parts.append(
+            f'  <joint name="{link}_joint" type="{kind}"><parent link="{parent}"/>'
+            f'<child link="{link}"/><origin xyz="0.1 0 0"/><axis xyz="0 0 1"/>{limit}</joint>\n'
+            f'  <link name="{link}"><inertial><origin xyz="0.05 0 0"/><mass value="{mass}"/>'
+            f'<inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial>'
+            "</link>\n"
+        )
+    return "".join(parts) + "</robot>\n"
+
+
+@pytest.mark.parametrize(
+    ("bodies", "tool"),
+    [
+        # an arm whose hand has two light fingers: the hand, not a finger
+        (
+            [
+                ("a1", "base", "revolute", 3.0),
+                ("a2", "a1", "revolute", 2.0),
+                ("hand", "a2", "revolute", 1.0),
+                ("f1", "hand", "prismatic", 0.05),
+                ("f2", "hand", "revolute", 0.06),
+            ],
+            "hand",
+        ),
+        # a torso carrying a head and an arm: the arm's end (the old rule took the head)
+        (
+            [
+                ("torso", "base", "prismatic", 10.0),
+                ("arm1", "torso", "revolute", 4.0),
+                ("arm2", "arm1", "revolute", 3.0),
+                ("head", "torso", "revolute", 1.0),
+            ],
+            "arm2",
+        ),
+        # a torso with two arms as heavy as it: one arm's end
+        (
+            [
+                ("torso", "base", "revolute", 5.0),
+                ("l1", "torso", "revolute", 3.0),
+                ("l2", "l1", "revolute", 2.0),
+                ("r1", "torso", "revolute", 3.5),
+                ("r2", "r1", "revolute", 2.0),
+            ],
+            "r2",
+        ),
+        # a hand on a fixed palm: its heaviest finger's tip
+        (
+            [
+                ("i1", "base", "revolute", 0.1),
+                ("i2", "i1", "revolute", 0.05),
+                ("t1", "base", "revolute", 0.2),
+                ("t2", "t1", "revolute", 0.1),
+            ],
+            "t2",
+        ),
+        # a serial arm ending in a massless frame: the last link that carries mass
+        (
+            [
+                ("a1", "base", "revolute", 3.0),
+                ("a2", "a1", "revolute", 2.0),
+                ("a3", "a2", "revolute", 1.0),
+            ],
+            "a3",
+        ),
+    ],
+    ids=["gripper", "arm-and-head", "two-arms", "hand-alone", "serial"],
+)
+def test_the_payload_goes_where_a_tool_goes(write_urdf, bodies, tool):
+    robot = pinadapt.load_robot(write_urdf(_tree_urdf(bodies)))
+    assert robot.tool_link() == tool
+
+
+@pytest.mark.parametrize(
+    ("name", "tool"),
+    [
+        ("ur5", "wrist_3_link"),
+        ("panda", "panda_link7"),
+        ("tiago", "arm_7_link"),
+        ("bravo7_gripper", "link7"),
+    ],
+)
+def test_the_default_payload_of_shipped_robots_is_on_the_arm(name, tool):
+    # tiago's last revolute joint in model order is a wheel; bravo7's a finger
+    assert pinadapt.load_robot(name).tool_link() == tool

@@ -32,16 +32,18 @@ def test_seeds_change_the_noisy_runs_only():
     rows = run_sweep(
         grid(law="slotine-li", noise_position=1e-3, seed=[0, 1], duration=0.2), 1, False
     )
-    assert rows[0]["error_rms_1"] != rows[1]["error_rms_1"]
+    assert rows[0]["error_rms_joint1"] != rows[1]["error_rms_joint1"]
     quiet = run_sweep(grid(law="slotine-li", seed=[0, 1], duration=0.2), 1, False)
-    assert quiet[0]["error_rms_1"] == quiet[1]["error_rms_1"]
+    assert quiet[0]["error_rms_joint1"] == quiet[1]["error_rms_joint1"]
 
 
 def test_a_robot_case_uses_the_default_scenario():
     row = simulate_case(
         {"robot": "ur5", "law": "exponential", "duration": 0.2, "friction_scale": 2.0}
     )
-    assert row["status"] == "completed" and "error_rms_6" in row
+    assert (
+        row["status"] == "completed" and "error_rms_wrist_3_joint" in row and row["robot"] == "ur5"
+    )
 
 
 def test_cli_sweep_writes_one_csv_and_one_figure(tmp_path, capsys):
@@ -89,7 +91,7 @@ def test_dask_rows_equal_local_rows_and_a_failed_run_is_a_row():
     assert sorted(streamed) == list(range(len(cases)))
     assert pool[-1]["status"] == "error: InputError" and "nowhere" in pool[-1]["message"]
     assert all(r["status"] == "completed" for r in pool[:-1])
-    assert len({r["error_rms_1"] for r in pool[:-1]}) == 3  # the seeds matter
+    assert len({r["error_rms_joint1"] for r in pool[:-1]}) == 3  # the seeds matter
 
 
 def test_an_interrupted_sweep_keeps_its_finished_rows(monkeypatch, tmp_path):
@@ -109,7 +111,7 @@ def test_an_interrupted_sweep_keeps_its_finished_rows(monkeypatch, tmp_path):
     with (tmp_path / "sweep.csv").open() as file:
         rows = list(csv.DictReader(file))
     assert [(r["law"], r["K"]) for r in rows] == [("exponential", "10.0"), ("slotine-li", "10.0")]
-    assert all(r["status"] and r["error_rms_1"] for r in rows)
+    assert all(r["status"] and r["error_rms_joint1"] for r in rows)
 
 
 def test_ctrl_c_stops_a_process_pool_sweep_with_its_rows_on_disk(tmp_path):
@@ -145,7 +147,7 @@ def test_ctrl_c_stops_a_process_pool_sweep_with_its_rows_on_disk(tmp_path):
     assert last.startswith("pinadapt: interrupted") and "Traceback" not in err
     with table.open() as file:
         rows = list(csv.DictReader(file))
-    assert 2 <= len(rows) < 80 and all(r["status"] and r["error_rms_1"] for r in rows)
+    assert 2 <= len(rows) < 80 and all(r["status"] and r["error_rms_joint1"] for r in rows)
     finished = int(err.split("interrupted (Ctrl-C): ")[1].split(" of")[0])
     assert finished == len(rows)
 
@@ -196,3 +198,42 @@ def test_cli_sweep_whose_every_run_fails_still_writes_its_rows_and_figure(tmp_pa
     assert len(rows) == 2 and all(r["status"] != "completed" for r in rows)
     assert (tmp_path / "sweep.png").stat().st_size > 5_000
     assert "2 stopped early or failed" in capsys.readouterr().out
+
+
+def test_sweep_takes_law_options_as_grid_axes_and_names_settings_by_flag(tmp_path, capsys):
+    args = ["sweep", "--law", "slotine-li:gamma=0.5,2", "--duration", "0.05", "--workers", "1",
+            "--no-progress", "--out", str(tmp_path / "s")]  # fmt: skip
+    assert main(args) == 0
+    with (tmp_path / "s" / "sweep.csv").open() as file:
+        rows = list(csv.DictReader(file))
+    assert [r["law"] for r in rows] == ["slotine-li:gamma=0.5", "slotine-li:gamma=2"]
+    assert rows[0]["error_rms_joint1"] != rows[1]["error_rms_joint1"]  # the option acted
+    assert {r["robot"] for r in rows} == {"two_link (the paper's study)"}
+    capsys.readouterr()
+    assert main(["sweep", "--disturbance", "1", "--out", str(tmp_path / "t")]) == 2
+    err = capsys.readouterr().err
+    assert "--disturbance: not a setting of the paper's study" in err
+    assert "--disturbance-angular-frequency" in err and "disturbance_amplitude" not in err
+    assert not (tmp_path / "t").exists()  # refused before any folder was made
+    assert main(["sweep", "--law", "slotine-li:gama=1", "--out", str(tmp_path / "u")]) == 2
+    assert "gama" in capsys.readouterr().err
+
+
+def test_a_warning_of_many_runs_is_said_once_and_progress_needs_no_tqdm(monkeypatch, capsys):
+    import sys
+    import warnings
+
+    from pinadapt.model.loading import load_robot
+    from pinadapt.studies import sweep
+
+    monkeypatch.setitem(sys.modules, "tqdm", None)  # a plain pip install: no tqdm
+    monkeypatch.setattr(sweep, "_robot", load_robot)  # each run loads, as each worker would
+    cases = grid(robot="ur3", law="exponential", duration=0.02, seed=[0, 1, 2])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        rows = run_sweep(cases, workers=1, progress=True)
+    said = [str(w.message) for w in caught if "same model as" in str(w.message)]
+    assert len(said) == 1  # ur3 loads ur5's URDF: said once, not once per run
+    assert all("_warnings" not in row for row in rows)
+    lines = capsys.readouterr().err.splitlines()
+    assert lines[-1].startswith("sweep: 3 of 3 runs")

@@ -25,16 +25,25 @@ from pathlib import Path
 OUT = Path(__file__).resolve().parents[1] / "docs" / "_generated"
 
 
-def pinadapt(*args: str) -> None:
-    """Run one pinadapt command in this process, quietly; stop on a failure."""
+def pinadapt(*args: str, cwd: Path | None = None) -> str:
+    """Run one pinadapt command in this process, quietly; returns what it printed; stops
+    on a failure.
+    """
     from pinadapt.cli import main
 
-    quiet = contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO())
+    printed = io.StringIO()
+    quiet = contextlib.redirect_stdout(printed), contextlib.redirect_stderr(io.StringIO())
+    here = Path.cwd()
     with warnings.catch_warnings(), quiet[0], quiet[1]:
         warnings.simplefilter("ignore")
-        code = main(list(args))
+        os.chdir(cwd or here)  # the folder names it prints are the command's own
+        try:
+            code = main(list(args))
+        finally:
+            os.chdir(here)
     if code != 0:
         raise SystemExit(f"pinadapt {' '.join(args)} exited with {code}")
+    return printed.getvalue()
 
 
 def ur5_log(path: Path) -> Path:
@@ -60,11 +69,9 @@ def main() -> int:
     """Draw every figure into :data:`OUT`, emptied first."""
     shutil.rmtree(OUT, ignore_errors=True)
     OUT.mkdir(parents=True)
-    pinadapt("reproduce", "--out", str(OUT / "reproduce"))
-    pinadapt(
-        "run", "--robot", "ur5", "--law", "exponential", "--law", "slotine-li", "--law", "none",
-        "--duration", "3", "--out", str(OUT / "run"),
-    )  # fmt: skip
+    pinadapt("reproduce", "--out", "reproduce", cwd=OUT)
+    console = pinadapt("run", "--robot", "ur5", "--duration", "3", "--out", "run", cwd=OUT)
+    (OUT / "run" / "console.txt").write_text(console)
     pinadapt("sweep", "--K", "10,30,105", "--Lambda", "5,20,110", "--workers", "1",
              "--out", str(OUT / "sweep"))  # fmt: skip
     pinadapt("identify", "--robot", "ur5", "--duration", "5", "--out", str(OUT / "identify"))

@@ -116,7 +116,7 @@ def __dir__() -> list[str]:
     return sorted(set(globals()) | set(__all__) | set(_SUBPACKAGES))
 
 
-__version__ = "0.2.0"
+from .version import __version__ as __version__  # noqa: E402
 
 __all__ = [
     "AdaptiveController",

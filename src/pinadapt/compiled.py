@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import os
 import warnings
+from pathlib import Path
 from types import ModuleType
 from typing import Any
 
@@ -53,7 +54,10 @@ def load() -> ModuleType | None:
     try:
         import pinadapt_compiled
     except ImportError as err:
-        _reason = f"pinadapt_compiled is not installed or does not load ({err})"
+        _reason = (
+            f"the compiled control period (pinadapt_compiled) is not installed or does not "
+            f"load ({err}); from a clone, `make compiled` builds it"
+        )
         return None
     if pinadapt_compiled.pinocchio_version != pin.__version__:
         _reason = (
@@ -71,13 +75,25 @@ def unavailable_reason() -> str | None:
     return _reason
 
 
+def in_clone() -> bool:
+    """Whether pinadapt runs from a clone of its repository (``ext/`` beside ``src/``), where
+    ``make compiled`` can build the compiled period.
+    """
+    return (Path(__file__).resolve().parents[2] / "ext" / "CMakeLists.txt").is_file()
+
+
 def warn_unavailable() -> None:
-    """Say once per process that the Python period runs instead of the compiled one."""
+    """Say once per process, where the user can build it (a clone), that the Python period
+    runs instead of the compiled one; an installed wheel says nothing (the Python period
+    gives the same results).
+    """
     global _warned
-    if not _warned and unavailable_reason() is not None:
+    if not _warned and unavailable_reason() is not None and in_clone():
         _warned = True
         warnings.warn(
-            f"{_reason}; the Python control period is used", CompiledUnavailableWarning, 3
+            f"{_reason}. The Python control period is used: the same results, slower",
+            CompiledUnavailableWarning,
+            3,
         )
 
 

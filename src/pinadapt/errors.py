@@ -8,6 +8,8 @@ saying what it assumed.
 
 from __future__ import annotations
 
+import builtins
+import difflib
 import math
 
 
@@ -45,7 +47,9 @@ class UnknownRobotError(PinadaptError, KeyError):
         self.name = name
         self.choices = list(choices)
         reason = reason or "is not a file, 'two_link', nor a fixed-base example-robot-data robot"
-        super().__init__(f"{name!r} {reason}. Valid names: {', '.join(self.choices)}")
+        close = difflib.get_close_matches(str(name), self.choices, n=3, cutoff=0.6)
+        hint = f" Did you mean {' or '.join(close)}?" if close and name not in close else ""
+        super().__init__(f"{name!r} {reason}.{hint} Valid names: {', '.join(self.choices)}")
 
     def __str__(self) -> str:  # KeyError would quote the whole message
         return str(self.args[0])
@@ -262,3 +266,11 @@ class MeasurementWarning(PinadaptWarning):
 
 class SimulationWarning(PinadaptWarning):
     """A run goes ahead on an assumption it states (e.g. a joint that moves no mass is held)."""
+
+
+def warning_class(name: str) -> type[Warning]:
+    """The warning class of that name: one of pinadapt's, a built-in one, else UserWarning
+    (to say again a warning that crossed a process boundary by name).
+    """
+    found = globals().get(name, getattr(builtins, name, None))
+    return found if isinstance(found, type) and issubclass(found, Warning) else UserWarning

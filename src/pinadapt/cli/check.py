@@ -34,9 +34,7 @@ def main(args: argparse.Namespace) -> int:
 
     robot = load_robot(args.robot)
     scenario = with_changes(Scenario(), given_settings(args, Scenario))
-    if args.law is None:
-        args.law = ["exponential", "slotine-li"]
-    laws = laws_from(args, default="exponential")
+    laws = laws_from(args, default="exponential,slotine-li")
     parts = build_scenario(robot, scenario)
     controllers = build_controllers(laws, parts)
     margins = scenario_margins(controllers, parts, scenario)

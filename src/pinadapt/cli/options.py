@@ -12,7 +12,7 @@ import dataclasses
 from typing import Any
 
 from ..errors import InputError
-from ..laws import REGISTRY, EstimationLaw, make_law
+from ..laws import REGISTRY, EstimationLaw, make_law, parse_spec
 from ..studies.settings import fields_of
 
 
@@ -46,21 +46,32 @@ def _value_type(field: dataclasses.Field):
     return int if str(field.type) == "int" else float
 
 
-def _help(field: dataclasses.Field, default: object = dataclasses.MISSING) -> str:
+def _help(field: dataclasses.Field) -> str:
+    """The field's help, its unit and its default, each once."""
     meta = field.metadata
     unit = f" [{meta['unit']}]" if meta.get("unit") else ""
-    default = field.default if default is dataclasses.MISSING else default
-    shown = (
-        (meta.get("default_text") or "derived from the robot") if default is None else f"{default}"
-    )
-    return f"{meta['help']}{unit} (default {shown})".replace("%", "%%")
+    if field.default is None:
+        shown = meta.get("default_text") or "derived from the robot"
+    elif meta.get("choices"):
+        shown = str(field.default)
+    else:
+        shown = f"{field.default:g}" if isinstance(field.default, float) else f"{field.default}"
+    return f"{meta['help']}{unit}; default {shown}".replace("%", "%%")
 
 
-def add_settings(
-    parser: argparse.ArgumentParser, settings: type, only: tuple[str, ...] | None = None
-) -> None:
+def _metavar(field: dataclasses.Field) -> str | None:
+    """X for a number, X[,X...] for a per-joint vector, NAME for text (choices: argparse's)."""
+    if field.metadata.get("choices"):
+        return None
+    if field.metadata.get("vector"):
+        return "X[,X...]"
+    return "NAME" if _value_type(field) is str else "X"
+
+
+def add_settings(parser, settings: type, only: tuple[str, ...] | None = None) -> None:
     """One option per command-line field of the dataclass ``settings`` (or of its fields
-    named in ``only``), default None (the dataclass default applies when not given).
+    named in ``only``), default None (the dataclass default applies when not given), on
+    ``parser`` (a parser or an argument group).
     """
     for field in fields_of(settings):
         if not field.metadata.get("cli", True) or (only is not None and field.name not in only):
@@ -71,28 +82,47 @@ def add_settings(
             type=_value_type(field),
             choices=field.metadata.get("choices"),
             default=None,
+            metavar=_metavar(field),
             help=_help(field),
         )
 
 
 def add_grid_settings(parser: argparse.ArgumentParser, *studies: type, skip: tuple = ()) -> None:
-    """One comma-separated-list option per field of any of ``studies`` (a grid axis)."""
-    seen: dict[str, dataclasses.Field] = {}
+    """One comma-separated-list option per field of any of ``studies`` (a grid axis); a
+    field two studies both have, with different meanings, says both.
+    """
+    seen: dict[str, list[tuple[type, dataclasses.Field]]] = {}
     for settings in studies:
         for field in fields_of(settings):
             if field.metadata.get("cli", True) and field.name not in skip:
-                seen.setdefault(field.name, field)
-    for name, field in seen.items():
-        kind = _value_type(field)
+                seen.setdefault(field.name, []).append((settings, field))
+    for name, owners in seen.items():
+        texts = []
+        for settings, field in owners:
+            unit = f" [{field.metadata['unit']}]" if field.metadata["unit"] else ""
+            texts.append(
+                (
+                    STUDY_NAMES.get(settings.__name__, settings.__name__),
+                    f"{field.metadata['help']}{unit}",
+                )
+            )
+        if len({text for _, text in texts}) == 1:
+            described = texts[0][1]
+        else:
+            described = "; ".join(f"{study}: {text}" for study, text in texts)
+        kind = _value_type(owners[0][1])
         parser.add_argument(
             option_name(name),
             dest=name,
             type=(lambda text: text.split(",")) if kind is str else number_list,
             default=None,
-            help=field.metadata["help"]
-            + (f" [{field.metadata['unit']}]" if field.metadata["unit"] else "")
-            + ": comma-separated values",
+            metavar="V[,V...]",
+            help=f"{described}; comma-separated values".replace("%", "%%"),
         )
+
+
+#: How ``--help`` names the study of a settings dataclass.
+STUDY_NAMES = {"PaperProtocol": "paper", "Scenario": "--robot"}
 
 
 def given_settings(args: argparse.Namespace, settings: type) -> dict[str, Any]:
@@ -110,59 +140,52 @@ def law_options() -> dict[str, list[str]]:
     return owners
 
 
-def add_law_arguments(parser: argparse.ArgumentParser, default: str) -> None:
-    """``--law NAME[:option=value...]`` (repeatable) and one ``--<option>`` per law option."""
+def add_law_arguments(parser, default: str, options=None) -> None:
+    """``--law NAME[:option=value...]`` (repeatable) on ``parser``, and one ``--<option>``
+    per law option on ``options`` (a group; default ``parser``), which sets that option of
+    every chosen law that takes it (its default is each law's own: ``pinadapt laws``).
+    """
     parser.add_argument(
         "--law",
         action="append",
         metavar="NAME[:OPTION=VALUE...]",
-        help=f"estimation law, one of {', '.join(REGISTRY)}; options after colons, e.g. "
-        f"slotine-li:gamma=0.1; repeat to compare (default {default}; `pinadapt laws` lists them)",
+        help=f"estimation law, repeat to compare: {', '.join(REGISTRY)}; options after "
+        f"colons, e.g. slotine-li:gamma=0.1 (`pinadapt laws` lists them); default {default}",
     )
     for name, laws in law_options().items():
         first = next(o for cls in REGISTRY.values() for o in cls.options if o.name == name)
-        unit = f" [{first.unit}]" if first.unit else ""
-        parser.add_argument(
+        unit = f" [{first.unit}]" if first.unit and first.unit != "1" else ""
+        (options or parser).add_argument(
             option_name(name),
             dest=f"law_{name}",
             type=str if isinstance(first.default, str) else numbers,
             default=None,
-            help=f"{first.help}{unit}, for every law of the run that takes it "
-            f"({', '.join(laws)}; default {first.default})",
+            metavar="NAME" if isinstance(first.default, str) else "X",
+            help=f"{first.help}{unit} ({', '.join(laws)})",
         )
 
 
 def laws_from(args: argparse.Namespace, default: str) -> dict[str, EstimationLaw]:
-    """The laws a command line asks for, by label (the text given to ``--law``)."""
+    """The laws a command line asks for, by label (the text given to ``--law``); an option
+    flag (``--gamma``) that none of them takes is an error naming the laws that take it.
+    """
     shared = {
         name: getattr(args, f"law_{name}")
         for name in law_options()
         if getattr(args, f"law_{name}", None) is not None
     }
-    specs = args.law or [default]
+    specs = args.law or default.split(",")
     if len(set(specs)) != len(specs):
         raise InputError(f"the laws of a run must differ, got {specs}")
+    unused = set(shared)
     laws = {}
     for spec in specs:
-        name, *pairs = spec.split(":")
-        if name not in REGISTRY:
-            raise InputError(f"unknown law {name!r}; choose one of {list(REGISTRY)}")
-        accepted = list(REGISTRY[name].options)
-        if getattr(REGISTRY[name], "forwards_options", False):  # a modifier: its base's too
-            given = dict(pair.partition("=")[::2] for pair in pairs)
-            base = given.get("base", shared.get("base", "slotine-li"))
-            if base in REGISTRY:
-                accepted += list(REGISTRY[str(base)].options)
-        takes = {o.name for o in accepted}
-        options = {k: v for k, v in shared.items() if k in takes}
-        for pair in pairs:
-            key, sep, value = pair.partition("=")
-            if not sep:
-                raise InputError(f"law option {pair!r} of {spec!r} must be OPTION=VALUE")
-            textual = any(o.name == key and isinstance(o.default, str) for o in accepted)
-            try:
-                options[key] = value if textual else numbers(value)
-            except argparse.ArgumentTypeError as err:
-                raise InputError(f"law option {key} of {spec!r}: {err}") from None
+        name, options = parse_spec(spec, shared)
+        unused -= set(options)
         laws[spec] = make_law(name, **options)
+    for name in sorted(unused):
+        raise InputError(
+            f"{option_name(name)} is an option of {', '.join(law_options()[name])}; "
+            f"none of this run's laws ({', '.join(specs)}) takes it"
+        )
     return laws

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import warnings
 
 from ..errors import PinadaptError
 
@@ -23,13 +24,17 @@ def main(args: argparse.Namespace) -> int:
         print("\n".join(names))
         return 0
     for name in names:
-        try:
-            robot = load_robot(name)
-        except PinadaptError as err:
-            print(f"{name:28s} cannot be loaded: {err}")
-            continue
+        with warnings.catch_warnings(record=True) as caught:  # counted, not shown: one line each
+            warnings.simplefilter("always")
+            try:
+                robot = load_robot(name)
+            except PinadaptError as err:
+                print(f"{name:28s} cannot be loaded: {err}")
+                continue
+        said = len({str(w.message) for w in caught})
+        notes = f" warnings={said} (pinadapt check --robot {name} shows them)" if said else ""
         print(
             f"{name:28s} nq={robot.nq:<3d} nv={robot.nv:<3d} parameters={robot.n_parameters:<4d}"
-            f" armature={'yes' if robot.dynamics_regressor.with_armature else 'no'}"
+            f" armature={'yes' if robot.dynamics_regressor.with_armature else 'no'}{notes}"
         )
     return 0

@@ -7,11 +7,29 @@ import sys
 import time
 from pathlib import Path
 
+from ..errors import InputError
 from ..laws import REGISTRY
 from ..studies.paper import PaperProtocol
 from ..studies.scenario import Scenario
 from ..validation import MAX_RUNS, count, output_folder
-from .options import add_grid_settings
+from .options import add_grid_settings, option_name
+
+#: The laws of a sweep that names none.
+DEFAULT_LAWS = ("exponential", "slotine-li")
+
+
+def expand_law(spec: str) -> list[str]:
+    """The law specs of one ``--law``: each comma-separated option value is a grid axis
+    (``slotine-li:gamma=0.5,2`` is ``slotine-li:gamma=0.5`` and ``slotine-li:gamma=2``).
+    """
+    import itertools
+
+    name, *pairs = spec.split(":")
+    choices = []
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        choices.append([f"{key}{sep}{v}" for v in value.split(",")] if sep else [pair])
+    return [":".join([name, *combo]) for combo in itertools.product(*choices)]
 
 
 def add_parser(commands) -> argparse.ArgumentParser:
@@ -19,7 +37,16 @@ def add_parser(commands) -> argparse.ArgumentParser:
     robot scenario is a comma-separated grid axis.
     """
     parser = commands.add_parser(
-        "sweep", help="many runs in parallel (gains, payloads, friction, seeds): one CSV, one PNG"
+        "sweep",
+        help="many runs in parallel (gains, payloads, friction, seeds): one CSV, one PNG",
+        usage="pinadapt sweep [--robot ROBOT ...] [--law NAME ...] [--SETTING V,V...] [options]",
+        description="A grid of runs: every combination of the values given (comma-separated) "
+        "of the paper's study (default) or of a robot's scenario (--robot), on parallel "
+        "processes or a Dask cluster; one row per run in sweep.csv, one figure.",
+        epilog="""examples:
+  pinadapt sweep --K 10,30,105 --Lambda 5,20,110 --out sweep       the paper's gains
+  pinadapt sweep --robot ur5 --payload-mass 0,2,4 --seeds 5 --noise-position 1e-4
+  pinadapt sweep --robot panda --law slotine-li:gamma=0.5,1,2 --mass-scale 1,1.5""",
     )
     parser.add_argument(
         "--robot",
@@ -29,8 +56,10 @@ def add_parser(commands) -> argparse.ArgumentParser:
     parser.add_argument(
         "--law",
         action="append",
-        choices=list(REGISTRY),
-        help="repeat for several (default exponential and slotine-li)",
+        metavar="NAME[:OPTION=VALUE,...]",
+        help=f"repeat for several: {', '.join(REGISTRY)}; options after colons, a "
+        "comma-separated value being a grid axis (slotine-li:gamma=0.5,2 is two laws); "
+        "default exponential and slotine-li",
     )
     add_grid_settings(parser, PaperProtocol, Scenario, skip=("seed",))
     parser.add_argument("--seeds", type=int, default=1, help="noise seeds 0..N-1 per case")
@@ -62,6 +91,7 @@ def main(args: argparse.Namespace) -> int:
     from ..output.figures import save_png, sweep_figure
     from ..output.files import RowWriter
     from ..studies.executors import SweepInterrupted, run_sweep
+    from ..studies.settings import fields_of
     from ..studies.sweep import CASE_KEYS, grid
 
     seeds = count(args.seeds, "--seeds", maximum=MAX_RUNS)
@@ -69,13 +99,23 @@ def main(args: argparse.Namespace) -> int:
         count(args.workers, "--workers")
     output_folder(args.out)  # before the work: a sweep never ends unable to save
     skip = {*CASE_KEYS, "seeds", "workers", "no_progress", "out", "main", "command"}
-    skip |= {"dask", "chunk_size"}
+    skip |= {"dask", "chunk_size", "overwrite"}
     values = {k: v for k, v in vars(args).items() if k not in skip and v is not None}
     values |= {
         "robot": args.robot or [None],
-        "law": args.law or ["exponential", "slotine-li"],
+        "law": [law for spec in args.law or DEFAULT_LAWS for law in expand_law(spec)],
         "seed": list(range(seeds)),
     }
+    for robot in values["robot"]:  # a setting the study does not have, by its flag
+        study = PaperProtocol if robot is None else Scenario
+        valid = [f.name for f in fields_of(study) if f.metadata.get("cli", True)]
+        wrong = [option_name(k) for k in values if k not in [*valid, *CASE_KEYS]]
+        if wrong:
+            what = "the paper's study" if robot is None else "a robot's scenario (--robot)"
+            raise InputError(
+                f"{', '.join(wrong)}: not a setting of {what}; its settings: "
+                + ", ".join(option_name(k) for k in valid)
+            )
     cases = grid(**values)
     for robot in dict.fromkeys(values["robot"]):  # a robot that cannot load: before the work
         if robot is not None:

@@ -5,11 +5,12 @@ from __future__ import annotations
 import errno
 import os
 import re
+import warnings
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from ..errors import InputError, UnknownRobotError, URDFError
+from ..errors import InputError, UnknownRobotError, URDFError, URDFWarning
 from ..validation import shown
 
 #: Largest URDF file read [bytes]; published arm URDFs are below 200 kB.
@@ -66,7 +67,8 @@ _URL = re.compile(r"([A-Za-z][A-Za-z0-9+.-]+):/")
 
 
 def locate(source: str | Path) -> RobotFiles:
-    """Resolve ``source``: an existing path, ``"two_link"``, or an example-robot-data name.
+    """Resolve ``source``: ``"two_link"``, a URDF path, or an example-robot-data name (a name
+    stays a name beside a folder of that name: ``--robot ur5 --out ur5``).
 
     Raises:
         InputError: ``source`` is not a string or a path.
@@ -91,10 +93,12 @@ def locate(source: str | Path) -> RobotFiles:
             "URDF): download the file and give its path",
         )
     path = Path(text)
-    if path.suffix.lower() == ".urdf" or os.path.lexists(text) or "/" in text:
+    if path.suffix.lower() == ".urdf" or "/" in text or os.path.isfile(text):
         return RobotFiles(path.stem, path, package_dirs=_package_dirs_for(path))
     loaders = _example_robot_data_loaders()
     loader = loaders.get(text)
+    if loader is None and os.path.lexists(text):  # not a name: the reader says what it is
+        return RobotFiles(path.stem, path, package_dirs=_package_dirs_for(path))
     if loader is None:
         raise UnknownRobotError(text, robot_names())
     if loader.free_flyer or not loader.urdf_filename:
@@ -104,6 +108,19 @@ def locate(source: str | Path) -> RobotFiles:
             "is a floating-base robot in example-robot-data (pinadapt handles fixed-base arms)"
             if loader.free_flyer
             else "has no URDF in example-robot-data",
+        )
+    key = (loader.path, loader.urdf_subpath, loader.urdf_filename)
+    twins = [
+        other
+        for other, entry in loaders.items()
+        if other != text and (entry.path, entry.urdf_subpath, entry.urdf_filename) == key
+    ]
+    if twins and not loader.urdf_filename.startswith(text):  # ur3 loads ur5_robot.urdf
+        warnings.warn(
+            f"example-robot-data's {text!r} loads {loader.urdf_filename}, the same model as "
+            f"{', '.join(repr(t) for t in twins)}",
+            URDFWarning,
+            stacklevel=3,
         )
     return _example_robot_data_files(text, loader)
 

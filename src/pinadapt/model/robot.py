@@ -15,6 +15,10 @@ from .friction import friction_regressor
 from .mimic import Coupling, MimicMap
 from .regressor import SlotineLiRegressor, dof_names
 
+#: The share of the mass beyond a branch point that makes a branch the arm
+#: (:meth:`Robot.tool_link`): below it for every branch, the branches are fingers.
+ARM_SHARE = 2 / 3
+
 
 class Robot:
     """A fixed-base manipulator: Pinocchio model, nominal parameters, regressors.
@@ -348,15 +352,37 @@ class Robot:
         """Sum of the body masses [kg]."""
         return float(sum(self.model.inertias[j].mass for j in range(1, self.model.njoints)))
 
-    def last_revolute_link(self) -> str:
-        """The link moved by the last revolute or continuous joint (in model order)."""
+    def tool_link(self) -> str:
+        """The link that carries a tool or a payload: the end of the arm, never a finger.
+
+        From the base, follow the moving joints that carry mass. Where the chain branches:
+
+        - a branch that holds at least :data:`ARM_SHARE` of the mass beyond the branch point
+          is the arm (beside a head, a wheel): go on into it;
+        - otherwise, branches that together weigh less than the body they leave are fingers
+          (a gripper's, a hand's): stop, the tool is that body's link;
+        - otherwise they are arms (two arms on a torso), and so is every branch at the fixed
+          base: go on into the heaviest.
+
+        The link is the one the last joint reached moves.
+        """
         model = self.model
-        revolute = [
-            j
-            for j in range(1, model.njoints)
-            if model.nvs[j] > 0 and not model.joints[j].shortname().startswith("JointModelP")
-        ]
-        joint = revolute[-1] if revolute else model.njoints - 1
+        data = model.createData()
+        pin.computeSubtreeMasses(model, data)
+        children: dict[int, list[int]] = {j: [] for j in range(model.njoints)}
+        for j in range(1, model.njoints):
+            children[model.parents[j]].append(j)
+        joint = 0
+        while True:
+            branches = [k for k in children[joint] if data.mass[k] > 0]
+            if not branches:
+                break
+            heaviest = max(branches, key=lambda k: data.mass[k])
+            carried = sum(data.mass[k] for k in branches)
+            fingers = joint != 0 and carried < model.inertias[joint].mass
+            if data.mass[heaviest] < ARM_SHARE * carried and fingers:
+                break
+            joint = heaviest
         for frame in model.frames:
             if frame.type == pin.FrameType.BODY and frame.parentJoint == joint:
                 return frame.name

@@ -57,12 +57,13 @@ def save_paper_figures(
     results: dict[str, Result], out: Path, protocol: PaperProtocol | None = None
 ) -> list[Path]:
     """The paper's figures (tracking, errors, effort, friction estimates) of the two cases
-    of :func:`~pinadapt.studies.paper.reproduce`'s results as PNGs in ``out`` (extra ``plot``).
+    of :func:`~pinadapt.studies.paper.reproduce`'s results as PNGs in ``out`` (extra
+    ``plot``); the run without adaptation is in the comparisons.
     """
-    from .figures import save_figures
+    from .figures import BASELINE, save_figures
 
     protocol = protocol or PaperProtocol()
-    cases = {law: results[law] for law in CASES}
+    cases = {law: results[law] for law in (*CASES, BASELINE) if law in results}
     names = cases["exponential"].info["friction_names"]
     true = dict(zip(names, (*protocol.viscous, *protocol.coulomb), strict=True))
     return save_figures(cases, out, friction_names=("joint1.Fc", "joint2.Fv"), true_friction=true)

@@ -50,12 +50,14 @@ def simulate(
     noise: MeasurementNoise | None = None,
     initial_state: tuple | None = None,
     on_start: Callable[[], None] | None = None,
+    on_progress: Callable[[float], None] | None = None,
 ) -> Result:
     """Run the closed loop for ``duration`` [s] with control period ``dt`` [s].
 
     The plant starts at rest on the trajectory (or at ``initial_state`` = (q, dq)); the
     controller restarts from its initial estimates. Samples are taken at t = 0, dt, ..., T.
-    ``on_start()`` is called as the first period starts (everything before is preparation).
+    ``on_start()`` is called as the first period starts (everything before is preparation),
+    ``on_progress(t)`` [s] every hundredth of the run.
     If a step fails (estimator overflow, plant divergence, Ctrl-C), the Result keeps the
     samples computed so far and says when and why it stopped (``interrupted`` for Ctrl-C).
 
@@ -106,6 +108,7 @@ def simulate(
     limited = plant.torque_limit is not None
     failure: PinadaptError | None = None
     recorded = 0  # samples stored whole: a stop between two statements loses no other
+    stride = max(1, rows // 100) if on_progress is not None else rows + 1
     if on_start is not None:
         on_start()
     try:
@@ -126,6 +129,8 @@ def simulate(
             if limited:
                 applied_out[k] = plant.applied_torque(tau)
             recorded = k + 1
+            if k % stride == 0 and on_progress is not None:
+                on_progress(k * dt)
             if k == periods:
                 break
             try:
@@ -171,6 +176,22 @@ def _measure(robot, q, dq, noise: MeasurementNoise, rng):
     return q_meas, dq + rng.uniform(-noise.velocity, noise.velocity, robot.nv)
 
 
+def _true_parameters(plant: PlantProtocol, controller: AdaptiveController) -> list | None:
+    """[[t, parameters...], ...]: the plant's true parameters from each time on (the start,
+    then each payload), in the controller's layout; None when the controller's
+    parametrisation is not the robot's own (the paper's six parameters).
+    """
+    robot = plant.robot
+    own = controller.robot.dynamics_regressor.parameter_names()
+    if list(controller.parameter_names) != list(own):
+        return None
+    steps = [[0.0, *robot.parameters().tolist()]]
+    for payload in sorted(plant.payloads, key=lambda p: p.time):
+        robot = robot.with_payload(payload.mass, payload.link, payload.offset)
+        steps.append([payload.time, *robot.parameters().tolist()])
+    return steps
+
+
 def _describe(plant: PlantProtocol, controller: AdaptiveController, duration, dt, noise) -> dict:
     return {
         "robot": controller.robot.name,
@@ -189,6 +210,7 @@ def _describe(plant: PlantProtocol, controller: AdaptiveController, duration, dt
         "parameter_names": controller.parameter_names,
         "friction_names": controller.friction_names,
         "true_friction": plant.friction.parameters.tolist(),
+        "true_parameters": _true_parameters(plant, controller),
         "payloads": [asdict(p) for p in plant.payloads],
         "noise": asdict(noise) if noise is not None else None,
     }

@@ -37,6 +37,7 @@ def simulate_drift(
     laws: Sequence[str | EstimationLaw] | Mapping[str, str | EstimationLaw],
     scenario: Scenario = DRIFT,
     on_start: Callable[[str], None] | None = None,
+    on_progress: Callable[[str, float], None] | None = None,
     **controller_options,
 ) -> tuple[dict[str, Result], dict]:
     """Run ``scenario`` (default :data:`DRIFT`) once per law, the adaptation gains designed
@@ -59,4 +60,4 @@ def simulate_drift(
     parts.scaling, parts.design_path = designed.scaling, designed.path
     parts.settings["gain_reference"] = parts.scaling.reference
     parts.settings["gains_designed_on"] = "the default scenario's motion"
-    return simulate_parts(parts, laws, scenario, on_start, **controller_options)
+    return simulate_parts(parts, laws, scenario, on_start, on_progress, **controller_options)

@@ -20,12 +20,15 @@ import logging
 import math
 import os
 import signal
+import sys
 import threading
+import time
+import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any
 
-from ..errors import InputError, MissingExtraError, PinadaptError, stop_words
+from ..errors import InputError, MissingExtraError, PinadaptError, stop_words, warning_class
 from ..validation import count
 from .sweep import CASE_KEYS, check_case, simulate_case
 
@@ -36,6 +39,10 @@ LOCAL_CLUSTER = "local"
 CHUNKS_PER_WORKER = 4
 #: Largest default chunk [cases].
 MAX_CHUNK = 16
+
+#: The key under which a row carries its run's warnings (category name, message) from the
+#: process that ran it; the sweep says each once and drops the key.
+WARNINGS = "_warnings"
 
 RowCallback = Callable[[int, dict], None]
 
@@ -55,12 +62,28 @@ def simulate_chunk(chunk: Sequence[tuple[int, Mapping]]) -> list[tuple[int, dict
 
 
 def _row(case: Mapping) -> dict:
-    try:
-        return simulate_case(case)
-    except KeyboardInterrupt:
-        raise
-    except Exception as err:  # noqa: BLE001 - any failure of one run is that run's row
-        return error_row(case, err)
+    """The case's row; the warnings its run gave travel with it (``WARNINGS``), so that the
+    sweep says each once, whichever process ran it.
+    """
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            row = simulate_case(case)
+        except KeyboardInterrupt:
+            raise
+        except Exception as err:  # noqa: BLE001 - any failure of one run is that run's row
+            row = error_row(case, err)
+    said = {(w.category.__name__, str(w.message)) for w in caught}
+    return row | {WARNINGS: sorted(said)}
+
+
+def _say_once(row: dict, said: set) -> dict:
+    """``row`` without its warnings, each warning said unless an earlier row said it."""
+    for category, message in row.pop(WARNINGS, []):
+        if (category, message) not in said:
+            said.add((category, message))
+            warnings.warn(message, warning_class(category), stacklevel=2)
+    return row
 
 
 def error_row(case: Mapping, err: BaseException) -> dict:
@@ -95,7 +118,8 @@ def run_sweep(
         cases: dicts of settings (see :func:`~pinadapt.studies.sweep.grid`).
         workers: local processes (default: the cores); 1 runs in this process. With
             ``dask=LOCAL_CLUSTER``: the LocalCluster's workers.
-        progress: show a tqdm progress bar (extra ``sweep``), advanced as runs finish.
+        progress: show progress as runs finish: tqdm's bar (extra ``sweep``), or a line
+            on stderr every tenth of the runs.
         on_row: called with (case index, row) as each run finishes, in finishing order.
         dask: None (local processes), ``"local"`` (a LocalCluster of ``workers``
             single-threaded processes) or a scheduler address such as ``tcp://host:8786``.
@@ -114,10 +138,11 @@ def run_sweep(
         raise InputError(f"chunk_size must be a positive integer, got {chunk_size!r}")
     bar = _progress_bar(len(cases)) if progress else None
     done: dict[int, dict] = {}
+    said: set = set()
 
     def finished(pairs: list[tuple[int, dict]]) -> None:
         for index, row in pairs:
-            done[index] = row
+            done[index] = row = _say_once(row, said)
             if on_row is not None:
                 on_row(index, row)
         if bar is not None:
@@ -231,10 +256,27 @@ def _distributed():
 
 
 def _progress_bar(total: int):
+    """tqdm's bar (extra ``sweep``), or a line every tenth of the runs without it."""
     try:
         from tqdm import tqdm
-    except ImportError as err:
-        raise MissingExtraError(
-            "tqdm", "sweep", "or run without a progress bar: --no-progress"
-        ) from err
+    except ImportError:
+        return _Lines(total)
     return tqdm(total=total, unit="run", desc="sweep")
+
+
+class _Lines:
+    """A progress "bar" without tqdm: one line on stderr at every tenth of the runs."""
+
+    def __init__(self, total: int):
+        self.total, self.n, self.start = total, 0, time.monotonic()
+
+    def update(self, count: int) -> None:
+        """``count`` more runs finished."""
+        step = max(1, self.total // 10)
+        before, self.n = self.n, self.n + count
+        if self.n // step > before // step or self.n == self.total:
+            elapsed = time.monotonic() - self.start
+            print(f"sweep: {self.n} of {self.total} runs ({elapsed:.0f} s)", file=sys.stderr)
+
+    def close(self) -> None:
+        """Nothing to remove."""

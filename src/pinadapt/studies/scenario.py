@@ -1,10 +1,11 @@
 """A default tracking scenario for any robot: what ``pinadapt run`` simulates.
 
 From the robot's home pose, a smooth excitation (or a quintic move), a payload joins the
-last revolute link part-way, friction acts on every joint, and the controller may start
-from wrong parameters (the true robot's inertia scaled). The gain K and the friction scale
-with the robot's inertia at the home pose (K = 100 M(q0), so M^-1 K = 100/s there), so the
-same defaults suit a 2-link arm and a 7-DOF one.
+end of the arm (:meth:`~pinadapt.model.robot.Robot.tool_link`) part-way, friction acts on
+every joint, and the controller may start from wrong parameters (the true robot's inertia
+scaled). The gain K and the friction scale with the robot's inertia at the home pose
+(K = 100 M(q0), so M^-1 K = 100/s there), so the same defaults suit a 2-link arm and a
+7-DOF one.
 """
 
 from __future__ import annotations
@@ -70,25 +71,32 @@ class Scenario:
     )
     K: object = setting(
         None,
-        "constant gain K on sigma (default K_bandwidth M(q), scheduled)",
+        "constant gain K on sigma",
         "N m s/rad",
         vector=True,
+        default_text="K_bandwidth M(q), recomputed every period",
     )
     adaptation_margin: float = setting(
         MARGIN,
         "worst sampled adaptation margin rho_K that unit gains in own units are designed for",
     )
     Lambda: object = setting(LAMBDA, "sliding-surface gain Lambda", "1/s", vector=True)
-    payload_mass: float | None = setting(None, "payload (default 20 % of the robot's mass)", "kg")
-    payload_time: float | None = setting(None, "when the payload joins (default duration / 3)", "s")
+    payload_mass: float | None = setting(
+        None, "payload", "kg", default_text="20 % of the robot's mass"
+    )
+    payload_time: float | None = setting(
+        None, "when the payload joins", "s", default_text="duration / 3"
+    )
     payload_link: str | None = setting(
-        None, "link or frame of the payload (default the last revolute link)"
+        None, "link or frame of the payload", default_text="the end of the arm, not a finger"
     )
     friction: str = setting("scaled", "the plant's true friction", choices=("scaled", "urdf"))
     viscous: object = setting(
-        None, "true viscous Fv, overrides --friction", "N m s/rad", vector=True
+        None, "true viscous Fv", "N m s/rad", vector=True, default_text="from --friction"
     )
-    coulomb: object = setting(None, "true Coulomb Fc, overrides --friction", "N m", vector=True)
+    coulomb: object = setting(
+        None, "true Coulomb Fc", "N m", vector=True, default_text="from --friction"
+    )
     mass_scale: float = setting(1.0, "true inertias = the model's times this (mismatch)")
     friction_scale: float = setting(1.0, "true friction times this")
     noise_position: float = setting(0.0, "uniform measurement noise on q", "rad or m")
@@ -98,7 +106,9 @@ class Scenario:
         0.0, "sine disturbance torque on every joint, times M_ii(q0)", "N m / (kg m^2)"
     )
     disturbance_frequency: float = setting(0.5, "frequency of the disturbance", "Hz")
-    torque_limit: str | None = setting(None, "clip torques to the URDF efforts", choices=("urdf",))
+    torque_limit: str | None = setting(
+        None, "clip torques to the URDF efforts", choices=("urdf",), default_text="no limit"
+    )
     plant: str = setting(
         "pinocchio", "the simulating engine (mujoco: extra mujoco)", choices=tuple(PLANTS)
     )
@@ -201,7 +211,7 @@ def build_scenario(robot: Robot, scenario: Scenario) -> ScenarioParts:
     friction = JointFriction(scale * viscous, scale * coulomb)
     mass = 0.2 * robot.total_mass() if scenario.payload_mass is None else scenario.payload_mass
     payload_time = scenario.duration / 3 if scenario.payload_time is None else scenario.payload_time
-    link = scenario.payload_link or robot.last_revolute_link()
+    link = scenario.payload_link or robot.tool_link()
     payloads = [Payload(payload_time, mass, link)] if mass > 0 else []
     disturbance = None
     if scenario.disturbance:
@@ -347,6 +357,7 @@ def simulate_scenario(
     laws: Sequence[str | EstimationLaw] | Mapping[str, str | EstimationLaw],
     scenario: Scenario | None = None,
     on_start: Callable[[str], None] | None = None,
+    on_progress: Callable[[str, float], None] | None = None,
     **controller_options,
 ) -> tuple[dict[str, Result], dict]:
     """Simulate ``scenario`` once per law on the same plant; warn
@@ -356,6 +367,7 @@ def simulate_scenario(
     Args:
         laws: see :func:`build_controllers`.
         on_start: called with each law's label as it starts its periods.
+        on_progress: called with a law's label and its time t [s], every hundredth of a run.
         controller_options: passed on to :class:`~pinadapt.controller.AdaptiveController`.
 
     Returns:
@@ -368,7 +380,7 @@ def simulate_scenario(
     """
     scenario = scenario or Scenario()
     parts = build_scenario(robot, scenario)
-    return simulate_parts(parts, laws, scenario, on_start, **controller_options)
+    return simulate_parts(parts, laws, scenario, on_start, on_progress, **controller_options)
 
 
 def simulate_parts(
@@ -376,11 +388,13 @@ def simulate_parts(
     laws: Sequence[str | EstimationLaw] | Mapping[str, str | EstimationLaw],
     scenario: Scenario,
     on_start: Callable[[str], None] | None = None,
+    on_progress: Callable[[str, float], None] | None = None,
     **controller_options,
 ) -> tuple[dict[str, Result], dict]:
     """Run ``scenario`` made concrete as ``parts`` once per law (warning first where a
     margin is exceeded), as :func:`simulate_scenario` does after :func:`build_scenario`;
-    ``on_start(label)`` is called as each law starts its periods.
+    ``on_start(label)`` is called as each law starts its periods, ``on_progress(label, t)``
+    every hundredth of its run.
     """
     controllers = build_controllers(laws, parts, **controller_options)
     margins = scenario_margins(controllers, parts, scenario)
@@ -399,6 +413,7 @@ def simulate_parts(
                 scenario.dt,
                 parts.noise,
                 on_start=None if on_start is None else partial(on_start, label),
+                on_progress=None if on_progress is None else partial(on_progress, label),
             ),
             parts.plant,
             controller,

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
+from ..laws import make_law
 from ..validation import MAX_RUNS
 from .paper import PaperProtocol, simulate_paper_case
 from .scenario import Scenario, simulate_scenario
@@ -27,6 +28,8 @@ from .settings import with_changes
 
 #: The keys of a case that are not settings of the study.
 CASE_KEYS = ("robot", "law")
+#: The ``robot`` of a row of the paper's study (its case has robot None).
+PAPER_ROBOT = "two_link (the paper's study)"
 
 
 def valid_keys(robot: object = None) -> list[str]:
@@ -48,6 +51,8 @@ def check_case(case: Mapping) -> None:
         raise InputError(f"unknown sweep settings {unknown} for {study}; valid: {valid}")
     settings = PaperProtocol() if case.get("robot") is None else Scenario()
     with_changes(settings, {k: v for k, v in case.items() if k not in CASE_KEYS})  # values
+    if case.get("law") is not None:
+        make_law(case["law"])  # an unknown law or option, before any run
 
 
 def grid(**values: Sequence | object) -> list[dict]:
@@ -76,7 +81,8 @@ def _robot(source: str):
 
 def simulate_case(case: Mapping) -> dict:
     """Run one case and return its row: the case's settings, status, measures per joint
-    (and their root sum of squares, ``<measure>_total``), wall time.
+    (``<measure>_<joint name>``, and their root sum of squares, ``<measure>_total``), wall
+    time. The law may be a spec with options (``slotine-li:gamma=2``).
     """
     check_case(case)
     settings: dict[str, Any] = {k: case.get(k) for k in CASE_KEYS} | dict(case)
@@ -93,11 +99,14 @@ def simulate_case(case: Mapping) -> dict:
     if result.interrupted:
         raise KeyboardInterrupt  # Ctrl-C: not a finished run, the sweep stops
     row = dict(settings)
+    if row["robot"] is None:
+        row["robot"] = PAPER_ROBOT
     row["status"] = "completed" if result.completed else f"stopped at {result.stopped_at:.4g} s"
     row["message"] = result.message
+    joints = result.info["joint_names"]
     for measure, values in result.metrics().items():
         if isinstance(values, list):
-            row |= {f"{measure}_{j + 1}": v for j, v in enumerate(values)}
+            row |= {f"{measure}_{joint}": v for joint, v in zip(joints, values, strict=True)}
             defined = [v for v in values if v is not None]
             total = (
                 float(np.sqrt(np.sum(np.square(defined)))) if len(defined) == len(values) else None

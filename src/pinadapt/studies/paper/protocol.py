@@ -43,7 +43,7 @@ class PaperProtocol:
     K: object = setting(105.0, "gain K on sigma", "N m s/rad", vector=True)
     Lambda: object = setting(110.0, "sliding-surface gain Lambda", "1/s", vector=True)
     disturbance_amplitude: float = setting(5.0, "tau_d amplitude, both joints", "N m")
-    disturbance_frequency: float = setting(200.0, "tau_d = a sin(w t): w", "rad/s")
+    disturbance_angular_frequency: float = setting(200.0, "tau_d = a sin(w t): w", "rad/s")
     payload_mass: float = setting(5.0, "payload at link 2's centre of mass", "kg")
     payload_time: float = setting(1.0, "when the payload joins", "s")
     payload_link: str = setting("link2", "link of the payload", cli=False)
@@ -72,7 +72,7 @@ class PaperProtocol:
                 "payload_mass",
                 "payload_time",
             ),
-            finite=("disturbance_amplitude", "disturbance_frequency"),
+            finite=("disturbance_amplitude", "disturbance_angular_frequency"),
             gains=("K", "Lambda"),
         )
         count(self.seed, "seed", minimum=0)
@@ -115,7 +115,9 @@ def build_paper_case(
         protocol.plant,
         robot,
         friction=JointFriction(viscous, coulomb),
-        disturbance=SineDisturbance(protocol.disturbance_amplitude, protocol.disturbance_frequency),
+        disturbance=SineDisturbance(
+            protocol.disturbance_amplitude, protocol.disturbance_angular_frequency
+        ),
         payloads=[
             Payload(
                 protocol.payload_time,

@@ -192,7 +192,7 @@ def random_problem(rng, consistent_truth: bool):
     for _ in range(2):
         A = rng.standard_normal((4, 4))
         J = A @ A.T + 0.1 * np.eye(4)
-        placement = pin.SE3.Random().homogeneous
+        placement = pin.SE3(pin.exp3(rng.standard_normal(3)), rng.uniform(-1, 1, 3)).homogeneous
         links.append(
             LinkInertia.placed("l", 0, placement, pinadapt.laws.pseudo_inertia.parameters(J))
         )
@@ -259,6 +259,18 @@ def test_the_consistent_fit_matches_an_independent_solver(consistent_truth):
         np.testing.assert_allclose(solution.z, unconstrained, rtol=1e-6, atol=1e-9)
     else:
         assert solution.cost > 0.5 * np.sum((G @ unconstrained - g) ** 2)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_fit_proves_its_gap_on_random_boundary_problems(seed):
+    # Optima on the boundary (an inconsistent truth): the fit reaches its gap, no feasible
+    # point found another way costs less, and cost - gap bounds every feasible cost.
+    problem = random_problem(np.random.default_rng(100 + seed), consistent_truth=False)
+    solution = solve(problem, np.array([0.3, 0.3]))
+    other = reference_cost(problem, np.array([0.3, 0.3]))
+    assert solution.converged and 0 <= solution.gap <= 1e-12 * (1 + solution.cost)
+    assert solution.cost <= other * (1 + 1e-9)
+    assert solution.cost - solution.gap <= other
 
 
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -18,9 +18,12 @@ compressed once: with [A | b] = Q R (A the weighted regressor rows, b the weight
 torques), ||A z - b||^2 = ||R [z; -1]||^2, so the program's size is the parameters', not
 the log's. The prior is a Gaussian toward the URDF: (pi_l - pi_l,URDF) / (prior scale_l)
 per link and (x - x_0) / s_x for the rest, which keeps what the data does not see near
-the URDF's values. The barrier -mu log det(...) - mu log x_i is followed from mu = 1 down to
-a duality gap below 1e-12 (relative to the cost) by damped Newton steps whose line search
-keeps every iterate strictly inside the set.
+the URDF's values. The barrier -mu log det(...) - mu log x_i is followed down from mu =
+cost / (number of barrier terms) at the start, each mu's point centred by damped Newton
+steps whose line search keeps every iterate strictly inside the set, until a duality gap
+below 1e-12 of the cost is proven: every Newton step gives a dual point (the multipliers
+mu (K^-1 - K^-1 dK K^-1), dK the step's change of K = J - eps S, and mu (1 - dx/x) / x),
+valid when they are >= 0, whose dual value bounds the optimum from below.
 """
 
 from __future__ import annotations
@@ -35,8 +38,12 @@ from ..laws.pseudo_inertia import parameters, pseudo_inertia
 
 #: Each link's smallest eigenvalue of D J D (D from its scales) stays above this.
 MARGIN = 1e-6
-#: Barrier weight at the start, the factor it shrinks by, and the duality gap to reach.
-MU_START, MU_FACTOR, GAP = 1.0, 10.0, 1e-12
+#: The factor the barrier weight shrinks by, and the duality gap to reach (relative to 1 +
+#: the cost).
+MU_FACTOR, GAP = 10.0, 1e-12
+#: A barrier weight's point is centred once the Newton decrement is below this times mu
+#: (the barrier objective's, divided by mu: self-concordant, within 1e-2 of its minimum).
+CENTRED = 1e-2
 
 #: E_i = J(e_i) (10, 4, 4): the pseudo-inertia of each unit parameter vector.
 _BASIS = pseudo_inertia(np.eye(10))
@@ -190,8 +197,9 @@ def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 2000) -> Solu
     Raises:
         SimulationError: when the start is not inside the set (a bug: it is lifted there).
 
-    After ``max_newton`` Newton steps the iterate reached is returned (inside the set, not
-    optimal to the gap asked for) with ``converged`` False.
+    After ``max_newton`` Newton steps, or where a Newton system is beyond double precision,
+    the iterate reached is returned (inside the set) with ``converged`` False and the gap
+    proven so far.
 
     """
     G, g, s = problem.linear()
@@ -215,7 +223,7 @@ def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 2000) -> Solu
     barriers = n_links * 4 + bounded.size
 
     def slack(w: np.ndarray) -> np.ndarray | None:
-        """Each link's Cholesky factor of J - eps S (n_links, 4, 4), or None when one is
+        """Each link's Cholesky factor of K = J - eps S (n_links, 4, 4), or None when one is
         not > 0 (or a bounded unknown is not).
         """
         if bounded.size and np.any(w[bounded] <= 0):
@@ -226,24 +234,26 @@ def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 2000) -> Solu
         except np.linalg.LinAlgError:
             return None
 
-    def value(w: np.ndarray, factors: np.ndarray, mu: float) -> float:
+    def cost_of(w: np.ndarray) -> float:
         r = (G * s) @ w - g
-        log_det = 2 * float(np.log(np.diagonal(factors, axis1=1, axis2=2)).sum())
-        return 0.5 * float(r @ r) - mu * (log_det + np.log(w[bounded]).sum())
+        return 0.5 * float(r @ r)
 
-    mu, steps = MU_START, 0
+    def value(w: np.ndarray, factors: np.ndarray, mu: float) -> float:
+        log_det = 2 * float(np.log(np.diagonal(factors, axis1=1, axis2=2)).sum())
+        return cost_of(w) - mu * (log_det + np.log(w[bounded]).sum())
+
     start = slack(w)
     if start is None:
         raise SimulationError("the identification's start point is not inside the set")
     factors: np.ndarray = start
-    precise = True  # False once a Newton system is beyond double precision
-    converged = True
-    while precise and converged:
-        for _ in range(50):
-            gradient = H_data @ w - b_data
-            hessian = H_data.copy()
-            for i, L in enumerate(factors):
-                inverse = scipy.linalg.solve_triangular(L, np.eye(4), lower=True)
+    mu = max(cost_of(w), 1.0) / barriers
+    steps, gap, converged = 0, np.inf, False
+    while not converged:
+        while True:
+            data_gradient = H_data @ w - b_data
+            gradient, hessian = data_gradient.copy(), H_data.copy()
+            inverses = [scipy.linalg.solve_triangular(L, np.eye(4), lower=True) for L in factors]
+            for i, inverse in enumerate(inverses):
                 N = inverse @ bases[i] @ inverse.T  # (10, 4, 4): L^-1 dK/dw_j L^-T
                 block = slice(10 * i, 10 * i + 10)
                 gradient[block] -= mu * np.trace(N, axis1=1, axis2=2)
@@ -251,22 +261,20 @@ def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 2000) -> Solu
             gradient[bounded] -= mu / w[bounded]
             hessian[bounded, bounded] += mu / w[bounded] ** 2
             step = _newton_step(hessian, gradient)
-            steps += 1
             if step is None:
-                precise = False
                 break
+            cost = cost_of(w)
+            gap = _proven_gap(step, data_gradient, H_data, inverses, bases, w, bounded, mu)
+            converged = gap <= GAP * (1.0 + cost)
             decrement = float(-gradient @ step)
-            current = value(w, factors, mu)
-            if decrement < 1e-15 * (1.0 + abs(current)):
+            if converged or decrement <= CENTRED * mu or steps >= max_newton:
                 break
-            accepted = _line_search(w, step, decrement, current, mu, slack, value)
-            if accepted is None:
+            accepted = _line_search(w, step, decrement, value(w, factors, mu), mu, slack, value)
+            steps += 1
+            if accepted is None:  # as close to the centre as double precision gets
                 break
             w, factors = accepted
-            if steps >= max_newton:
-                converged = False
-                break
-        if mu * barriers < GAP * (1.0 + 0.5 * float(np.sum(((G * s) @ w - g) ** 2))):
+        if step is None or steps >= max_newton:
             break
         mu /= MU_FACTOR
     z = w * s
@@ -274,7 +282,38 @@ def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 2000) -> Solu
     rows = problem.R.shape[0]
     information = G[:rows].T @ G[:rows]
     cost = 0.5 * float(r @ r)
-    return Solution(z, problem.standard(z), information, cost, steps, mu * barriers, converged)
+    return Solution(z, problem.standard(z), information, cost, steps, gap, converged)
+
+
+def _proven_gap(
+    step: np.ndarray,
+    data_gradient: np.ndarray,
+    H_data: np.ndarray,
+    inverses: list[np.ndarray],
+    bases: list[np.ndarray],
+    w: np.ndarray,
+    bounded: np.ndarray,
+    mu: float,
+) -> float:
+    """An upper bound of cost(w) - the optimum, from the dual point of the Newton ``step``
+    at w: the multipliers Z_l = mu L^-T (I - E_l) L^-1 (E_l = L^-1 dK_l L^-T) and
+    mu (1 - r) / x (r = dx / x) make w + step the Lagrangian's minimiser, so that the dual
+    value cost(w + step) - mu (barriers - |E|^2 - |r|^2) is a lower bound of the optimum
+    when every I - E_l is >= 0 and r <= 1; infinite otherwise.
+    """
+    E = [
+        inverse @ np.tensordot(step[10 * i : 10 * i + 10], bases[i], 1) @ inverse.T
+        for i, inverse in enumerate(inverses)
+    ]
+    ratio = step[bounded] / w[bounded]
+    if any(np.linalg.eigvalsh(e)[-1] > 1.0 for e in E) or np.any(ratio > 1.0):
+        return np.inf
+    barrier_part = sum(float(np.sum(e * e)) for e in E) + float(ratio @ ratio)
+    drop = -float(data_gradient @ step) - 0.5 * float(
+        step @ H_data @ step
+    )  # cost(w) - cost(w + step)
+    barriers = 4 * len(inverses) + bounded.size
+    return max(drop + mu * (barriers - barrier_part), 0.0)
 
 
 def _newton_step(hessian: np.ndarray, gradient: np.ndarray) -> np.ndarray | None:

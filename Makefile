@@ -102,7 +102,7 @@ dist-check: $(STAMP)
 # packages (downloaded once into .cache/, about 700 MB); writes the table into README.md.
 robot-matrix: $(STAMP)
 	bash benchmarks/fetch_urdfs.sh
-	$(BIN)/python benchmarks/robot_matrix.py --urdfs .cache/urdfs --json results/robot-matrix.json --readme README.md
+	$(BIN)/python benchmarks/robot_matrix.py --urdfs .cache/urdfs --json results/robot-matrix.json --table robot-matrix
 
 clean:
 	rm -rf $(VENV) results dist build docs/_build docs/_generated ext/build

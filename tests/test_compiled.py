@@ -80,7 +80,7 @@ def test_the_compiled_regressor_is_the_python_one(robot, calls, rng):
 
 @pytest.mark.parametrize("law", LAWS)
 def test_random_states_give_the_python_torque(robot, law, rng):
-    """Random moderate states, three periods each from the initial estimates: the torques
+    """Random moderate states, three periods each (of random dt) from the initial estimates: the torques
     agree to 1e-12 N m (measured: at most 5e-14 N m), the estimates to 1e-13.
     """
     nv = robot.nv
@@ -93,9 +93,9 @@ def test_random_states_give_the_python_torque(robot, law, rng):
         q, dq, _, _ = random_state(robot, rng)
         q_des = robot.integrate(q, 0.1 * rng.standard_normal(nv))
         dq_des, ddq_des = 0.3 * rng.standard_normal((2, nv))
-        for _ in range(3):
-            tau = fast.step(q, 0.3 * dq, q_des, dq_des, ddq_des, 1e-3)
-            expected = slow.step(q, 0.3 * dq, q_des, dq_des, ddq_des, 1e-3)
+        for dt in rng.uniform(0.5e-3, 2e-3, 3):  # a real loop's period jitters
+            tau = fast.step(q, 0.3 * dq, q_des, dq_des, ddq_des, dt)
+            expected = slow.step(q, 0.3 * dq, q_des, dq_des, ddq_des, dt)
             np.testing.assert_allclose(tau, expected, rtol=0, atol=1e-12)
         np.testing.assert_allclose(fast.estimator.estimate, slow.estimator.estimate, atol=1e-13)
     assert fast.time == slow.time

@@ -269,6 +269,22 @@ def test_exponential_scalar_scale_update_is_its_closed_form(rng):
     )
 
 
+def test_exponential_follows_its_closed_form_when_the_period_varies(rng):
+    """A real loop's period jitters: each update integrates u over its own dt, so the
+    estimate stays the closed form at s = sum u dt."""
+    law = ExponentialLaw(scale=3.0, gamma=2.0, units="si")
+    law.reset(np.zeros(2))
+    dts = rng.uniform(0.5e-3, 2e-3, 300)
+    inputs = 20.0 * rng.standard_normal((300, 2))
+    for u, dt in zip(inputs, dts, strict=True):
+        law.update(u, dt)
+    s = (inputs * dts[:, None]).sum(axis=0)
+    np.testing.assert_allclose(law.integral, s, rtol=1e-12)
+    np.testing.assert_allclose(
+        law.estimate, ExponentialLaw.closed_form_increment(s, 3.0, 2.0), rtol=1e-12
+    )
+
+
 def test_describe_names_each_law_and_its_non_default_gains():
     assert ExponentialLaw().describe() == "exponential (own units)"
     assert ExponentialLaw(scale=2.0, gamma=0.5, units="si").describe() == (

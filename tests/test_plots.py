@@ -34,9 +34,29 @@ def test_comparisons_name_the_laws_and_their_shared_gains(runs):
     assert "K = 105" in figures.label_of(runs["slotine-li"])
 
 
-def test_save_figures_writes_pngs(runs, tmp_path):
-    paths = figures.save_figures(runs, tmp_path, friction_names=["joint1.Fc"])
-    assert len(paths) == 11 and all(p.stat().st_size > 5_000 for p in paths)
+def test_save_figures_writes_each_figure_once_and_the_baseline_only_in_comparisons(
+    runs, tmp_path
+):
+    from matplotlib.image import imread
+
+    results = runs | {"none": simulate_paper_case("none")}
+    paths = figures.save_figures(results, tmp_path, friction_names=["joint1.Fc"])
+    per_law = ["tracking", "torques", "parameter-estimates"]
+    # (no consistency figure: the paper's 6-parameter regressor has no links' inertias)
+    shared = ["errors", "error-norms", "effort-integral", "comparison"]
+    expected = {f"{kind}-{law}.png" for kind in per_law for law in runs} | {
+        f"{name}.png" for name in [*shared, "friction-estimates"]
+    }
+    assert sorted(p.name for p in paths) == sorted(expected)
+    images = {p.name: imread(p)[..., :3] for p in paths}
+    for name, image in images.items():
+        assert image.shape[0] > 200 and image.shape[1] > 300, name
+        assert image.std() > 0.05, f"{name} is blank"  # lines and text on white
+    # every file is its own drawing
+    drawn = list(images.values())
+    for i in range(len(drawn)):
+        for j in range(i):
+            assert drawn[i].shape != drawn[j].shape or not np.array_equal(drawn[i], drawn[j])
 
 
 def test_unknown_kind_and_missing_matplotlib(runs, monkeypatch):

@@ -17,30 +17,58 @@ from pinadapt.studies.scenario import Scenario, simulate_scenario
 
 @pytest.fixture(scope="module")
 def paper_runs():
-    return {law: simulate_paper_case(law) for law in ("exponential", "slotine-li")}
+    return {law: simulate_paper_case(law) for law in ("exponential", "slotine-li", "none")}
 
 
 def test_paper_run_has_3001_samples_and_completes(paper_runs):
-    for result in paper_runs.values():
+    for law in ("exponential", "slotine-li"):
+        result = paper_runs[law]
         assert result.completed and result.status == "completed"
         assert result.t.shape == (3001,) and result.t[-1] == pytest.approx(3.0)
         assert result.tau.shape == (3001, 2) and result.parameter_estimate.shape == (3001, 6)
         np.testing.assert_allclose(result.q_des[-1], [2.5, 2.5])
 
 
-def test_both_laws_track_the_paper_trajectory(paper_runs):
-    for result in paper_runs.values():
-        m = result.metrics()
-        assert max(m["max_abs_error"]) < 0.01  # rad, on a 2.5 rad move
-        assert abs(result.error[-1]).max() < 0.005
-        assert np.all(np.isfinite(result.tau))
+def test_both_laws_track_the_paper_trajectory_better_than_no_adaptation(paper_runs):
+    # Measured (sum over joints of the sampled error norm): exponential 0.78, Slotine-Li
+    # 0.58 of no adaptation's; the largest error 0.84 and 0.77 of its 3.8 mrad.
+    def total(law):
+        return sum(paper_runs[law].metrics()["error_norm_sampled"])
+
+    def largest(law):
+        return max(paper_runs[law].metrics()["max_abs_error"])
+
+    assert total("exponential") < 0.85 * total("none")
+    assert total("slotine-li") < 0.65 * total("none")
+    for law in ("exponential", "slotine-li"):
+        assert largest(law) < 0.9 * largest("none") < 0.0035  # rad, on a 2.5 rad move
+        assert np.all(np.isfinite(paper_runs[law].tau))
 
 
-def test_estimates_recorded_are_those_used(paper_runs):
+def test_estimates_recorded_are_those_used(paper_runs, two_link):
     result = paper_runs["slotine-li"]
     np.testing.assert_allclose(result.parameter_estimate[0], paper.six_parameters(**paper.TABLE1))
     np.testing.assert_array_equal(result.friction_estimate[0], np.zeros(4))
     assert np.any(result.parameter_estimate[-1] != result.parameter_estimate[0])
+    # Sample k's torque is the one a controller holding sample k's estimates computes from
+    # sample k's state (not the estimates of the period before or after).
+    _, _, trajectory = build_paper_case("slotine-li")
+    ddq_des = trajectory.sample(result.t)[2]
+    for k in (1, 700, 1500, 2999):
+        fixed = AdaptiveController(
+            two_link,
+            "none",
+            K=paper.PaperProtocol().K,
+            Lambda=paper.PaperProtocol().Lambda,
+            regressor=paper.TwoLinkPaperRegressor(),
+            initial_parameters=result.parameter_estimate[k],
+            initial_friction=result.friction_estimate[k],
+        )
+        state = (result.q[k], result.dq[k], result.q_des[k], result.dq_des[k], ddq_des[k])
+        tau = fixed.step(*state, 1e-3)
+        np.testing.assert_allclose(tau, result.tau[k], rtol=0, atol=1e-9)
+        step = np.abs(np.diff(result.parameter_estimate[k - 1 : k + 2], axis=0)).max()
+        assert step > 0  # the estimates move there: a record a period off would differ
 
 
 def test_exponential_friction_estimates_stay_below_half(paper_runs):
@@ -92,12 +120,16 @@ def test_noise_is_seeded(two_link):
 def test_continuous_joint_robot_runs_closed_loop():
     robot = pinadapt.load_robot("double_pendulum_continuous")
     results, _ = simulate_scenario(
-        robot, ["exponential"], Scenario(duration=1.0, trajectory="quintic", amplitude=4.0)
+        robot,
+        ["exponential", "none"],
+        Scenario(duration=1.0, trajectory="quintic", amplitude=4.0),
     )
     result = results["exponential"]
     assert result.completed
     assert result.q.shape[1] == 4 and result.error.shape[1] == 2
-    assert np.abs(result.error).max() < 0.05
+    # the error of a (cos, sin) pair is an angle; adaptation lowers it
+    worst = {law: np.abs(r.error).max() for law, r in results.items()}
+    assert worst["exponential"] < 0.3 * worst["none"]  # measured 0.15
 
 
 def test_result_round_trips_through_npz(paper_runs, tmp_path):

@@ -7,6 +7,7 @@ import pytest
 from pinadapt import InputError
 from pinadapt.cli import main
 from pinadapt.studies.executors import run_sweep
+from pinadapt.studies.scenario import Scenario, simulate_scenario
 from pinadapt.studies.sweep import grid, simulate_case
 
 
@@ -37,13 +38,21 @@ def test_seeds_change_the_noisy_runs_only():
     assert quiet[0]["error_rms_joint1"] == quiet[1]["error_rms_joint1"]
 
 
-def test_a_robot_case_uses_the_default_scenario():
+def test_a_robot_case_uses_the_default_scenario(ur5):
     row = simulate_case(
         {"robot": "ur5", "law": "exponential", "duration": 0.2, "friction_scale": 2.0}
     )
-    assert (
-        row["status"] == "completed" and "error_rms_wrist_3_joint" in row and row["robot"] == "ur5"
-    )
+    assert row["status"] == "completed" and row["robot"] == "ur5"
+    # the row holds the measures of the same run made directly, per joint by name
+    runs, _ = simulate_scenario(ur5, ["exponential"], Scenario(duration=0.2, friction_scale=2.0))
+    metrics = runs["exponential"].metrics()
+    for measure in ("max_abs_error", "error_rms", "effort_norm_sampled"):
+        for joint, value in zip(ur5.joint_names, metrics[measure], strict=True):
+            assert row[f"{measure}_{joint}"] == pytest.approx(value, rel=1e-12)
+    default, _ = simulate_scenario(ur5, ["exponential"], Scenario(duration=0.2))
+    assert default["exponential"].metrics()["error_rms"][0] != pytest.approx(
+        metrics["error_rms"][0], rel=1e-3
+    )  # and the friction setting was applied
 
 
 def test_cli_sweep_writes_one_csv_and_one_figure(tmp_path, capsys):

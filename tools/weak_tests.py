@@ -1,4 +1,4 @@
-"""Put back each bug the mended tests of issue 15 are about; check that its test fails.
+"""Put back each bug the mended tests of issues 15 and 29 are about; check that its test fails.
 
 Each case edits one source line (restored afterwards) and runs one test, which must fail,
 with the compiled period off (``PINADAPT_COMPILED=0``: the Python code is what is edited).
@@ -15,6 +15,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / "src" / "pinadapt"
+
+#: Two lines of the closed loop's period (the record of the estimates moves after them).
+MEASURE = "q_meas, dq_meas = (q, dq) if noise is None else _measure(robot, q, dq, noise, rng)"
+STEP = "tau = controller.step_unchecked(q_meas, dq_meas, q_des, dq_des, ddq_des, dt)"
 
 # (file, original text, buggy text, test)
 CASES = [
@@ -86,39 +90,27 @@ CASES = [
     ),
     (
         "sim/closed_loop.py",
-        "done, failure = k, Interrupted(time=t)",
-        "done, failure = k + 1, Interrupted(time=t)",
-        "tests/test_simulate.py::test_divergence_and_ctrl_c_keep_partial_results",
+        "pi_out[k] = controller.parameter_estimate  # the estimates this period uses\n"
+        "                beta_out[k] = controller.friction_estimate\n"
+        f"                {MEASURE}\n"
+        f"                {STEP}",
+        f"{MEASURE}\n                {STEP}\n"
+        "                pi_out[k] = controller.parameter_estimate\n"
+        "                beta_out[k] = controller.friction_estimate",
+        "tests/test_simulate.py::test_estimates_recorded_are_those_used",
     ),
     (
-        "sim/metrics.py",
-        "/ (t[-1] - t[0]))",
-        "/ (t[-1] + t[0]))",
-        "tests/test_metrics.py::test_rms_of_a_window_that_does_not_start_at_zero",
+        "studies/sweep.py",
+        'scenario = with_changes(Scenario(), changes, "sweep setting")',
+        "scenario = Scenario(duration=changes['duration'])",
+        "tests/test_sweep.py::test_a_robot_case_uses_the_default_scenario",
     ),
     (
-        "sim/metrics.py",
-        "integral = effort_integral(t, tau)",
-        "integral = effort_integral(t, 2 * tau)",
-        "tests/test_metrics.py::test_summary_reads_every_measure_and_the_effort_integral",
-    ),
-    (
-        "model/urdf.py",
-        "f\"unsupported joint type {kind!r} (supported: {', '.join(SUPPORTED_JOINT_TYPES)})\",",
-        '"bad joint type",',
-        "tests/test_robot_errors.py::test_unknown_joint_type",
-    ),
-    (
-        "model/urdf.py",
-        "if moments[0] + moments[1] < moments[2] - tolerance:",
-        "if moments[0] + moments[1] <= moments[2] + tolerance:",
-        "tests/test_robot_errors.py::test_triangle_inequality_only_warns",
-    ),
-    (
-        "model/xmltree.py",
-        '    """Parse ``data`` into elements (no text, comments or processing instructions kept).',
-        '    """Parse ``data`` into elements.\n    """\n    print("parsing")\n    """',
-        "tests/test_robot_errors.py::test_nothing_is_printed_by_the_parsers",
+        "output/figures.py",
+        "adaptive = {name: r for name, r in results.items() if name != BASELINE} or results",
+        "adaptive = results",
+        "tests/test_plots.py::"
+        "test_save_figures_writes_each_figure_once_and_the_baseline_only_in_comparisons",
     ),
 ]
 

@@ -80,8 +80,9 @@ def test_the_compiled_regressor_is_the_python_one(robot, calls, rng):
 
 @pytest.mark.parametrize("law", LAWS)
 def test_random_states_give_the_python_torque(robot, law, rng):
-    """Random moderate states, three periods each (of random dt) from the initial estimates: the torques
-    agree to 1e-12 N m (measured: at most 5e-14 N m), the estimates to 1e-13.
+    """Random moderate states, three periods each (of random dt) from the initial
+    estimates: the torques agree to 1e-12 N m (measured: at most 5e-14 N m), the estimates
+    to 1e-13.
     """
     nv = robot.nv
     A = rng.standard_normal((nv, nv))

@@ -34,9 +34,7 @@ def test_comparisons_name_the_laws_and_their_shared_gains(runs):
     assert "K = 105" in figures.label_of(runs["slotine-li"])
 
 
-def test_save_figures_writes_each_figure_once_and_the_baseline_only_in_comparisons(
-    runs, tmp_path
-):
+def test_save_figures_writes_each_figure_once_and_the_baseline_only_in_comparisons(runs, tmp_path):
     from matplotlib.image import imread
 
     results = runs | {"none": simulate_paper_case("none")}

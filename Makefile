@@ -64,14 +64,15 @@ fuzz-campaign: $(STAMP)
 	nice -n 10 $(BIN)/python tools/fuzz_campaign/harness.py --profile long --jobs 1 \
 		$(if $(FAMILY),--family $(FAMILY))
 
-# Mutation testing of the core (tools/mutation.py): one line per module, then the total;
-# MODULES=controller for one module.
-# Not part of `make test`: 53 to 73 min for the whole core on 2 shared cores (measured)
-# (CONTRIBUTING.md). SURVIVORS=1 lists survivors.
+# Mutation testing with mutmut 3 (tools/mutation.py): one line per module, killed / all, then
+# the total; MODULES="laws/exponential.py controller/adaptive.py" for some modules (default:
+# every module: hours at ~0.4 mutants/s on 2 cores, so measure module by module). mutmut keeps
+# its results in mutants/ and reruns only what changed. SURVIVORS=1 lists the survivors.
+# Not part of `make test` (CONTRIBUTING.md).
 mutation: $(COMPILED)
 	nice -n 19 $(BIN)/python tools/mutation.py $(if $(SURVIVORS),--survivors) $(MODULES)
 
-# Each bug the mended tests of issue 15 are about, put back: its test must fail (~2 min).
+# Each bug the mended tests of issues 15 and 29 are about, put back: its test must fail (~3 min).
 weak-tests: $(STAMP)
 	$(BIN)/python tools/weak_tests.py
 
@@ -105,4 +106,4 @@ robot-matrix: $(STAMP)
 	$(BIN)/python benchmarks/robot_matrix.py --urdfs .cache/urdfs --json results/robot-matrix.json --table robot-matrix
 
 clean:
-	rm -rf $(VENV) results dist build docs/_build docs/_generated ext/build
+	rm -rf $(VENV) results dist build docs/_build docs/_generated ext/build mutants

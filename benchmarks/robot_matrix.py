@@ -176,8 +176,10 @@ def markdown(rows: list[dict]) -> str:
     passed = [r for r in rows if r.get("passes")]
     lines.append("")
     lines.append(
-        f"{len(passed)} of {len(rows)} robots pass ({len(loaded)} load); cells: sum over "
-        "joints of the sampled error norm, (ratio to no adaptation)."
+        "cells: sum over joints of the sampled error norm (ratio to no adaptation); passes: "
+        f"both adaptive laws complete, each at most {NOMINAL_RATIO} of no adaptation's error, "
+        "and with `--mass-scale 1.5 --noise-position 1e-4 --noise-velocity 1e-3` no worse "
+        f"than it. {len(passed)} of {len(rows)} robots pass ({len(loaded)} load)."
     )
     return "\n".join(lines)
 

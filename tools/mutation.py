@@ -100,6 +100,7 @@ def report(chosen: list[str], survivors: bool) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run mutmut over the modules asked for (unless --report), then print the scores."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("modules", nargs="*", help="paths under src/pinadapt (default: all)")
     parser.add_argument("--survivors", action="store_true", help="list the mutants not killed")

@@ -22,6 +22,7 @@ import pytest
 
 import pinadapt
 from helpers import chain_urdf
+from pinadapt.cli import main
 from pinadapt.output import viz
 from pinadapt.sim.result import Result
 from pinadapt.studies.scenario import Scenario, simulate_scenario
@@ -324,6 +325,18 @@ def test_the_ghost_is_drawn_when_the_error_can_be_seen(pages, tmp_path):
     assert drawn and f"away (more than {1e3 * viz.GHOST_THRESHOLD:g} mm)" in text
     drawn, text = ghost(two_link, bad, ghost=False)
     assert not drawn and "not drawn (ghost=False)" in text
+
+
+@needs_meshcat
+@pytest.mark.parametrize("flag, drawn", [(None, False), ("--ghost", True), ("--no-ghost", False)])
+def test_run_draws_the_ghost_as_asked(tmp_path, flag, drawn, capsys):
+    # two_link tracks to well under 1 cm: no ghost unless asked for
+    page = tmp_path / "run.html"
+    args = ["run", "--robot", "two_link", "--duration", "0.2", "--law", "slotine-li"]
+    assert main([*args, "--html", str(page), *([flag] if flag else [])]) == 0
+    objects = {c["path"] for _, c in _commands(page.read_text(encoding="utf-8"))}
+    assert any(path.startswith(f"/meshcat/{viz.GHOST_NODE}/") for path in objects) == drawn
+    assert any(path.startswith("/meshcat/robot/none/") for path in objects)  # the baseline
 
 
 @needs_meshcat

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError, Interrupted
+from ..output.viz import GHOST_THRESHOLD
 from ..studies.scenario import Scenario
 from ..validation import output_folder
 from .options import add_law_arguments, add_settings, given_settings, laws_from
@@ -56,6 +57,12 @@ def add_parser(commands) -> argparse.ArgumentParser:
         type=Path,
         metavar="FILE",
         help="write the run as a standalone MeshCat page, every law (extra viz)",
+    )
+    main.add_argument(
+        "--ghost",
+        action=argparse.BooleanOptionalAction,
+        help="in the --html page, draw the desired motion as a ghost (--no-ghost: never); "
+        f"default: when the robot gets more than {100 * GHOST_THRESHOLD:g} cm from it",
     )
     main.add_argument(
         "--per-joint", action="store_true", help="print every measure per joint and law"
@@ -171,7 +178,7 @@ def main(args: argparse.Namespace) -> int:
     if args.html is not None:
         from ..output.viz import export_html
 
-        print(f"wrote {export_html(shown_robot, results, args.html)}")
+        print(f"wrote {export_html(shown_robot, results, args.html, ghost=args.ghost)}")
     stopped = [name for name, result in results.items() if not result.completed]
     if stopped:
         print(f"pinadapt: {', '.join(stopped)} stopped early (exit status 1)", file=sys.stderr)

@@ -332,7 +332,8 @@ def test_paper_regressor_and_own_laws_run_in_python():
 
 def test_missing_extension_falls_back_once_with_a_warning(monkeypatch, two_link):
     """compiled=None (the default, whatever PINADAPT_COMPILED says): the Python period with
-    one warning; compiled=True: an error."""
+    one warning (in a clone, where it can be built); compiled=True: an error."""
+    monkeypatch.setattr(compiled, "in_clone", lambda: True)
     monkeypatch.setattr(compiled, "default", None)
     monkeypatch.setitem(sys.modules, "pinadapt_compiled", None)  # import fails
     monkeypatch.setattr(compiled, "_module", None)

@@ -1,8 +1,6 @@
 """The compiled control period against the Python one (the reference), and the fallback."""
 
 import os
-import sys
-import warnings
 
 import numpy as np
 import pytest
@@ -13,13 +11,13 @@ from pinadapt import compiled
 from pinadapt.controller import AdaptiveController, InertiaScaledGain
 from pinadapt.errors import (
     CompiledUnavailableError,
-    CompiledUnavailableWarning,
     EstimatorOverflowError,
     InputError,
 )
 from pinadapt.laws import AdaptationScaling, ExponentialLaw, SlotineLiLaw, StackedLaw
 from pinadapt.studies import paper
 from pinadapt.studies.scenario import Scenario, build_controllers, build_scenario, simulate_scenario
+from test_python_period import BEYOND_DOUBLE, MADE_NAN, stop_message
 
 # CI sets PINADAPT_REQUIRE_COMPILED=1: there a missing extension fails instead of skipping.
 if compiled.unavailable_reason() is not None and os.environ.get("PINADAPT_REQUIRE_COMPILED") != "1":
@@ -330,47 +328,7 @@ def test_paper_regressor_and_own_laws_run_in_python():
         )
 
 
-def test_missing_extension_falls_back_once_with_a_warning(monkeypatch, two_link):
-    """compiled=None (the default, whatever PINADAPT_COMPILED says): the Python period with
-    one warning (in a clone, where it can be built); compiled=True: an error."""
-    monkeypatch.setattr(compiled, "in_clone", lambda: True)
-    monkeypatch.setattr(compiled, "default", None)
-    monkeypatch.setitem(sys.modules, "pinadapt_compiled", None)  # import fails
-    monkeypatch.setattr(compiled, "_module", None)
-    monkeypatch.setattr(compiled, "_reason", None)
-    monkeypatch.setattr(compiled, "_warned", False)
-    with pytest.warns(CompiledUnavailableWarning, match="Python control period is used"):
-        ctrl = AdaptiveController(two_link, K=10, Lambda=5)
-    assert not ctrl.compiled
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        AdaptiveController(two_link, K=10, Lambda=5)  # said once only
-    with pytest.raises(CompiledUnavailableError, match="not installed"):
-        AdaptiveController(two_link, K=10, Lambda=5, compiled=True)
-
-
-def test_an_installed_wheel_says_nothing_of_the_missing_extension(monkeypatch, two_link):
-    assert compiled.in_clone()  # the tests run from the repository, where ext/ is
-    monkeypatch.setattr(compiled, "in_clone", lambda: False)  # as in site-packages
-    monkeypatch.setattr(compiled, "default", None)
-    monkeypatch.setitem(sys.modules, "pinadapt_compiled", None)
-    monkeypatch.setattr(compiled, "_module", None)
-    monkeypatch.setattr(compiled, "_reason", None)
-    monkeypatch.setattr(compiled, "_warned", False)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        assert not AdaptiveController(two_link, K=10, Lambda=5).compiled
-
-
-@pytest.mark.parametrize(
-    "options, state, named",
-    [
-        ({"K": 1e308}, {}, "K up to 1e+308"),
-        ({"initial_parameters": [1e308] * 20}, {}, "estimates pi_hat"),
-        ({}, {"dq": [1e308, 1e308]}, "dq up to 1e+308"),
-        ({}, {"ddq_des": [1e308, 0.0]}, "ddq_des + Lambda de up to 1e+308"),
-    ],
-)
+@pytest.mark.parametrize("options, state, named", BEYOND_DOUBLE)
 def test_a_torque_leaving_double_precision_is_diagnosed_alike(two_link, options, state, named):
     """The compiled period's non-finite torque names the term and its inputs, word for word
     as the Python period does (not a generic "estimates or state too large")."""
@@ -381,17 +339,8 @@ def test_a_torque_leaving_double_precision_is_diagnosed_alike(two_link, options,
 
 def _stop_messages(two_link, options, state, match=None) -> list[str]:
     """The SimulationError message (matching ``match``) of one step of the Python and of
-    the compiled period from the home pose, with the inputs ``state`` overrides."""
-    options = {"K": 105.0, "Lambda": 110.0, **options}
-    messages = []
-    for controller in pair(two_link, "exponential", **options):
-        inputs = dict(q=two_link.q0, dq=np.zeros(2), q_des=two_link.q0 + 0.1)
-        inputs.update(dq_des=np.zeros(2), ddq_des=np.zeros(2))
-        inputs.update({k: np.array(v) for k, v in state.items()})
-        with pytest.raises(pinadapt.SimulationError, match=match) as info:
-            controller.step(**inputs, dt=1e-3)
-        messages.append(str(info.value))
-    return messages
+    the compiled period (see :func:`stop_message`)."""
+    return [stop_message(two_link, options, state, match, choice) for choice in (False, True)]
 
 
 def test_estimates_of_both_periods_are_read_only(two_link):
@@ -404,15 +353,7 @@ def test_estimates_of_both_periods_are_read_only(two_link):
                 estimate[0] = 1.0
 
 
-@pytest.mark.parametrize(
-    "options, state",
-    [
-        # Y theta = +inf (9.81 x 1e308) against K sigma = -2e308: inf - inf in the torque
-        ({"K": 1e308, "Lambda": 1.0, "initial_parameters": [1e308] * 20}, {"q_des": [-2.0, -2.0]}),
-        # M ddq_r beyond double precision in Y, times zero estimates: inf x 0 in Y theta
-        ({"initial_parameters": [0.0] * 20}, {"ddq_des": [1e308, 0.0]}),
-    ],
-)
+@pytest.mark.parametrize("options, state", MADE_NAN)
 def test_a_torque_made_nan_is_diagnosed_alike_without_a_warning(two_link, options, state):
     """NaN (not only inf) in the torque: both periods name the model term, and no
     RuntimeWarning (errors here) escapes the diagnosis."""

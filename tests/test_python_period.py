@@ -1,0 +1,85 @@
+"""The Python control period where the compiled one is missing: the fallback and its
+notice, and the diagnosis of a torque that leaves double precision. These run with or
+without the extension built (tests/test_compiled.py compares the two periods)."""
+
+import sys
+import warnings
+
+import numpy as np
+import pytest
+
+import pinadapt
+from pinadapt import compiled
+from pinadapt.controller import AdaptiveController
+from pinadapt.errors import CompiledUnavailableError, CompiledUnavailableWarning
+
+#: (controller options, step inputs, words of the message): a torque beyond double precision.
+BEYOND_DOUBLE = [
+    ({"K": 1e308}, {}, "K up to 1e+308"),
+    ({"initial_parameters": [1e308] * 20}, {}, "estimates pi_hat"),
+    ({}, {"dq": [1e308, 1e308]}, "dq up to 1e+308"),
+    ({}, {"ddq_des": [1e308, 0.0]}, "ddq_des + Lambda de up to 1e+308"),
+]
+#: (controller options, step inputs): a torque made NaN.
+MADE_NAN = [
+    # Y theta = +inf (9.81 x 1e308) against K sigma = -2e308: inf - inf in the torque
+    ({"K": 1e308, "Lambda": 1.0, "initial_parameters": [1e308] * 20}, {"q_des": [-2.0, -2.0]}),
+    # M ddq_r beyond double precision in Y, times zero estimates: inf x 0 in Y theta
+    ({"initial_parameters": [0.0] * 20}, {"ddq_des": [1e308, 0.0]}),
+]
+
+
+def stop_message(two_link, options, state, match=None, compiled_period=False) -> str:
+    """The SimulationError message (matching ``match``) of one step of the exponential
+    law's controller from the home pose, with the inputs ``state`` overrides."""
+    options = {"K": 105.0, "Lambda": 110.0, **options}
+    controller = AdaptiveController(two_link, "exponential", compiled=compiled_period, **options)
+    inputs = dict(q=two_link.q0, dq=np.zeros(2), q_des=two_link.q0 + 0.1)
+    inputs.update(dq_des=np.zeros(2), ddq_des=np.zeros(2))
+    inputs.update({k: np.array(v) for k, v in state.items()})
+    with pytest.raises(pinadapt.SimulationError, match=match) as info:
+        controller.step(**inputs, dt=1e-3)
+    return str(info.value)
+
+
+@pytest.mark.parametrize("options, state, named", BEYOND_DOUBLE)
+def test_a_torque_leaving_double_precision_names_the_term(two_link, options, state, named):
+    message = stop_message(two_link, options, state)
+    assert named in message and "joint 'joint1'" in message
+
+
+@pytest.mark.parametrize("options, state", MADE_NAN)
+def test_a_torque_made_nan_names_the_model_term_without_a_warning(two_link, options, state):
+    stop_message(two_link, options, state, match="the model term")
+
+
+def test_missing_extension_falls_back_once_with_a_warning(monkeypatch, two_link):
+    """compiled=None (the default, whatever PINADAPT_COMPILED says): the Python period with
+    one warning (in a clone, where it can be built); compiled=True: an error."""
+    monkeypatch.setattr(compiled, "in_clone", lambda: True)
+    monkeypatch.setattr(compiled, "default", None)
+    monkeypatch.setitem(sys.modules, "pinadapt_compiled", None)  # import fails
+    monkeypatch.setattr(compiled, "_module", None)
+    monkeypatch.setattr(compiled, "_reason", None)
+    monkeypatch.setattr(compiled, "_warned", False)
+    with pytest.warns(CompiledUnavailableWarning, match="Python control period is used"):
+        ctrl = AdaptiveController(two_link, K=10, Lambda=5)
+    assert not ctrl.compiled
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        AdaptiveController(two_link, K=10, Lambda=5)  # said once only
+    with pytest.raises(CompiledUnavailableError, match="not installed"):
+        AdaptiveController(two_link, K=10, Lambda=5, compiled=True)
+
+
+def test_an_installed_wheel_says_nothing_of_the_missing_extension(monkeypatch, two_link):
+    assert compiled.in_clone()  # the tests run from the repository, where ext/ is
+    monkeypatch.setattr(compiled, "in_clone", lambda: False)  # as in site-packages
+    monkeypatch.setattr(compiled, "default", None)
+    monkeypatch.setitem(sys.modules, "pinadapt_compiled", None)
+    monkeypatch.setattr(compiled, "_module", None)
+    monkeypatch.setattr(compiled, "_reason", None)
+    monkeypatch.setattr(compiled, "_warned", False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert not AdaptiveController(two_link, K=10, Lambda=5).compiled

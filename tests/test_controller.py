@@ -1,6 +1,7 @@
 """The controller step against equation (2.5) computed independently."""
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import pinadapt
@@ -508,3 +509,48 @@ def test_full_gains_whose_product_leaves_double_precision(two_link):
     dq_r = Lambda @ e
     expected = two_link.regressor(q, zero, dq_r, zero) @ two_link.parameters() + K @ dq_r
     np.testing.assert_allclose(ctrl.step(q, zero, q + e, zero, zero, 1e-3), expected, rtol=1e-12)
+
+
+#: Gains K of every path of the period: folded into the reference map (a constant K whose
+#: K Lambda is finite: scalar, per joint, full), not folded (K Lambda beyond double
+#: precision, with Lambda = 1e160: per joint, full), and the schedule K(q) = k M(q).
+GAIN_PATHS = {
+    "scalar": (30.0, 5.0),
+    "per joint": (np.array([30.0, 12.0]), 5.0),
+    "full": (np.array([[30.0, 4.0], [4.0, 12.0]]), 5.0),
+    "per joint, unfolded": (np.array([3e160, 1e160]), 1e160),
+    "full, unfolded": (np.array([[3e160, 1e159], [1e159, 1e160]]), 1e160),
+    "schedule": (InertiaScaledGain(40.0), 5.0),
+}
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+@pytest.mark.parametrize("path", GAIN_PATHS)
+def test_the_torque_is_the_model_plus_K_sigma_on_every_gain_path(two_link, path, compiled):
+    """tau = M(q) ddq_r + C(q, dq) dq_r + g(q) + K sigma at the URDF's parameters (law
+    none, no friction estimate), from Pinocchio's M, C and g."""
+    if compiled and pinadapt.compiled.unavailable_reason() is not None:
+        pytest.skip("no compiled period")
+    K, Lambda = GAIN_PATHS[path]
+    ctrl = AdaptiveController(two_link, "none", K=K, Lambda=Lambda, compiled=compiled)
+    model, data = two_link.model, two_link.model.createData()
+    q, dq = np.array([0.3, -0.5]), np.array([0.2, 0.1])
+    q_des = q + (0.0 if Lambda > 1e100 else np.array([0.01, -0.02]))  # K Lambda e stays finite
+    dq_des, ddq_des = np.array([0.4, -0.3]), np.array([1.0, 0.5])
+    tau = ctrl.step(q, dq, q_des, dq_des, ddq_des, 1e-3)
+    e = q_des - q
+    dq_r, ddq_r = dq_des + Lambda * e, ddq_des + Lambda * (dq_des - dq)
+    sigma = dq_r - dq
+    M = pin.crba(model, data, q)
+    M = np.triu(M) + np.triu(M, 1).T
+    C = pin.computeCoriolisMatrix(model, data, q, dq)
+    g = pin.computeGeneralizedGravity(model, data, q)
+    if isinstance(K, InertiaScaledGain):
+        gain = K.bandwidth * M
+    elif np.ndim(K) == 2:
+        gain = K
+    else:
+        gain = np.diag(np.broadcast_to(K, 2))
+    expected = M @ ddq_r + C @ dq_r + g + gain @ sigma
+    np.testing.assert_allclose(tau, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
+    assert np.abs(gain @ sigma).min() > 1e-6 * np.abs(expected).max()  # far above the tolerance

@@ -535,6 +535,20 @@ def test_the_unidentifiable_directions_leave_armature_and_friction_alone(two_lin
     inside = W[:, :bodies] / np.maximum(np.linalg.norm(W[:, :bodies], axis=0), 1e-300)
     rank = np.linalg.matrix_rank(inside, tol=1e-9 * np.abs(inside).max())
     assert N.shape[1] == bodies - rank
+    # a user's regressor of the same model (not the robot's own): the same directions,
+    # found from it
+    regressor = pinadapt.SlotineLiRegressor(robot.model)
+    assert regressor is not robot.dynamics_regressor
+    user = AdaptiveController(robot, "slotine-li", K=1.0, Lambda=1.0, regressor=regressor)
+    N_user = user.unidentifiable()
+    assert N_user.shape == N.shape
+    np.testing.assert_array_equal(N_user[bodies:], 0.0)
+
+    def projector(basis):
+        Q, _ = np.linalg.qr(basis)
+        return Q @ Q.T
+
+    np.testing.assert_allclose(projector(N_user[:bodies]), projector(N[:bodies]), atol=1e-8)
     # a regressor of its own parameters (the paper's) has no bodies, hence no direction
     own = AdaptiveController(
         two_link, "slotine-li", K=1.0, Lambda=1.0, regressor=paper.TwoLinkPaperRegressor()

@@ -112,6 +112,12 @@ CASES = [
         "tests/test_plots.py::"
         "test_save_figures_writes_each_figure_once_and_the_baseline_only_in_comparisons",
     ),
+    (
+        "controller/period.py",
+        "tau += np.multiply(self._K_diagonal, sigma, out=self._scratch)",
+        "tau -= np.multiply(self._K_diagonal, sigma, out=self._scratch)",
+        "tests/test_controller.py::test_the_torque_is_the_model_plus_K_sigma_on_every_gain_path",
+    ),
 ]
 
 

@@ -49,8 +49,8 @@ def add_parser(commands) -> argparse.ArgumentParser:
         "--log",
         type=Path,
         metavar="FILE",
-        help="write each asked law's run as the log a robot writes (.csv or .npz; several "
-        "laws: FILE-<law>), which pinadapt identify --log reads",
+        help="write each asked law's run as a robot's log for identify --log (.csv, .npz; "
+        "FILE-<law> for several)",
     )
     main.add_argument(
         "--html",
@@ -61,8 +61,8 @@ def add_parser(commands) -> argparse.ArgumentParser:
     main.add_argument(
         "--ghost",
         action=argparse.BooleanOptionalAction,
-        help="in the --html page, draw the desired motion as a ghost (--no-ghost: never); "
-        f"default: when the robot gets more than {100 * GHOST_THRESHOLD:g} cm from it",
+        help="draw q_des as a ghost in the --html page; default: beyond "
+        f"{100 * GHOST_THRESHOLD:g} cm of error",
     )
     main.add_argument(
         "--per-joint", action="store_true", help="print every measure per joint and law"

@@ -199,7 +199,7 @@ def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 2000) -> Solu
 
     After ``max_newton`` Newton steps, or where a Newton system is beyond double precision,
     the iterate reached is returned (inside the set) with ``converged`` False and the gap
-    proven so far.
+    proven at it (infinite where no Newton step could be made there).
 
     """
     G, g, s = problem.linear()
@@ -261,7 +261,8 @@ def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 2000) -> Solu
             gradient[bounded] -= mu / w[bounded]
             hessian[bounded, bounded] += mu / w[bounded] ** 2
             step = _newton_step(hessian, gradient)
-            if step is None:
+            if step is None:  # no dual point at this w: nothing proven of it
+                gap = np.inf
                 break
             cost = cost_of(w)
             gap = _proven_gap(step, data_gradient, H_data, inverses, bases, w, bounded, mu)

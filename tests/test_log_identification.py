@@ -455,5 +455,8 @@ def test_a_fit_stopped_at_its_step_limit_is_kept_inside_the_set():
     stopped = solve(problem, np.array([0.3, 0.3]), max_newton=3)
     assert full.converged and not stopped.converged and stopped.newton == 3
     assert stopped.cost > full.cost
+    # what the stopped fit proves still holds: its gap bounds its distance to the optimum
+    assert np.isfinite(stopped.gap) and stopped.gap > 1e-12 * (1 + stopped.cost)
+    assert stopped.cost - stopped.gap <= full.cost * (1 + 1e-12)
     for i in range(2):
         assert smallest_eigenvalue(stopped.link(i)) > 0

@@ -25,6 +25,11 @@ DATA = Path(__file__).parent / "data" / "urdfs"
 BASE = chain_urdf(["revolute", "revolute"])
 LINK1 = "link 'link1' <inertial>"
 
+#: Under mutmut (`make mutation`) a trampoline's frame sits between the caller and pinadapt:
+#: a warning cannot point at this file there.
+UNDER_MUTMUT = "mutmut" in sys.modules
+needs_plain_stack = pytest.mark.skipif(UNDER_MUTMUT, reason="mutmut adds a frame to the stack")
+
 
 def sub(old, new, count=1):
     """A mutation of BASE replacing the first ``count`` occurrences of ``old``."""
@@ -664,6 +669,7 @@ def test_a_huge_axis_is_normalised_without_overflow():
     np.testing.assert_allclose(axis, [2**-0.5, 0.0, -(2**-0.5)], rtol=1e-15)
 
 
+@needs_plain_stack
 def test_a_urdf_warning_points_at_the_callers_line(write_urdf):
     path = write_urdf(BASE.replace(MASS, '<mass value=" 2.0"/>', 1))
     with warnings.catch_warnings(record=True) as caught:
@@ -789,7 +795,7 @@ def test_an_indefinite_link_on_a_singular_but_semidefinite_body_is_used_as_given
     message = str(said[0].message)
     assert "link 'tip' <inertial>: inertia is not positive (semi-)definite" in message
     assert "carries it is (smallest moment 0), so it is used as given" in message
-    assert said[0].filename == __file__
+    assert UNDER_MUTMUT or said[0].filename == __file__
     np.testing.assert_allclose(
         np.linalg.eigvalsh(robot.model.inertias[1].inertia), [0, 0.01, 0.02], atol=1e-15
     )
@@ -903,6 +909,7 @@ def test_a_difference_within_the_tolerance_is_accepted(write_urdf):
     compare(model, description)
 
 
+@needs_plain_stack
 @pytest.mark.parametrize("package", ["neighbour", "pinadapt_compiled"])
 def test_a_urdf_warning_points_at_a_caller_beside_the_package(write_urdf, package):
     """'Outside pinadapt' is outside the package's own directory, not its parent's, nor a

@@ -110,7 +110,10 @@ def from_log(args: argparse.Namespace, given: dict) -> int:
         + ("inf" if condition is None else f"{condition:.4g}")
     )
     if not summary["fit"]["converged"]:
-        print("the consistent fit stopped at its step limit: the model is consistent, not optimal")
+        print(
+            "the consistent fit stopped before it proved its optimum (its step limit or double "
+            "precision): the model is consistent, maybe not optimal"
+        )
     if summary["unidentified"]:
         print(f"not identified by the data (held near the URDF): {summary['unidentified']}")
     if summary["validation"]["rms_torque"] is not None:

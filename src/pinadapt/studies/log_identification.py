@@ -269,7 +269,7 @@ class LogIdentification:
                 "rms_torque_filtered": rms(self.fit.tau - self.predict("identified", self.fit)),
                 "samples": len(self.fit),
                 "newton_steps": self.identified.solution.newton,
-                "duality_gap": self.identified.solution.gap,
+                "duality_gap": gap if math.isfinite(gap := self.identified.solution.gap) else None,
                 "converged": self.identified.solution.converged
                 and self.exported.solution.converged,
             },

@@ -21,9 +21,11 @@ per link and (x - x_0) / s_x for the rest, which keeps what the data does not se
 the URDF's values. The barrier -mu log det(...) - mu log x_i is followed down from mu =
 cost / (number of barrier terms) at the start, each mu's point centred by damped Newton
 steps whose line search keeps every iterate strictly inside the set, until a duality gap
-below 1e-12 of the cost is proven: every Newton step gives a dual point (the multipliers
-mu (K^-1 - K^-1 dK K^-1), dK the step's change of K = J - eps S, and mu (1 - dx/x) / x),
-valid when they are >= 0, whose dual value bounds the optimum from below.
+below 1e-12 of the cost is proven (or, an optimum on the boundary, double precision stops
+the Newton steps first: below 1e-8 is then accepted). Every Newton step gives a dual point
+(the multipliers mu (K^-1 - K^-1 dK K^-1), dK the step's change of K = J - eps S, and
+mu (1 - dx/x) / x), valid when they are >= 0, whose dual value bounds the optimum from
+below.
 """
 
 from __future__ import annotations
@@ -39,8 +41,9 @@ from ..laws.pseudo_inertia import parameters, pseudo_inertia
 #: Each link's smallest eigenvalue of D J D (D from its scales) stays above this.
 MARGIN = 1e-6
 #: The factor the barrier weight shrinks by, and the duality gap to reach (relative to 1 +
-#: the cost).
-MU_FACTOR, GAP = 10.0, 1e-12
+#: the cost); a fit whose Newton systems leave double precision first (an optimum on the
+#: boundary of the set) has converged if the gap it proved is below GAP_ACCEPTED.
+MU_FACTOR, GAP, GAP_ACCEPTED = 10.0, 1e-12, 1e-8
 #: A barrier weight's point is centred once the Newton decrement is below this times mu
 #: (the barrier objective's, divided by mu: self-concordant, within 1e-2 of its minimum).
 CENTRED = 1e-2
@@ -197,9 +200,10 @@ def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 2000) -> Solu
     Raises:
         SimulationError: when the start is not inside the set (a bug: it is lifted there).
 
-    After ``max_newton`` Newton steps, or where a Newton system is beyond double precision,
-    the iterate reached is returned (inside the set) with ``converged`` False and the gap
-    proven at it (infinite where no Newton step could be made there).
+    It stops at a proven gap of :data:`GAP`, after ``max_newton`` Newton steps, or where a
+    Newton system leaves double precision; it returns the iterate (inside the set) whose
+    proven gap is the smallest, ``converged`` when that gap is below :data:`GAP_ACCEPTED`
+    (infinite gap: none was proven).
 
     """
     G, g, s = problem.linear()
@@ -248,6 +252,7 @@ def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 2000) -> Solu
     factors: np.ndarray = start
     mu = max(cost_of(w), 1.0) / barriers
     steps, gap, converged = 0, np.inf, False
+    best = (np.inf, w)  # the smallest gap proven, at its iterate
     while not converged:
         while True:
             data_gradient = H_data @ w - b_data
@@ -262,10 +267,11 @@ def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 2000) -> Solu
             hessian[bounded, bounded] += mu / w[bounded] ** 2
             step = _newton_step(hessian, gradient)
             if step is None:  # no dual point at this w: nothing proven of it
-                gap = np.inf
                 break
             cost = cost_of(w)
             gap = _proven_gap(step, data_gradient, H_data, inverses, bases, w, bounded, mu)
+            if gap < best[0]:
+                best = (gap, w)
             converged = gap <= GAP * (1.0 + cost)
             decrement = float(-gradient @ step)
             if converged or decrement <= CENTRED * mu or steps >= max_newton:
@@ -278,11 +284,13 @@ def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 2000) -> Solu
         if step is None or steps >= max_newton:
             break
         mu /= MU_FACTOR
+    gap, w = best
     z = w * s
     r = G @ z - g
     rows = problem.R.shape[0]
     information = G[:rows].T @ G[:rows]
     cost = 0.5 * float(r @ r)
+    converged = gap <= GAP_ACCEPTED * (1.0 + cost)
     return Solution(z, problem.standard(z), information, cost, steps, gap, converged)
 
 

@@ -353,3 +353,14 @@ def test_run_says_per_law_how_it_compares_with_no_adaptation(tmp_path, capsys):
     best = min(("exponential", "slotine-li"), key=total.get)
     assert f"adaptation helped: {best}'s error is" in out[6]
     assert out[-1].startswith(f"wrote {tmp_path}/: metrics.json, timeseries-exponential.npz")
+
+
+def test_a_law_that_stopped_is_not_compared_with_no_adaptation(capsys):
+    # its error covers 3 ms of the motion: no ratio, no verdict from it
+    status = main(["run", "--robot", "ur5", "--law", "exponential:gamma=1e5", "--duration", "0.5"])
+    captured = capsys.readouterr()
+    assert status == 1 and "exponential:gamma=1e5 stopped early" in captured.err
+    row = next(line for line in captured.out.splitlines() if line.startswith("exponential"))
+    assert row.split()[2] == "-" and "stopped at" in row
+    assert "adaptation helped" not in captured.out
+    assert "no adaptive law completed the run: nothing to compare" in captured.out

@@ -53,7 +53,9 @@ def summary(results: Mapping[str, Any], settings: Mapping[str, Any], baseline: s
     estimates stayed, and how the run ended; then one sentence on what adaptation did.
     """
     totals = {name: _total(result.metrics()) for name, result in results.items()}
-    reference = totals.get(baseline) if baseline else None
+    # a run that stopped early has an error over part of the motion: not compared
+    completed = {name for name, result in results.items() if result.completed}
+    reference = totals.get(baseline) if baseline in completed else None
     head = ["law", "error", *(["vs none"] if reference else []), "max |q~| [rad]"]
     head += ["rho_K / mu", "consistent", "result"]
     rows = [head]
@@ -68,7 +70,8 @@ def summary(results: Mapping[str, Any], settings: Mapping[str, Any], baseline: s
         margins = settings["margins"][name]
         rho = "-" if margins["rho_K"] is None or name == BASELINE else f"{margins['rho_K']:.2g}"
         consistent = metrics.get("consistent_fraction")
-        ratio = "-" if total is None or not reference else f"{total / reference:.2f}"
+        comparable = total is not None and reference is not None and name in completed
+        ratio = f"{total / reference:.2f}" if comparable and total is not None else "-"
         rows.append(
             [
                 name,
@@ -91,8 +94,12 @@ def summary(results: Mapping[str, Any], settings: Mapping[str, Any], baseline: s
         "error: the sum over joints of the sampled 2-norm of q_des - q [rad] (the paper's "
         '"2 norm")' + ("; vs none: its ratio to no adaptation's" if reference else "")
     )
-    adaptive = {n: t for n, t in totals.items() if n != baseline and t is not None}
-    if reference and adaptive:
+    adaptive = {
+        n: t for n, t in totals.items() if n != baseline and t is not None and n in completed
+    }
+    if reference and not adaptive and len(results) > 1:
+        lines.append("no adaptive law completed the run: nothing to compare")
+    elif reference and adaptive:
         best = min(adaptive, key=adaptive.__getitem__)
         ratio_best = adaptive[best] / reference
         lines.append(

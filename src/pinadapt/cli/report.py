@@ -70,8 +70,9 @@ def summary(results: Mapping[str, Any], settings: Mapping[str, Any], baseline: s
         margins = settings["margins"][name]
         rho = "-" if margins["rho_K"] is None or name == BASELINE else f"{margins['rho_K']:.2g}"
         consistent = metrics.get("consistent_fraction")
-        comparable = total is not None and reference is not None and name in completed
-        ratio = f"{total / reference:.2f}" if comparable and total is not None else "-"
+        ratio = "-"
+        if total is not None and reference is not None and name in completed:
+            ratio = f"{total / reference:.2f}"
         rows.append(
             [
                 name,

@@ -221,7 +221,7 @@ class PrintedExponentialLaw(ExponentialLaw):
     options = ()
 
     def __init__(self):
-        super().__init__(scale=1.0, gamma=1.0, units="si")
+        super().__init__(units="si")  # scale c = 1 and gamma = 1: the defaults
 
     def describe(self) -> str:
         """``"exponential-printed"``."""

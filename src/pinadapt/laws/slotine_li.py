@@ -77,7 +77,7 @@ class SlotineLiLaw(EstimationLaw):
     def update(self, u: np.ndarray, dt: float) -> None:
         """Estimate += Gamma u dt (exact for u constant over the period)."""
         if dt != self._dt:  # Gamma dt, kept for the next period of the same dt
-            self._dt = dt
+            self._dt = dt  # pragma: no mutate (a cache: without it Gamma dt is made again)
             self._gain_dt = (self._diagonal if self._diagonal is not None else self._gain) * dt
         if self._diagonal is not None:
             step = np.multiply(self._gain_dt, u)

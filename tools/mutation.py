@@ -28,9 +28,6 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "src" / "pinadapt"
 MUTANTS = ROOT / "mutants" / "src" / "pinadapt"
-#: mutmut's exit code of a mutant's tests -> what it means (mutmut.stats).
-KILLED = {1, 3}
-NAMES = {0: "survived", 5: "no tests", 33: "no tests", 36: "timeout", None: "not run"}
 PRAGMA = "pragma: no mutate"
 
 
@@ -72,14 +69,16 @@ def pragma_share(module: str) -> tuple[int, int]:
 
 def report(chosen: list[str], survivors: bool) -> int:
     """Print a line per module and the total; 1 when a mutant was not run."""
+    from mutmut.stats import status_by_exit_code  # what each exit code of a mutant's tests means
+
     total: Counter = Counter()
     missing = 0
     for module in chosen:
         codes = results(module)
         if not codes:
             continue
-        counts = Counter("killed" if c in KILLED else NAMES.get(c, "other") for c in codes.values())
-        missing += counts["not run"]
+        counts = Counter(status_by_exit_code[c] for c in codes.values())
+        missing += counts["not checked"]
         total += counts
         killed, count = counts["killed"], sum(counts.values())
         against = ", ".join(f"{k} {v}" for k, v in sorted(counts.items()) if k != "killed")
@@ -91,8 +90,8 @@ def report(chosen: list[str], survivors: bool) -> int:
         )
         if survivors:
             for name, c in codes.items():
-                if c not in KILLED:
-                    print(f"    {NAMES.get(c, f'exit {c}')}: {name}")
+                if status_by_exit_code[c] != "killed":
+                    print(f"    {status_by_exit_code[c]}: {name}")
     count = sum(total.values())
     if count:
         print(f"total: {total['killed']}/{count} ({100 * total['killed'] / count:.1f} %)")

@@ -43,11 +43,8 @@ def pair(robot, law, **options):
 @pytest.fixture(scope="module", params=ROBOTS)
 def robot(request):
     robot = pinadapt.load_robot(request.param)
-    if robot.mimic is None:
-        return robot
-    # the compiled period has no mimic form: Panda with its fingers moving independently
-    free = robot.mimic.free
-    return pinadapt.Robot(robot.name, free, robot.files, robot.mimic.configuration(robot.q0))
+    assert (robot.mimic is not None) == (robot.name == "panda")  # its fingers: mimic joints
+    return robot
 
 
 @pytest.mark.parametrize("calls", [2, 3])
@@ -64,7 +61,13 @@ def test_the_compiled_regressor_is_the_python_one(robot, calls, rng):
         np.zeros(n),
         [str(i) for i in range(n)],
     )
-    python = pinadapt.SlotineLiRegressor(robot.model, calls=calls)
+    if robot.mimic is not None:
+        mimic = robot.mimic
+        period.set_mimic(mimic.free, mimic.Q, mimic.c, mimic.G)
+    python = pinadapt.SlotineLiRegressor(robot.model, calls=calls, mimic=robot.mimic)
+    # the same sums in another order; G' adds a follower's row into its leader's (measured:
+    # 12 ulps on Panda)
+    relative = 1e-15 if robot.mimic is None else 4e-15
     for _ in range(10):
         q, dq, dq_r, ddq_r = random_state(robot, rng)
         Y = python(q, dq, dq_r, ddq_r)[:, : python.n_inertial]
@@ -72,7 +75,7 @@ def test_the_compiled_regressor_is_the_python_one(robot, calls, rng):
             period.dynamics_regressor(q, dq, dq_r, ddq_r),
             Y,
             rtol=0,
-            atol=1e-15 * (1 + np.abs(Y).max()),
+            atol=relative * (1 + np.abs(Y).max()),
         )
 
 
@@ -359,3 +362,42 @@ def test_a_torque_made_nan_is_diagnosed_alike_without_a_warning(two_link, option
     RuntimeWarning (errors here) escapes the diagnosis."""
     messages = _stop_messages(two_link, options, state, match="the model term")
     assert messages[0] == messages[1]
+
+
+@pytest.mark.parametrize("name", ["baxter", "tiago_pro"])
+def test_more_robots_with_mimic_joints_run_compiled_as_in_python(name, rng):
+    """Baxter's and TIAGo Pro's grippers (mimic joints; TIAGo Pro also has continuous
+    wheels): the default controller's torque from random states, the estimates after two
+    periods, and 300 plant periods of random torques, compiled against Python. Torques to
+    4e-15 of their size, a few ulps (measured: at most 1.1e-15, on up to 1e4 N m), states to
+    1e-12.
+    """
+    robot = pinadapt.load_robot(name)
+    assert robot.mimic is not None
+    for law in LAWS:
+        fast, slow = pair(robot, law)
+        for _ in range(5):
+            fast.reset()
+            slow.reset()
+            q = robot.integrate(robot.q0, 0.3 * rng.standard_normal(robot.nv))
+            q_des = robot.integrate(q, 0.1 * rng.standard_normal(robot.nv))
+            dq, dq_des, ddq_des = 0.3 * rng.standard_normal((3, robot.nv))
+            for dt in (1e-3, 1.3e-3):
+                tau = fast.step(q, dq, q_des, dq_des, ddq_des, dt)
+                expected = slow.step(q, dq, q_des, dq_des, ddq_des, dt)
+                tol = 4e-15 * (1 + np.abs(expected).max())
+                np.testing.assert_allclose(tau, expected, rtol=0, atol=tol)
+            np.testing.assert_allclose(fast.estimator.estimate, slow.estimator.estimate, atol=1e-13)
+    friction = pinadapt.JointFriction(rng.uniform(0.1, 1, robot.nv), rng.uniform(0.1, 1, robot.nv))
+    link = robot.tool_link()
+    options = dict(friction=friction, payloads=[pinadapt.Payload(0.1, 0.5, link)], substeps=2)
+    fast_plant = pinadapt.Plant(robot, compiled=True, **options)
+    slow_plant = pinadapt.Plant(robot, compiled=False, **options)
+    assert fast_plant.compiled and not slow_plant.compiled
+    inertia = np.diag(robot.mass_matrix(robot.q0))  # torques each joint can take
+    for a in rng.standard_normal((300, robot.nv)):
+        tau = inertia * (a - 20.0 * slow_plant.dq)
+        fast_plant.advance(tau, 1e-3)
+        slow_plant.advance(tau, 1e-3)
+    np.testing.assert_allclose(fast_plant.q, slow_plant.q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast_plant.dq, slow_plant.dq, rtol=0, atol=1e-12)

@@ -18,7 +18,8 @@ import pytest
 
 import pinadapt
 from helpers import chain_urdf
-from pinadapt.errors import CompiledUnavailableError, InputError, URDFError, URDFWarning
+from pinadapt.controller import InertiaScaledGain
+from pinadapt.errors import InputError, URDFError, URDFWarning
 from pinadapt.model.building import captured_output
 from pinadapt.model.mimic import Coupling
 from pinadapt.model.regressor import SlotineLiRegressor
@@ -287,15 +288,41 @@ def test_copies_keep_the_coupling(rng):
     assert np.all(np.diag(heavier.mass_matrix(q)) > np.diag(robot.mass_matrix(q)))
 
 
-def test_the_compiled_forms_refuse_mimic_joints_and_name_them():
+@pytest.mark.parametrize("seed", range(4))
+def test_the_compiled_forms_run_random_coupled_robots_as_the_python_ones(write_urdf, seed):
+    """Random chains with mimic joints (chains of them, a leader after its follower, a
+    continuous joint), K(q) = k M(q): the compiled controller's torque and estimates and the
+    compiled plant's state equal the Python ones to a few ulps.
+    """
     pytest.importorskip("pinadapt_compiled")
-    robot = pinadapt.load_robot("panda")
-    with pytest.raises(CompiledUnavailableError, match="mimic joints"):
-        pinadapt.AdaptiveController(robot, K=10, Lambda=5, compiled=True)
-    with pytest.raises(CompiledUnavailableError, match="mimic joints"):
-        pinadapt.Plant(robot, compiled=True)
+    rng = np.random.default_rng(seed)
+    robot = load(write_urdf, random_coupled_urdf(rng)[0])
+    assert robot.mimic is not None
+    gains = dict(K=InertiaScaledGain(10.0), Lambda=5.0)
+    fast = pinadapt.AdaptiveController(robot, "exponential", compiled=True, **gains)
+    slow = pinadapt.AdaptiveController(robot, "exponential", compiled=False, **gains)
+    assert fast.compiled
+    for _ in range(5):
+        q = robot.integrate(robot.q0, rng.uniform(-1, 1, robot.nv))
+        q_des = robot.integrate(q, 0.1 * rng.standard_normal(robot.nv))
+        dq, dq_des, ddq_des = rng.standard_normal((3, robot.nv))
+        tau = fast.step(q, dq, q_des, dq_des, ddq_des, 1e-3)
+        expected = slow.step(q, dq, q_des, dq_des, ddq_des, 1e-3)
+        np.testing.assert_allclose(tau, expected, rtol=0, atol=4e-15 * (1 + abs(expected).max()))
+    np.testing.assert_allclose(fast.estimator.estimate, slow.estimator.estimate, atol=1e-13)
+    plants = [pinadapt.Plant(robot, compiled=choice) for choice in (True, False)]
+    assert plants[0].compiled and not plants[1].compiled
+    for a in rng.standard_normal((100, robot.nv)):
+        tau = a - 5.0 * plants[1].dq
+        for plant in plants:
+            plant.advance(tau, 1e-3)
+    np.testing.assert_allclose(plants[0].q, plants[1].q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(plants[0].dq, plants[1].dq, rtol=0, atol=1e-12)
+
+
+def test_the_regressor_without_the_map_refuses_mimic_joints():
     with pytest.raises(InputError, match="mimic joints"):
-        SlotineLiRegressor(robot.model)
+        SlotineLiRegressor(pinadapt.load_robot("panda").model)
 
 
 def test_pinocchio_mimic_crba_drifts_on_a_reused_data(write_urdf):

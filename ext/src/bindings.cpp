@@ -70,13 +70,23 @@ Matrix slotine_li(Period& self, const Eigen::Ref<const Vector>& q,
   return self.slotine_li(q, dq, dq_r, ddq_r);
 }
 
-Rk4Plant* make_plant(const bp::object& models, const Vector& viscous, const Vector& coulomb,
-                     double sign_width, double amplitude, double frequency) {
+std::vector<pinocchio::Model> model_list(const bp::object& models) {
   std::vector<pinocchio::Model> list;
   for (bp::stl_input_iterator<bp::object> it(models), end; it != end; ++it)
     list.push_back(bp::extract<const pinocchio::Model&>(*it)());
+  return list;
+}
+
+Rk4Plant* make_plant(const bp::object& models, const Vector& viscous, const Vector& coulomb,
+                     double sign_width, double amplitude, double frequency) {
+  std::vector<pinocchio::Model> list = model_list(models);
   if (list.empty()) throw pinadapt::InputError{"the plant needs at least one model"};
   return new Rk4Plant(list, viscous, coulomb, sign_width, amplitude, frequency);
+}
+
+void set_plant_mimic(Rk4Plant& self, const bp::object& free_models, const Matrix& Q,
+                     const Vector& c, const Matrix& G) {
+  self.set_mimic(model_list(free_models), Q, c, G);
 }
 
 // The new (q, dq) as new arrays.
@@ -104,6 +114,9 @@ BOOST_PYTHON_MODULE(_period) {
            bp::make_constructor(&make_period, bp::default_call_policies(),
                                 (bp::arg("model"), "calls", "armature", "K", "K_bandwidth", "Lambda",
                                  "sign_width", "initial", "names")))
+      .def("set_mimic", &Period::set_mimic, (bp::arg("self"), "free", "Q", "c", "G"),
+           "The robot has mimic joints: its model without them and q_free = Q q + c, "
+           "dq_free = G dq.")
       .def("add_fixed", &Period::add_fixed, (bp::arg("self"), "start", "size"))
       .def("add_gradient", &Period::add_gradient, (bp::arg("self"), "start", "gamma"))
       .def("add_exponential", &Period::add_exponential,
@@ -126,6 +139,9 @@ BOOST_PYTHON_MODULE(_period) {
       .def("__init__", bp::make_constructor(&make_plant, bp::default_call_policies(),
                                             (bp::arg("models"), "viscous", "coulomb",
                                              "sign_width", "amplitude", "frequency")))
+      .def("set_mimic", &set_plant_mimic, (bp::arg("self"), "free_models", "Q", "c", "G"),
+           "The robot has mimic joints: each stage's model without them and q_free = Q q + c, "
+           "dq_free = G dq.")
       .def("advance", &advance,
            (bp::arg("self"), "stage", "q", "dq", "tau", "t", "dt", "steps"))
       .add_property("stages", &Rk4Plant::stages);

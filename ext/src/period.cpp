@@ -37,7 +37,8 @@ Period::Period(const pinocchio::Model& model, int calls, bool armature, const Ma
                double K_bandwidth, const Matrix& Lambda, double sign_width,
                const Vector& initial, const std::vector<std::string>& names)
     : model_(model),
-      data_(model_),
+      free_(model),
+      data_(free_),
       calls_(calls),
       nv_(model.nv),
       n_inertial_(10 * (model.njoints - 1)),
@@ -71,6 +72,31 @@ Period::Period(const pinocchio::Model& model, int calls, bool armature, const Ma
   q_checked_.setZero(model.nq);
   q_des_checked_.setZero(model.nq);
   Y_.setZero(nv_, n_inertial_);
+}
+
+void Period::set_mimic(const pinocchio::Model& free, const Matrix& Q, const Vector& c,
+                       const Matrix& G) {
+  if (free.njoints != model_.njoints || Q.rows() != free.nq || Q.cols() != model_.nq ||
+      c.size() != free.nq || G.rows() != free.nv || G.cols() != model_.nv) {
+    std::ostringstream out;
+    out << "set_mimic: the free model (" << free.njoints << " joints, nq " << free.nq
+        << ", nv " << free.nv << ") and Q (" << Q.rows() << ", " << Q.cols() << "), c ("
+        << c.size() << ",), G (" << G.rows() << ", " << G.cols()
+        << ") do not fit the robot's model (" << model_.njoints << " joints, nq "
+        << model_.nq << ", nv " << model_.nv << ")";
+    throw InputError{out.str()};
+  }
+  mimic_ = true;
+  free_ = free;
+  data_ = pinocchio::Data(free_);
+  Q_ = Q;
+  c_ = c;
+  G_ = G;
+  q_free_.setZero(free.nq);
+  for (Vector* v : {&plus_free_, &minus_free_, &ddq_free_, &zero_free_, &sigma_free_,
+                    &M_sigma_free_})
+    v->setZero(free.nv);
+  Y_free_.setZero(free.nv, n_inertial_);
 }
 
 void Period::add_fixed(Eigen::Index start, Eigen::Index size) {
@@ -140,20 +166,50 @@ Vector Period::exponential_state() const {
   return z;
 }
 
-void Period::regressor(const Eigen::Ref<const Vector>& q) {
+void Period::free_regressor(const Eigen::Ref<const Vector>& q, Vector& plus, Vector& minus,
+                            const Vector& ddq_r, const Vector& zero, Matrix& Y) {
   // Y = 2 Yt(q, (dq + dq_r) / (2 sqrt 2), ddq_r) - Yt(q, (dq - dq_r) / 2, ddq_r), or the
-  // three-call form; plus_ = dq + dq_r and minus_ = dq - dq_r on entry.
+  // three-call form; plus = dq + dq_r and minus = dq - dq_r on entry.
   if (calls_ == 2) {
-    plus_ *= kTwoCallPlus;
-    minus_ *= 0.5;
-    Y_ = 2.0 * pinocchio::computeJointTorqueRegressor(model_, data_, q, plus_, ddq_r_);
-    Y_ -= pinocchio::computeJointTorqueRegressor(model_, data_, q, minus_, ddq_r_);
+    plus *= kTwoCallPlus;
+    minus *= 0.5;
+    Y = 2.0 * pinocchio::computeJointTorqueRegressor(free_, data_, q, plus, ddq_r);
+    Y -= pinocchio::computeJointTorqueRegressor(free_, data_, q, minus, ddq_r);
   } else {
-    Y_ = pinocchio::computeJointTorqueRegressor(model_, data_, q, plus_, zero_);
-    Y_ -= pinocchio::computeJointTorqueRegressor(model_, data_, q, minus_, zero_);
-    Y_ *= 0.25;
-    Y_ += pinocchio::computeJointTorqueRegressor(model_, data_, q, zero_, ddq_r_);
+    Y = pinocchio::computeJointTorqueRegressor(free_, data_, q, plus, zero);
+    Y -= pinocchio::computeJointTorqueRegressor(free_, data_, q, minus, zero);
+    Y *= 0.25;
+    Y += pinocchio::computeJointTorqueRegressor(free_, data_, q, zero, ddq_r);
   }
+}
+
+void Period::regressor(const Eigen::Ref<const Vector>& q) {
+  // plus_ = dq + dq_r and minus_ = dq - dq_r on entry.
+  if (!mimic_) {
+    free_regressor(q, plus_, minus_, ddq_r_, zero_, Y_);
+    return;
+  }
+  q_free_.noalias() = Q_ * q;
+  q_free_ += c_;
+  plus_free_.noalias() = G_ * plus_;
+  minus_free_.noalias() = G_ * minus_;
+  ddq_free_.noalias() = G_ * ddq_r_;
+  free_regressor(q_free_, plus_free_, minus_free_, ddq_free_, zero_free_, Y_free_);
+  Y_.noalias() = G_.transpose() * Y_free_;
+}
+
+void Period::mass_times_sigma(const Eigen::Ref<const Vector>& q) {
+  // M symmetric as pinocchio.crba gives it in Python; M = G' M_free G with mimic joints.
+  pinocchio::crba(free_, data_, mimic_ ? Eigen::Ref<const Vector>(q_free_) : q);
+  data_.M.triangularView<Eigen::StrictlyLower>() =
+      data_.M.transpose().triangularView<Eigen::StrictlyLower>();
+  if (!mimic_) {
+    scratch_.noalias() = data_.M * sigma_;
+    return;
+  }
+  sigma_free_.noalias() = G_ * sigma_;
+  M_sigma_free_.noalias() = data_.M * sigma_free_;
+  scratch_.noalias() = G_.transpose() * M_sigma_free_;
 }
 
 const Matrix& Period::slotine_li(const Eigen::Ref<const Vector>& q,
@@ -199,11 +255,8 @@ const Vector& Period::step(const Eigen::Ref<const Vector>& q, const Eigen::Ref<c
   if (armature_) tau_ += ddq_r_.cwiseProduct(theta_.segment(n_inertial_, nv_));
   tau_ += dq_r_.cwiseProduct(theta_.segment(p, nv_));
   tau_ += sign_.cwiseProduct(theta_.segment(p + nv_, nv_));
-  if (K_bandwidth_ > 0) {  // K(q) = k M(q), M symmetric as pinocchio.crba gives it in Python
-    pinocchio::crba(model_, data_, q);
-    data_.M.triangularView<Eigen::StrictlyLower>() =
-        data_.M.transpose().triangularView<Eigen::StrictlyLower>();
-    scratch_.noalias() = data_.M * sigma_;
+  if (K_bandwidth_ > 0) {  // K(q) = k M(q)
+    mass_times_sigma(q);
     scratch_ *= K_bandwidth_;
     tau_ += scratch_;
   } else if (K_is_diagonal_)

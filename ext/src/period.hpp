@@ -1,5 +1,7 @@
 // One control period of pinadapt's AdaptiveController, compiled: errors, reference signals,
 // the two-call Slotine-Li regressor, the friction columns, the torque and the law update.
+// A robot with mimic joints takes its regressor from the model without them (set_mimic):
+// Y = G' Y_free(Q q + c, G dq, G dq_r, G ddq_r), as pinadapt.model.mimic.MimicMap.
 // The Python AdaptiveController.step_unchecked is the reference; see its docstring for the
 // equations. Every buffer is allocated once, in the constructor.
 #pragma once
@@ -11,27 +13,13 @@
 #include <pinocchio/multibody/data.hpp>
 #include <pinocchio/multibody/model.hpp>
 
+#include "errors.hpp"
+
 namespace pinadapt {
 
 using Vector = Eigen::VectorXd;
 using Matrix = Eigen::MatrixXd;
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-
-// Errors, turned into pinadapt's Python exceptions by the bindings.
-struct InputError {
-  std::string message;
-};
-struct SimulationError {
-  std::string message;
-  double time;
-};
-struct EstimatorOverflow {
-  std::string parameter;
-  double integral;
-  double time;
-  double limit;  // the integral at which this parameter's estimate leaves double precision
-  double dt;     // the period whose step took it there
-};
 
 // The estimation law on a slice [start, start + size) of theta = [pi_hat; beta_hat].
 struct Segment {
@@ -55,6 +43,12 @@ class Period {
   Period(const pinocchio::Model& model, int calls, bool armature, const Matrix& K,
          double K_bandwidth, const Matrix& Lambda, double sign_width, const Vector& initial,
          const std::vector<std::string>& names);
+
+  // The robot has mimic joints: ``model`` (the constructor's) is the coupled model, ``free``
+  // the same without mimic joints; q_free = Q q + c (nq_free, nq), dq_free = G dq
+  // (nv_free, nv). The regressor and K(q) are computed on ``free``. Throws InputError.
+  void set_mimic(const pinocchio::Model& free, const Matrix& Q, const Vector& c,
+                 const Matrix& G);
 
   // The laws, in the SI gains they have after their reset (see pinadapt.compiled).
   void add_fixed(Eigen::Index start, Eigen::Index size);
@@ -94,13 +88,19 @@ class Period {
 
  private:
   void regressor(const Eigen::Ref<const Vector>& q);
+  // Yt of the model without mimic joints into Y; plus and minus are scaled in place.
+  void free_regressor(const Eigen::Ref<const Vector>& q, Vector& plus, Vector& minus,
+                      const Vector& ddq_r, const Vector& zero, Matrix& Y);
+  // M(q) sigma into scratch_ (q_free_ holds Q q + c for a robot with mimic joints).
+  void mass_times_sigma(const Eigen::Ref<const Vector>& q);
   void update(double dt);
   void check(const Eigen::Ref<const Vector>& x, Eigen::Index size, const char* name) const;
   void check_configuration(const Eigen::Ref<const Vector>& q, const char* name,
                            Vector& normalised) const;
 
-  pinocchio::Model model_;
-  pinocchio::Data data_;
+  pinocchio::Model model_;  // the robot's (coupled when it has mimic joints)
+  pinocchio::Model free_;   // the regressor's: without mimic joints
+  pinocchio::Data data_;    // of free_
   int calls_;
   Eigen::Index nv_, n_inertial_, p_, n_;
   bool armature_;
@@ -118,6 +118,11 @@ class Period {
   Vector error_, de_, dq_r_, ddq_r_, sigma_, sign_, plus_, minus_, scratch_, zero_, tau_;
   Vector q_checked_, q_des_checked_;
   Matrix Y_;  // (nv, n_inertial)
+  // Mimic joints (set_mimic): the maps and the free model's buffers.
+  bool mimic_ = false;
+  Matrix Q_, G_;
+  Vector c_, q_free_, plus_free_, minus_free_, ddq_free_, zero_free_, sigma_free_, M_sigma_free_;
+  Matrix Y_free_;  // (nv_free, n_inertial)
 };
 
 }  // namespace pinadapt

@@ -3,8 +3,9 @@
 :class:`~pinadapt.controller.AdaptiveController` runs one C++ call per period when the
 extension is installed and loads, the regressor is a
 :class:`~pinadapt.model.regressor.SlotineLiRegressor` and the law is one the extension knows
-(exponential, Slotine-Li, none, or a stack of them). Otherwise the Python period runs; a
-missing or broken extension is said once per process, with a
+(exponential, Slotine-Li, none, or a stack of them), robots with mimic joints included
+(the regressor of the model without them, as :mod:`pinadapt.model.mimic`). Otherwise the
+Python period runs; a missing or broken extension is said once per process, with a
 :class:`~pinadapt.errors.CompiledUnavailableWarning`. The Python period is the reference: the
 two give the same torque to 1e-12 N m for the same state (``tests/test_compiled.py``); over a
 closed loop of 3000 periods the states part by a few ulps, which the gain K turns into up to
@@ -17,7 +18,7 @@ import os
 import warnings
 from pathlib import Path
 from types import ModuleType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -25,8 +26,10 @@ import pinocchio as pin
 from .errors import CompiledUnavailableWarning
 from .laws import EstimationLaw, ExponentialLaw, FixedLaw, SlotineLiLaw, StackedLaw
 from .laws.exponential import PrintedExponentialLaw
-from .model.mimic import has_mimic
 from .model.regressor import SlotineLiRegressor
+
+if TYPE_CHECKING:
+    from .model.robot import Robot
 
 #: The exponential laws whose update is ExponentialLaw.update (their state is read after reset).
 _EXPONENTIAL = (ExponentialLaw, PrintedExponentialLaw)
@@ -133,8 +136,6 @@ def make_period(controller: Any) -> tuple[Any | None, str | None]:
     regressor = controller.regressor
     if type(regressor) is not SlotineLiRegressor:
         return None, f"the regressor is a {type(regressor).__name__}, not a SlotineLiRegressor"
-    if regressor.mimic is not None:
-        return None, "the robot has mimic joints (the compiled regressor has no mimic form)"
     segments = _segments(controller.estimator, 0, controller.estimator.estimate.size)
     if segments is None:
         return None, f"the law {controller.estimator.describe()!r} has no compiled form"
@@ -149,6 +150,9 @@ def make_period(controller: Any) -> tuple[Any | None, str | None]:
         np.array(controller.estimator.estimate),
         controller.parameter_names + controller.friction_names,
     )
+    mimic = regressor.mimic
+    if mimic is not None:
+        period.set_mimic(mimic.free, mimic.Q, mimic.c, mimic.G)
     for kind, start, data in segments:
         if kind == "fixed":
             period.add_fixed(start, data)
@@ -186,22 +190,29 @@ def exponential_state(law: EstimationLaw, size: int) -> np.ndarray:
 
 
 def make_rk4(
-    models: list[pin.Model],
+    robots: list[Robot],
     viscous: np.ndarray,
     coulomb: np.ndarray,
     sign_width: float | None,
     amplitude: float,
     frequency: float,
 ) -> tuple[Any | None, str | None]:
-    """The compiled RK4 period of a :class:`~pinadapt.sim.plant.Plant` (one model per
+    """The compiled RK4 period of a :class:`~pinadapt.sim.plant.Plant` (the robot of each
     payload stage, its friction and sine disturbance), or None and the reason.
     """
     module = load()
     if module is None:
         return None, _reason
-    if any(has_mimic(model) for model in models):
-        return None, "the robot has mimic joints (the compiled RK4 calls ABA, which refuses them)"
     rk4 = module.Rk4Plant(
-        models, viscous, coulomb, 0.0 if sign_width is None else sign_width, amplitude, frequency
+        [robot.model for robot in robots],
+        viscous,
+        coulomb,
+        0.0 if sign_width is None else sign_width,
+        amplitude,
+        frequency,
     )
+    mimic = robots[0].mimic
+    if mimic is not None:
+        free = [robot.mimic.free for robot in robots if robot.mimic is not None]
+        rk4.set_mimic(free, mimic.Q, mimic.c, mimic.G)
     return rk4, None

@@ -145,7 +145,7 @@ class Plant:
         )
         friction = self.friction
         return make_rk4(
-            [stage.model for _, stage in self._stages],
+            [stage for _, stage in self._stages],
             friction.viscous,
             friction.coulomb,
             friction.sign_width,

@@ -10,7 +10,8 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 CORE := $(VENV)/.installed-core
 COMPILED := $(VENV)/.compiled
-EXT_SOURCES := ext/CMakeLists.txt ext/pyproject.toml ext/pinadapt_compiled/__init__.py \
+EXT_SOURCES := ext/CMakeLists.txt ext/pyproject.toml ext/pin_requirement.py \
+	ext/pinadapt_compiled/__init__.py \
 	$(wildcard ext/src/*.cpp ext/src/*.hpp)
 
 .PHONY: demo test fuzz fuzz-campaign lint docs tables dist-check compiled robot-matrix mutation weak-tests clean
@@ -95,8 +96,10 @@ docs: $(STAMP)
 tables: $(STAMP)
 	$(BIN)/python benchmarks/tables.py
 
-# Build the sdist and the wheel, install the wheel alone in a clean venv, run the main job.
-dist-check: $(STAMP)
+# Build the sdist and the wheel, install the wheel alone in a clean venv, run the main job;
+# then the compiled period's wheel (ext/, requiring this venv's exact pin) beside it, which a run
+# must use.
+dist-check: $(COMPILED)
 	bash scripts/dist-check.sh
 
 # The default run on every example-robot-data arm and on 32 third-party arm URDFs of 11 pip

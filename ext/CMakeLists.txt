@@ -21,5 +21,7 @@ find_package(eigenpy REQUIRED)
 Python_add_library(_period MODULE WITH_SOABI src/period.cpp src/plant.cpp src/bindings.cpp)
 target_link_libraries(_period PRIVATE pinocchio::pinocchio_default eigenpy::eigenpy)
 target_compile_definitions(_period PRIVATE PINADAPT_PINOCCHIO_VERSION="${pinocchio_VERSION}")
-set_target_properties(_period PROPERTIES INSTALL_RPATH "${CMEEL_PREFIX}/lib")
+# pin's libraries from beside the installed package (site-packages/cmeel.prefix/lib), not
+# from the build machine's path: the wheel works in any venv that has the same pin.
+set_target_properties(_period PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib")
 install(TARGETS _period DESTINATION pinadapt_compiled)

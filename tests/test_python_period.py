@@ -83,3 +83,38 @@ def test_an_installed_wheel_says_nothing_of_the_missing_extension(monkeypatch, t
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert not AdaptiveController(two_link, K=10, Lambda=5).compiled
+
+
+@pytest.mark.parametrize("built_against", ["3.0.0", None])
+def test_an_installed_extension_that_cannot_load_is_said_once(monkeypatch, two_link, built_against):
+    """Outside a clone too: an extension built against another pin, or one whose import
+    fails inside the package (a library missing), gets one warning naming why."""
+
+    class Other:  # the installed module, built against another pin
+        pinocchio_version = built_against
+
+    def broken(*args, **kwargs):
+        raise ImportError("libpinocchio_default.so: cannot open shared object file")
+
+    monkeypatch.setattr(compiled, "in_clone", lambda: False)
+    monkeypatch.setattr(compiled, "default", None)
+    if built_against is None:
+        monkeypatch.delitem(sys.modules, "pinadapt_compiled", raising=False)
+        real_import = __import__
+        monkeypatch.setattr(
+            "builtins.__import__",
+            lambda name, *a, **k: (
+                broken() if name == "pinadapt_compiled" else real_import(name, *a, **k)
+            ),
+        )
+    else:
+        monkeypatch.setitem(sys.modules, "pinadapt_compiled", Other)
+    monkeypatch.setattr(compiled, "_module", None)
+    monkeypatch.setattr(compiled, "_reason", None)
+    monkeypatch.setattr(compiled, "_warned", False)
+    expected = "rebuild it" if built_against else "cannot open shared object"
+    with pytest.warns(CompiledUnavailableWarning, match=expected):
+        assert not AdaptiveController(two_link, K=10, Lambda=5).compiled
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        AdaptiveController(two_link, K=10, Lambda=5)  # said once only

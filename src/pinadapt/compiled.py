@@ -41,6 +41,7 @@ default: bool | None = {"0": False, "1": True}.get(os.environ.get("PINADAPT_COMP
 
 _module: ModuleType | None = None
 _reason: str | None = None  # why the extension is not usable, once known
+_installed = False  # pinadapt_compiled is installed (it may still not be usable)
 _warned = False
 
 
@@ -51,17 +52,20 @@ def choose(compiled: bool | None) -> bool | None:
 
 def load() -> ModuleType | None:
     """The extension module, or None (with :func:`unavailable_reason` saying why)."""
-    global _module, _reason
+    global _module, _reason, _installed
     if _module is not None or _reason is not None:
         return _module
     try:
         import pinadapt_compiled
     except ImportError as err:
+        # installed but broken (a library missing) when the import fails inside the package
+        _installed = not (isinstance(err, ModuleNotFoundError) and err.name == "pinadapt_compiled")
         _reason = (
             f"the compiled control period (pinadapt_compiled) is not installed or does not "
             f"load ({err}); from a clone, `make compiled` builds it"
         )
         return None
+    _installed = True
     if pinadapt_compiled.pinocchio_version != pin.__version__:
         _reason = (
             f"pinadapt_compiled was built against pinocchio {pinadapt_compiled.pinocchio_version}"
@@ -86,12 +90,13 @@ def in_clone() -> bool:
 
 
 def warn_unavailable() -> None:
-    """Say once per process, where the user can build it (a clone), that the Python period
-    runs instead of the compiled one; an installed wheel says nothing (the Python period
-    gives the same results).
+    """Say once per process that the Python period runs instead of the compiled one, where
+    the user can build it (a clone) or installed one that does not load (another pin, a
+    library missing); a wheel installed alone says nothing (the Python period gives the
+    same results).
     """
     global _warned
-    if not _warned and unavailable_reason() is not None and in_clone():
+    if not _warned and unavailable_reason() is not None and (_installed or in_clone()):
         _warned = True
         warnings.warn(
             f"{_reason}. The Python control period is used: the same results, slower",

@@ -1,75 +1,115 @@
-"""Sweep throughput: in this process, on the local process pool, on a Dask LocalCluster.
+"""Sweep throughput and parallel efficiency: the local process pool and a Dask LocalCluster
+against the same runs one after another in this process.
 
-    python benchmarks/sweep_engines.py [--runs 200] [--duration 1] [--workers 2]
+    python benchmarks/sweep_engines.py [--robot ur5] [--runs 20] [--duration 3]
+        [--workers 1 2] [--table sweep-engines]
 
-The grid is the default scenario on two_link (payload masses x noise seeds, one law), each
-run ``--duration`` s of simulated time. Prints runs per second for each backend, whole
-sweep (start-up included) and after the first row (steady state), and the load average,
-since a shared machine's other jobs change every number.
+The grid is the default scenario on ``--robot`` (payload masses x noise seeds, the
+exponential law), each run ``--duration`` s of simulated time. The reference is the same
+sweep run in this process (``workers=1``: no pool), after a warm-up run. For each backend
+and worker count: the wall time, runs per second, the parallel efficiency (reference wall /
+(workers x wall)) and what it loses: the start-up (from the call to the moment the first
+run started in a worker: processes, imports, robot load), the runs' own time in the
+workers against this process's (two processes on two cores share caches and memory) and
+the bytes pickled per task. The load average is printed since a shared machine's other
+jobs change every number.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import pickle
 import time
 
 import tables
 
-from pinadapt.studies.executors import run_sweep
-from pinadapt.studies.sweep import grid
+from pinadapt.studies.executors import chunks, run_sweep
+from pinadapt.studies.sweep import grid, simulate_case
 
 
-def measure(cases, **options) -> tuple[float, float]:
-    """(runs/s over the whole sweep, runs/s from the first finished row to the last)."""
-    stamps: list[float] = []
+def measure(cases, **options) -> dict:
+    """Wall [s], the first run's start after the call [s] and the runs' mean own time [s]."""
+    finished: list[tuple[float, dict]] = []
     start = time.perf_counter()
-    run_sweep(
-        cases, progress=False, on_row=lambda i, r: stamps.append(time.perf_counter()), **options
+    rows = run_sweep(
+        cases,
+        progress=False,
+        on_row=lambda i, row: finished.append((time.perf_counter(), row)),
+        **options,
     )
-    total = time.perf_counter() - start
-    steady = (len(stamps) - 1) / (stamps[-1] - stamps[0]) if len(stamps) > 1 else float("nan")
-    return len(cases) / total, steady
+    wall = time.perf_counter() - start
+    # the first task's rows arrive together: its runs started after the start-up
+    first_done = min(t for t, _ in finished)
+    first_task = sum(row["wall_time_s"] for t, row in finished if t - first_done < 1e-3)
+    return {
+        "wall": wall,
+        "startup": first_done - first_task - start,
+        "run": sum(row["wall_time_s"] for row in rows) / len(rows),
+        "completed": sum(row["status"] == "completed" for row in rows),
+    }
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=200)
-    parser.add_argument("--duration", type=float, default=1.0)
-    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--robot", default="ur5")
+    parser.add_argument("--runs", type=int, default=20)
+    parser.add_argument("--duration", type=float, default=3.0)
+    parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--table", help="write the table into docs/tables/NAME.md")
     args = parser.parse_args()
     seeds = max(1, args.runs // 5)
     cases = grid(
-        robot="two_link",
+        robot=args.robot,
         law="exponential",
-        payload_mass=[0.0, 1.0, 2.0, 3.0, 4.0],
+        payload_mass=[0.0, 0.5, 1.0, 1.5, 2.0],
         noise_position=1e-4,
         seed=list(range(seeds)),
         duration=args.duration,
     )
-    print(f"{len(cases)} runs of {args.duration:g} s, {args.workers} workers")
-    backends = {
-        "this process": {"workers": 1},
-        "process pool": {"workers": args.workers},
-        "dask LocalCluster": {"workers": args.workers, "dask": "local"},
-        "dask LocalCluster, 1 run per task": {
-            "workers": args.workers,
-            "dask": "local",
-            "chunk_size": 1,
-        },
-    }
+    n = len(cases)
+    simulate_case(cases[0])  # warm-up: imports, the robot's cache
+    reference = measure(cases, workers=1)
+    print(f"{n} runs of {args.duration:g} s on {args.robot}: {reference['wall']:.2f} s here")
     lines = [
-        "| backend | runs/s (whole sweep) | runs/s (steady) | load average |",
-        "|---|---|---|---|",
+        "| backend | workers | wall [s] | runs/s | efficiency | start-up [s] | run in a worker "
+        "[s] | bytes per task | load average |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+        f"| this process (reference) | 1 | {reference['wall']:.2f} | {n / reference['wall']:.2f} "
+        f"| 1 | 0 | {reference['run']:.3f} | 0 | {os.getloadavg()[0]:.1f} |",
     ]
-    print("\n".join(lines))
-    for name, options in backends.items():
-        whole, steady = measure(cases, **options)
-        lines.append(f"| {name} | {whole:.3g} | {steady:.3g} | {os.getloadavg()[0]:.1f} |")
+    print("\n".join(lines), flush=True)
+    last = max(args.workers)
+    old_size = -(-n // (4 * last))  # the default before equal tasks: ceil(n / 4 workers)
+    runs = [("process pool", {}, w) for w in args.workers]
+    runs += [
+        (
+            f"process pool, {old_size} cases per task (former default)",
+            {"chunk_size": old_size},
+            last,
+        )
+    ]
+    runs += [("Dask LocalCluster", {"dask": "local"}, w) for w in args.workers]
+    for backend, options, workers in runs:
+        got = measure(cases, workers=workers, **options)
+        assert got["completed"] == n, f"{backend}: {got['completed']} of {n} runs completed"
+        tasks = chunks(list(enumerate(cases)), workers, options.get("chunk_size"))
+        sent = sum(len(pickle.dumps(task)) for task in tasks) / len(tasks)
+        efficiency = reference["wall"] / (workers * got["wall"])
+        lines.append(
+            f"| {backend} | {workers} | {got['wall']:.2f} | {n / got['wall']:.2f} | "
+            f"{efficiency:.2f} | {got['startup']:.2f} | {got['run']:.3f} | {sent:.0f} | "
+            f"{os.getloadavg()[0]:.1f} |"
+        )
         print(lines[-1], flush=True)
+    note = (
+        f"{n} runs of the default scenario on {args.robot}, {args.duration:g} s simulated "
+        "each; efficiency = the reference's wall / (workers x wall); start-up: from the call "
+        "to the start of the first run in a worker; run in a worker: a run's own mean time "
+        "there."
+    )
     if args.table:
-        tables.write_table(args.table, "\n".join(lines), tables.invoked())
+        tables.write_table(args.table, "\n".join(lines), tables.invoked(), note)
 
 
 if __name__ == "__main__":

@@ -246,3 +246,20 @@ def test_a_warning_of_many_runs_is_said_once_and_progress_needs_no_tqdm(monkeypa
     assert all("_warnings" not in row for row in rows)
     lines = capsys.readouterr().err.splitlines()
     assert lines[-1].startswith("sweep: 3 of 3 runs")
+
+
+@pytest.mark.parametrize("cases, workers", [(20, 2), (7, 2), (1, 4), (0, 2), (1000, 2), (33, 3)])
+def test_tasks_cover_every_case_once_in_sizes_that_finish_together(cases, workers):
+    from pinadapt.studies.executors import CHUNKS_PER_WORKER, MAX_CHUNK, chunks
+
+    indexed = list(range(cases))
+    tasks = chunks(indexed, workers, None)
+    assert [i for task in tasks for i in task] == indexed
+    sizes = [len(task) for task in tasks]
+    assert all(sizes) and sizes == sorted(sizes, reverse=True)
+    if cases:
+        assert max(sizes) - min(sizes) <= 1 and max(sizes) <= MAX_CHUNK
+        assert len(tasks) >= min(cases, CHUNKS_PER_WORKER * workers)  # the workers balance
+    assert [len(t) for t in chunks(indexed, workers, 3)] == [3] * (cases // 3) + (
+        [cases % 3] if cases % 3 else []
+    )

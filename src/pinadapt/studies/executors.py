@@ -123,7 +123,8 @@ def run_sweep(
         on_row: called with (case index, row) as each run finishes, in finishing order.
         dask: None (local processes), ``"local"`` (a LocalCluster of ``workers``
             single-threaded processes) or a scheduler address such as ``tcp://host:8786``.
-        chunk_size: cases per task (default: about 4 tasks per worker, at most 16 cases).
+        chunk_size: cases per task (default: 4 tasks per worker of near-equal sizes, at most
+            16 cases each; :func:`chunks`).
 
     Raises:
         SweepInterrupted: on Ctrl-C, with the rows finished so far (already given to
@@ -165,11 +166,20 @@ def run_sweep(
     return [done[i] for i in range(len(cases))]
 
 
-def _chunks(indexed: list, workers: int, chunk_size: int | None) -> list[list]:
-    size = chunk_size or max(
-        1, min(MAX_CHUNK, math.ceil(len(indexed) / (CHUNKS_PER_WORKER * workers)))
+def chunks(indexed: list, workers: int, chunk_size: int | None) -> list[list]:
+    """The tasks: ``chunk_size`` cases each; by default CHUNKS_PER_WORKER per worker (more
+    when a chunk would exceed MAX_CHUNK cases), of sizes that differ by at most one, the
+    larger first, so that the workers finish together (20 cases on 2 workers: 8 tasks of
+    3, 3, 3, 3, 2, 2, 2, 2, i.e. 10 cases each, where chunks of 3 gave 12 and 8).
+    """
+    if chunk_size is not None:
+        return [indexed[i : i + chunk_size] for i in range(0, len(indexed), chunk_size)]
+    count = min(
+        len(indexed), max(CHUNKS_PER_WORKER * workers, math.ceil(len(indexed) / MAX_CHUNK))
     )
-    return [indexed[i : i + size] for i in range(0, len(indexed), size)]
+    size, larger = divmod(len(indexed), count) if count else (0, 0)
+    starts = [k * size + min(k, larger) for k in range(count + 1)]
+    return [indexed[a:b] for a, b in zip(starts, starts[1:], strict=False)]
 
 
 #: What a sweep's worker leaves to its parent: Ctrl-C, SIGTERM, SIGHUP (the parent cancels
@@ -204,12 +214,12 @@ def _interrupts_ignored():
 def _run_on_pool(indexed, workers: int, chunk_size, finished) -> None:
     pool = ProcessPoolExecutor(max_workers=workers, initializer=_ignore_interrupts)
     try:
-        chunks = {pool.submit(simulate_chunk, c): c for c in _chunks(indexed, workers, chunk_size)}
-        pending = set(chunks)
+        tasks = {pool.submit(simulate_chunk, c): c for c in chunks(indexed, workers, chunk_size)}
+        pending = set(tasks)
         while pending:
             complete, pending = wait(pending, return_when=FIRST_COMPLETED)
             for future in complete:
-                finished(_outcome(future, chunks[future]))
+                finished(_outcome(future, tasks[future]))
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
 
@@ -235,9 +245,9 @@ def _run_on_dask(indexed, address: str, workers: int | None, chunk_size, finishe
     futures: list[Any] = []
     try:
         slots = workers or max(1, sum(client.nthreads().values()))
-        chunks = _chunks(indexed, slots, chunk_size)
-        futures = [client.submit(simulate_chunk, c, pure=False) for c in chunks]
-        chunk_of = {future.key: chunk for future, chunk in zip(futures, chunks, strict=True)}
+        tasks = chunks(indexed, slots, chunk_size)
+        futures = [client.submit(simulate_chunk, c, pure=False) for c in tasks]
+        chunk_of = {future.key: chunk for future, chunk in zip(futures, tasks, strict=True)}
         for future in distributed.as_completed(futures):
             finished(_outcome(future, chunk_of[future.key]))
     finally:

@@ -2,7 +2,7 @@
 against the same runs one after another in this process.
 
     python benchmarks/sweep_engines.py [--robot ur5] [--runs 20] [--duration 3]
-        [--workers 1 2] [--table sweep-engines]
+        [--workers 1 2] [--repeat 3] [--table sweep-engines]
 
 The grid is the default scenario on ``--robot`` (payload masses x noise seeds, the
 exponential law), each run ``--duration`` s of simulated time. The reference is the same
@@ -28,7 +28,13 @@ from pinadapt.studies.executors import chunks, run_sweep
 from pinadapt.studies.sweep import grid, simulate_case
 
 
-def measure(cases, **options) -> dict:
+def measure(cases, repeat: int, **options) -> dict:
+    """The median by wall time of ``repeat`` sweeps (a shared machine's noise)."""
+    runs = sorted((sweep(cases, **options) for _ in range(repeat)), key=lambda m: m["wall"])
+    return runs[len(runs) // 2]
+
+
+def sweep(cases, **options) -> dict:
     """Wall [s], the first run's start after the call [s] and the runs' mean own time [s]."""
     finished: list[tuple[float, dict]] = []
     start = time.perf_counter()
@@ -56,6 +62,7 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=20)
     parser.add_argument("--duration", type=float, default=3.0)
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--repeat", type=int, default=3, help="sweeps per row (the median)")
     parser.add_argument("--table", help="write the table into docs/tables/NAME.md")
     args = parser.parse_args()
     seeds = max(1, args.runs // 5)
@@ -69,7 +76,7 @@ def main() -> None:
     )
     n = len(cases)
     simulate_case(cases[0])  # warm-up: imports, the robot's cache
-    reference = measure(cases, workers=1)
+    reference = measure(cases, args.repeat, workers=1)
     print(f"{n} runs of {args.duration:g} s on {args.robot}: {reference['wall']:.2f} s here")
     lines = [
         "| backend | workers | wall [s] | runs/s | efficiency | start-up [s] | run in a worker "
@@ -91,7 +98,7 @@ def main() -> None:
     ]
     runs += [("Dask LocalCluster", {"dask": "local"}, w) for w in args.workers]
     for backend, options, workers in runs:
-        got = measure(cases, workers=workers, **options)
+        got = measure(cases, args.repeat, workers=workers, **options)
         assert got["completed"] == n, f"{backend}: {got['completed']} of {n} runs completed"
         tasks = chunks(list(enumerate(cases)), workers, options.get("chunk_size"))
         sent = sum(len(pickle.dumps(task)) for task in tasks) / len(tasks)
@@ -104,7 +111,7 @@ def main() -> None:
         print(lines[-1], flush=True)
     note = (
         f"{n} runs of the default scenario on {args.robot}, {args.duration:g} s simulated "
-        "each; efficiency = the reference's wall / (workers x wall); start-up: from the call "
+        f"each; the median of {args.repeat} sweeps per row; efficiency = the reference's wall / (workers x wall); start-up: from the call "
         "to the start of the first run in a worker; run in a worker: a run's own mean time "
         "there."
     )

@@ -111,9 +111,9 @@ def main() -> None:
         print(lines[-1], flush=True)
     note = (
         f"{n} runs of the default scenario on {args.robot}, {args.duration:g} s simulated "
-        f"each; the median of {args.repeat} sweeps per row; efficiency = the reference's wall / (workers x wall); start-up: from the call "
-        "to the start of the first run in a worker; run in a worker: a run's own mean time "
-        "there."
+        f"each; the median of {args.repeat} sweeps per row; efficiency = the reference's "
+        "wall / (workers x wall); start-up: from the call to the start of the first run in "
+        "a worker; run in a worker: a run's own mean time there."
     )
     if args.table:
         tables.write_table(args.table, "\n".join(lines), tables.invoked(), note)

@@ -50,8 +50,8 @@ import pinocchio as pin  # noqa: E402
 
 import pinadapt  # noqa: E402
 
-ROBOTS = ("two_link", "ur5", "panda")
-LAWS = ("exponential", "slotine-li")
+ROBOTS = ("two_link", "ur5", "panda", "talos_arm")
+LAWS = ("exponential", "slotine-li", "barrier-natural")
 DT = 1e-3
 K_GAIN = 10.0
 LAMBDA_GAIN = 5.0
@@ -332,17 +332,17 @@ def compiled_module():
     return compiled.load()
 
 
-def cpp_floor_block(robot, reg_rows: list[tuple]) -> Block | None:
+def cpp_floor_block(model, armature: bool, reg_rows: list[tuple]) -> Block | None:
     """The C++ floor: the two-call regressor alone in C++, one Python call per row."""
     module = compiled_module()
     if module is None:
         return None
-    n = robot.n_parameters + 2 * robot.nv
-    nv = robot.nv
+    nv = model.nv
+    n = 10 * (model.njoints - 1) + (nv if armature else 0) + 2 * nv
     period = module.Period(
-        robot.model,
+        model,
         2,
-        robot.dynamics_regressor.with_armature,
+        armature,
         np.eye(nv),
         0.0,
         np.eye(nv),
@@ -359,6 +359,24 @@ def cpp_floor_block(robot, reg_rows: list[tuple]) -> Block | None:
             regressor(q, dq, dq_r, ddq_r)
 
     return Block(run, len(reg_rows))
+
+
+def on_free_model(robot, reg_rows: list[tuple], aba_rows: list[tuple] | None = None):
+    """The floor's model and rows: a robot with mimic joints (Panda's fingers) is timed on
+    its model without them, whose regressor and ABA Pinocchio computes (it refuses mimic
+    joints), the rows mapped there (q_free = Q q + c, G v).
+    """
+    mimic = getattr(robot, "mimic", None)
+    if mimic is None:
+        return robot.model, reg_rows, aba_rows
+    Q, c, G = mimic.Q, mimic.c, mimic.G
+    zero = np.zeros(G.shape[0])
+    reg = [
+        (Q @ q + c, zero, G @ a, G @ vp, G @ vm, G @ dq, G @ dq_r)
+        for q, _, a, vp, vm, dq, dq_r in reg_rows
+    ]
+    aba = None if aba_rows is None else [(Q @ q + c, G @ v, G @ t) for q, v, t in aba_rows]
+    return mimic.free, reg, aba
 
 
 def controller(robot, law, compiled: bool, **gains):
@@ -388,7 +406,7 @@ def load_robots(notes: list[str]) -> dict:
     robots = {}
     for name in ROBOTS:
         try:
-            robots[name] = independent_joints(pinadapt.load_robot(name), notes)
+            robots[name] = pinadapt.load_robot(name)
         except Exception as err:  # noqa: BLE001
             notes.append(f"{name}: cannot load: {err!r}")
     return robots
@@ -396,8 +414,7 @@ def load_robots(notes: list[str]) -> dict:
 
 def independent_joints(robot, notes: list[str] | None = None):
     """The robot with its mimic joints moving on their own (Panda: the 9-joint chain), as
-    in every run before pinadapt coupled them: the compiled period has no mimic form, and
-    the Python and compiled columns must time the same robot.
+    the runs before the compiled period had a mimic form timed it.
     """
     if getattr(robot, "mimic", None) is None:
         return robot
@@ -422,11 +439,12 @@ def bench_steps(settings: Settings, rng, notes: list[str]) -> list[list[str]]:
         seq = chunks_of([states[i % N_STATES] for i in range(calls)])
         reg = regressor_inputs(robot, states)
         reg_rows = [reg[i % N_STATES] for i in range(calls)]
+        model, free_rows, _ = on_free_model(robot, reg_rows)
         blocks = groups[name] = {
-            "floor": floor_block(robot.model, reg_rows),
-            "floor2": two_call_floor_block(robot.model, reg_rows),
+            "floor": floor_block(model, free_rows),
+            "floor2": two_call_floor_block(model, free_rows),
         }
-        cpp_floor = cpp_floor_block(robot, reg_rows)
+        cpp_floor = cpp_floor_block(model, robot.dynamics_regressor.with_armature, free_rows)
         if cpp_floor is not None:
             blocks["floor_cpp"] = cpp_floor
         try:
@@ -542,7 +560,10 @@ def bench_loop(settings: Settings, notes: list[str]) -> list[list[str]]:
                     plant = Plant(robot, friction=friction)
                 except pinadapt.PinadaptError:  # asked for the compiled one, not there
                     plant = Plant(robot, friction=friction, compiled=False)
-                return plant, controller(robot, law, compiled=compiled)
+                # K_GAIN on the joint of largest inertia, the same bandwidth K_i / M_ii on the
+                # others (a constant K of 10 N m s/rad made talos_arm's light wrist diverge)
+                K = np.diag(K_GAIN * inertia / inertia.max())
+                return plant, controller(robot, law, compiled=compiled, K=K, Lambda=LAMBDA_GAIN)
 
             # Separate objects per block: the chunks of the blocks alternate.
             (plant, ctrl), (_, ctrl_b), (plant_c, _) = make(), make(), make()
@@ -611,13 +632,14 @@ def bench_loop(settings: Settings, notes: list[str]) -> list[list[str]]:
                     lambda p=plant_e, q=q0, v=v0: p.reset(q, v),
                 ),
             }
+        model, free_rows, free_aba = on_free_model(robot, reg_rows, aba_rows)
         groups[name] = compiled_blocks | {
             "loop": Block(loop, periods, restart),
-            "floor": floor_block(robot.model, reg_rows, aba_rows, 4 * substeps),
+            "floor": floor_block(model, free_rows, free_aba, 4 * substeps),
             "ctrl": Block(ctrl_only, periods, ctrl_b.reset),
-            "ctrl_floor": floor_block(robot.model, reg_rows),
+            "ctrl_floor": floor_block(model, free_rows),
             "plant": Block(plant_only, periods, lambda p=plant_c, q=q0, v=v0: p.reset(q, v)),
-            "plant_floor": aba_block(robot.model, aba_rows, 4 * substeps),
+            "plant_floor": aba_block(model, free_aba, 4 * substeps),
         }
     warm_up(groups)
     samples = measure(groups, settings.rounds)
@@ -646,8 +668,9 @@ def bench_loop(settings: Settings, notes: list[str]) -> list[list[str]]:
             ]
         )
     notes.append(
-        f"closed loop: {law} law, K={K_GAIN:g}, Lambda={LAMBDA_GAIN:g}; plant friction "
-        "Fv = 0.5 M_ii(q0), Fc = 1.0 M_ii(q0); RK4, plant.substeps sub-steps; desired "
+        f"closed loop: {law} law, K = {K_GAIN:g} M_ii(q0) / max M_ii(q0) (diagonal), "
+        f"Lambda={LAMBDA_GAIN:g}; plant friction Fv = 0.5 M_ii(q0), Fc = 1.0 M_ii(q0); "
+        "RK4, plant.substeps sub-steps; desired "
         "a (1 - cos wt) about q0, a = 0.2 rad; ctrl and plant columns replay the loop's own "
         "states and torques; 1 s, Python = Python controller and plant, 1 s, C++ = both "
         "compiled; 1 s = 1000 periods (ms per simulated second = µs per period); "

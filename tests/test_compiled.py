@@ -401,3 +401,38 @@ def test_more_robots_with_mimic_joints_run_compiled_as_in_python(name, rng):
         slow_plant.advance(tau, 1e-3)
     np.testing.assert_allclose(fast_plant.q, slow_plant.q, rtol=0, atol=1e-12)
     np.testing.assert_allclose(fast_plant.dq, slow_plant.dq, rtol=0, atol=1e-12)
+
+
+class CountingPeriod:
+    """A compiled period that counts the calls of each method and passes them on."""
+
+    def __init__(self, period):
+        self.period, self.calls = period, {}
+
+    def __getattr__(self, name):
+        method = getattr(self.period, name)
+
+        def counted(*args, **kwargs):
+            self.calls[name] = self.calls.get(name, 0) + 1
+            return method(*args, **kwargs)
+
+        return counted if callable(method) else method
+
+
+def test_a_checked_step_of_float_arrays_is_one_compiled_call_and_lists_are_converted(ur5, rng):
+    """The checked step hands float arrays to one C++ call that checks and runs them;
+    lists go through the Python checks, then one unchecked C++ call: the same torque.
+    """
+    fast, slow = pair(ur5, "exponential", K=10.0, Lambda=5.0)
+    counting = CountingPeriod(fast._period)
+    fast._period = counting
+    q, dq, _, _ = random_state(ur5, rng)
+    q_des, dq_des, ddq_des = ur5.integrate(q, 0.01 * rng.standard_normal(6)), dq, 0 * dq
+    tau = fast.step(q, dq, q_des, dq_des, ddq_des, 1e-3)
+    assert counting.calls == {"step_checked": 1}
+    np.testing.assert_allclose(tau, slow.step(q, dq, q_des, dq_des, ddq_des, 1e-3), atol=1e-12)
+    as_lists = [x.tolist() for x in (q, dq, q_des, dq_des, ddq_des)]
+    tau = fast.step(*as_lists, 1e-3)
+    assert counting.calls == {"step_checked": 2, "step": 1}
+    np.testing.assert_allclose(tau, slow.step(*as_lists, 1e-3), atol=1e-12)
+    np.testing.assert_allclose(fast.estimator.estimate, slow.estimator.estimate, atol=1e-13)

@@ -570,3 +570,26 @@ def test_leakage_over_the_coupled_law_pulls_every_direction_back_at_its_rate():
     step = law.estimate - (pi + moved)
     scale = np.abs(moved).max()
     np.testing.assert_allclose(step, -0.5 * 1e-3 * moved, rtol=1e-3, atol=1e-6 * 5e-4 * scale)
+
+
+def test_the_robot_s_own_regressor_reuses_its_base_parameters(monkeypatch, two_link):
+    """The null space of the robot's own regressor is the robot's cached one (a pivoted QR
+    of 200 sampled regressors, made once per robot); a user's regressor gets its own."""
+    import pinadapt
+    from pinadapt.controller import AdaptiveController, adaptive
+
+    made = []
+
+    class Counting(adaptive.BaseParameters):
+        def __init__(self, *args, **kwargs):
+            made.append(args[0])
+            super().__init__(*args, **kwargs)
+
+    monkeypatch.setattr(adaptive, "BaseParameters", Counting)
+    own = AdaptiveController(two_link, "slotine-li", K=1.0, Lambda=1.0)
+    own.unidentifiable()
+    assert made == []
+    regressor = pinadapt.SlotineLiRegressor(two_link.model)
+    user = AdaptiveController(two_link, "slotine-li", K=1.0, Lambda=1.0, regressor=regressor)
+    user.unidentifiable()
+    assert made == [regressor]

@@ -252,3 +252,70 @@ def test_run_log_identify_run_again_tracks_better(tmp_path, name, seconds):
     before = np.sqrt(np.mean((first.desired["q_des"] - first.q) ** 2))
     after = np.sqrt(np.mean(second.error**2))
     assert after < 0.2 * before, (before, after)
+
+
+def own_units(robot, law, compiled):
+    """A controller whose law runs in the parameters' own units (a scaling), as the
+    scenario's designed ones do."""
+    from pinadapt.laws import AdaptationScaling
+
+    probe = AdaptiveController(robot, law, compiled=False)
+    scales = np.concatenate((probe.regressor.parameter_scales(), robot.friction_scales()))
+    return AdaptiveController(
+        robot, law, compiled=compiled, scaling=AdaptationScaling(scales, reference=50.0)
+    )
+
+
+@pytest.mark.parametrize("compiled", COMPILED, ids=lambda c: "compiled" if c else "python")
+def test_reset_estimate_keeps_the_own_unit_gains(ur5, compiled):
+    controller, fresh = (
+        own_units(ur5, "exponential", compiled),
+        own_units(ur5, "exponential", compiled),
+    )
+    plain = AdaptiveController(ur5, "exponential", compiled=compiled)  # SI gains
+    run(controller, ur5, 0, 100)
+    controller.reset_estimate()
+    went_on = run(controller, ur5, 100, 160)
+    np.testing.assert_allclose(went_on, run(fresh, ur5, 100, 160), atol=1e-12)
+    assert np.abs(went_on - run(plain, ur5, 100, 160)).max() > 1e-6  # the units matter
+
+
+@pytest.mark.skipif(load() is None, reason="no compiled period")
+@pytest.mark.parametrize("extension", ["there", "gone"])
+def test_a_pickled_compiled_controller_goes_on_as_the_original(ur5, monkeypatch, extension):
+    """Mid-run, in own units: the copy's compiled period starts from the original's state
+    (its gains those of the law's reset in the same units); where the extension is gone at
+    load, the copy goes on in Python from the same state and time."""
+    import pickle
+
+    from pinadapt import compiled as compiled_module
+
+    original = own_units(ur5, "exponential", True)
+    python = own_units(ur5, "exponential", False)
+    np.testing.assert_allclose(run(original, ur5, 0, 200), run(python, ur5, 0, 200), atol=1e-11)
+    payload = pickle.dumps(original)
+    if extension == "gone":
+        monkeypatch.setattr(compiled_module, "load", lambda: None)
+    copy = pickle.loads(payload)
+    assert copy.compiled == (extension == "there")
+    assert copy.time == original.time == pytest.approx(0.2)
+    went_on = run(copy, ur5, 200, 300)
+    np.testing.assert_allclose(went_on, run(original, ur5, 200, 300), atol=1e-11)
+    np.testing.assert_allclose(went_on, run(python, ur5, 200, 300), atol=1e-11)
+    np.testing.assert_allclose(copy.estimator.estimate, python.estimator.estimate, atol=1e-12)
+    assert copy.time == pytest.approx(0.3)
+
+
+def test_a_state_without_the_compiled_time_loads_on_the_python_period(ur5):
+    """As a controller pickled before the compiled period kept its time: it goes on in
+    Python from its state."""
+    original = AdaptiveController(ur5, "exponential", compiled=False)
+    run(original, ur5, 0, 50)
+    import pickle
+
+    state = pickle.loads(pickle.dumps(original.__getstate__()))  # its own copy
+    del state["_compiled_time"]
+    copy = AdaptiveController.__new__(AdaptiveController)
+    copy.__setstate__(state)
+    assert not copy.compiled and copy.time == pytest.approx(0.05)
+    np.testing.assert_array_equal(run(copy, ur5, 50, 60), run(original, ur5, 50, 60))

@@ -445,26 +445,30 @@ class AdaptiveController:
     def _step(self, q, dq, q_des, dq_des, ddq_des, dt: float) -> np.ndarray:
         """:meth:`step` past the guard."""
         if self._period is not None and self._adapting:
-            try:
-                return self._period.step_checked(q, dq, q_des, dq_des, ddq_des, dt)
-            except TypeError:  # not float arrays (a list, a string): the Python checks below
-                pass
-            except SimulationError as err:  # a non-finite input is named first
-                checked_inputs(self.robot, q, dq, q_des, dq_des, ddq_des, dt)
-                raise self._diagnosed(err, q, dq, q_des, dq_des, ddq_des) from None
+            return self._compiled_step(q, dq, q_des, dq_des, ddq_des, dt)
         if not plain(self._shapes, q, dq, q_des, dq_des, ddq_des, dt):
             inputs = checked_inputs(self.robot, q, dq, q_des, dq_des, ddq_des, dt)
-            return self._unchecked(*inputs)
-        robot = self.robot
+            return self._quiet.run(self._python_step, *inputs)
         try:
-            if not self._euclidean:
-                q, q_des = robot.normalized(q, "q"), robot.normalized(q_des, "q_des")
-            if self._period is None or not self._adapting:  # the Python period, one call less
-                return self._quiet.run(self._python_step, q, dq, q_des, dq_des, ddq_des, dt)
-            return self._unchecked(q, dq, q_des, dq_des, ddq_des, dt)
+            if not self._euclidean:  # a zero (cos, sin) pair is named by checked_inputs
+                q, q_des = self.robot.normalized(q), self.robot.normalized(q_des)
+            return self._quiet.run(self._python_step, q, dq, q_des, dq_des, ddq_des, dt)
         except Exception:  # perhaps from a non-finite input or a zero (cos, sin) pair: named
             checked_inputs(self.robot, q, dq, q_des, dq_des, ddq_des, dt)
             raise
+
+    def _compiled_step(self, q, dq, q_des, dq_des, ddq_des, dt: float) -> np.ndarray:
+        """One C++ call checks float arrays and runs the period; other inputs (lists,
+        integers) are checked and converted here, then run unchecked.
+        """
+        try:
+            return self._period.step_checked(q, dq, q_des, dq_des, ddq_des, dt)
+        except TypeError:  # not float arrays (a list, a string)
+            inputs = checked_inputs(self.robot, q, dq, q_des, dq_des, ddq_des, dt)
+        except SimulationError as err:  # a non-finite input is named first
+            checked_inputs(self.robot, q, dq, q_des, dq_des, ddq_des, dt)
+            raise self._diagnosed(err, q, dq, q_des, dq_des, ddq_des) from None
+        return self._unchecked(*inputs)
 
     def step_unchecked(self, q, dq, q_des, dq_des, ddq_des, dt: float) -> np.ndarray:
         """:meth:`step` without the input checks, for loops whose inputs are known good

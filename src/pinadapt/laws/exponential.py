@@ -143,12 +143,15 @@ class ExponentialLaw(EstimationLaw):
         """Add u dt to s (forward Euler over the period), then apply the closed form (3.23)."""
         if dt != self._dt:  # z advances by u dt z_per_u: the rate of this dt, kept
             self._dt, self._z_per_dt = dt, self._z_per_u * dt
-        # Positional out=, ndarray.dot, arrays rather than scalars: cheaper calls.
-        z = np.multiply(u, self._z_per_dt, self._z_next)
+        # Positional out=, ndarray.dot, arrays rather than scalars: cheaper calls (out= only
+        # saves an allocation: z is the same without it).
+        z = np.multiply(u, self._z_per_dt, self._z_next)  # pragma: no mutate
         np.add(z, self._z, z)
         half = np.minimum(z, self._z_caps)  # keeps exp finite; past the limit anyway
         np.exp(half, half)  # exp(-g s / (2c))
-        if not half.dot(self._ones) <= self._half_limit:  # a sum: cheap; also true for NaN
+        # The sum is the cheap test (also true for NaN); the exact one follows, so < or <= here
+        # give the same result.
+        if not half.dot(self._ones) <= self._half_limit:  # pragma: no mutate
             bad = ~(half <= self._half_limit)
             if bad.any():
                 index = int(np.flatnonzero(bad)[0])

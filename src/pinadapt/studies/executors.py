@@ -174,9 +174,7 @@ def chunks(indexed: list, workers: int, chunk_size: int | None) -> list[list]:
     """
     if chunk_size is not None:
         return [indexed[i : i + chunk_size] for i in range(0, len(indexed), chunk_size)]
-    count = min(
-        len(indexed), max(CHUNKS_PER_WORKER * workers, math.ceil(len(indexed) / MAX_CHUNK))
-    )
+    count = min(len(indexed), max(CHUNKS_PER_WORKER * workers, math.ceil(len(indexed) / MAX_CHUNK)))
     size, larger = divmod(len(indexed), count) if count else (0, 0)
     starts = [k * size + min(k, larger) for k in range(count + 1)]
     return [indexed[a:b] for a, b in zip(starts, starts[1:], strict=False)]

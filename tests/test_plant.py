@@ -143,18 +143,19 @@ def test_singular_mass_matrix_is_refused(write_urdf, masses, inertias, refused):
         Plant(robot)
 
 
-def test_divergence_is_reported(two_link):
+@pytest.mark.parametrize("compiled", [False, None])  # None: the compiled RK4 where built
+def test_divergence_is_reported(two_link, compiled):
     """Diverged means sum |dq| beyond DIVERGED_SPEED (or non-finite): just below it runs."""
     from pinadapt.sim.plant import DIVERGED_SPEED
 
-    plant = Plant(two_link)
+    plant = Plant(two_link, compiled=compiled)
     plant.reset(two_link.q0, [0.6 * DIVERGED_SPEED, 0.39 * DIVERGED_SPEED])
     plant.advance(np.zeros(2), 1e-7)
     plant.reset(two_link.q0, [0.6 * DIVERGED_SPEED, 0.41 * DIVERGED_SPEED])
     with pytest.raises(SimulationError, match="diverged") as info:
         plant.advance(np.zeros(2), 1e-7)
     assert info.value.time == pytest.approx(1e-7)
-    plant = Plant(two_link)
+    plant = Plant(two_link, compiled=compiled)
     with pytest.raises(SimulationError, match="diverged"):
         for _ in range(100):
             plant.advance(np.array([1e9, -1e9]), 1e-3)
@@ -203,6 +204,39 @@ def test_stiff_damping_gets_enough_substeps(write_urdf):
     np.testing.assert_allclose(plant.q, ref[:2], atol=1e-7)
     np.testing.assert_allclose(plant.dq, ref[2:], atol=1e-5)
     assert Plant(robot).steps_per_period(1e-3) == 1  # frictionless: one step per period
+
+
+@pytest.mark.parametrize("compiled", [False, None])  # None: the compiled RK4 where built
+def test_a_period_of_another_length_or_substeps_takes_its_own_rk4_steps(two_link, compiled):
+    """A real loop's dt jitters, and substeps may be changed between periods: each period
+    integrates exactly as a new plant started from the same state would."""
+    friction = JointFriction([0.0, 200.0], [0.0, 0.0])  # stiff: long periods need more steps
+    plant = Plant(two_link, friction=friction, compiled=compiled)
+    periods = [(1e-3, 1), (8e-3, 1), (1e-3, 1), (4e-3, 1), (4e-3, 3), (1e-3, 3)]
+    assert len({plant.steps_per_period(dt) for dt, _ in periods}) == 3
+    tau = np.array([3.0, -1.0])
+    for dt, substeps in periods:
+        plant.substeps = substeps
+        new = Plant(two_link, friction=friction, substeps=substeps, compiled=compiled)
+        new.reset(plant.q, plant.dq, plant.t)
+        plant.advance(tau, dt)
+        new.advance(tau, dt)
+        np.testing.assert_array_equal(plant.q, new.q)
+        np.testing.assert_array_equal(plant.dq, new.dq)
+
+
+@pytest.mark.parametrize("compiled", [False, None])
+def test_the_held_torque_is_one_per_joint(two_link, compiled):
+    plant = Plant(two_link, compiled=compiled)
+    for tau in (np.zeros(3), np.zeros((2, 1)), 1.0):
+        with pytest.raises(InputError, match=re.escape(f"tau must have shape (2,), got {np.shape(tau)}")):
+            plant.advance(tau, 1e-3)
+    assert plant.t == 0.0
+    plant.advance([1, 2], 1e-3)  # a list of ints is a torque too
+    same = Plant(two_link, compiled=compiled)
+    same.advance(np.array([1.0, 2.0]), 1e-3)
+    np.testing.assert_array_equal(plant.dq, same.dq)
+    assert plant.dq[1] != 0.0
 
 
 @pytest.mark.parametrize("substeps", [0, -1, 1.5, "2"])

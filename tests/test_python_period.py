@@ -6,6 +6,7 @@ import sys
 import warnings
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import pinadapt
@@ -85,13 +86,27 @@ def test_an_installed_wheel_says_nothing_of_the_missing_extension(monkeypatch, t
         assert not AdaptiveController(two_link, K=10, Lambda=5).compiled
 
 
-@pytest.mark.parametrize("built_against", ["3.0.0", None])
-def test_an_installed_extension_that_cannot_load_is_said_once(monkeypatch, two_link, built_against):
-    """Outside a clone too: an extension built against another pin, or one whose import
-    fails inside the package (a library missing), gets one warning naming why."""
+@pytest.mark.parametrize(
+    ("built_against", "interface", "expected"),
+    [
+        ("3.0.0", compiled.INTERFACE, "built against pinocchio 3.0.0"),
+        (pin.__version__, None, f"has interface 1, this pinadapt needs {compiled.INTERFACE}"),
+        (None, None, "cannot open shared object"),
+    ],
+    ids=["another pin", "older sources", "a library missing"],
+)
+def test_an_installed_extension_that_cannot_load_is_said_once(
+    monkeypatch, two_link, built_against, interface, expected
+):
+    """Outside a clone too: an extension built against another pin, one built from older
+    sources (its bindings not the ones this pinadapt calls), or one whose import fails
+    inside the package (a library missing), gets one warning naming why."""
 
-    class Other:  # the installed module, built against another pin
+    class Other:  # the installed module, built against another pin or from older sources
         pinocchio_version = built_against
+
+    if interface is not None:
+        Other.interface = interface
 
     def broken(*args, **kwargs):
         raise ImportError("libpinocchio_default.so: cannot open shared object file")
@@ -112,7 +127,6 @@ def test_an_installed_extension_that_cannot_load_is_said_once(monkeypatch, two_l
     monkeypatch.setattr(compiled, "_module", None)
     monkeypatch.setattr(compiled, "_reason", None)
     monkeypatch.setattr(compiled, "_warned", False)
-    expected = "rebuild it" if built_against else "cannot open shared object"
     with pytest.warns(CompiledUnavailableWarning, match=expected):
         assert not AdaptiveController(two_link, K=10, Lambda=5).compiled
     with warnings.catch_warnings():

@@ -89,12 +89,14 @@ void set_plant_mimic(Rk4Plant& self, const bp::object& free_models, const Matrix
   self.set_mimic(model_list(free_models), Q, c, G);
 }
 
-// The new (q, dq) as new arrays.
+// The new (q, dq) as new arrays, sum |dq_i| and sum q_i (Plant's divergence check: a speed
+// and whether q is finite, without two more numpy calls).
 bp::tuple advance(Rk4Plant& self, int stage, const Eigen::Ref<const Vector>& q,
                   const Eigen::Ref<const Vector>& v, const Eigen::Ref<const Vector>& tau,
                   double t, double dt, int steps) {
   self.advance(stage, q, v, tau, t, dt, steps);
-  return bp::make_tuple(Vector(self.q()), Vector(self.v()));
+  return bp::make_tuple(Vector(self.q()), Vector(self.v()), self.v().lpNorm<1>(),
+                        self.q().sum());
 }
 
 }  // namespace
@@ -105,6 +107,9 @@ BOOST_PYTHON_MODULE(_period) {
   bp::register_exception_translator<pinadapt::SimulationError>(translate_simulation);
   bp::register_exception_translator<pinadapt::EstimatorOverflow>(translate_overflow);
   bp::scope().attr("pinocchio_version") = PINADAPT_PINOCCHIO_VERSION;
+  // What pinadapt.compiled expects of this module (pinadapt.compiled.INTERFACE); raised
+  // when a binding changes, so that an extension built from older sources is not used.
+  bp::scope().attr("interface") = 2;
 
   bp::class_<Period, boost::noncopyable>(
       "Period",

@@ -39,6 +39,10 @@ _EXPONENTIAL = (ExponentialLaw, PrintedExponentialLaw)
 #: the environment variable PINADAPT_COMPILED ("0" or "1") at import.
 default: bool | None = {"0": False, "1": True}.get(os.environ.get("PINADAPT_COMPILED", ""))
 
+#: The interface of pinadapt_compiled this pinadapt calls (its ``interface``, raised when
+#: a binding changes).
+INTERFACE = 2
+
 _module: ModuleType | None = None
 _reason: str | None = None  # why the extension is not usable, once known
 _installed = False  # pinadapt_compiled is installed (it may still not be usable)
@@ -70,6 +74,13 @@ def load() -> ModuleType | None:
         _reason = (
             f"pinadapt_compiled was built against pinocchio {pinadapt_compiled.pinocchio_version}"
             f", this is {pin.__version__}: rebuild it (make compiled)"
+        )
+        return None
+    interface = getattr(pinadapt_compiled, "interface", 1)
+    if interface != INTERFACE:
+        _reason = (
+            f"pinadapt_compiled has interface {interface}, this pinadapt needs {INTERFACE} (it "
+            "was built from other sources): rebuild it (make compiled)"
         )
         return None
     _module = pinadapt_compiled

@@ -103,6 +103,8 @@ class Plant:
         self._current = (robot, self._datas[0])  # replaced at the first _stage_at
         self._current_index = 0
         self._ones, self._ones_q = np.ones(nv), np.ones(robot.nq)
+        self._torque_shape = (nv,)
+        self._period = (math.nan, 0, 0)  # (dt, substeps, RK4 steps) of the last period
         self._friction_buffer = np.empty(nv)
         self._stage_velocities, self._stage_accelerations = np.empty((2, 4, nv))
         self._rk4_weights = np.array([1.0, 2.0, 2.0, 1.0]) / 6.0
@@ -226,24 +228,36 @@ class Plant:
         """Hold ``tau`` (nv,) [N m] for ``dt`` [s] and integrate the state.
 
         Raises:
+            InputError: dt is not a positive number, or tau is not (nv,).
             SimulationError: the state became non-finite or faster than ``DIVERGED_SPEED``.
 
         """
-        if not 0 < dt < math.inf:  # an infinite dt would reach math.ceil(nan) below
-            raise InputError(f"dt must be a positive number, got {dt!r}")
-        robot, data = self._stage_at(self.t)
-        tau = self.applied_torque(tau)
-        steps = self.steps_per_period(dt)
-        h = dt / steps
-        q, v, t = self.q, self.dq, self.t
-        if self._rk4_compiled is not None:
+        if dt != self._period[0] or self.substeps != self._period[1]:
+            if not 0 < dt < math.inf:  # an infinite dt would reach math.ceil(nan) below
+                raise InputError(f"dt must be a positive number, got {dt!r}")
+            self._period = (dt, self.substeps, self.steps_per_period(dt))
+        steps = self._period[2]
+        if type(tau) is not np.ndarray or tau.dtype != np.float64:
             tau = np.asarray(tau, dtype=float)
-            q, v = self._rk4_compiled.advance(self._current_index, q, v, tau, t, dt, steps)
+        if tau.shape != self._torque_shape:
+            raise InputError(f"tau must have shape {self._torque_shape}, got {tau.shape}")
+        t = self.t
+        robot, data = self._stage_at(t)
+        if self.torque_limit is not None:
+            tau = self.applied_torque(tau)
+        if self._rk4_compiled is not None:
+            q, v, speed, q_sum = self._rk4_compiled.advance(
+                self._current_index, self.q, self.dq, tau, t, dt, steps
+            )
+            if not (speed < DIVERGED_SPEED and math.isfinite(q_sum)):
+                self._diverged(v, t + dt, dt / steps)
         else:
+            h = dt / steps
+            q, v = self.q, self.dq
             for _ in range(steps):
                 q, v = self._rk4(robot.model, data, q, v, tau, t, h)
                 t += h
-        self._check_state(q, v, self.t + dt, h)
+            self._check_state(q, v, self.t + dt, h)
         self.q, self.dq, self.t = q, v, self.t + dt
 
     def _check_state(self, q: np.ndarray, v: np.ndarray, t: float, h: float = 0.0) -> None:
@@ -251,21 +265,25 @@ class Plant:
         [s] is the RK4 step just taken (0: the Coulomb chatter is not judged).
         """
         if not (np.abs(v) @ self._ones < DIVERGED_SPEED and math.isfinite(q @ self._ones_q)):
-            speed = f"{np.abs(v).max():.3g}" if np.isfinite(v).all() else "a non-finite value"
-            joint, chatter = self._coulomb_chatter(h)
-            if chatter >= CHATTER_NAMED:
-                raise SimulationError(
-                    f"the plant diverged (|dq| up to {speed}): "
-                    f"{self._chatter_text(joint, chatter, h)}: with the exact sign, the joint "
-                    "chatters about rest by that much; lower the Coulomb friction or dt (or K, "
-                    "Lambda or Gamma)",
-                    t,
-                )
+            self._diverged(v, t, h)
+
+    def _diverged(self, v: np.ndarray, t: float, h: float) -> None:
+        """Raise the SimulationError of a plant that diverged at time t [s], its velocity v."""
+        speed = f"{np.abs(v).max():.3g}" if np.isfinite(v).all() else "a non-finite value"
+        joint, chatter = self._coulomb_chatter(h)
+        if chatter >= CHATTER_NAMED:
             raise SimulationError(
-                f"the plant diverged (|dq| up to {speed}): the gains are too high for the "
-                "control period or the adaptation is unstable; try lower K, Lambda or Gamma",
+                f"the plant diverged (|dq| up to {speed}): "
+                f"{self._chatter_text(joint, chatter, h)}: with the exact sign, the joint "
+                "chatters about rest by that much; lower the Coulomb friction or dt (or K, "
+                "Lambda or Gamma)",
                 t,
             )
+        raise SimulationError(
+            f"the plant diverged (|dq| up to {speed}): the gains are too high for the "
+            "control period or the adaptation is unstable; try lower K, Lambda or Gamma",
+            t,
+        )
 
     def _coulomb_accelerations(self) -> np.ndarray:
         """Fc_i (M^-1)_ii (nv,) [rad/s^2 or m/s^2] at q0, the largest over the payload stages:

@@ -909,6 +909,7 @@ def render(title: str, header: list[str], rows: list[list[str]], markdown: bool)
 
 
 def main(argv: list[str] | None = None) -> int:
+    global ROBOTS, LAWS
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="smoke run: few rounds, short")
     parser.add_argument("--markdown", action="store_true", help="print Markdown tables")
@@ -922,7 +923,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--no-cli", action="store_true", help="skip the `pinadapt reproduce` subprocess runs"
     )
+    parser.add_argument("--robots", help=f"comma-separated robots (default {','.join(ROBOTS)})")
+    parser.add_argument(
+        "--laws", help=f"comma-separated laws or law specs (default {','.join(LAWS)})"
+    )
     args = parser.parse_args(argv)
+    ROBOTS = tuple(args.robots.split(",")) if args.robots else ROBOTS
+    LAWS = tuple(args.laws.split(",")) if args.laws else LAWS
     settings = Settings(args.quick, args.rounds)
     wanted = {s.strip() for s in args.only.split(",") if s.strip()}
     pinning = pin_to_one_cpu(args.cpu)

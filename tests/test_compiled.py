@@ -436,3 +436,99 @@ def test_a_checked_step_of_float_arrays_is_one_compiled_call_and_lists_are_conve
     assert counting.calls == {"step_checked": 2, "step": 1}
     np.testing.assert_allclose(tau, slow.step(*as_lists, 1e-3), atol=1e-12)
     np.testing.assert_allclose(fast.estimator.estimate, slow.estimator.estimate, atol=1e-13)
+
+
+#: Robust modifiers over the compiled laws, sized to act within a few periods: a fast leak,
+#: a dead zone about the states' RMS sigma, boxes of 1e-4 extents.
+MODIFIED = [
+    "leak:base=exponential:rate=50",
+    "leak:base=slotine-li:rate=50",
+    "dead-zone:base=exponential:width=0.5",
+    "projection:base=exponential:bound=1e-4",
+    "projection:base=slotine-li:bound=1e-4",
+    "leak:base=projection:bound=1e-4:rate=50",
+]
+
+
+@pytest.mark.parametrize("law", MODIFIED)
+def test_the_robust_modifiers_run_compiled_as_in_python(robot, law, rng):
+    """The modifier changes the estimates (against its base law alone) and the compiled
+    period follows the Python one: torques to 1e-12 N m, estimates to 1e-13, over 20
+    periods of jittering dt from each of 10 random states; a projection keeps its box."""
+    nv = robot.nv
+    fast, slow = pair(robot, law, K=10.0, Lambda=3.0)
+    base = AdaptiveController(
+        robot, "exponential" if "exponential" in law else "slotine-li", K=10.0, Lambda=3.0
+    )
+    apart = 0.0
+    for _ in range(10):
+        for ctrl in (fast, slow, base):
+            ctrl.reset()
+        q, dq, _, _ = random_state(robot, rng)
+        q_des = robot.integrate(q, 0.1 * rng.standard_normal(nv))
+        dq_des, ddq_des = 0.3 * rng.standard_normal((2, nv))
+        for dt in rng.uniform(0.5e-3, 2e-3, 20):
+            state = (q, 0.3 * dq, q_des, dq_des, ddq_des, dt)
+            np.testing.assert_allclose(fast.step(*state), slow.step(*state), rtol=0, atol=1e-12)
+            base.step(*state)
+        estimate = slow.estimator.estimate
+        np.testing.assert_allclose(fast.estimator.estimate, estimate, rtol=0, atol=1e-13)
+        apart = max(apart, np.abs(estimate - base.estimator.estimate).max())
+        for part in _projections(slow.estimator):
+            assert np.all((part.lower <= part.estimate) & (part.estimate <= part.upper))
+    assert apart > 1e-6  # the modifier acted
+    assert fast.time == slow.time
+
+
+def _projections(law):
+    """The ProjectionLaw parts of a controller's estimator."""
+    from pinadapt.laws.robust import Modifier, ProjectionLaw
+
+    found = [law] if isinstance(law, ProjectionLaw) else []
+    inner = [law.base] if isinstance(law, Modifier) else list(getattr(law, "laws", []))
+    return found + [p for sub in inner for p in _projections(sub)]
+
+
+def test_a_projection_freezes_what_would_overflow_as_in_python(ur5):
+    """The exponential law that overflows (as in the test above), inside a box too wide to
+    be reached: each overflowing entry is frozen instead, in both periods alike, and the
+    run goes on past the period where the law alone stops."""
+    from pinadapt.laws.robust import ProjectionLaw
+
+    q, dq = ur5.q0, np.full(ur5.nv, 0.5)
+    state = (q, dq, ur5.integrate(q, np.full(ur5.nv, 0.3)), dq, dq, 1e-3)
+    alone = AdaptiveController(ur5, ExponentialLaw(scale=1e-3), K=20.0, Lambda=4.0)
+    stop = 0  # the periods the law alone runs
+    with pytest.raises(EstimatorOverflowError):
+        for _ in range(10_000):
+            alone.step_unchecked(*state)
+            stop += 1
+    runs = []
+    for flag in (True, False):
+        law = ProjectionLaw(base=ExponentialLaw(scale=1e-3), bound=1e300)
+        ctrl = AdaptiveController(ur5, law, K=20.0, Lambda=4.0, compiled=flag)
+        assert ctrl.compiled == flag
+        torques = [ctrl.step_unchecked(*state) for _ in range(stop + 100)]
+        runs.append((np.array(torques), np.array(ctrl.estimator.estimate)))
+    (fast_tau, fast), (slow_tau, slow) = runs
+    # the estimates reach 1e300: relative agreement, as in the test above
+    np.testing.assert_allclose(fast_tau, slow_tau, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(fast, slow, rtol=1e-9, atol=1e-12)
+
+
+def test_stacked_modifiers_and_a_projection_in_a_projection(ur5, rng):
+    """A leak on the parameters and a projection on the friction run compiled as in Python;
+    a projection nested in another one has no compiled form."""
+    from pinadapt.laws.robust import LeakLaw, ProjectionLaw
+
+    options = dict(K=10.0, Lambda=3.0, friction_law="projection:base=slotine-li:bound=1e-4")
+    fast, slow = pair(ur5, "leak:base=exponential:rate=50", **options)
+    q, dq, _, _ = random_state(ur5, rng)
+    for dt in rng.uniform(0.5e-3, 2e-3, 30):
+        state = (q, dq, ur5.integrate(q, np.full(ur5.nv, 0.1)), dq, dq, dt)
+        np.testing.assert_allclose(fast.step(*state), slow.step(*state), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast.estimator.estimate, slow.estimator.estimate, atol=1e-13)
+    nested = ProjectionLaw(base=LeakLaw(base=ProjectionLaw(base="slotine-li")))
+    assert not AdaptiveController(ur5, nested, compiled=None).compiled
+    with pytest.raises(CompiledUnavailableError, match="has no compiled form"):
+        AdaptiveController(ur5, nested, compiled=True)

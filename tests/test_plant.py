@@ -229,7 +229,9 @@ def test_a_period_of_another_length_or_substeps_takes_its_own_rk4_steps(two_link
 def test_the_held_torque_is_one_per_joint(two_link, compiled):
     plant = Plant(two_link, compiled=compiled)
     for tau in (np.zeros(3), np.zeros((2, 1)), 1.0):
-        with pytest.raises(InputError, match=re.escape(f"tau must have shape (2,), got {np.shape(tau)}")):
+        with pytest.raises(
+            InputError, match=re.escape(f"tau must have shape (2,), got {np.shape(tau)}")
+        ):
             plant.advance(tau, 1e-3)
     assert plant.t == 0.0
     plant.advance([1, 2], 1e-3)  # a list of ints is a torque too

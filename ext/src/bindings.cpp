@@ -109,7 +109,7 @@ BOOST_PYTHON_MODULE(_period) {
   bp::scope().attr("pinocchio_version") = PINADAPT_PINOCCHIO_VERSION;
   // What pinadapt.compiled expects of this module (pinadapt.compiled.INTERFACE); raised
   // when a binding changes, so that an extension built from older sources is not used.
-  bp::scope().attr("interface") = 2;
+  bp::scope().attr("interface") = 2;  // 2: advance returns the sums; the modifiers
 
   bp::class_<Period, boost::noncopyable>(
       "Period",
@@ -126,6 +126,11 @@ BOOST_PYTHON_MODULE(_period) {
       .def("add_gradient", &Period::add_gradient, (bp::arg("self"), "start", "gamma"))
       .def("add_exponential", &Period::add_exponential,
            (bp::arg("self"), "start", "scale", "z_per_u", "half_limit"))
+      .def("add_leak", &Period::add_leak,
+           (bp::arg("self"), "start", "rate", "inverse_gain", "prior"))
+      .def("add_dead_zone", &Period::add_dead_zone, (bp::arg("self"), "start", "size", "width"))
+      .def("add_projection", &Period::add_projection,
+           (bp::arg("self"), "start", "lower", "upper"))
       .def("covered", &Period::covered)
       .def("reset", &Period::reset)
       .def("step", &step, (bp::arg("self"), "q", "dq", "q_des", "dq_des", "ddq_des", "dt"))

@@ -130,7 +130,63 @@ void Period::add_exponential(Eigen::Index start, const Vector& scale, const Vect
   s.z_cap = std::log(half_limit) + 1.0;
   s.z.setZero(s.size);
   s.z_next.setZero(s.size);
+  s.z_frozen.setZero(s.size);
   segments_.push_back(s);
+}
+
+void Period::check_slice(Eigen::Index start, Eigen::Index size, const char* name) const {
+  if (start < 0 || size < 0 || start + size > n_) {
+    std::ostringstream out;
+    out << name << ": the slice [" << start << ", " << start + size
+        << ") is not within the estimate's " << n_ << " entries";
+    throw InputError{out.str()};
+  }
+}
+
+void Period::add_leak(Eigen::Index start, double rate, const Matrix& inverse_gain,
+                      const Vector& prior) {
+  Modifier m;
+  m.kind = Modifier::Leak;
+  m.start = start;
+  m.size = prior.size();
+  check_slice(start, m.size, "add_leak");
+  if (inverse_gain.rows() != m.size || inverse_gain.cols() != m.size)
+    throw InputError{"add_leak: the inverse gain must be (size, size) of the prior's size"};
+  m.rate = rate;
+  m.diagonal = is_diagonal(inverse_gain);
+  m.scaled_inverse = rate * inverse_gain.diagonal();  // as LeakLaw: (rate G0^-1) * change
+  m.inverse = inverse_gain;
+  m.prior = prior;
+  change_.setZero(n_);
+  modifiers_.push_back(m);
+}
+
+void Period::add_dead_zone(Eigen::Index start, Eigen::Index size, double width) {
+  check_slice(start, size, "add_dead_zone");
+  Modifier m;
+  m.kind = Modifier::DeadZone;
+  m.start = start;
+  m.size = size;
+  m.width = width;
+  modifiers_.push_back(m);
+}
+
+void Period::add_projection(Eigen::Index start, const Vector& lower, const Vector& upper) {
+  check_slice(start, lower.size(), "add_projection");
+  if (upper.size() != lower.size())
+    throw InputError{"add_projection: lower and upper must have the same size"};
+  Modifier m;
+  m.kind = Modifier::Projection;
+  m.start = start;
+  m.size = lower.size();
+  m.lower = lower;
+  m.upper = upper;
+  modifiers_.push_back(m);
+  projects_ = true;
+  u_frozen_.setZero(n_);
+  theta_frozen_.setZero(n_);
+  for (std::vector<char>* flags : {&overflowed_, &overflowed_frozen_, &projected_})
+    flags->assign(static_cast<size_t>(n_), 0);
 }
 
 bool Period::covered() const {
@@ -275,37 +331,122 @@ const Vector& Period::step(const Eigen::Ref<const Vector>& q, const Eigen::Ref<c
   return tau_;
 }
 
-void Period::update(double dt) {
-  // First every exponential segment's new state, checked; the estimates change only when
-  // no element overflows (as pinadapt.laws.ExponentialLaw and StackedLaw do).
-  for (Segment& s : segments_) {
-    if (s.kind != Segment::Exponential) continue;
-    for (Eigen::Index i = 0; i < s.size; ++i) {
-      const double z = s.z[i] + (u_[s.start + i] * dt) * s.z_per_u[i];
-      const double half = std::exp(std::min(z, s.z_cap));
-      if (!(half <= s.half_limit))  // also true for NaN; the running integral is z / z_per_u
-        throw EstimatorOverflow{names_[s.start + i], z / s.z_per_u[i], time_ + dt,
-                                std::log(s.half_limit) / s.z_per_u[i], dt};
-      s.z_next[i] = z;
-      theta_next_[s.start + i] = (half - half * half) * s.two_c[i] + initial_[s.start + i];
+void Period::modify(const Modifier& m, Vector& u) {
+  auto part = u.segment(m.start, m.size);
+  switch (m.kind) {
+    case Modifier::Leak: {  // LeakLaw.modified: u - rate G0^-1 (theta - theta0)
+      auto change = change_.head(m.size);
+      change = theta_.segment(m.start, m.size) - m.prior;
+      if (m.diagonal)
+        part -= m.scaled_inverse.cwiseProduct(change);
+      else
+        part -= m.rate * (m.inverse * change);
+      break;
     }
+    case Modifier::DeadZone: {  // DeadZoneLaw: u max(0, 1 - width / rms(sigma))
+      const double size = std::sqrt(sigma_.squaredNorm() / static_cast<double>(nv_));
+      part *= size > 0 ? std::max(0.0, 1.0 - m.width / size) : 0.0;
+      break;
+    }
+    case Modifier::Projection:
+      break;  // acts in update
   }
+}
+
+void Period::overflow(const Segment& s, Eigen::Index i, double z, double dt) const {
+  // the running integral is z / z_per_u
+  throw EstimatorOverflow{names_[static_cast<size_t>(s.start + i)], z / s.z_per_u[i],
+                          time_ + dt, std::log(s.half_limit) / s.z_per_u[i], dt};
+}
+
+void Period::trial(const Vector& u, double dt, Vector& theta_out, bool frozen,
+                   std::vector<char>* overflowed) {
   for (Segment& s : segments_) {
     auto theta = theta_.segment(s.start, s.size);
-    auto u = u_.segment(s.start, s.size);
+    auto out = theta_out.segment(s.start, s.size);
+    auto in = u.segment(s.start, s.size);
     switch (s.kind) {
       case Segment::Fixed:
+        out = theta;
         break;
       case Segment::Gradient:
         if (s.diagonal)
-          theta += (s.gamma_diagonal.cwiseProduct(u)) * dt;
+          out = theta + (s.gamma_diagonal.cwiseProduct(in)) * dt;
         else
-          theta += (s.gamma * u) * dt;
+          out = theta + (s.gamma * in) * dt;
         break;
-      case Segment::Exponential:
-        s.z = s.z_next;
-        theta = theta_next_.segment(s.start, s.size);
+      case Segment::Exponential: {
+        Vector& z_out = frozen ? s.z_frozen : s.z_next;
+        for (Eigen::Index i = 0; i < s.size; ++i) {
+          const double z = s.z[i] + (in[i] * dt) * s.z_per_u[i];
+          const double half = std::exp(std::min(z, s.z_cap));
+          z_out[i] = z;
+          if (!(half <= s.half_limit)) {  // also true for NaN
+            if (overflowed == nullptr) overflow(s, i, z, dt);
+            (*overflowed)[static_cast<size_t>(s.start + i)] = 1;
+            out[i] = theta[i];
+            continue;
+          }
+          out[i] = (half - half * half) * s.two_c[i] + initial_[s.start + i];
+        }
         break;
+      }
+    }
+  }
+}
+
+void Period::update(double dt) {
+  // The estimates change only when no element overflows (as pinadapt.laws.ExponentialLaw
+  // and StackedLaw do): every segment's trial first, then the new state.
+  if (!projects_) {
+    for (const Modifier& m : modifiers_) modify(m, u_);
+    trial(u_, dt, theta_next_, false, nullptr);
+    theta_.swap(theta_next_);
+    for (Segment& s : segments_)
+      if (s.kind == Segment::Exponential) s.z.swap(s.z_next);
+    return;
+  }
+  // ProjectionLaw.update over elementwise laws: an entry whose step leaves the box (or
+  // overflows) is advanced again with a zero input at the projection, the others keep
+  // their step. Both trials at once: u_frozen_ is the input with each projection's slice
+  // zeroed where the projection stands among the modifiers.
+  u_frozen_ = u_;
+  for (const Modifier& m : modifiers_) {
+    if (m.kind == Modifier::Projection) {
+      u_frozen_.segment(m.start, m.size).setZero();
+      continue;
+    }
+    modify(m, u_);
+    modify(m, u_frozen_);
+  }
+  std::fill(overflowed_.begin(), overflowed_.end(), 0);
+  std::fill(overflowed_frozen_.begin(), overflowed_frozen_.end(), 0);
+  std::fill(projected_.begin(), projected_.end(), 0);
+  trial(u_, dt, theta_next_, false, &overflowed_);
+  trial(u_frozen_, dt, theta_frozen_, true, &overflowed_frozen_);
+  for (const Modifier& m : modifiers_) {
+    if (m.kind != Modifier::Projection) continue;
+    for (Eigen::Index i = 0; i < m.size; ++i) {
+      const Eigen::Index k = m.start + i;
+      const double x = theta_next_[k];
+      projected_[static_cast<size_t>(k)] =
+          overflowed_[static_cast<size_t>(k)] || x < m.lower[i] || x > m.upper[i];
+    }
+  }
+  for (const Segment& s : segments_) {  // the first overflow in theta's order is raised
+    if (s.kind != Segment::Exponential) continue;
+    for (Eigen::Index i = 0; i < s.size; ++i) {
+      const size_t k = static_cast<size_t>(s.start + i);
+      if (projected_[k] ? overflowed_frozen_[k] : overflowed_[k])
+        overflow(s, i, projected_[k] ? s.z_frozen[i] : s.z_next[i], dt);
+    }
+  }
+  for (Segment& s : segments_) {
+    for (Eigen::Index i = 0; i < s.size; ++i) {
+      const Eigen::Index k = s.start + i;
+      const bool frozen = projected_[static_cast<size_t>(k)];
+      theta_[k] = frozen ? theta_frozen_[k] : theta_next_[k];
+      if (s.kind == Segment::Exponential) s.z[i] = frozen ? s.z_frozen[i] : s.z_next[i];
     }
   }
 }

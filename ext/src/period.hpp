@@ -30,8 +30,25 @@ struct Segment {
   Vector gamma_diagonal;
   Matrix gamma;
   // Exponential: z = -g s / (2c); theta = theta0 + 2c (exp(z) - exp(2z)).
-  Vector z_per_u, two_c, z, z_next;
+  Vector z_per_u, two_c, z, z_next, z_frozen;  // z_frozen: the projection's second trial
   double half_limit = 0.0, z_cap = 0.0;
+};
+
+// A robust modification (pinadapt.laws.robust) of the input u on a slice [start, start +
+// size) of theta, in the order the laws nest (the outermost first).
+struct Modifier {
+  enum Kind { Leak, DeadZone, Projection } kind = Leak;
+  Eigen::Index start = 0, size = 0;
+  // Leak: u -= rate G0^-1 (theta - theta0); scaled_inverse = rate G0^-1 when diagonal.
+  double rate = 0.0;
+  bool diagonal = true;
+  Vector scaled_inverse, prior;
+  Matrix inverse;
+  // DeadZone: u *= max(0, 1 - width / rms(sigma)) (0 when sigma is 0).
+  double width = 0.0;
+  // Projection onto [lower, upper] over elementwise laws: an entry whose step would leave
+  // the box (or overflow) takes the step of a zero input at the projection instead.
+  Vector lower, upper;
 };
 
 class Period {
@@ -56,6 +73,12 @@ class Period {
   // scale c (n,), z_per_u = -g / (2c) (n,), half_limit: the largest exp(z) allowed.
   void add_exponential(Eigen::Index start, const Vector& scale, const Vector& z_per_u,
                        double half_limit);
+  // The modifiers, outermost first (LeakLaw, DeadZoneLaw, ProjectionLaw); a projection's
+  // laws inside it are elementwise and hold no other projection (pinadapt.compiled checks).
+  void add_leak(Eigen::Index start, double rate, const Matrix& inverse_gain,
+                const Vector& prior);
+  void add_dead_zone(Eigen::Index start, Eigen::Index size, double width);
+  void add_projection(Eigen::Index start, const Vector& lower, const Vector& upper);
 
   void reset();
   // The torque (nv,), then the estimates advance by dt. Throws SimulationError when the
@@ -94,6 +117,13 @@ class Period {
   // M(q) sigma into scratch_ (q_free_ holds Q q + c for a robot with mimic joints).
   void mass_times_sigma(const Eigen::Ref<const Vector>& q);
   void update(double dt);
+  // The estimates after a period of input u into theta_out, each exponential segment's state
+  // into z_next (frozen: z_frozen); an overflow throws, or with `overflowed` is marked there.
+  void trial(const Vector& u, double dt, Vector& theta_out, bool frozen,
+             std::vector<char>* overflowed);
+  void modify(const Modifier& m, Vector& u);
+  void check_slice(Eigen::Index start, Eigen::Index size, const char* name) const;
+  [[noreturn]] void overflow(const Segment& s, Eigen::Index i, double z, double dt) const;
   void check(const Eigen::Ref<const Vector>& x, Eigen::Index size, const char* name) const;
   void check_configuration(const Eigen::Ref<const Vector>& q, const char* name,
                            Vector& normalised) const;
@@ -112,6 +142,10 @@ class Period {
   Vector initial_, theta_, theta_next_, u_;
   std::vector<std::string> names_;
   std::vector<Segment> segments_;
+  std::vector<Modifier> modifiers_;
+  bool projects_ = false;  // a ProjectionLaw among the modifiers
+  Vector u_frozen_, theta_frozen_, change_;
+  std::vector<char> overflowed_, overflowed_frozen_, projected_;
   std::vector<Eigen::Index> continuous_;  // idx_q of every (cos, sin) joint
   double time_ = 0.0;
   // Work buffers.

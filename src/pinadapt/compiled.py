@@ -3,7 +3,8 @@
 :class:`~pinadapt.controller.AdaptiveController` runs one C++ call per period when the
 extension is installed and loads, the regressor is a
 :class:`~pinadapt.model.regressor.SlotineLiRegressor` and the law is one the extension knows
-(exponential, Slotine-Li, none, or a stack of them), robots with mimic joints included
+(exponential, Slotine-Li, none, a stack of them, and the robust modifiers leak, dead-zone
+and projection over them), robots with mimic joints included
 (the regressor of the model without them, as :mod:`pinadapt.model.mimic`). Otherwise the
 Python period runs; a missing or broken extension is said once per process, with a
 :class:`~pinadapt.errors.CompiledUnavailableWarning`. The Python period is the reference: the
@@ -26,6 +27,7 @@ import pinocchio as pin
 from .errors import CompiledUnavailableWarning
 from .laws import EstimationLaw, ExponentialLaw, FixedLaw, SlotineLiLaw, StackedLaw
 from .laws.exponential import PrintedExponentialLaw
+from .laws.robust import DeadZoneLaw, LeakLaw, Modifier, ProjectionLaw
 from .model.regressor import SlotineLiRegressor
 
 if TYPE_CHECKING:
@@ -116,20 +118,44 @@ def warn_unavailable() -> None:
         )
 
 
-def _segments(law: EstimationLaw, start: int, size: int) -> list[tuple[str, int, Any]] | None:
+def _segments(
+    law: EstimationLaw,
+    start: int,
+    size: int,
+    modifiers: list[tuple[str, tuple]],
+    projected: bool = False,
+) -> list[tuple[str, int, Any]] | None:
     """The law, after its reset, as (kind, start, data) slices of theta in the SI gains it
-    runs with (its scaling applied), or None when the extension lacks it. Reads the laws'
-    reset state: ``SlotineLiLaw._diagonal`` or ``_gain``; ``ExponentialLaw._c``,
-    ``_z_per_u``, ``_half_limit``.
+    runs with (its scaling applied), or None when the extension lacks it; its robust
+    modifiers are appended to ``modifiers`` as (kind, arguments), outermost first (a
+    projection inside another one is not compiled). Reads the laws' reset state:
+    ``SlotineLiLaw._diagonal`` or ``_gain``; ``ExponentialLaw._c``, ``_z_per_u``,
+    ``_half_limit``; ``LeakLaw._inverse_gain`` and ``_initial``; ``ProjectionLaw.lower``
+    and ``upper``.
     """
     if type(law) is StackedLaw:
         parts: list[tuple[str, int, Any]] = []
         for sub, part in zip(law.laws, law.slices, strict=True):
-            pieces = _segments(sub, start + part.start, part.stop - part.start)
+            pieces = _segments(
+                sub, start + part.start, part.stop - part.start, modifiers, projected
+            )
             if pieces is None:
                 return None
             parts += pieces
         return parts
+    if type(law) is LeakLaw:
+        inverse = law._inverse_gain
+        inverse = np.diag(inverse) if inverse.ndim == 1 else inverse
+        modifiers.append(("leak", (start, law.value, inverse, law._initial)))
+    elif type(law) is DeadZoneLaw:
+        modifiers.append(("dead_zone", (start, size, law.value)))
+    elif type(law) is ProjectionLaw:
+        if projected:
+            return None
+        modifiers.append(("projection", (start, law.lower, law.upper)))
+        projected = True
+    if isinstance(law, Modifier):
+        return _segments(law.base, start, size, modifiers, projected)
     if type(law) is FixedLaw:
         return [("fixed", start, size)]
     if type(law) is SlotineLiLaw:
@@ -152,7 +178,8 @@ def make_period(controller: Any) -> tuple[Any | None, str | None]:
     regressor = controller.regressor
     if type(regressor) is not SlotineLiRegressor:
         return None, f"the regressor is a {type(regressor).__name__}, not a SlotineLiRegressor"
-    segments = _segments(controller.estimator, 0, controller.estimator.estimate.size)
+    modifiers: list[tuple[str, tuple]] = []
+    segments = _segments(controller.estimator, 0, controller.estimator.estimate.size, modifiers)
     if segments is None:
         return None, f"the law {controller.estimator.describe()!r} has no compiled form"
     period = module.Period(
@@ -176,6 +203,8 @@ def make_period(controller: Any) -> tuple[Any | None, str | None]:
             period.add_gradient(start, data)
         else:
             period.add_exponential(start, *data)
+    for kind, arguments in modifiers:
+        getattr(period, f"add_{kind}")(*arguments)
     assert period.covered()
     return period, None
 
@@ -187,6 +216,8 @@ def write_back(law: EstimationLaw, theta: np.ndarray, z: np.ndarray) -> None:
     if type(law) is StackedLaw:
         for sub, part in zip(law.laws, law.slices, strict=True):
             write_back(sub, theta[part], z[part])
+    elif isinstance(law, Modifier):
+        write_back(law.base, theta, z)
     elif isinstance(law, ExponentialLaw):
         law._z = np.array(z, dtype=float)
     law._publish(np.array(theta, dtype=float))
@@ -200,6 +231,8 @@ def exponential_state(law: EstimationLaw, size: int) -> np.ndarray:
     if type(law) is StackedLaw:
         for sub, part in zip(law.laws, law.slices, strict=True):
             z[part] = exponential_state(sub, part.stop - part.start)
+    elif isinstance(law, Modifier):
+        z[:] = exponential_state(law.base, size)
     elif isinstance(law, ExponentialLaw):
         z[:] = law._z
     return z

@@ -321,6 +321,33 @@ def test_the_python_period_says_it_is_not_compiled(two_link):
     assert ctrl.compiled is False
 
 
+@pytest.mark.parametrize("continuous", [False, True], ids=["euclidean", "continuous"])
+def test_a_python_step_of_float_arrays_skips_the_input_checks(monkeypatch, continuous):
+    """Float arrays of the right shapes and a float dt go to the period as they are (the
+    torque then names a non-finite one); anything else (a list) is checked and converted
+    first, to the same torque."""
+    import pinadapt.controller.adaptive as adaptive
+
+    robot = pinadapt.load_robot("double_pendulum_continuous" if continuous else "two_link")
+    calls = []
+    real = adaptive.checked_inputs
+    monkeypatch.setattr(adaptive, "checked_inputs", lambda *a: calls.append(1) or real(*a))
+    ctrl = AdaptiveController(robot, "exponential", K=10.0, Lambda=5.0, compiled=False)
+    q, v = robot.q0, np.full(robot.nv, 0.1)
+    inputs = (q, v, robot.integrate(q, v), v, v)
+    fast = [ctrl.step(*inputs, 1e-3) for _ in range(3)]
+    assert calls == []
+    for position in range(5):  # each input in turn a list
+        listed = [x.tolist() if i == position else x for i, x in enumerate(inputs)]
+        ctrl.reset()
+        np.testing.assert_array_equal(ctrl.step(*listed, 1e-3), fast[0])
+    assert len(calls) == 5
+    ctrl.reset()
+    reference = AdaptiveController(robot, "exponential", K=10.0, Lambda=5.0, compiled=False)
+    np.testing.assert_array_equal(ctrl.step(*inputs, 1), reference.step(*inputs, 1.0))
+    assert len(calls) == 6  # an integer dt too
+
+
 def test_parameter_layout_of_pinocchios_and_of_an_own_regressor(two_link):
     from pinadapt.laws import ParameterLayout
 

@@ -193,6 +193,50 @@ def test_the_guard_answers_bad_measurements_and_keeps_the_estimate(ur5, policy):
             MeasurementGuard(**bad)
 
 
+def test_the_guard_judges_a_jump_from_the_last_finite_q_and_warns_once_per_1000():
+    """On a robot with (cos, sin) joints (nq != nv): a NaN q or one with a missing entry
+    (None) is refused, a q of another shape raises, and neither is remembered: a jump after
+    it is judged from the last finite q; a dq with a missing entry is damped as 0. The
+    warning names the count, at the caller's line, at the 1st, 1001st, ... refusal."""
+    robot = pinadapt.load_robot("double_pendulum_continuous")
+    assert robot.nq != robot.nv
+    guard = MeasurementGuard(dt=1e-3, max_jump=0.05, policy="damp")
+    controller = AdaptiveController(robot, "exponential", guard=guard)
+    q, dq, q_des, dq_des, ddq_des = inputs(robot, 0)
+    jumped = robot.integrate(q, np.full(robot.nv, 0.2))
+    damped = -np.diag(controller.K) * dq
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        for bad in (np.full(robot.nq, np.nan), q[:-1], [None] + q[1:].tolist()):
+            controller.step(q, dq, q_des, dq_des, ddq_des, 1e-3)  # (a jump back: refused)
+            assert not np.allclose(controller.step(q, dq, q_des, dq_des, ddq_des, 1e-3), damped)
+            if len(bad) == robot.nq:
+                np.testing.assert_allclose(
+                    controller.step(bad, dq, q_des, dq_des, ddq_des, 1e-3), damped
+                )
+            else:  # not a measurement: the step refuses it
+                with pytest.raises(pinadapt.InputError, match="q must have shape"):
+                    controller.step(bad, dq, q_des, dq_des, ddq_des, 1e-3)
+            tau = controller.step(jumped, dq, q_des, dq_des, ddq_des, 1e-3)  # from q: refused
+            np.testing.assert_allclose(tau, damped)
+        tau = controller.step(jumped, [None, dq[1]], q_des, dq_des, ddq_des, 1e-3)
+        np.testing.assert_allclose(tau, -np.diag(controller.K) * [0.0, dq[1]])
+    assert len(caught) == 1
+
+    counting = AdaptiveController(robot, "exponential", guard=guard)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        for _ in range(1001):
+            counting.step(q, [np.nan, 0.0], q_des, dq_des, ddq_des, 1e-3)
+    assert [issubclass(w.category, MeasurementWarning) for w in caught] == [True, True]
+    assert (
+        "measurement refused (the measured q or dq is not finite); the controller answers "
+        "with damp (1 refused so far)" in str(caught[0].message)
+    )
+    assert "(1001 refused so far)" in str(caught[1].message)
+    assert caught[0].filename == __file__ == caught[1].filename
+
+
 def test_a_streamed_log_reads_back_and_survives_a_stop(tmp_path, ur5):
     from pinadapt.logs import LogWriter, read_log
 
@@ -254,16 +298,15 @@ def test_run_log_identify_run_again_tracks_better(tmp_path, name, seconds):
     assert after < 0.2 * before, (before, after)
 
 
-def own_units(robot, law, compiled):
+def own_units(robot, law, compiled, **options):
     """A controller whose law runs in the parameters' own units (a scaling), as the
     scenario's designed ones do."""
     from pinadapt.laws import AdaptationScaling
 
     probe = AdaptiveController(robot, law, compiled=False)
     scales = np.concatenate((probe.regressor.parameter_scales(), robot.friction_scales()))
-    return AdaptiveController(
-        robot, law, compiled=compiled, scaling=AdaptationScaling(scales, reference=50.0)
-    )
+    scaling = AdaptationScaling(scales, reference=50.0)
+    return AdaptiveController(robot, law, compiled=compiled, scaling=scaling, **options)
 
 
 @pytest.mark.parametrize("compiled", COMPILED, ids=lambda c: "compiled" if c else "python")
@@ -282,16 +325,20 @@ def test_reset_estimate_keeps_the_own_unit_gains(ur5, compiled):
 
 @pytest.mark.skipif(load() is None, reason="no compiled period")
 @pytest.mark.parametrize("extension", ["there", "gone"])
-def test_a_pickled_compiled_controller_goes_on_as_the_original(ur5, monkeypatch, extension):
-    """Mid-run, in own units: the copy's compiled period starts from the original's state
-    (its gains those of the law's reset in the same units); where the extension is gone at
-    load, the copy goes on in Python from the same state and time."""
+@pytest.mark.parametrize("friction_law", [None, "slotine-li"], ids=["one law", "stacked"])
+def test_a_pickled_compiled_controller_goes_on_as_the_original(
+    ur5, monkeypatch, extension, friction_law
+):
+    """Mid-run, in own units, one law over theta or a law on the parameters and another on
+    the friction: the copy's compiled period starts from the original's state (its gains
+    those of the law's reset in the same units); where the extension is gone at load, the
+    copy goes on in Python from the same state and time."""
     import pickle
 
     from pinadapt import compiled as compiled_module
 
-    original = own_units(ur5, "exponential", True)
-    python = own_units(ur5, "exponential", False)
+    original = own_units(ur5, "exponential", True, friction_law=friction_law)
+    python = own_units(ur5, "exponential", False, friction_law=friction_law)
     np.testing.assert_allclose(run(original, ur5, 0, 200), run(python, ur5, 0, 200), atol=1e-11)
     payload = pickle.dumps(original)
     if extension == "gone":

@@ -234,7 +234,8 @@ def test_the_guard_judges_a_jump_from_the_last_finite_q_and_warns_once_per_1000(
         "with damp (1 refused so far)" in str(caught[0].message)
     )
     assert "(1001 refused so far)" in str(caught[1].message)
-    assert caught[0].filename == __file__ == caught[1].filename
+    if "mutmut" not in caught[0].filename:  # mutmut's trampolines add frames to the stack
+        assert caught[0].filename == __file__ == caught[1].filename
 
 
 def test_a_streamed_log_reads_back_and_survives_a_stop(tmp_path, ur5):

@@ -503,7 +503,7 @@ class AdaptiveController:
                 f"t = {self.time:.6g} s: measurement refused ({problem}); the controller "
                 f"answers with {guard.policy} ({self._refused} refused so far)",
                 MeasurementWarning,
-                stacklevel=3,
+                stacklevel=3,  # pragma: no mutate (mutmut's frames shift it; tested outside)
             )
         if guard.policy == "hold":
             return self._last_tau.copy()

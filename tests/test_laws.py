@@ -285,6 +285,24 @@ def test_exponential_follows_its_closed_form_when_the_period_varies(rng):
     )
 
 
+def test_exponential_laws_share_only_scalar_equal_gains_and_units():
+    """One law can stand for the parameters and the friction only when both are the same
+    scalar law: a vector gain or scale is sized for one of them."""
+    law = ExponentialLaw(gamma=2.0, scale=0.5)
+    assert law.can_share(ExponentialLaw(gamma=2.0, scale=0.5))
+    for other in (
+        ExponentialLaw(gamma=2.0, scale=0.5, units="si"),
+        ExponentialLaw(gamma=3.0, scale=0.5),
+        ExponentialLaw(gamma=2.0, scale=0.25),
+        SlotineLiLaw(gamma=2.0),
+    ):
+        assert not law.can_share(other) and not other.can_share(law)
+    for vector in (dict(gamma=np.full(3, 2.0), scale=0.5), dict(gamma=2.0, scale=np.full(3, 0.5))):
+        assert not ExponentialLaw(**vector).can_share(ExponentialLaw(**vector))
+        assert not law.can_share(ExponentialLaw(**vector))
+        assert not ExponentialLaw(**vector).can_share(law)
+
+
 def test_describe_names_each_law_and_its_non_default_gains():
     assert ExponentialLaw().describe() == "exponential (own units)"
     assert ExponentialLaw(scale=2.0, gamma=0.5, units="si").describe() == (
@@ -293,6 +311,8 @@ def test_describe_names_each_law_and_its_non_default_gains():
     assert (
         ExponentialLaw(gamma=np.ones(3)).describe() == "exponential (gamma shape (3,), own units)"
     )
+    for scale in (np.ones(3), np.full(3, 2.0)):  # a vector, even of ones, is said by shape
+        assert ExponentialLaw(scale=scale).describe() == "exponential (scale shape (3,), own units)"
     assert make_law("exponential-printed").describe() == "exponential-printed"
     for name in ("slotine-li", "none"):
         assert make_law(name).describe().startswith(name)

@@ -285,6 +285,20 @@ def test_exponential_follows_its_closed_form_when_the_period_varies(rng):
     )
 
 
+def test_exponential_gains_and_extents_of_another_size_are_refused_by_name():
+    for options, named in ((dict(gamma=np.ones(3)), "gamma"), (dict(scale=np.ones(3)), "scale")):
+        with pytest.raises(
+            InputError,
+            match=rf"^exponential law {named} has shape \(3,\), the law has 5 parameters$",
+        ):
+            ExponentialLaw(**options).reset(np.zeros(5))
+    scaling = AdaptationScaling(np.ones(5), extents=np.ones(4))
+    with pytest.raises(
+        InputError, match=r"^scaling extents has shape \(4,\), the law has 5 parameters$"
+    ):
+        ExponentialLaw().reset(np.zeros(5), scaling)
+
+
 def test_exponential_laws_share_only_scalar_equal_gains_and_units():
     """One law can stand for the parameters and the friction only when both are the same
     scalar law: a vector gain or scale is sized for one of them."""

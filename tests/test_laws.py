@@ -160,17 +160,44 @@ def test_slotine_li_integrates_constant_input_exactly(rng):
 
 
 @pytest.mark.parametrize(
-    "gamma, match",
+    "gamma, message",
     [
-        (-1.0, "Gamma must be a positive number"),
-        (np.array([1.0, -2.0, 1.0]), "positive definite"),
-        (np.ones(4), r"shape \(3,\)"),
-        (np.array([[1.0, 2.0, 0], [0, 1.0, 0], [0, 0, 1.0]]), "symmetric"),
+        (-1.0, "Gamma must be a positive number, got -1.0"),
+        (
+            np.array([1.0, -2.0, 1.0]),
+            "Gamma must be positive definite: finite diagonal entries > 0, got [-2.0]",
+        ),
+        (
+            np.diag([1.0, -1.0, 1.0]),
+            "Gamma must be positive definite, its smallest eigenvalue is -1",
+        ),
+        (np.ones(4), "Gamma must be a scalar, shape (3,) or (3, 3), got (4,)"),
+        (np.ones((4, 4)), "Gamma must be a scalar, shape (3,) or (3, 3), got (4, 4)"),
+        (np.array([[1.0, 2.0, 0], [0, 1.0, 0], [0, 0, 1.0]]), "Gamma must be symmetric"),
     ],
 )
-def test_slotine_li_rejects_bad_gamma(gamma, match):
-    with pytest.raises(InputError, match=match):
+def test_slotine_li_rejects_bad_gamma(gamma, message):
+    with pytest.raises(InputError) as info:
         SlotineLiLaw(gamma).reset(np.zeros(3))
+    assert str(info.value) == message
+
+
+def test_slotine_li_says_its_gains_and_shares_only_a_scalar_equal_one():
+    assert SlotineLiLaw(2.5).describe() == "slotine-li (Gamma 2.5, own units)"
+    assert SlotineLiLaw(np.ones(3), "si").describe() == "slotine-li (Gamma shape (3,), SI units)"
+    assert SlotineLiLaw(np.eye(3)).describe() == "slotine-li (Gamma shape (3, 3), own units)"
+    law = SlotineLiLaw(2.0)
+    assert law.can_share(SlotineLiLaw(2.0)) and law.can_share(SlotineLiLaw(np.float64(2.0)))
+    for other in (SlotineLiLaw(3.0), SlotineLiLaw(2.0, "si"), SlotineLiLaw(np.full(3, 2.0))):
+        assert not law.can_share(other) and not other.can_share(law)
+    assert not SlotineLiLaw(np.full(3, 2.0)).can_share(SlotineLiLaw(np.full(3, 2.0)))
+    assert not law.can_share(ExponentialLaw())
+    with pytest.raises(InputError) as info:
+        SlotineLiLaw(1e300).reset(np.zeros(2), AdaptationScaling(np.full(2, 1e8), 1.0))
+    assert str(info.value) == (
+        "Gamma 1e+300 in the parameters' own units leaves double precision in SI units "
+        "(Gamma x their scales l^2 x gamma_ref): give a smaller Gamma"
+    )
 
 
 def test_fixed_law_does_not_move():

@@ -518,7 +518,8 @@ def test_a_projection_freezes_what_would_overflow_as_in_python(ur5):
 
 def test_stacked_modifiers_and_a_projection_in_a_projection(ur5, rng):
     """A leak on the parameters and a projection on the friction run compiled as in Python;
-    a projection nested in another one has no compiled form."""
+    a projection nested in another one, or a modifier of a user's own, has no compiled
+    form."""
     from pinadapt.laws.robust import LeakLaw, ProjectionLaw
 
     options = dict(K=10.0, Lambda=3.0, friction_law="projection:base=slotine-li:bound=1e-4")
@@ -529,6 +530,12 @@ def test_stacked_modifiers_and_a_projection_in_a_projection(ur5, rng):
         np.testing.assert_allclose(fast.step(*state), slow.step(*state), rtol=0, atol=1e-12)
     np.testing.assert_allclose(fast.estimator.estimate, slow.estimator.estimate, atol=1e-13)
     nested = ProjectionLaw(base=LeakLaw(base=ProjectionLaw(base="slotine-li")))
-    assert not AdaptiveController(ur5, nested, compiled=None).compiled
-    with pytest.raises(CompiledUnavailableError, match="has no compiled form"):
-        AdaptiveController(ur5, nested, compiled=True)
+
+    class HalfLeak(LeakLaw):  # a user's own modifier: its change is not the leak's
+        def modified(self, u, dt):
+            return 0.5 * super().modified(u, dt)
+
+    for law in (nested, HalfLeak()):
+        assert not AdaptiveController(ur5, law, compiled=None).compiled
+        with pytest.raises(CompiledUnavailableError, match="has no compiled form"):
+            AdaptiveController(ur5, law, compiled=True)

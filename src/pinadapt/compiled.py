@@ -143,19 +143,20 @@ def _segments(
                 return None
             parts += pieces
         return parts
+    # the three modifiers themselves, not a subclass (whose change may be its own)
     if type(law) is LeakLaw:
         inverse = law._inverse_gain
         inverse = np.diag(inverse) if inverse.ndim == 1 else inverse
         modifiers.append(("leak", (start, law.value, inverse, law._initial)))
-    elif type(law) is DeadZoneLaw:
+        return _segments(law.base, start, size, modifiers, projected)
+    if type(law) is DeadZoneLaw:
         modifiers.append(("dead_zone", (start, size, law.value)))
-    elif type(law) is ProjectionLaw:
+        return _segments(law.base, start, size, modifiers, projected)
+    if type(law) is ProjectionLaw:
         if projected:
             return None
         modifiers.append(("projection", (start, law.lower, law.upper)))
-        projected = True
-    if isinstance(law, Modifier):
-        return _segments(law.base, start, size, modifiers, projected)
+        return _segments(law.base, start, size, modifiers, True)
     if type(law) is FixedLaw:
         return [("fixed", start, size)]
     if type(law) is SlotineLiLaw:

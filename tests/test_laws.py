@@ -112,6 +112,51 @@ def test_exponential_scale_leaving_double_precision_is_refused_naming_the_scale(
         with pytest.raises(InputError, match="scale .* too large"):
             law.reset(np.zeros(2), scaling)
     ExponentialLaw(4e307).reset(np.zeros(2))  # just below c = max / 4: accepted
+    edge = np.finfo(float).max / 4  # c = max / 4 exactly: no room at s = 0, refused
+    with pytest.raises(InputError) as info:
+        ExponentialLaw(edge).reset(np.zeros(2))
+    assert str(info.value) == (
+        "exponential law scale 4.49423e+307 is too large: it makes c = 4.49423e+307 (the "
+        "scale x the scaling's extents, SI units), and the estimate initial + 2c "
+        "(exp(-g s/2c) - exp(-g s/c)) leaves double precision at once for c at or above "
+        "4.49423e+307"
+    )
+
+
+def test_exponential_gains_must_be_positive_and_so_must_the_extents_of_its_scaling():
+    for options, message in (
+        (dict(gamma=0), "exponential law gamma must be a positive number, got 0"),
+        (dict(scale=-1), "exponential law scale must be a positive number, got -1"),
+        (
+            dict(gamma=[1, 0]),
+            "exponential law gamma must be finite and > 0 everywhere, got [1.0, 0.0]",
+        ),
+    ):
+        with pytest.raises(InputError) as info:
+            ExponentialLaw(**options)
+        assert str(info.value) == message
+    for extents, message in (
+        (
+            [1.0, 0.0, 1.0],
+            "the exponential law needs a scaling whose extents (or scales) are > 0: "
+            "1 of its 3 entries are not",
+        ),
+        (
+            [-1.0, 2.0, -1.0],
+            "the exponential law needs a scaling whose extents (or scales) are > 0: "
+            "2 of its 3 entries are not",
+        ),
+        (
+            [1.0, np.nan, 1.0],
+            "exponential law scale or gamma, in the parameters' own units, leaves double "
+            "precision (scale 1, gamma 1)",
+        ),
+    ):
+        with pytest.raises(InputError) as info:
+            ExponentialLaw().reset(
+                np.zeros(3), AdaptationScaling(np.ones(3), extents=np.array(extents))
+            )
+        assert str(info.value) == message
 
 
 @pytest.mark.parametrize("scale", [1e-3, 1.0, 1e10, 1e300, 4e307])
@@ -570,9 +615,9 @@ def test_exponential_law_works_in_floats_and_refuses_a_degenerate_scaling_withou
         AdaptationScaling(np.ones(2), 1.0, np.array([1.0, 0.0])),
         AdaptationScaling(np.array([1.0, 0.0]), 1.0, np.array([1.0, 0.0])),
     ):
-        with pytest.raises(InputError, match="leaves double precision"):
+        with pytest.raises(InputError, match=r"extents \(or scales\) are > 0: 1 of its 2"):
             ExponentialLaw().reset(np.zeros(2), scaling)
-    with pytest.raises(InputError, match=r"for c above 4.49423e\+307"):
+    with pytest.raises(InputError, match=r"for c at or above 4.49423e\+307"):
         ExponentialLaw(1e308).reset(np.zeros(1))
 
 

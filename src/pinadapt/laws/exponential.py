@@ -17,6 +17,10 @@ from .law import AdaptationScaling, EstimationLaw, LawOption, per_parameter, reg
 UNITS = ("own", "si")
 
 
+#: The largest double.
+_DOUBLE_MAX = float(np.finfo(float).max)
+
+
 def positive_gain(value, name: str) -> float | np.ndarray:
     """A positive scalar, or an array whose every entry is finite and > 0 (its shape is
     checked against n at reset).
@@ -104,7 +108,12 @@ class ExponentialLaw(EstimationLaw):
             # The state is z = -g s / (2c), so that exp(-g s / (2c)) = exp(z).
             z_per_u = -0.5 * gain / scale
             self._two_c = 2.0 * scale  # inf past 9e307: the estimate is then refused
-        if not (np.isfinite(scale).all() and np.isfinite(z_per_u).all() and scale.min() > 0):
+        if np.any(scale <= 0):  # extents (or scales) of the scaling that are not > 0
+            raise InputError(
+                "the exponential law needs a scaling whose extents (or scales) are > 0: "
+                f"{np.count_nonzero(scale <= 0)} of its {n} entries are not"
+            )
+        if not (np.isfinite(scale).all() and np.isfinite(z_per_u).all()):
             raise InputError(
                 "exponential law scale or gamma, in the parameters' own units, leaves double "
                 f"precision (scale {_text(self.scale)}, gamma {_text(self.gamma)})"
@@ -112,25 +121,25 @@ class ExponentialLaw(EstimationLaw):
         self._c = scale
         self._z_per_u = z_per_u
         # Largest exp(z) for which exp(2z) and 2c exp(2z) stay below half the largest double.
-        log_max = math.log(np.finfo(float).max)
+        log_max = math.log(_DOUBLE_MAX)
         log_half = 0.5 * (log_max - math.log(4.0) - math.log(max(1.0, scale.max())))
         if log_half <= 0.0:  # no room even at s = 0: the first update would overflow
             raise InputError(
                 f"exponential law scale {_text(self.scale)} is too large: it makes "
                 f"c = {scale.max():.6g} (the scale x the scaling's extents, SI units), and "
                 "the estimate initial + 2c (exp(-g s/2c) - exp(-g s/c)) leaves double "
-                f"precision at once for c above {np.finfo(float).max / 4:.6g}"
+                f"precision at once for c at or above {_DOUBLE_MAX / 4:.6g}"
             )
         self._log_half = log_half
         self._half_limit = math.exp(log_half)
-        self._z_cap = log_half + 1.0
+        self._z_cap = log_half + 1.0  # pragma: no mutate (any cap above log_half: the same)
         self._z_caps = np.full(n, self._z_cap)
         self._dt, self._z_per_dt = math.nan, z_per_u  # the rate of the last dt (update)
         # With exp(z) <= exp(log_half), |2c (exp(z) - exp(2z))| <= max / 2 (see log_half):
         # every estimate update publishes is finite when |initial| <= max / 4.
-        self.finite_estimates = bool(np.all(np.abs(self._initial) <= np.finfo(float).max / 4))
+        self.finite_estimates = bool(np.all(np.abs(self._initial) <= _DOUBLE_MAX / 4))
         self._z = np.zeros(n)
-        self._z_next = np.zeros(n)  # work array of update
+        self._z_next = np.zeros(n)  # pragma: no mutate (an out= buffer: None allocates)
         self._ones = np.ones(n)
         self._publish(self._initial.copy())
 

@@ -88,6 +88,21 @@ def test_no_friction_adaptation_keeps_beta(two_link):
     assert np.any(fixed.parameter_estimate != two_link.parameters())
 
 
+@pytest.mark.parametrize("off", [dict(friction_law="none"), dict(adapt_friction=False)])
+def test_a_gain_sized_for_the_friction_too_is_refused_when_it_is_not_adapted(two_link, off):
+    """A Gamma of p + 2 nv entries asks for the friction to adapt: with the friction fixed
+    it is refused (it once adapted the friction anyway)."""
+    p, nv = two_link.n_parameters, two_link.nv
+    law = SlotineLiLaw(np.ones(p + 2 * nv))
+    with pytest.raises(InputError) as info:
+        AdaptiveController(two_link, law, K=10, Lambda=5, **off)
+    assert str(info.value) == (
+        f"Gamma must be a scalar, shape ({p},) or ({p}, {p}), got ({p + 2 * nv},)"
+    )
+    whole = AdaptiveController(two_link, law, K=10, Lambda=5)  # friction adapted: one law
+    assert whole.estimator.estimate.size == p + 2 * nv
+
+
 def test_law_objects_are_copied_not_shared(two_link):
     law = ExponentialLaw()
     a = AdaptiveController(two_link, law, K=10, Lambda=5)

@@ -356,3 +356,21 @@ def test_filters_follow_their_recursion_with_a_changing_period(two_link, rng):
         np.testing.assert_allclose(got[0], W, rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(got[1], tau_f, rtol=1e-12, atol=1e-14)
     assert np.abs(tau_f).max() > 0.1
+
+
+def test_the_prediction_filter_uses_the_controller_s_smooth_sign(two_link):
+    """With sign_width w the Coulomb columns of the filtered regressor are tanh(dq / w)
+    times those of the exact sign (the filter is linear): at dq = w / 5, tanh(0.2)."""
+    nv = two_link.nv
+    q, v = two_link.q0, np.full(nv, 0.01)
+    columns = []
+    for sign_width in (0.05, None):
+        ctrl = pinadapt.AdaptiveController(
+            two_link, "composite", K=10.0, Lambda=5.0, sign_width=sign_width
+        )
+        for _ in range(3):
+            ctrl.step(q, v, two_link.integrate(q, v), v, v, 1e-3)
+        columns.append(ctrl.prediction.W[:, -nv:])
+    smooth, exact = columns
+    assert np.diag(exact).min() > 0
+    np.testing.assert_allclose(smooth, np.tanh(0.2) * exact, rtol=1e-12, atol=0)

@@ -90,9 +90,6 @@ class ExponentialLaw(EstimationLaw):
         self.gamma = positive_gain(gamma, "exponential law gamma")
         self.scale = positive_gain(scale, "exponential law scale")
         self.units = check_units(units)
-        self._initial = np.zeros(0)
-        self._z = np.zeros(0)
-        self._ones = np.zeros(0)
 
     def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
         """Start from ``initial`` (n,) with s = 0, gains in the units of ``scaling``."""

@@ -227,6 +227,21 @@ def test_slotine_li_rejects_bad_gamma(gamma, message):
     assert str(info.value) == message
 
 
+def test_a_diagonal_gamma_given_as_a_matrix_runs_as_its_diagonal():
+    """Its small-signal gain is the (n,) diagonal and its steps those of the vector Gamma;
+    a coupled matrix stays (n, n)."""
+    u = np.array([1.0, -2.0, 0.5])
+    matrix, vector = SlotineLiLaw(np.diag([1.0, 2.0, 3.0])), SlotineLiLaw(np.array([1.0, 2.0, 3.0]))
+    for law in (matrix, vector):
+        law.reset(np.zeros(3))
+        law.update(u, 1e-3)
+    np.testing.assert_array_equal(matrix.small_signal_gain(), [1.0, 2.0, 3.0])
+    np.testing.assert_array_equal(matrix.estimate, vector.estimate)
+    coupled = SlotineLiLaw(np.array([[2.0, 1.0, 0.0], [1.0, 2.0, 0.0], [0.0, 0.0, 1.0]]))
+    coupled.reset(np.zeros(3))
+    assert coupled.small_signal_gain().shape == (3, 3)
+
+
 def test_slotine_li_says_its_gains_and_shares_only_a_scalar_equal_one():
     assert SlotineLiLaw(2.5).describe() == "slotine-li (Gamma 2.5, own units)"
     assert SlotineLiLaw(np.ones(3), "si").describe() == "slotine-li (Gamma shape (3,), SI units)"

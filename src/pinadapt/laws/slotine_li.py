@@ -43,8 +43,7 @@ class SlotineLiLaw(EstimationLaw):
         if np.ndim(gamma) == 0:
             positive_scalar(gamma, "Gamma")
         self.units = check_units(units)
-        self._gain = np.zeros((0, 0))
-        self._diagonal: np.ndarray | None = None
+        self._diagonal: np.ndarray | None = None  # set at reset, as the full gain _gain
 
     def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
         """Start from ``initial`` (n,); Gamma is checked against n here."""
@@ -59,7 +58,7 @@ class SlotineLiLaw(EstimationLaw):
                 gain = gain_matrix(self.gamma, n, "Gamma")
                 self._gain = gain if scales is None else scales[:, None] * gain * scales[None, :]
                 scaled = self._gain
-                diagonal = diagonal_of(self._gain) if np.isfinite(scaled).all() else None
+                diagonal = diagonal_of(self._gain)  # a diagonal matrix runs as its diagonal
             else:
                 if scales is not None:
                     diagonal = diagonal * scales**2
@@ -71,7 +70,7 @@ class SlotineLiLaw(EstimationLaw):
                 "Gamma"
             )
         self._diagonal = diagonal
-        self._dt, self._gain_dt = math.nan, np.zeros(0)  # Gamma dt of the last dt (update)
+        self._dt = math.nan  # the dt of update's Gamma dt (_gain_dt): none yet
         self._publish(estimate)
 
     def update(self, u: np.ndarray, dt: float) -> None:

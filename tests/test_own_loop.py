@@ -129,8 +129,17 @@ def test_a_torque_limit_clips_and_does_not_wind_up(ur5):
     stuck = AdaptiveController(ur5, "slotine-li", torque_limit=tiny)
     assert not stuck.compiled
     taus = run(stuck, ur5, 0, 200)
-    np.testing.assert_array_equal(np.abs(taus), np.broadcast_to(tiny, taus.shape))
+    held = run(AdaptiveController(ur5, "none", compiled=False), ur5, 0, 200)  # its torques
+    np.testing.assert_array_equal(taus, np.clip(held, -tiny, tiny))  # each sign kept
+    assert np.any(taus < 0) and np.any(taus > 0)
     np.testing.assert_array_equal(stuck.parameter_estimate, prior)
+    # A torque exactly at the limit is not clipped: it adapts as without a limit.
+    exact = AdaptiveController(ur5, "slotine-li", torque_limit=np.abs(free_taus[0]))
+    np.testing.assert_array_equal(run(exact, ur5, 0, 1), free_taus[:1])
+    again = AdaptiveController(ur5, "slotine-li", compiled=False)
+    run(again, ur5, 0, 1)
+    np.testing.assert_array_equal(exact.parameter_estimate, again.parameter_estimate)
+    assert not np.array_equal(exact.parameter_estimate, prior)
     # Where only some joints are clipped, the others adapt: the estimate moves, less far.
     some = AdaptiveController(ur5, "slotine-li", torque_limit=np.full(ur5.nv, 5.0))
     taus = run(some, ur5, 0, 200)

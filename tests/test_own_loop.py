@@ -230,6 +230,13 @@ def test_the_guard_judges_a_jump_from_the_last_finite_q_and_warns_once_per_1000(
             np.testing.assert_allclose(tau, damped)
         tau = controller.step(jumped, [None, dq[1]], q_des, dq_des, ddq_des, 1e-3)
         np.testing.assert_allclose(tau, -np.diag(controller.K) * [0.0, dq[1]])
+        # step_unchecked is guarded too: a good measurement runs, a bad one is refused
+        controller.step(q, dq, q_des, dq_des, ddq_des, 1e-3)  # (from jumped: refused)
+        tau = controller.step_unchecked(q, dq, q_des, dq_des, ddq_des, 1e-3)
+        assert not np.allclose(tau, damped)
+        np.testing.assert_allclose(
+            controller.step_unchecked(jumped, dq, q_des, dq_des, ddq_des, 1e-3), damped
+        )
     assert len(caught) == 1
 
     counting = AdaptiveController(robot, "exponential", guard=guard)

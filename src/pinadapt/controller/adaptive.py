@@ -384,7 +384,7 @@ class AdaptiveController:
         """How far each estimated parameter may plausibly move, (p + 2 nv,): the
         regressor's extents, then the robot's total viscous and total Coulomb scale.
         """
-        friction = self.robot.friction_scales().reshape(2, -1)
+        friction = self.robot.friction_scales().reshape(2, self.robot.nv)  # viscous, Coulomb
         totals = np.repeat(friction.sum(axis=1), self.robot.nv)
         return np.concatenate((self.regressor.parameter_extents(), totals))
 
@@ -553,20 +553,23 @@ class AdaptiveController:
             estimator.update(sigma.dot(arithmetic.Yx), dt)
         except EstimatorOverflowError as err:
             raise err.at(self.time + dt, self._names[int(err.parameter)]) from None
-        estimate = estimator.estimate
-        if (
-            self._checks_estimate
-            and not math.isfinite(estimate.dot(self._ones))
-            and not np.isfinite(estimate).all()
-        ):
+        if self._checks_estimate:  # a law whose estimates stay finite skips it
+            self._check_estimate(estimator.estimate, dt)
+        self._time += dt
+        return tau
+
+    def _check_estimate(self, estimate: np.ndarray, dt: float) -> None:
+        """Raise SimulationError naming the first non-finite entry of the new estimate: the
+        sum is the cheap test, the entries the exact one (a sum of finite entries can
+        overflow).
+        """
+        if not math.isfinite(estimate.dot(self._ones)) and not np.isfinite(estimate).all():
             bad = int(np.flatnonzero(~np.isfinite(estimate))[0])
             raise SimulationError(
                 f"the estimate of {self._names[bad]!r} left double precision (the adaptation "
                 "gain is too large)",
                 self.time + dt,
             )
-        self._time += dt
-        return tau
 
     def _diagnosed(self, err: SimulationError, q, dq, q_des, dq_des, ddq_des) -> SimulationError:
         """The compiled period's non-finite torque, told as the Python period tells it (which
@@ -621,5 +624,5 @@ def _quiet_context() -> contextvars.Context:
 
 
 def _read_only(array: np.ndarray) -> np.ndarray:
-    array.flags.writeable = False
+    array.flags.writeable = False  # pragma: no mutate (None is False to numpy)
     return array

@@ -238,6 +238,13 @@ def test_the_guard_judges_a_jump_from_the_last_finite_q_and_warns_once_per_1000(
             controller.step_unchecked(jumped, dq, q_des, dq_des, ddq_des, 1e-3), damped
         )
     assert len(caught) == 1
+    holding = AdaptiveController(
+        robot, "exponential", guard=MeasurementGuard(dt=1e-3, max_jump=0.05, policy="hold")
+    )
+    last = holding.step_unchecked(q, dq, q_des, dq_des, ddq_des, 1e-3)
+    with pytest.warns(MeasurementWarning):
+        held = holding.step_unchecked(jumped, dq, q_des, dq_des, ddq_des, 1e-3)
+    np.testing.assert_array_equal(held, last)  # the last torque of step_unchecked, held
 
     counting = AdaptiveController(robot, "exponential", guard=guard)
     with warnings.catch_warnings(record=True) as caught:

@@ -529,6 +529,15 @@ def test_stacked_modifiers_and_a_projection_in_a_projection(ur5, rng):
         state = (q, dq, ur5.integrate(q, np.full(ur5.nv, 0.1)), dq, dq, dt)
         np.testing.assert_allclose(fast.step(*state), slow.step(*state), rtol=0, atol=1e-12)
     np.testing.assert_allclose(fast.estimator.estimate, slow.estimator.estimate, atol=1e-13)
+    # a leak over a coupled Gamma: G0^-1 is a full matrix
+    p = ur5.n_parameters
+    A = rng.standard_normal((p, p))
+    coupled = LeakLaw(base=SlotineLiLaw(A @ A.T / p + np.eye(p)), rate=50.0)
+    fast, slow = pair(ur5, coupled, K=10.0, Lambda=3.0, friction_law="slotine-li")
+    for dt in rng.uniform(0.5e-3, 2e-3, 30):
+        state = (q, dq, ur5.integrate(q, np.full(ur5.nv, 0.1)), dq, dq, dt)
+        np.testing.assert_allclose(fast.step(*state), slow.step(*state), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast.estimator.estimate, slow.estimator.estimate, atol=1e-13)
     nested = ProjectionLaw(base=LeakLaw(base=ProjectionLaw(base="slotine-li")))
 
     class HalfLeak(LeakLaw):  # a user's own modifier: its change is not the leak's

@@ -243,8 +243,7 @@ class Plant:
             raise InputError(f"tau must have shape {self._torque_shape}, got {tau.shape}")
         t = self.t
         robot, data = self._stage_at(t)
-        if self.torque_limit is not None:
-            tau = self.applied_torque(tau)
+        tau = self.applied_torque(tau)
         if self._rk4_compiled is not None:
             q, v, speed, q_sum = self._rk4_compiled.advance(
                 self._current_index, self.q, self.dq, tau, t, dt, steps

@@ -25,6 +25,9 @@ if compiled.unavailable_reason() is not None and os.environ.get("PINADAPT_REQUIR
 
 ROBOTS = ["two_link", "ur5", "panda", "double_pendulum_continuous", "talos_arm"]
 LAWS = ["exponential", "slotine-li"]
+#: The barrier family: a coupled G (the unidentifiable directions), a diagonal one (delta =
+#: 1), and the two parts of barrier-natural (the capped natural part's G is diagonal).
+MIRROR = ["barrier", "barrier:unidentifiable=1", "barrier-natural"]
 
 
 def test_the_extension_loads():
@@ -79,16 +82,26 @@ def test_the_compiled_regressor_is_the_python_one(robot, calls, rng):
         )
 
 
-@pytest.mark.parametrize("law", LAWS)
+@pytest.mark.parametrize("law", LAWS + MIRROR)
 def test_random_states_give_the_python_torque(robot, law, rng):
     """Random moderate states, three periods each (of random dt) from the initial
     estimates: the torques agree to 1e-12 N m (measured: at most 5e-14 N m), the estimates
     to 1e-13.
+
+    The barrier family solves a Newton system per iteration whose condition number reaches
+    2e9 on double_pendulum_continuous (bodies whose J spans 1e-5 to 0.3, and the free
+    unidentifiable directions), where these states drive steps of up to 40 times the
+    estimate in a period, through many damped iterations: there the two solves' rounding
+    parts the estimates by up to 6e-7 along directions no torque sees, and the torques by
+    up to 1.1e-9 N m of 71 N m (measured); tested to 1e-10 relative, estimates to 1e-5. On
+    the other robots the family agrees as the other laws do (at most 7.7e-13 N m, 6.2e-13).
     """
     nv = robot.nv
     A = rng.standard_normal((nv, nv))
     K = 10.0 * (A @ A.T / nv + np.eye(nv))
     fast, slow = pair(robot, law, K=K, Lambda=rng.uniform(1, 5, nv), sign_width=None)
+    loose = law in MIRROR and robot.name == "double_pendulum_continuous"
+    rtol, estimates = (1e-10, 1e-5) if loose else (0.0, 1e-13)
     for _ in range(30):
         fast.reset()
         slow.reset()
@@ -98,8 +111,8 @@ def test_random_states_give_the_python_torque(robot, law, rng):
         for dt in rng.uniform(0.5e-3, 2e-3, 3):  # a real loop's period jitters
             tau = fast.step(q, 0.3 * dq, q_des, dq_des, ddq_des, dt)
             expected = slow.step(q, 0.3 * dq, q_des, dq_des, ddq_des, dt)
-            np.testing.assert_allclose(tau, expected, rtol=0, atol=1e-12)
-        np.testing.assert_allclose(fast.estimator.estimate, slow.estimator.estimate, atol=1e-13)
+            np.testing.assert_allclose(tau, expected, rtol=rtol, atol=1e-12)
+        np.testing.assert_allclose(fast.estimator.estimate, slow.estimator.estimate, atol=estimates)
     assert fast.time == slow.time
 
 
@@ -548,3 +561,90 @@ def test_stacked_modifiers_and_a_projection_in_a_projection(ur5, rng):
         assert not AdaptiveController(ur5, law, compiled=None).compiled
         with pytest.raises(CompiledUnavailableError, match="has no compiled form"):
             AdaptiveController(ur5, law, compiled=True)
+
+
+def test_barrier_natural_keeps_its_parts_through_freeze_reset_and_pickle(ur5, rng):
+    """The compiled period keeps each part's estimate (their sum is theta): frozen and
+    resumed, its prior put back mid-run, pickled and loaded, it goes on as the Python
+    controller does through the same sequence (torques to 1e-12 N m, each part's estimate
+    to 1e-12 relative: measured 8e-14 after 85 periods)."""
+    import pickle
+
+    fast, slow = pair(ur5, "barrier-natural", K=10.0, Lambda=3.0)
+    q, dq, _, _ = random_state(ur5, rng)
+    q_des = ur5.integrate(q, np.full(ur5.nv, 0.1))
+
+    def run(periods):
+        for dt in rng.uniform(0.5e-3, 2e-3, periods):
+            state = (q, dq, q_des, dq, dq, dt)
+            np.testing.assert_allclose(fast.step(*state), slow.step(*state), rtol=0, atol=1e-12)
+
+    def parts(ctrl):
+        return [part.estimate for part in ctrl.estimator._parts]
+
+    run(20)
+    for ctrl in (fast, slow):
+        ctrl.adapting = False
+    run(5)
+    for ctrl in (fast, slow):
+        ctrl.adapting = True
+    run(20)
+    moved = parts(slow)
+    for ctrl in (fast, slow):
+        ctrl.reset_estimate()
+    for ours, theirs in zip(parts(fast), parts(slow), strict=True):
+        np.testing.assert_array_equal(ours, theirs)
+    run(20)
+    fast = pickle.loads(pickle.dumps(fast))
+    assert fast.compiled
+    run(20)
+    for ours, theirs, before in zip(parts(fast), parts(slow), moved, strict=True):
+        np.testing.assert_allclose(ours, theirs, rtol=1e-12, atol=1e-13)
+        assert np.abs(theirs - before).max() > 1e-6  # each part moves
+    np.testing.assert_allclose(
+        fast.estimator.estimate, slow.estimator.estimate, rtol=1e-12, atol=1e-13
+    )
+    assert fast.time == pytest.approx(slow.time)
+
+
+def test_a_barrier_step_beyond_double_precision_is_named_alike(two_link):
+    """An input whose step leaves double precision stops both periods with the law and the
+    body named: a period of 1e308 s makes dt u infinite (its parameters named too), one of
+    1e300 s a finite dt u whose Newton step overflows."""
+    q = two_link.q0
+    state = (q, np.full(2, 0.5), two_link.integrate(q, np.full(2, 0.1)), np.zeros(2))
+    why = "is not finite: the input u = Y' sigma left double precision"
+    prior = AdaptiveController(two_link, "barrier", K=10.0, Lambda=3.0).estimator.estimate
+    for dt, expected in (
+        (1e308, f"barrier law: the step of body 0 (parameters 0..) {why}"),
+        (1e300, f"barrier law: the step of body 0 {why}"),
+    ):
+        for flag in (True, False):
+            ctrl = AdaptiveController(two_link, "barrier", K=10.0, Lambda=3.0, compiled=flag)
+            with pytest.raises(pinadapt.SimulationError) as err:
+                ctrl.step(*state, np.zeros(2), dt)
+            assert err.value.reason == expected
+            assert ctrl.time == 0.0  # the estimate and time are as before the period
+            np.testing.assert_array_equal(ctrl.estimator.estimate, prior)
+
+
+def test_modifiers_over_the_barrier_family_and_a_projection_beside_it(ur5, rng):
+    """The modifiers that change u run over the barrier family as over the other laws, and
+    a projection of the friction beside a barrier law on the parameters (its second trial
+    leaves the barrier law's step alone): torques to 1e-12 N m, estimates to 1e-12."""
+    cases = [
+        ("leak:base=barrier-natural:rate=50", {}),
+        ("dead-zone:base=barrier:width=0.5", {}),
+        ("barrier", {"friction_law": "projection:base=slotine-li:bound=1e-4"}),
+    ]
+    for law, options in cases:
+        fast, slow = pair(ur5, law, K=10.0, Lambda=3.0, **options)
+        base = AdaptiveController(ur5, law.split("base=")[-1].split(":")[0], K=10.0, Lambda=3.0)
+        q, dq, _, _ = random_state(ur5, rng)
+        for dt in rng.uniform(0.5e-3, 2e-3, 20):
+            state = (q, dq, ur5.integrate(q, np.full(ur5.nv, 0.1)), dq, dq, dt)
+            np.testing.assert_allclose(fast.step(*state), slow.step(*state), rtol=0, atol=1e-12)
+            base.step(*state)
+        estimate = slow.estimator.estimate
+        np.testing.assert_allclose(fast.estimator.estimate, estimate, rtol=1e-12, atol=1e-13)
+        assert np.abs(estimate - base.estimator.estimate).max() > 1e-6  # the modifier acted

@@ -596,3 +596,24 @@ def test_the_torque_is_the_model_plus_K_sigma_on_every_gain_path(two_link, path,
     expected = M @ ddq_r + C @ dq_r + g + gain @ sigma
     np.testing.assert_allclose(tau, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
     assert np.abs(gain @ sigma).min() > 1e-6 * np.abs(expected).max()  # far above the tolerance
+
+
+def test_an_estimate_leaving_double_precision_stops_the_python_period_by_name(two_link):
+    """Slotine-Li over a period of 1e308 s: the torque of that period is finite, the new
+    estimate is not, and the first entry that left double precision is named at the time
+    the period ends. Finite entries whose sum overflows are not refused."""
+    ctrl = AdaptiveController(two_link, "slotine-li", K=10.0, Lambda=3.0, compiled=False)
+    q = two_link.q0
+    state = (q, np.full(2, 0.5), two_link.integrate(q, np.full(2, 0.1)), np.zeros(2), np.zeros(2))
+    with pytest.raises(pinadapt.SimulationError) as err:
+        ctrl.step(*state, 1e308)
+    assert err.value.reason == (
+        "the estimate of 'joint1.mcy' left double precision (the adaptation gain is too large)"
+    )
+    assert err.value.time == 1e308
+    large = np.full(ctrl.parameter_estimate.size + 4, 1e308)  # finite, their sum is not
+    with np.errstate(over="ignore"):  # as in the period, which runs with it
+        ctrl._check_estimate(large, 1e-3)
+        large[-1] = np.inf
+        with pytest.raises(pinadapt.SimulationError, match=r"estimate of 'joint2\.Fc' left"):
+            ctrl._check_estimate(large, 1e-3)

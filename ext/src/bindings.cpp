@@ -109,7 +109,7 @@ BOOST_PYTHON_MODULE(_period) {
   bp::scope().attr("pinocchio_version") = PINADAPT_PINOCCHIO_VERSION;
   // What pinadapt.compiled expects of this module (pinadapt.compiled.INTERFACE); raised
   // when a binding changes, so that an extension built from older sources is not used.
-  bp::scope().attr("interface") = 2;  // 2: advance returns the sums; the modifiers
+  bp::scope().attr("interface") = 3;  // 2: advance returns the sums, the modifiers; 3: mirror
 
   bp::class_<Period, boost::noncopyable>(
       "Period",
@@ -126,6 +126,10 @@ BOOST_PYTHON_MODULE(_period) {
       .def("add_gradient", &Period::add_gradient, (bp::arg("self"), "start", "gamma"))
       .def("add_exponential", &Period::add_exponential,
            (bp::arg("self"), "start", "scale", "z_per_u", "half_limit"))
+      .def("add_mirror", &Period::add_mirror, (bp::arg("self"), "start", "size"))
+      .def("add_mirror_part", &Period::add_mirror_part,
+           (bp::arg("self"), "initial", "gain", "lower", "bodies_start", "weights", "G", "basis",
+            "label"))
       .def("add_leak", &Period::add_leak,
            (bp::arg("self"), "start", "rate", "inverse_gain", "prior"))
       .def("add_dead_zone", &Period::add_dead_zone, (bp::arg("self"), "start", "size", "width"))
@@ -140,7 +144,8 @@ BOOST_PYTHON_MODULE(_period) {
            "Y (nv, 10 per body) of the period's regressor, without the armature columns.")
       .def("estimate", &estimate)
       .def("exponential_state", &Period::exponential_state)
-      .def("restore", &Period::restore, (bp::arg("self"), "theta", "z", "time"))
+      .def("mirror_state", &Period::mirror_state)
+      .def("restore", &Period::restore, (bp::arg("self"), "theta", "z", "mirror", "time"))
       .add_property("time", &Period::time);
 
   bp::class_<Rk4Plant, boost::noncopyable>(

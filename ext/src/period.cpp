@@ -134,6 +134,25 @@ void Period::add_exponential(Eigen::Index start, const Vector& scale, const Vect
   segments_.push_back(s);
 }
 
+void Period::add_mirror(Eigen::Index start, Eigen::Index size) {
+  check_slice(start, size, "add_mirror");
+  Segment s;
+  s.kind = Segment::Mirror;
+  s.start = start;
+  s.size = size;
+  segments_.push_back(s);
+}
+
+void Period::add_mirror_part(const Vector& initial, const Vector& gain, const Vector& lower,
+                             Eigen::Index bodies_start, const Vector& weights, const Matrix& G,
+                             const Matrix& basis, const std::string& label) {
+  if (segments_.empty() || segments_.back().kind != Segment::Mirror ||
+      segments_.back().size != initial.size())
+    throw InputError{"add_mirror_part: after add_mirror, with the mirror segment's size"};
+  segments_.back().parts.emplace_back(initial, gain, lower, bodies_start, weights, G, basis,
+                                      label);
+}
+
 void Period::check_slice(Eigen::Index start, Eigen::Index size, const char* name) const {
   if (start < 0 || size < 0 || start + size > n_) {
     std::ostringstream out;
@@ -200,19 +219,42 @@ bool Period::covered() const {
 
 void Period::reset() {
   theta_ = initial_;
-  for (Segment& s : segments_)
+  for (Segment& s : segments_) {
     if (s.kind == Segment::Exponential) s.z.setZero();
+    for (MirrorPart& part : s.parts) part.reset();
+  }
   time_ = 0.0;
 }
 
 void Period::restore(const Eigen::Ref<const Vector>& theta, const Eigen::Ref<const Vector>& z,
-                     double time) {
-  if (theta.size() != n_ || z.size() != n_)
-    throw std::invalid_argument("restore: theta and z must have the estimate's size");
+                     const Eigen::Ref<const Vector>& mirror, double time) {
+  if (theta.size() != n_ || z.size() != n_ || mirror.size() != mirror_state().size())
+    throw std::invalid_argument(
+        "restore: theta and z must have the estimate's size, mirror mirror_state()'s");
   theta_ = theta;
-  for (Segment& s : segments_)
+  Eigen::Index next = 0;
+  for (Segment& s : segments_) {
     if (s.kind == Segment::Exponential) s.z = z.segment(s.start, s.size);
+    for (MirrorPart& part : s.parts) {
+      part.set(mirror.segment(next, part.size()));
+      next += part.size();
+    }
+  }
   time_ = time;
+}
+
+Vector Period::mirror_state() const {
+  Eigen::Index size = 0;
+  for (const Segment& s : segments_)
+    for (const MirrorPart& part : s.parts) size += part.size();
+  Vector state(size);
+  Eigen::Index next = 0;
+  for (const Segment& s : segments_)
+    for (const MirrorPart& part : s.parts) {
+      state.segment(next, part.size()) = part.estimate();
+      next += part.size();
+    }
+  return state;
 }
 
 Vector Period::exponential_state() const {
@@ -391,8 +433,24 @@ void Period::trial(const Vector& u, double dt, Vector& theta_out, bool frozen,
         }
         break;
       }
+      case Segment::Mirror:  // never under a projection (pinadapt.compiled checks)
+        if (frozen) {
+          out = theta;
+          break;
+        }
+        out.setZero();
+        for (MirrorPart& part : s.parts) {
+          part.trial(in, dt, time_);
+          out += part.next();
+        }
+        break;
     }
   }
+}
+
+void Period::accept_mirrors() {
+  for (Segment& s : segments_)
+    for (MirrorPart& part : s.parts) part.accept();
 }
 
 void Period::update(double dt) {
@@ -404,6 +462,7 @@ void Period::update(double dt) {
     theta_.swap(theta_next_);
     for (Segment& s : segments_)
       if (s.kind == Segment::Exponential) s.z.swap(s.z_next);
+    accept_mirrors();
     return;
   }
   // ProjectionLaw.update over elementwise laws: an entry whose step leaves the box (or
@@ -448,7 +507,7 @@ void Period::update(double dt) {
       theta_[k] = frozen ? theta_frozen_[k] : theta_next_[k];
       if (s.kind == Segment::Exponential) s.z[i] = frozen ? s.z_frozen[i] : s.z_next[i];
     }
-  }
+  }  accept_mirrors();
 }
 
 void Period::check(const Eigen::Ref<const Vector>& x, Eigen::Index size,

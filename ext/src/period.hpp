@@ -14,6 +14,7 @@
 #include <pinocchio/multibody/model.hpp>
 
 #include "errors.hpp"
+#include "mirror.hpp"
 
 namespace pinadapt {
 
@@ -23,7 +24,7 @@ using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::R
 
 // The estimation law on a slice [start, start + size) of theta = [pi_hat; beta_hat].
 struct Segment {
-  enum Kind { Fixed, Gradient, Exponential } kind = Fixed;
+  enum Kind { Fixed, Gradient, Exponential, Mirror } kind = Fixed;
   Eigen::Index start = 0, size = 0;
   // Gradient (Slotine-Li): theta += Gamma u dt, Gamma diagonal or full.
   bool diagonal = true;
@@ -32,6 +33,8 @@ struct Segment {
   // Exponential: z = -g s / (2c); theta = theta0 + 2c (exp(z) - exp(2z)).
   Vector z_per_u, two_c, z, z_next, z_frozen;  // z_frozen: the projection's second trial
   double half_limit = 0.0, z_cap = 0.0;
+  // Mirror (the barrier family): theta = the sum of the parts' estimates.
+  std::vector<MirrorPart> parts;
 };
 
 // A robust modification (pinadapt.laws.robust) of the input u on a slice [start, start +
@@ -75,6 +78,12 @@ class Period {
                        double half_limit);
   // The modifiers, outermost first (LeakLaw, DeadZoneLaw, ProjectionLaw); a projection's
   // laws inside it are elementwise and hold no other projection (pinadapt.compiled checks).
+  // A law of the barrier family on [start, start + size): add_mirror, then each of its parts
+  // (MirrorPart's arguments; BarrierLaw has one, BarrierNaturalLaw two).
+  void add_mirror(Eigen::Index start, Eigen::Index size);
+  void add_mirror_part(const Vector& initial, const Vector& gain, const Vector& lower,
+                       Eigen::Index bodies_start, const Vector& weights, const Matrix& G,
+                       const Matrix& basis, const std::string& label);
   void add_leak(Eigen::Index start, double rate, const Matrix& inverse_gain,
                 const Vector& prior);
   void add_dead_zone(Eigen::Index start, Eigen::Index size, double width);
@@ -103,9 +112,12 @@ class Period {
   const Vector& estimate() const { return theta_; }
   // The exponential segments' state z = -g s / (2c) (0 elsewhere).
   Vector exponential_state() const;
-  // Put back a state read with estimate(), exponential_state() and time() (a restart).
+  // The mirror segments' parts' estimates, one after another in theta's order.
+  Vector mirror_state() const;
+  // Put back a state read with estimate(), exponential_state(), mirror_state() and time()
+  // (a restart).
   void restore(const Eigen::Ref<const Vector>& theta, const Eigen::Ref<const Vector>& z,
-               double time);
+               const Eigen::Ref<const Vector>& mirror, double time);
   double time() const { return time_; }
   bool covered() const;  // whether the segments cover theta exactly once
 
@@ -117,6 +129,7 @@ class Period {
   // M(q) sigma into scratch_ (q_free_ holds Q q + c for a robot with mimic joints).
   void mass_times_sigma(const Eigen::Ref<const Vector>& q);
   void update(double dt);
+  void accept_mirrors();  // the mirror parts' trials become their estimates
   // The estimates after a period of input u into theta_out, each exponential segment's state
   // into z_next (frozen: z_frozen); an overflow throws, or with `overflowed` is marked there.
   void trial(const Vector& u, double dt, Vector& theta_out, bool frozen,

@@ -3,8 +3,9 @@
 :class:`~pinadapt.controller.AdaptiveController` runs one C++ call per period when the
 extension is installed and loads, the regressor is a
 :class:`~pinadapt.model.regressor.SlotineLiRegressor` and the law is one the extension knows
-(exponential, Slotine-Li, none, a stack of them, and the robust modifiers leak, dead-zone
-and projection over them), robots with mimic joints included
+(exponential, Slotine-Li, none, barrier, barrier-natural, a stack of them, and the robust
+modifiers leak, dead-zone and projection over them),
+robots with mimic joints included
 (the regressor of the model without them, as :mod:`pinadapt.model.mimic`). Otherwise the
 Python period runs; a missing or broken extension is said once per process, with a
 :class:`~pinadapt.errors.CompiledUnavailableWarning`. The Python period is the reference: the
@@ -26,7 +27,10 @@ import pinocchio as pin
 
 from .errors import CompiledUnavailableWarning
 from .laws import EstimationLaw, ExponentialLaw, FixedLaw, SlotineLiLaw, StackedLaw
+from .laws.barrier import BarrierLaw
+from .laws.barrier_natural import BarrierNaturalLaw
 from .laws.exponential import PrintedExponentialLaw
+from .laws.pseudo_inertia import BASIS
 from .laws.robust import DeadZoneLaw, LeakLaw, Modifier, ProjectionLaw
 from .model.regressor import SlotineLiRegressor
 
@@ -43,7 +47,7 @@ default: bool | None = {"0": False, "1": True}.get(os.environ.get("PINADAPT_COMP
 
 #: The interface of pinadapt_compiled this pinadapt calls (its ``interface``, raised when
 #: a binding changes).
-INTERFACE = 2
+INTERFACE = 3
 
 _module: ModuleType | None = None
 _reason: str | None = None  # why the extension is not usable, once known
@@ -131,7 +135,8 @@ def _segments(
     projection inside another one is not compiled). Reads the laws' reset state:
     ``SlotineLiLaw._diagonal`` or ``_gain``; ``ExponentialLaw._c``, ``_z_per_u``,
     ``_half_limit``; ``LeakLaw._inverse_gain`` and ``_initial``; ``ProjectionLaw.lower``
-    and ``upper``.
+    and ``upper``; each barrier part's ``_gain``, ``_lower``, ``_layout``, ``_weights`` and
+    ``_inverse_gain``.
     """
     if type(law) is StackedLaw:
         parts: list[tuple[str, int, Any]] = []
@@ -166,7 +171,42 @@ def _segments(
     if type(law) in _EXPONENTIAL:
         assert isinstance(law, ExponentialLaw)
         return [("exponential", start, (law._c, law._z_per_u, law._half_limit))]
+    barriers = _mirror_parts(law)
+    if barriers is not None:  # never under a projection: ProjectionLaw refuses a coupled law
+        return [("mirror", start, (size, [_mirror_part(part) for part in barriers]))]
     return None
+
+
+def _mirror_parts(law: EstimationLaw) -> list[BarrierLaw] | None:
+    """The parts of a law of the barrier family, each a BarrierLaw after its reset (not a
+    user's subclass: its change may be its own), or None for another law.
+    """
+    if type(law) is BarrierLaw:
+        return [law]
+    if type(law) is BarrierNaturalLaw:
+        return list(law._checked_parts())
+    return None
+
+
+def _mirror_part(part: BarrierLaw) -> tuple:
+    """The arguments of the extension's ``add_mirror_part`` for ``part``: its G as a column
+    when it is diagonal (the bodies then decouple, as the mirror step's own test finds).
+    """
+    G = part._inverse_gain
+    if G.ndim == 2 and not np.any(G - np.diag(np.diag(G))):
+        G = np.diag(G)
+    if G.ndim == 1:
+        G = G[:, None]
+    return (
+        np.array(part.estimate),
+        part._gain,
+        part._lower,
+        part._layout.other,
+        part._weights,
+        G,
+        BASIS.reshape(10, 16),
+        f"{part.name} law",
+    )
 
 
 def make_period(controller: Any) -> tuple[Any | None, str | None]:
@@ -202,6 +242,11 @@ def make_period(controller: Any) -> tuple[Any | None, str | None]:
             period.add_fixed(start, data)
         elif kind == "gradient":
             period.add_gradient(start, data)
+        elif kind == "mirror":
+            size, parts = data
+            period.add_mirror(start, size)
+            for arguments in parts:
+                period.add_mirror_part(*arguments)
         else:
             period.add_exponential(start, *data)
     for kind, arguments in modifiers:
@@ -210,33 +255,57 @@ def make_period(controller: Any) -> tuple[Any | None, str | None]:
     return period, None
 
 
-def write_back(law: EstimationLaw, theta: np.ndarray, z: np.ndarray) -> None:
-    """Put the compiled period's state (theta, and z = -g s / (2c) of exponential elements)
-    into the Python law, so that it reads as if it had run every period itself.
+def write_back(law: EstimationLaw, period: Any) -> None:
+    """Put the compiled period's state (theta, z = -g s / (2c) of exponential elements, the
+    barrier parts' estimates) into the Python law, so that it reads as if it had run every
+    period itself.
+    """
+    _write_back(law, period.estimate(), period.exponential_state(), period.mirror_state(), 0)
+
+
+def _write_back(
+    law: EstimationLaw, theta: np.ndarray, z: np.ndarray, mirror: np.ndarray, used: int
+) -> int:
+    """:func:`write_back` into ``law``, whose parts' estimates start at ``mirror[used]``;
+    the entries of ``mirror`` used so far, after it.
     """
     if type(law) is StackedLaw:
         for sub, part in zip(law.laws, law.slices, strict=True):
-            write_back(sub, theta[part], z[part])
+            used = _write_back(sub, theta[part], z[part], mirror, used)
     elif isinstance(law, Modifier):
-        write_back(law.base, theta, z)
+        used = _write_back(law.base, theta, z, mirror, used)
     elif isinstance(law, ExponentialLaw):
         law._z = np.array(z, dtype=float)
+    for barrier in _mirror_parts(law) or ():
+        size = barrier.estimate.size
+        barrier._publish(np.array(mirror[used : used + size], dtype=float))
+        used += size
     law._publish(np.array(theta, dtype=float))
+    return used
 
 
-def exponential_state(law: EstimationLaw, size: int) -> np.ndarray:
-    """The z (size,) of ``law``'s exponential elements (0 elsewhere), as the compiled
-    period keeps it: what :func:`write_back` puts into the law, read back out.
+def restore(period: Any, law: EstimationLaw, time: float) -> None:
+    """Put ``law``'s state and ``time`` [s] into the compiled period: what
+    :func:`write_back` puts into the law, read back out.
     """
-    z = np.zeros(size)
+    estimate = np.array(law.estimate)
+    z, mirror = np.zeros(estimate.size), list[np.ndarray]()
+    _read_state(law, z, mirror)
+    period.restore(estimate, z, np.concatenate([np.zeros(0), *mirror]), time)
+
+
+def _read_state(law: EstimationLaw, z: np.ndarray, mirror: list[np.ndarray]) -> None:
+    """The z (in place, 0 where not exponential) of ``law``'s exponential elements, and its
+    barrier parts' estimates appended to ``mirror``, in the period's order.
+    """
     if type(law) is StackedLaw:
         for sub, part in zip(law.laws, law.slices, strict=True):
-            z[part] = exponential_state(sub, part.stop - part.start)
+            _read_state(sub, z[part], mirror)
     elif isinstance(law, Modifier):
-        z[:] = exponential_state(law.base, size)
+        _read_state(law.base, z, mirror)
     elif isinstance(law, ExponentialLaw):
         z[:] = law._z
-    return z
+    mirror += [part.estimate for part in _mirror_parts(law) or ()]
 
 
 def make_rk4(

@@ -30,8 +30,8 @@ import numpy as np
 
 from ..compiled import (
     choose,
-    exponential_state,
     make_period,
+    restore,
     unavailable_reason,
     warn_unavailable,
     write_back,
@@ -260,8 +260,7 @@ class AdaptiveController:
         if period is None:  # the extension is gone: the Python period goes on from here
             self._time = compiled_time
             return
-        estimate = np.array(running.estimate)
-        period.restore(estimate, exponential_state(running, estimate.size), compiled_time)
+        restore(period, running, compiled_time)
         self._period = period
 
     @property
@@ -284,7 +283,7 @@ class AdaptiveController:
         brought up to date when read).
         """
         if self._compiled_runs():
-            write_back(self._estimator, self._period.estimate(), self._period.exponential_state())
+            write_back(self._estimator, self._period)
         return self._estimator
 
     def reset(self) -> None:
@@ -306,8 +305,7 @@ class AdaptiveController:
         initial = np.concatenate((self._initial_parameters, self._initial_friction))
         self._estimator.reset(initial, self.scaling)
         if self._period is not None:
-            estimate = np.array(self._estimator.estimate)
-            self._period.restore(estimate, np.zeros(estimate.size), time)
+            restore(self._period, self._estimator, time)
 
     @property
     def adapting(self) -> bool:
@@ -326,9 +324,7 @@ class AdaptiveController:
                 self._time = self._period.time
                 self.estimator  # noqa: B018 - writes the compiled state back
             else:
-                estimate = np.array(self._estimator.estimate)
-                z = exponential_state(self._estimator, estimate.size)
-                self._period.restore(estimate, z, self._time)
+                restore(self._period, self._estimator, self._time)
         self._adapting = value
 
     def save(self, path) -> Path:

@@ -106,8 +106,10 @@ class Designer:
             return controller
         components = controller.estimator.design_components()
         if components is not None:
+            # measured only (rho_K), never run: the Python period, whatever the law asks
+            measured = options | {"compiled": False}
             factors = [
-                self._factor(self._build(component, options), 1.0) or 1.0
+                self._factor(self._build(component, measured), 1.0) or 1.0
                 for component in components
             ]
             law = controller.estimator.designed(factors)

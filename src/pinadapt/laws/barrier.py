@@ -22,8 +22,6 @@ from .law import (
 )
 from .natural import START_FLOOR
 
-#: dJ / d pi_k, the pseudo-inertia of each unit parameter vector, (10, 4, 4).
-_BASIS = pseudo.pseudo_inertia(np.eye(10))
 #: Newton iterations of one period's mirror step, at most.
 MAX_ITERATIONS = 100
 #: The step is solved when the Newton decrement (dimensionless) is below this, or when
@@ -233,13 +231,19 @@ def _body_directions(scaling: AdaptationScaling) -> np.ndarray:
 def _inverse_gain(gain: np.ndarray, directions: np.ndarray, delta: float) -> np.ndarray:
     """G = Gamma^-1 - (1 - delta) Gamma^-1 N (N' Gamma^-1 N)^-1 N' Gamma^-1 (m, m), from
     Gamma's diagonal ``gain`` (m,) and the directions N (m, k) (rank k or less).
+
+    A row of N at rounding (below 1e-12 of its largest entry: a parameter no direction
+    moves, whose row a null-space computation leaves at about 1e-16) is taken as zero, so
+    that G is exactly diagonal there: the compiled mirror step eliminates those rows first.
     """
     root = 1.0 / np.sqrt(gain)
     whitened = np.eye(gain.size)
-    if directions.shape[1]:
-        U, S, _ = np.linalg.svd(root[:, None] * directions, full_matrices=False)
+    size = np.abs(directions).max(axis=1, initial=0.0)
+    moved = size > 1e-12 * size.max(initial=0.0)
+    if moved.any():
+        U, S, _ = np.linalg.svd(root[moved, None] * directions[moved], full_matrices=False)
         Q = U[:, S > 1e-10 * S.max()] if S.max() > 0 else U[:, :0]
-        whitened -= (1.0 - delta) * (Q @ Q.T)
+        whitened[np.ix_(moved, moved)] -= (1.0 - delta) * (Q @ Q.T)
     return root[:, None] * whitened * root[None, :]
 
 
@@ -270,7 +274,7 @@ def mirror_step(
     x, J = pi.copy(), _pseudo_inertia(pi.reshape(-1, 10))
     target = None
     for _ in range(MAX_ITERATIONS):
-        A = np.linalg.inv(J)[:, None] @ _BASIS[None]  # (nb, 10, 4, 4): J^-1 dJ/dpi_k
+        A = np.linalg.inv(J)[:, None] @ pseudo.BASIS[None]  # (nb, 10, 4, 4): J^-1 dJ/dpi_k
         quadratic = G * x if G.ndim == 1 else G @ x
         gradient = quadratic - (weights[:, None] * np.einsum("bkii->bk", A)).reshape(-1)
         if target is None:
@@ -309,7 +313,7 @@ def mirror_step(
 
 def mirror_gain(pi: np.ndarray, weights: np.ndarray, G: np.ndarray) -> np.ndarray:
     """H(pi)^-1 (10 nb, 10 nb), the gain of the mirror step of :func:`mirror_step`'s psi."""
-    A = np.linalg.inv(_pseudo_inertia(pi))[:, None] @ _BASIS[None]
+    A = np.linalg.inv(_pseudo_inertia(pi))[:, None] @ pseudo.BASIS[None]
     if G.ndim == 2:
         return np.linalg.inv(_hessian(A, weights, G))
     nb = len(weights)
@@ -355,7 +359,7 @@ def _hessian(A: np.ndarray, weights: np.ndarray, G: np.ndarray) -> np.ndarray:
 
 def _pseudo_inertia(pi: np.ndarray) -> np.ndarray:
     """J(pi) (nb, 4, 4) of pi (nb, 10): J is linear, J(pi) = sum_k pi_k dJ/dpi_k."""
-    return np.tensordot(pi, _BASIS, axes=(1, 0))
+    return np.tensordot(pi, pseudo.BASIS, axes=(1, 0))
 
 
 def _positive_definite(J: np.ndarray) -> np.ndarray:

@@ -53,6 +53,10 @@ def parameters(J: np.ndarray) -> np.ndarray:
     return np.concatenate((J[..., 3:, 3], J[..., :3, 3], inertia[..., _ROWS, _COLS]), axis=-1)
 
 
+#: dJ / d pi_k, the pseudo-inertia of each unit parameter vector, (10, 4, 4) (J is linear).
+BASIS = pseudo_inertia(np.eye(10))
+
+
 def dual(u: np.ndarray) -> np.ndarray:
     """The symmetric U (..., 4, 4) with tr(U J(d pi)) = u' d pi for every d pi.
 

@@ -36,7 +36,7 @@ import numpy as np
 import scipy.linalg
 
 from ..errors import SimulationError
-from ..laws.pseudo_inertia import parameters, pseudo_inertia
+from ..laws.pseudo_inertia import BASIS, parameters, pseudo_inertia
 
 #: Each link's smallest eigenvalue of D J D (D from its scales) stays above this.
 MARGIN = 1e-6
@@ -47,9 +47,6 @@ MU_FACTOR, GAP, GAP_ACCEPTED = 10.0, 1e-12, 1e-8
 #: A barrier weight's point is centred once the Newton decrement is below this times mu
 #: (the barrier objective's, divided by mu: self-concordant, within 1e-2 of its minimum).
 CENTRED = 1e-2
-
-#: E_i = J(e_i) (10, 4, 4): the pseudo-inertia of each unit parameter vector.
-_BASIS = pseudo_inertia(np.eye(10))
 
 
 @dataclass
@@ -74,7 +71,7 @@ class LinkInertia:
         """The link at ``placement`` (4, 4), the homogeneous transform from its frame to its
         body's, with URDF parameters ``nominal`` (10,).
         """
-        moved = placement @ _BASIS @ placement.T
+        moved = placement @ BASIS @ placement.T
         return cls(name, body, parameters(moved).T, np.asarray(nominal, dtype=float))
 
     def scales(self, mass_floor: float, radius_floor: float) -> np.ndarray:
@@ -212,7 +209,7 @@ def solve(problem: Problem, x_start: np.ndarray, max_newton: int = 2000) -> Solu
     b_data = (G * s).T @ g
     margins = np.array([MARGIN * _scale_matrix(scale) for scale in problem.prior_scales])
     margins = margins.reshape(n_links, 4, 4)
-    bases = [_BASIS * scale[:, None, None] for scale in problem.prior_scales]  # dJ / dw
+    bases = [BASIS * scale[:, None, None] for scale in problem.prior_scales]  # dJ / dw
     bounded = np.flatnonzero(problem.x_bounded) + 10 * n_links
     z0 = np.concatenate(
         [

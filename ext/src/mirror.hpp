@@ -1,0 +1,103 @@
+// One part of a law of the barrier family (pinadapt.laws.barrier.BarrierLaw and the two
+// parts of pinadapt.laws.barrier_natural.BarrierNaturalLaw), compiled: the exact mirror step
+// of its bodies (pinadapt.laws.barrier.mirror_step, damped Newton on psi(x) = x' G x / 2 -
+// sum_b w_b log det J_b(x)) and the projected gradient step of its other entries. The Python
+// functions are the reference; see their docstrings for the equations.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <Eigen/LU>
+#include <Eigen/StdVector>
+
+namespace pinadapt {
+
+class MirrorPart {
+ public:
+  using Vector = Eigen::VectorXd;
+  using Matrix = Eigen::MatrixXd;
+
+  // initial (n,): the part's estimate after its reset; gain (n,): its diagonal Gamma (SI);
+  // lower (n,): -inf, or 0 where the gradient step is projected; bodies_start: where its
+  // 10 nb body parameters start in it (nb = weights.size()); weights (nb,) > 0; G: the
+  // quadratic's matrix (10 nb, 10 nb), or (10 nb, 1) for a diagonal one; basis (10, 16):
+  // dJ/dpi_k, each 4 x 4 row-major; label: "barrier law" (errors name it). Throws InputError.
+  MirrorPart(const Vector& initial, const Vector& gain, const Vector& lower,
+             Eigen::Index bodies_start, const Vector& weights, const Matrix& G,
+             const Matrix& basis, std::string label);
+
+  Eigen::Index size() const { return x_.size(); }
+  const Vector& estimate() const { return x_; }
+  const Vector& next() const { return next_; }
+  void reset() { x_ = initial_; }
+  void set(const Eigen::Ref<const Vector>& x) { x_ = x; }
+  // The estimate after a period of input u (n,) into next(); throws SimulationError (at
+  // ``time``) when the step is not finite.
+  void trial(const Eigen::Ref<const Vector>& u, double dt, double time);
+  void accept() { x_.swap(next_); }
+
+ private:
+  using Matrix4 = Eigen::Matrix4d;
+  using Block = Eigen::Matrix<double, 10, 10>;
+  using Matrix4s = std::vector<Matrix4, Eigen::aligned_allocator<Matrix4>>;
+  using Blocks = std::vector<Block, Eigen::aligned_allocator<Block>>;
+
+  // J_b of the body parameters p (10 nb,) into J.
+  void pseudo_inertia(const Vector& p, Matrix4s& J) const;
+  // Whether every J_b is positive definite beyond rounding (smallest eigenvalue above
+  // 1e-12 times the largest, as pinadapt.laws.barrier._positive_definite); their inverses
+  // into inverse.
+  bool positive_definite(const Matrix4s& J, Matrix4s& inverse) const;
+  // The barrier's gradient w_b tr(J_b^-1 dJ/dpi_k) into gradient_ and its Hessian blocks
+  // w_b tr(J_b^-1 dJ/dpi_k J_b^-1 dJ/dpi_l) into blocks_, from J_inverse_.
+  void barrier_terms();
+  // The Newton step H^-1 residual into step_ (H = G + the barrier's blocks_).
+  void newton_step();
+  // The same for a G that is not diagonal: the entries that G does not couple (its row is
+  // diagonal) are eliminated body by body, then a Cholesky of the Schur complement on the
+  // coupled ones (H is SPD, so this is H's Cholesky in that order); false if one fails.
+  bool coupled_step();
+  void mirror(double time);  // x_ bodies, drive_ -> next_ bodies
+
+  Vector initial_, x_, next_, gain_, lower_, weights_;
+  Eigen::Index start_, bodies_, m_;
+  bool diagonal_;
+  Vector G_diagonal_;
+  Matrix G_;
+  Matrix4s basis_;  // (10): dJ / dpi_k
+  // tr(J^-1 dJ/dpi_k) = sum of value J^-1(a) over trace_terms_[k]; the Hessian's (k, l)
+  // (l <= k) = sum of value J^-1(a) J^-1(b) over the terms from pair_start_[p] to the next
+  // one (p = k (k + 1) / 2 + l); a, b: entries of J^-1 in column-major order.
+  struct Term {
+    int a, b;
+    double value;
+  };
+  std::vector<std::vector<Term>> trace_terms_;
+  std::vector<Term> pair_terms_;
+  std::vector<size_t> pair_start_;  // (56)
+  std::string label_;
+  double floor_;
+  // Work buffers.
+  Vector point_, drive_, gradient_, target_, residual_, step_, following_;
+  Matrix4s J_, J_inverse_, J_following_, J_following_inverse_;
+  Blocks blocks_;
+  Matrix H_;  // the whole H, for the fallback
+  // coupled_step: per body its uncoupled and coupled entries (0..9) and where its coupled
+  // ones start in the Schur complement S (the coupled entries in theta's order).
+  struct Body {
+    std::vector<Eigen::Index> uncoupled, coupled;
+    Eigen::Index offset = 0;
+    Matrix H_uu, W;  // H_uu = L L'; W = L^-1 H_uc
+    Vector y;        // L^-1 r_u
+    Eigen::LLT<Matrix> llt;
+  };
+  std::vector<Body> body_;
+  Matrix G_coupled_, S_;
+  Vector r_coupled_;
+  Eigen::LLT<Matrix> llt_;  // of S
+};
+
+}  // namespace pinadapt

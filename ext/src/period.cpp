@@ -433,7 +433,9 @@ void Period::trial(const Vector& u, double dt, Vector& theta_out, bool frozen,
         }
         break;
       }
-      case Segment::Mirror:  // never under a projection (pinadapt.compiled checks)
+      case Segment::Mirror:
+        // Never under a projection (ProjectionLaw refuses a coupled law): with a projection
+        // elsewhere, its step is the first trial's.
         if (frozen) {
           out = theta;
           break;
@@ -507,7 +509,8 @@ void Period::update(double dt) {
       theta_[k] = frozen ? theta_frozen_[k] : theta_next_[k];
       if (s.kind == Segment::Exponential) s.z[i] = frozen ? s.z_frozen[i] : s.z_next[i];
     }
-  }  accept_mirrors();
+  }
+  accept_mirrors();
 }
 
 void Period::check(const Eigen::Ref<const Vector>& x, Eigen::Index size,

@@ -76,14 +76,14 @@ class Period {
   // scale c (n,), z_per_u = -g / (2c) (n,), half_limit: the largest exp(z) allowed.
   void add_exponential(Eigen::Index start, const Vector& scale, const Vector& z_per_u,
                        double half_limit);
-  // The modifiers, outermost first (LeakLaw, DeadZoneLaw, ProjectionLaw); a projection's
-  // laws inside it are elementwise and hold no other projection (pinadapt.compiled checks).
   // A law of the barrier family on [start, start + size): add_mirror, then each of its parts
   // (MirrorPart's arguments; BarrierLaw has one, BarrierNaturalLaw two).
   void add_mirror(Eigen::Index start, Eigen::Index size);
   void add_mirror_part(const Vector& initial, const Vector& gain, const Vector& lower,
                        Eigen::Index bodies_start, const Vector& weights, const Matrix& G,
                        const Matrix& basis, const std::string& label);
+  // The modifiers, outermost first (LeakLaw, DeadZoneLaw, ProjectionLaw); a projection's
+  // laws inside it are elementwise and hold no other projection (pinadapt.compiled checks).
   void add_leak(Eigen::Index start, double rate, const Matrix& inverse_gain,
                 const Vector& prior);
   void add_dead_zone(Eigen::Index start, Eigen::Index size, double width);

@@ -38,12 +38,13 @@ class SlotineLiLaw(EstimationLaw):
         LawOption("units", "own", "", "'own': gains in each parameter's unit; 'si': absolute"),
     )
 
+    _diagonal: np.ndarray | None  # Gamma's diagonal, or None for a full _gain; set at reset
+
     def __init__(self, gamma=1.0, units: str = "own"):
         self.gamma = gamma
         if np.ndim(gamma) == 0:
             positive_scalar(gamma, "Gamma")
         self.units = check_units(units)
-        self._diagonal: np.ndarray | None = None  # set at reset, as the full gain _gain
 
     def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
         """Start from ``initial`` (n,); Gamma is checked against n here."""
@@ -70,7 +71,7 @@ class SlotineLiLaw(EstimationLaw):
                 "Gamma"
             )
         self._diagonal = diagonal
-        self._dt = math.nan  # the dt of update's Gamma dt (_gain_dt): none yet
+        self._dt = math.nan  # pragma: no mutate (no dt equals it, nor None: none yet)
         self._publish(estimate)
 
     def update(self, u: np.ndarray, dt: float) -> None:

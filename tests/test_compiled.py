@@ -353,6 +353,19 @@ def test_a_torque_leaving_double_precision_is_diagnosed_alike(two_link, options,
     assert named in messages[0] and "joint 'joint1'" in messages[0]
 
 
+@pytest.mark.parametrize("options, state, named", BEYOND_DOUBLE)
+def test_an_unchecked_step_beyond_double_precision_is_diagnosed_alike(
+    two_link, options, state, named
+):
+    """The same through step_unchecked, whose compiled call has its own diagnosis."""
+    messages = [
+        stop_message(two_link, options, state, compiled_period=flag, unchecked=True)
+        for flag in (False, True)
+    ]
+    assert messages[0] == messages[1]
+    assert named in messages[0]
+
+
 def _stop_messages(two_link, options, state, match=None) -> list[str]:
     """The SimulationError message (matching ``match``) of one step of the Python and of
     the compiled period (see :func:`stop_message`)."""

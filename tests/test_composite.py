@@ -374,3 +374,21 @@ def test_the_prediction_filter_uses_the_controller_s_smooth_sign(two_link):
     smooth, exact = columns
     assert np.diag(exact).min() > 0
     np.testing.assert_allclose(smooth, np.tanh(0.2) * exact, rtol=1e-12, atol=0)
+
+
+def test_a_reset_composite_controller_goes_on_as_a_fresh_one(rng):
+    """After a run and reset(), the prediction filter and the torque of the period that
+    just ended start from zero again: the next periods are a fresh controller's."""
+    robot = pinadapt.load_robot("two_link")
+    used = pinadapt.AdaptiveController(robot, "composite", K=10.0, Lambda=3.0)
+    fresh = pinadapt.AdaptiveController(robot, "composite", K=10.0, Lambda=3.0)
+    states = [random_state(robot, rng) for _ in range(40)]
+
+    def run(ctrl, part):
+        return np.array(
+            [ctrl.step(q, dq, q + 0.1, dq_r, ddq_r, 1e-3) for q, dq, dq_r, ddq_r in part]
+        )
+
+    run(used, states[:20])
+    used.reset()
+    np.testing.assert_array_equal(run(used, states[20:]), run(fresh, states[20:]))

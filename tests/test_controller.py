@@ -617,3 +617,16 @@ def test_an_estimate_leaving_double_precision_stops_the_python_period_by_name(tw
         large[-1] = np.inf
         with pytest.raises(pinadapt.SimulationError, match=r"estimate of 'joint2\.Fc' left"):
             ctrl._check_estimate(large, 1e-3)
+
+
+def test_a_friction_law_that_needs_a_scaling_gets_one(two_link):
+    """Slotine-Li alone starts without a scaling (SI gains); with the barrier law on the
+    friction, which needs one, the controller designs it."""
+    alone = AdaptiveController(two_link, "slotine-li", compiled=False)
+    assert alone.scaling is None
+    both = AdaptiveController(two_link, "slotine-li", friction_law="barrier", compiled=False)
+    assert both.scaling is not None and both.scaling.layout is not None
+    unadapted = AdaptiveController(
+        two_link, "slotine-li", friction_law="barrier", adapt_friction=False, compiled=False
+    )
+    assert unadapted.scaling is None

@@ -153,6 +153,28 @@ def test_a_torque_limit_clips_and_does_not_wind_up(ur5):
     for bad in (0.0, -1.0, "max"):
         with pytest.raises(pinadapt.InputError, match="torque_limit"):
             AdaptiveController(ur5, "slotine-li", torque_limit=bad)
+    with pytest.raises(
+        pinadapt.InputError, match=r"^torque_limit must have shape \(6,\), got \(3,\)$"
+    ):
+        AdaptiveController(ur5, "slotine-li", torque_limit=[1.0, 2.0, 3.0])
+
+
+def test_the_urdf_torque_limit_takes_a_zero_effort_as_unlimited(two_link):
+    """A URDF effort of 0 (no limit given) is no limit; a small one (0.5 N m) is kept."""
+    model = two_link.model.copy()
+    model.effortLimit[:] = [0.5, 0.0]
+    robot = pinadapt.Robot("two_link", model, two_link.files, two_link.q0)
+    ctrl = AdaptiveController(robot, "slotine-li", torque_limit="urdf")
+    np.testing.assert_array_equal(ctrl._limit, [0.5, np.inf])
+    tau = ctrl.step(
+        robot.q0,
+        np.zeros(2),
+        robot.integrate(robot.q0, np.full(2, 0.5)),
+        np.zeros(2),
+        np.zeros(2),
+        1e-3,
+    )
+    assert abs(tau[0]) == 0.5 and abs(tau[1]) > 0.5  # clipped, and not
 
 
 @pytest.mark.parametrize("policy", ["hold", "damp", "raise"])

@@ -30,16 +30,19 @@ MADE_NAN = [
 ]
 
 
-def stop_message(two_link, options, state, match=None, compiled_period=False) -> str:
-    """The SimulationError message (matching ``match``) of one step of the exponential
-    law's controller from the home pose, with the inputs ``state`` overrides."""
+def stop_message(
+    two_link, options, state, match=None, compiled_period=False, unchecked=False
+) -> str:
+    """The SimulationError message (matching ``match``) of one step (``step_unchecked``
+    when ``unchecked``) of the exponential law's controller from the home pose, with the
+    inputs ``state`` overrides."""
     options = {"K": 105.0, "Lambda": 110.0, **options}
     controller = AdaptiveController(two_link, "exponential", compiled=compiled_period, **options)
     inputs = dict(q=two_link.q0, dq=np.zeros(2), q_des=two_link.q0 + 0.1)
     inputs.update(dq_des=np.zeros(2), ddq_des=np.zeros(2))
     inputs.update({k: np.array(v) for k, v in state.items()})
     with pytest.raises(pinadapt.SimulationError, match=match) as info:
-        controller.step(**inputs, dt=1e-3)
+        (controller.step_unchecked if unchecked else controller.step)(**inputs, dt=1e-3)
     return str(info.value)
 
 

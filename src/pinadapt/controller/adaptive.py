@@ -49,7 +49,7 @@ from ..model.base_parameters import BaseParameters
 from ..model.filtered import FilteredRegressor
 from ..model.regressor import Regressor, SlotineLiRegressor
 from ..model.robot import Robot
-from ..validation import gain_matrix, positive_scalar, vector
+from ..validation import gain_matrix, per_joint, positive_scalar, vector
 from . import state
 from .design import Designer, robot_motion
 from .diagnostics import checked_inputs, plain, why_not_finite
@@ -297,7 +297,7 @@ class AdaptiveController:
             self._period.reset()
         if self.prediction is not None:
             self.prediction.reset()
-            self._torque = np.zeros(self.robot.nv)
+            self._torque = np.zeros(self.robot.nv)  # pragma: no mutate (first sample: unread)
 
     def reset_estimate(self) -> None:
         """Back to the initial estimates (the prior), keeping the time and the filters."""
@@ -590,9 +590,7 @@ def _torque_limit(robot: Robot, limit) -> np.ndarray | None:
             raise InputError(f"torque_limit must be 'urdf' or numbers, got {limit!r}")
         effort = robot.effort_limit
         return np.where(effort > 0, effort, np.inf)
-    values = vector(
-        np.broadcast_to(np.asarray(limit, dtype=float), (robot.nv,)), robot.nv, "torque_limit"
-    )
+    values = per_joint(limit, robot.nv, "torque_limit")
     if not np.all(values > 0):
         raise InputError(f"torque_limit must be > 0, got {values.tolist()}")
     return values

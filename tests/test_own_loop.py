@@ -412,3 +412,34 @@ def test_a_state_without_the_compiled_time_loads_on_the_python_period(ur5):
     copy.__setstate__(state)
     assert not copy.compiled and copy.time == pytest.approx(0.05)
     np.testing.assert_array_equal(run(copy, ur5, 50, 60), run(original, ur5, 50, 60))
+
+
+def test_a_law_that_needs_a_design_keeps_every_option_given(ur5):
+    """barrier-natural designs its scaling on the way in; the controller it returns has the
+    gains, regressor, start, sign width, torque limit, guard and friction choice asked for."""
+    regressor = pinadapt.SlotineLiRegressor(ur5.model, calls=3)
+    prior = 1.1 * ur5.parameters()
+    friction = np.full(2 * ur5.nv, 0.2)
+    guard = MeasurementGuard(dt=1e-3, max_jump=0.05, policy="hold")
+    limit = np.full(ur5.nv, 50.0)
+    ctrl = AdaptiveController(
+        ur5,
+        "barrier-natural",
+        K=7.0,
+        Lambda=2.0,
+        regressor=regressor,
+        initial_parameters=prior,
+        initial_friction=friction,
+        sign_width=0.05,
+        torque_limit=limit,
+        guard=guard,
+        adapt_friction=False,
+    )
+    assert ctrl.scaling is not None
+    np.testing.assert_array_equal(ctrl.K, 7.0 * np.eye(ur5.nv))
+    np.testing.assert_array_equal(ctrl.Lambda, 2.0 * np.eye(ur5.nv))
+    assert ctrl.regressor is regressor and ctrl.guard is guard and ctrl.sign_width == 0.05
+    np.testing.assert_array_equal(ctrl._limit, limit)
+    np.testing.assert_allclose(ctrl.parameter_estimate, prior, rtol=1e-12, atol=1e-15)
+    run(ctrl, ur5, 0, 20)
+    np.testing.assert_array_equal(ctrl.friction_estimate, friction)  # not adapted

@@ -161,7 +161,9 @@ def test_sigterm_stops_a_sweep_and_keeps_its_finished_rows(tmp_path, workers):
     def a_row_is_written():
         return table.exists() and len(table.read_text().splitlines()) >= 2
 
-    command = pinadapt_command() + ["sweep", "--workers", workers, "--seeds", "12",
+    # 2 x 250 runs: about 16 s on two workers, so the sweep cannot end in the 0.5 s between
+    # the first row and the signal (2 x 12 runs took 0.8 s and once finished first)
+    command = pinadapt_command() + ["sweep", "--workers", workers, "--seeds", "250",
                                     "--duration", "2", "--no-progress", "--out", "s"]  # fmt: skip
     result = run(command, tmp_path, 120, interrupt_on=a_row_is_written,
                  interrupt_signal=signal.SIGTERM)  # fmt: skip
@@ -169,6 +171,6 @@ def test_sigterm_stops_a_sweep_and_keeps_its_finished_rows(tmp_path, workers):
     assert result["rc"] == 143, result["stderr"]
     assert len(lines) == 1 and lines[0].startswith("pinadapt: terminated (SIGTERM)"), lines
     rows = table.read_text().splitlines()
-    assert 2 <= len(rows) < 1 + 24  # the header and some of the 2 x 12 runs, every row whole
+    assert 2 <= len(rows) < 1 + 500  # the header and some of the 2 x 250 runs, every row whole
     assert all(row.count(",") == rows[0].count(",") for row in rows)
     assert leftovers(tmp_path) == [] and not (tmp_path / "s" / LOCK_NAME).exists()

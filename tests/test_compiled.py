@@ -661,3 +661,120 @@ def test_modifiers_over_the_barrier_family_and_a_projection_beside_it(ur5, rng):
         estimate = slow.estimator.estimate
         np.testing.assert_allclose(fast.estimator.estimate, estimate, rtol=1e-12, atol=1e-13)
         assert np.abs(estimate - base.estimator.estimate).max() > 1e-6  # the modifier acted
+
+
+#: The composite law: the gradient gain (implicit step), least squares with forgetting, the
+#: prediction term off (the tracking term alone), a tanh sign in the friction columns, a
+#: stack with another friction law, and a leak over it.
+COMPOSITE = [
+    ("composite", {}),
+    ("composite:least_squares=1:forgetting=0.5", {}),
+    ("composite:prediction_gain=0", {}),
+    ("composite:prediction_gain=5:bandwidth=50", {"sign_width": 0.05}),
+    ("composite", {"friction_law": "slotine-li"}),
+    ("leak:base=composite:rate=50", {}),
+]
+
+
+def _moving(robot, rng, periods):
+    """A state that moves as a robot's does, and its desired motion, for ``periods``
+    periods of jittering dt: (q, dq, q_des, dq_des, ddq_des, dt) each.
+    """
+    nv = robot.nv
+    q, dq, _, _ = random_state(robot, rng)
+    q_des = robot.integrate(q, 0.1 * rng.standard_normal(nv))
+    for dt in rng.uniform(0.5e-3, 2e-3, periods):
+        q = robot.integrate(q, dt * dq)
+        dq = dq + 0.05 * rng.standard_normal(nv)
+        yield q, dq, q_des, dq, -dq, dt
+
+
+@pytest.mark.parametrize("law, options", COMPOSITE, ids=[f"{a}-{b}" for a, b in COMPOSITE])
+def test_the_composite_law_and_its_filters_run_compiled_as_in_python(robot, law, options, rng):
+    """40 periods from a moving state: the torques agree to 1e-12 N m (measured: at most
+    6e-14), and so do what the filters and the law hold (W, tau_f, the prediction error
+    tau_f - W theta, P, the estimate) to 1e-12 of their size; the prediction term acts
+    (the estimate parts from the plain gradient law's by far more)."""
+    fast, slow = pair(robot, law, K=10.0, Lambda=3.0, **options)
+    gradient = AdaptiveController(robot, "slotine-li", K=10.0, Lambda=3.0, **options)
+    for state in _moving(robot, rng, 40):
+        np.testing.assert_allclose(fast.step(*state), slow.step(*state), rtol=0, atol=1e-12)
+        gradient.step(*state)
+    for ours, theirs in [
+        (fast.prediction.W, slow.prediction.W),
+        (fast.prediction.torque, slow.prediction.torque),
+        (fast.estimator.estimate, slow.estimator.estimate),
+        (fast.estimator.small_signal_gain(), slow.estimator.small_signal_gain()),
+        *zip(_composite_errors(fast.estimator), _composite_errors(slow.estimator), strict=True),
+    ]:
+        np.testing.assert_allclose(ours, theirs, rtol=0, atol=1e-12 * (1 + np.abs(theirs).max()))
+    assert np.abs(slow.prediction.W).max() > 1.0  # the filters ran
+    apart = np.abs(slow.estimator.estimate - gradient.estimator.estimate).max()
+    assert apart > (1e-6 if "prediction_gain=0" not in law else -1)
+    assert fast.time == slow.time
+
+
+def _composite_errors(law) -> list[np.ndarray]:
+    """The prediction errors of the CompositeLaw parts of ``law``."""
+    if isinstance(law, StackedLaw):
+        return [e for part in law.laws for e in _composite_errors(part)]
+    if hasattr(law, "base"):
+        return _composite_errors(law.base)
+    return [law.prediction_error] if law.name == "composite" else []
+
+
+def test_the_composite_filters_go_on_through_freeze_reset_and_pickle(ur5, rng):
+    """Frozen (the Python period runs the filters) and resumed, its prior put back mid-run
+    (the filters kept), reset (the filters at rest) and pickled, the compiled controller
+    goes on as the Python one through the same sequence: torques to 1e-12 N m, the least-
+    squares P and the filters to 1e-12 of their size."""
+    import pickle
+
+    law = "composite:least_squares=1:forgetting=0.5"
+    fast, slow = pair(ur5, law, K=10.0, Lambda=3.0)
+    motion = _moving(ur5, rng, 120)
+
+    def run(periods):
+        for _ in range(periods):
+            state = next(motion)
+            np.testing.assert_allclose(fast.step(*state), slow.step(*state), rtol=0, atol=1e-12)
+
+    def same_state():
+        for ours, theirs in [
+            (fast.prediction.W, slow.prediction.W),
+            (fast.prediction.torque, slow.prediction.torque),
+            (fast.estimator.gain, slow.estimator.gain),
+        ]:
+            np.testing.assert_allclose(ours, theirs, rtol=0, atol=1e-12 * np.abs(theirs).max())
+
+    run(20)
+    for ctrl in (fast, slow):
+        ctrl.adapting = False
+    run(5)
+    for ctrl in (fast, slow):
+        ctrl.adapting = True
+    run(20)
+    same_state()
+    P = slow.estimator.gain.copy()
+    for ctrl in (fast, slow):
+        ctrl.reset_estimate()
+    np.testing.assert_array_equal(fast.estimator.gain, slow.estimator.gain)
+    assert np.abs(P - slow.estimator.gain).max() > 1e-3 * np.abs(P).max()  # P had moved
+    run(20)
+    fast = pickle.loads(pickle.dumps(fast))
+    assert fast.compiled
+    run(20)
+    same_state()
+    for ctrl in (fast, slow):
+        ctrl.reset()
+    assert not fast.prediction.W.any() and not fast.prediction.torque.any()
+    run(20)
+    same_state()
+    assert fast.time == pytest.approx(slow.time)
+
+
+def test_the_composite_law_under_a_projection_runs_in_python(ur5):
+    """Its P couples the entries, so a projection of it is not compiled (the controller says
+    why) and the Python period runs it."""
+    with pytest.raises(CompiledUnavailableError, match="no compiled form"):
+        AdaptiveController(ur5, "projection:base=composite:bound=1e-4", compiled=True)

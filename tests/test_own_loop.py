@@ -39,10 +39,12 @@ def run(controller, robot, start, stop):
     return np.array([controller.step(*inputs(robot, k), 1e-3) for k in range(start, stop)])
 
 
-# The laws with a compiled form, on both periods; the others (filters, parts) on Python's.
-RESTORED = [(law, c) for law in ("exponential", "slotine-li") for c in COMPILED] + [
-    ("composite", False),
-    ("barrier-natural", False),
+# Laws with each kind of state (the exponential law's integrals, the barrier parts, the
+# composite law's filters), on both periods.
+RESTORED = [
+    (law, c)
+    for law in ("exponential", "slotine-li", "composite", "barrier-natural")
+    for c in COMPILED
 ]
 
 

@@ -70,6 +70,28 @@ Matrix slotine_li(Period& self, const Eigen::Ref<const Vector>& q,
   return self.slotine_li(q, dq, dq_r, ddq_r);
 }
 
+// The filters' state: (W, tau_f, A, B, previous, last torque, alpha's dt, alpha), then the
+// last prediction error tau_f - W theta.
+bp::tuple prediction_state(const Period& self) {
+  return bp::make_tuple(Matrix(self.filtered_regressor()), Vector(self.filtered_torque()),
+                        Matrix(self.previous_A()), Matrix(self.previous_B()),
+                        self.has_previous(), Vector(self.last_torque()), self.alpha_dt(),
+                        self.alpha(), Vector(self.prediction_error()));
+}
+
+bp::list composite_gains(const Period& self) {
+  bp::list gains;
+  for (const Matrix& P : self.composite_gains()) gains.append(P);
+  return gains;
+}
+
+void restore_composite_gains(Period& self, const bp::object& gains) {
+  std::vector<Matrix> list;
+  for (bp::stl_input_iterator<bp::object> it(gains), end; it != end; ++it)
+    list.push_back(bp::extract<Matrix>(*it)());
+  self.restore_composite_gains(list);
+}
+
 std::vector<pinocchio::Model> model_list(const bp::object& models) {
   std::vector<pinocchio::Model> list;
   for (bp::stl_input_iterator<bp::object> it(models), end; it != end; ++it)
@@ -109,7 +131,8 @@ BOOST_PYTHON_MODULE(_period) {
   bp::scope().attr("pinocchio_version") = PINADAPT_PINOCCHIO_VERSION;
   // What pinadapt.compiled expects of this module (pinadapt.compiled.INTERFACE); raised
   // when a binding changes, so that an extension built from older sources is not used.
-  bp::scope().attr("interface") = 3;  // 2: advance returns the sums, the modifiers; 3: mirror
+  // 2: advance returns the sums, the modifiers; 3: mirror; 4: composite
+  bp::scope().attr("interface") = 4;
 
   bp::class_<Period, boost::noncopyable>(
       "Period",
@@ -130,6 +153,10 @@ BOOST_PYTHON_MODULE(_period) {
       .def("add_mirror_part", &Period::add_mirror_part,
            (bp::arg("self"), "initial", "gain", "lower", "bodies_start", "weights", "G", "basis",
             "label"))
+      .def("set_prediction", &Period::set_prediction, (bp::arg("self"), "bandwidth"),
+           "The filtered regressor and torque of the composite laws, a = bandwidth [1/s].")
+      .def("add_composite", &Period::add_composite,
+           (bp::arg("self"), "start", "P", "kappa", "least_squares", "forgetting", "bound"))
       .def("add_leak", &Period::add_leak,
            (bp::arg("self"), "start", "rate", "inverse_gain", "prior"))
       .def("add_dead_zone", &Period::add_dead_zone, (bp::arg("self"), "start", "size", "width"))
@@ -146,6 +173,14 @@ BOOST_PYTHON_MODULE(_period) {
       .def("exponential_state", &Period::exponential_state)
       .def("mirror_state", &Period::mirror_state)
       .def("restore", &Period::restore, (bp::arg("self"), "theta", "z", "mirror", "time"))
+      .def("prediction_state", &prediction_state,
+           "(W, tau_f, A, B, previous, last torque, alpha's dt, alpha) of the filters and "
+           "the last prediction error tau_f - W theta.")
+      .def("set_prediction_state", &Period::set_prediction_state,
+           (bp::arg("self"), "W", "torque", "A", "B", "previous", "last_torque", "alpha_dt",
+            "alpha"))
+      .def("composite_gains", &composite_gains, "The composite laws' P, in theta's order.")
+      .def("restore_composite_gains", &restore_composite_gains, (bp::arg("self"), "gains"))
       .add_property("time", &Period::time);
 
   bp::class_<Rk4Plant, boost::noncopyable>(

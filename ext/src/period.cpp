@@ -15,6 +15,8 @@ namespace {
 
 // 1 / (2 sqrt 2), as in pinadapt.model.regressor.
 const double kTwoCallPlus = 0.5 / std::sqrt(2.0);
+// Step [rad or m] of the central difference along dq, as pinadapt.model.filtered.
+const double kDifferenceStep = 1e-5;
 
 bool is_diagonal(const Matrix& m) {
   Matrix off = m;
@@ -153,6 +155,45 @@ void Period::add_mirror_part(const Vector& initial, const Vector& gain, const Ve
                                       label);
 }
 
+void Period::set_prediction(double bandwidth) {
+  if (!(std::isfinite(bandwidth) && bandwidth > 0))
+    throw InputError{"set_prediction: the bandwidth must be a positive number, got " +
+                     number(bandwidth)};
+  predicts_ = true;
+  bandwidth_ = bandwidth;
+  for (Matrix* m : {&W_, &B_, &B_previous_, &mean_}) m->setZero(nv_, n_);
+  for (Matrix* m : {&A_, &A_previous_}) m->setZero(nv_, p_);
+  for (Matrix* m : {&forward_, &backward_}) m->setZero(nv_, n_inertial_);
+  for (Vector* v : {&tau_f_, &torque_previous_, &prediction_error_, &h_dq_, &dq_copy_})
+    v->setZero(nv_);
+  q_step_.setZero(model_.nq);
+  has_previous_ = false;
+  alpha_dt_ = alpha_ = 0.0;
+}
+
+void Period::add_composite(Eigen::Index start, const Matrix& P, double kappa,
+                           bool least_squares, double forgetting, double bound) {
+  if (!predicts_) throw InputError{"add_composite: set_prediction first"};
+  if (P.rows() != P.cols()) throw InputError{"add_composite: P must be square"};
+  check_slice(start, P.rows(), "add_composite");
+  Segment s;
+  s.kind = Segment::Composite;
+  s.start = start;
+  s.size = P.rows();
+  s.P = s.P_initial = s.P_next = s.transposed = P;
+  s.PWt.setZero(s.size, nv_);
+  s.solved.setZero(nv_, s.size);
+  s.inner.setZero(nv_, nv_);
+  s.lu = Eigen::PartialPivLU<Matrix>(nv_);
+  s.drive.setZero(s.size);
+  s.step.setZero(s.size);
+  s.kappa = kappa;
+  s.least_squares = least_squares;
+  s.forgetting = forgetting;
+  s.bound = bound;
+  segments_.push_back(std::move(s));
+}
+
 void Period::check_slice(Eigen::Index start, Eigen::Index size, const char* name) const {
   if (start < 0 || size < 0 || start + size > n_) {
     std::ostringstream out;
@@ -222,6 +263,13 @@ void Period::reset() {
   for (Segment& s : segments_) {
     if (s.kind == Segment::Exponential) s.z.setZero();
     for (MirrorPart& part : s.parts) part.reset();
+    if (s.kind == Segment::Composite) s.P = s.P_initial;
+  }
+  if (predicts_) {
+    W_.setZero();
+    tau_f_.setZero();
+    torque_previous_.setZero();
+    has_previous_ = false;
   }
   time_ = 0.0;
 }
@@ -262,6 +310,46 @@ Vector Period::exponential_state() const {
   for (const Segment& s : segments_)
     if (s.kind == Segment::Exponential) z.segment(s.start, s.size) = s.z;
   return z;
+}
+
+void Period::set_prediction_state(const Matrix& W, const Vector& torque, const Matrix& A,
+                                  const Matrix& B, bool previous, const Vector& last_torque,
+                                  double alpha_dt, double alpha) {
+  if (!predicts_) throw InputError{"set_prediction_state: the period has no filters"};
+  if (W.rows() != nv_ || W.cols() != n_ || torque.size() != nv_ ||
+      last_torque.size() != nv_ || (previous && (A.rows() != nv_ || A.cols() != p_ ||
+                                                 B.rows() != nv_ || B.cols() != n_)))
+    throw InputError{
+        "set_prediction_state: W and B must be (nv, n), A (nv, p), the torques (nv,)"};
+  W_ = W;
+  tau_f_ = torque;
+  has_previous_ = previous;
+  if (previous) {
+    A_previous_ = A;
+    B_previous_ = B;
+  }
+  torque_previous_ = last_torque;
+  alpha_dt_ = alpha_dt;
+  alpha_ = alpha;
+}
+
+std::vector<Matrix> Period::composite_gains() const {
+  std::vector<Matrix> gains;
+  for (const Segment& s : segments_)
+    if (s.kind == Segment::Composite) gains.push_back(s.P);
+  return gains;
+}
+
+void Period::restore_composite_gains(const std::vector<Matrix>& gains) {
+  size_t next = 0;
+  for (Segment& s : segments_) {
+    if (s.kind != Segment::Composite) continue;
+    if (next >= gains.size() || gains[next].rows() != s.size || gains[next].cols() != s.size)
+      throw InputError{"restore_composite_gains: one (size, size) P per composite law"};
+    s.P = gains[next++];
+  }
+  if (next != gains.size())
+    throw InputError{"restore_composite_gains: one (size, size) P per composite law"};
 }
 
 void Period::free_regressor(const Eigen::Ref<const Vector>& q, Vector& plus, Vector& minus,
@@ -308,6 +396,76 @@ void Period::mass_times_sigma(const Eigen::Ref<const Vector>& q) {
   sigma_free_.noalias() = G_ * sigma_;
   M_sigma_free_.noalias() = data_.M * sigma_free_;
   scratch_.noalias() = G_.transpose() * M_sigma_free_;
+}
+
+void Period::joint_regressor(const Eigen::Ref<const Vector>& q, const Vector& v,
+                             const Vector& a, Eigen::Ref<Matrix> out) {
+  if (!mimic_) {
+    out = pinocchio::computeJointTorqueRegressor(free_, data_, q, v, a);
+    return;
+  }
+  q_free_.noalias() = Q_ * q;
+  q_free_ += c_;
+  plus_free_.noalias() = G_ * v;
+  ddq_free_.noalias() = G_ * a;
+  Y_free_ = pinocchio::computeJointTorqueRegressor(free_, data_, q_free_, plus_free_, ddq_free_);
+  out.noalias() = G_.transpose() * Y_free_;
+}
+
+void Period::filter_terms(const Eigen::Ref<const Vector>& q,
+                          const Eigen::Ref<const Vector>& dq) {
+  // A = Y(q, 0, 0, dq) (M dq + g) and B = Y(q, dq, dq, 0) (C dq + g) - D, D the central
+  // difference of A along dq, then the friction columns [diag(dq), diag(sgn dq)].
+  dq_copy_ = dq;
+  joint_regressor(q, zero_, dq_copy_, A_.leftCols(n_inertial_));
+  if (armature_) A_.rightCols(nv_) = dq_copy_.asDiagonal();
+  B_.setZero();
+  joint_regressor(q, dq_copy_, zero_, B_.leftCols(n_inertial_));
+  const double speed = dq_copy_.cwiseAbs().maxCoeff();
+  if (speed > 0) {
+    const double h = kDifferenceStep / speed;
+    h_dq_ = h * dq_copy_;
+    pinocchio::integrate(model_, q, h_dq_, q_step_);
+    joint_regressor(q_step_, zero_, dq_copy_, forward_);
+    h_dq_ = -h * dq_copy_;
+    pinocchio::integrate(model_, q, h_dq_, q_step_);
+    joint_regressor(q_step_, zero_, dq_copy_, backward_);
+    forward_ -= backward_;
+    forward_ /= 2 * h;
+    B_.leftCols(n_inertial_) -= forward_;
+  }
+  for (Eigen::Index i = 0; i < nv_; ++i) {
+    const double x = dq_copy_[i];
+    B_(i, p_ + i) = x;
+    B_(i, p_ + nv_ + i) = sign_width_ > 0 ? std::tanh(x / sign_width_)
+                                          : static_cast<double>((x > 0) - (x < 0));
+  }
+}
+
+void Period::predict(const Eigen::Ref<const Vector>& q, const Eigen::Ref<const Vector>& dq,
+                     double dt) {
+  // FilteredRegressor.update: the mean over the period of the terms (exact for A's
+  // derivative, trapezoidal for B), filtered as the held torque is.
+  filter_terms(q, dq);
+  if (has_previous_) {
+    if (alpha_dt_ != dt) {
+      alpha_dt_ = dt;
+      alpha_ = std::exp(-bandwidth_ * dt);
+    }
+    mean_ = B_ + B_previous_;
+    mean_ *= 0.5;
+    mean_.leftCols(p_) += (A_ - A_previous_) / dt;
+    W_ *= alpha_;
+    W_ += (1 - alpha_) * mean_;
+    tau_f_ *= alpha_;
+    tau_f_ += (1 - alpha_) * torque_previous_;
+  }
+  A_previous_.swap(A_);
+  B_previous_.swap(B_);
+  has_previous_ = true;
+  prediction_error_ = tau_f_;
+  prediction_error_.noalias() -= W_ * theta_;
+  torque_previous_ = tau_;
 }
 
 const Matrix& Period::slotine_li(const Eigen::Ref<const Vector>& q,
@@ -363,6 +521,7 @@ const Vector& Period::step(const Eigen::Ref<const Vector>& q, const Eigen::Ref<c
     tau_.noalias() += K_ * sigma_;
   if (!tau_.allFinite())
     throw SimulationError{"the torque is not finite (estimates or state too large)", time_};
+  if (predicts_) predict(q, dq, dt);
 
   u_.head(n_inertial_).noalias() = Y_.transpose() * sigma_;
   if (armature_) u_.segment(n_inertial_, nv_) = ddq_r_.cwiseProduct(sigma_);
@@ -433,6 +592,14 @@ void Period::trial(const Vector& u, double dt, Vector& theta_out, bool frozen,
         }
         break;
       }
+      case Segment::Composite:
+        // Never under a projection (pinadapt.compiled does not compile it there): with a
+        // projection elsewhere, its step is the first trial's.
+        if (frozen)
+          out = theta;
+        else
+          composite_trial(s, in, dt, out);
+        break;
       case Segment::Mirror:
         // Never under a projection (ProjectionLaw refuses a coupled law): with a projection
         // elsewhere, its step is the first trial's.
@@ -450,9 +617,50 @@ void Period::trial(const Vector& u, double dt, Vector& theta_out, bool frozen,
   }
 }
 
-void Period::accept_mirrors() {
-  for (Segment& s : segments_)
+void Period::composite_trial(Segment& s, const Eigen::Ref<const Vector>& in, double dt,
+                             Eigen::Ref<Vector> out) {
+  // CompositeLaw.update: with least squares P+ = ((1 - lambda dt) P^-1 + dt kappa W'W)^-1
+  // (Woodbury), theta+ = theta + dt P+ (u + kappa W' e); with Gamma, the backward Euler
+  // step theta+ = theta + dt (Gamma - Gamma W' (I / (dt kappa) + W Gamma W')^-1 W Gamma) (u +
+  // kappa W' e). e = tau_f - W theta over the whole estimate (as StackedLaw.observe).
+  const auto W = W_.middleCols(s.start, s.size);
+  const double kappa = s.kappa;
+  const Matrix* P = &s.P;
+  if (s.least_squares) {
+    const double rate = s.forgetting * std::max(0.0, 1.0 - s.P.trace() / s.bound);
+    s.P_next = s.P;
+    if (rate > 0) s.P_next /= (1.0 - rate * dt);
+    if (kappa > 0) {
+      s.PWt.noalias() = s.P_next * W.transpose();
+      s.inner.noalias() = W * s.PWt;
+      s.inner.diagonal().array() += 1.0 / (dt * kappa);
+      s.lu.compute(s.inner);
+      s.solved = s.lu.solve(s.PWt.transpose());
+      s.P_next.noalias() -= s.PWt * s.solved;
+      s.transposed = s.P_next.transpose();  // P's symmetric part
+      s.P_next += s.transposed;
+      s.P_next *= 0.5;
+    }
+    P = &s.P_next;
+  }
+  s.drive = in;
+  if (kappa > 0) s.drive.noalias() += kappa * (W.transpose() * prediction_error_);
+  s.step.noalias() = *P * s.drive;
+  if (kappa > 0 && !s.least_squares) {
+    s.PWt.noalias() = s.P * W.transpose();
+    s.inner.noalias() = W * s.PWt;
+    s.inner.diagonal().array() += 1.0 / (dt * kappa);
+    s.lu.compute(s.inner);
+    s.step.noalias() -= s.PWt * s.lu.solve(s.PWt.transpose() * s.drive);
+  }
+  out = theta_.segment(s.start, s.size) + dt * s.step;
+}
+
+void Period::accept() {
+  for (Segment& s : segments_) {
     for (MirrorPart& part : s.parts) part.accept();
+    if (s.kind == Segment::Composite && s.least_squares) s.P.swap(s.P_next);
+  }
 }
 
 void Period::update(double dt) {
@@ -464,7 +672,7 @@ void Period::update(double dt) {
     theta_.swap(theta_next_);
     for (Segment& s : segments_)
       if (s.kind == Segment::Exponential) s.z.swap(s.z_next);
-    accept_mirrors();
+    accept();
     return;
   }
   // ProjectionLaw.update over elementwise laws: an entry whose step leaves the box (or
@@ -510,7 +718,7 @@ void Period::update(double dt) {
       if (s.kind == Segment::Exponential) s.z[i] = frozen ? s.z_frozen[i] : s.z_next[i];
     }
   }
-  accept_mirrors();
+  accept();
 }
 
 void Period::check(const Eigen::Ref<const Vector>& x, Eigen::Index size,

@@ -1,5 +1,6 @@
 // One control period of pinadapt's AdaptiveController, compiled: errors, reference signals,
-// the two-call Slotine-Li regressor, the friction columns, the torque and the law update.
+// the two-call Slotine-Li regressor, the friction columns, the torque, the filtered regressor
+// and torque of the composite laws, and the law update.
 // A robot with mimic joints takes its regressor from the model without them (set_mimic):
 // Y = G' Y_free(Q q + c, G dq, G dq_r, G ddq_r), as pinadapt.model.mimic.MimicMap.
 // The Python AdaptiveController.step_unchecked is the reference; see its docstring for the
@@ -10,6 +11,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/LU>
 #include <pinocchio/multibody/data.hpp>
 #include <pinocchio/multibody/model.hpp>
 
@@ -24,7 +26,7 @@ using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::R
 
 // The estimation law on a slice [start, start + size) of theta = [pi_hat; beta_hat].
 struct Segment {
-  enum Kind { Fixed, Gradient, Exponential, Mirror } kind = Fixed;
+  enum Kind { Fixed, Gradient, Exponential, Mirror, Composite } kind = Fixed;
   Eigen::Index start = 0, size = 0;
   // Gradient (Slotine-Li): theta += Gamma u dt, Gamma diagonal or full.
   bool diagonal = true;
@@ -35,6 +37,13 @@ struct Segment {
   double half_limit = 0.0, z_cap = 0.0;
   // Mirror (the barrier family): theta = the sum of the parts' estimates.
   std::vector<MirrorPart> parts;
+  // Composite (pinadapt.laws.composite.CompositeLaw): P (size, size), its value at reset
+  // and after the trial (least squares), kappa, lambda_0 and k_0 of the forgetting.
+  Matrix P, P_initial, P_next, transposed, PWt, inner, solved;
+  Vector drive, step;
+  Eigen::PartialPivLU<Matrix> lu;
+  double kappa = 0.0, forgetting = 0.0, bound = 0.0;
+  bool least_squares = false;
 };
 
 // A robust modification (pinadapt.laws.robust) of the input u on a slice [start, start +
@@ -82,6 +91,14 @@ class Period {
   void add_mirror_part(const Vector& initial, const Vector& gain, const Vector& lower,
                        Eigen::Index bodies_start, const Vector& weights, const Matrix& G,
                        const Matrix& basis, const std::string& label);
+  // The filtered regressor and torque of the composite laws (pinadapt.model.filtered.
+  // FilteredRegressor, with the period's sign width), filters a / (s + a), a = bandwidth
+  // [1/s]; before add_composite.
+  void set_prediction(double bandwidth);
+  // A composite law on [start, start + P.rows()): P its gain after reset (SI), kappa >= 0,
+  // least_squares with lambda_0 = forgetting [1/s] and k_0 = bound (the law's _bound).
+  void add_composite(Eigen::Index start, const Matrix& P, double kappa, bool least_squares,
+                     double forgetting, double bound);
   // The modifiers, outermost first (LeakLaw, DeadZoneLaw, ProjectionLaw); a projection's
   // laws inside it are elementwise and hold no other projection (pinadapt.compiled checks).
   void add_leak(Eigen::Index start, double rate, const Matrix& inverse_gain,
@@ -119,6 +136,24 @@ class Period {
   void restore(const Eigen::Ref<const Vector>& theta, const Eigen::Ref<const Vector>& z,
                const Eigen::Ref<const Vector>& mirror, double time);
   double time() const { return time_; }
+  // The filters' state (FilteredRegressor.W, .torque, ._previous, ._alpha and the torque of
+  // the last period), the last prediction error tau_f - W theta (before the update) and the
+  // composite laws' P, one after another in theta's order; put back with
+  // set_prediction_state and restore_composite_gains.
+  const Matrix& filtered_regressor() const { return W_; }
+  const Vector& filtered_torque() const { return tau_f_; }
+  const Matrix& previous_A() const { return A_previous_; }
+  const Matrix& previous_B() const { return B_previous_; }
+  bool has_previous() const { return has_previous_; }
+  const Vector& last_torque() const { return torque_previous_; }
+  double alpha_dt() const { return alpha_dt_; }
+  double alpha() const { return alpha_; }
+  const Vector& prediction_error() const { return prediction_error_; }
+  void set_prediction_state(const Matrix& W, const Vector& torque, const Matrix& A,
+                            const Matrix& B, bool previous, const Vector& last_torque,
+                            double alpha_dt, double alpha);
+  std::vector<Matrix> composite_gains() const;
+  void restore_composite_gains(const std::vector<Matrix>& gains);
   bool covered() const;  // whether the segments cover theta exactly once
 
  private:
@@ -128,8 +163,20 @@ class Period {
                       const Vector& ddq_r, const Vector& zero, Matrix& Y);
   // M(q) sigma into scratch_ (q_free_ holds Q q + c for a robot with mimic joints).
   void mass_times_sigma(const Eigen::Ref<const Vector>& q);
+  // Yt(q, v, a) (nv, n_inertial) of the robot into out (through the free model with mimic
+  // joints), one Pinocchio call.
+  void joint_regressor(const Eigen::Ref<const Vector>& q, const Vector& v, const Vector& a,
+                       Eigen::Ref<Matrix> out);
+  // FilteredRegressor.terms at (q, dq) into A_ (nv, p) and B_ (nv, n).
+  void filter_terms(const Eigen::Ref<const Vector>& q, const Eigen::Ref<const Vector>& dq);
+  // FilteredRegressor.update with the last period's torque, then the prediction error
+  // tau_f - W theta; this period's torque becomes the last one.
+  void predict(const Eigen::Ref<const Vector>& q, const Eigen::Ref<const Vector>& dq, double dt);
+  // CompositeLaw.update of segment s on input `in` into `out` (its P after it into P_next).
+  void composite_trial(Segment& s, const Eigen::Ref<const Vector>& in, double dt,
+                       Eigen::Ref<Vector> out);
   void update(double dt);
-  void accept_mirrors();  // the mirror parts' trials become their estimates
+  void accept();  // the mirror parts' trials and least-squares P become the state
   // The estimates after a period of input u into theta_out, each exponential segment's state
   // into z_next (frozen: z_frozen); an overflow throws, or with `overflowed` is marked there.
   void trial(const Vector& u, double dt, Vector& theta_out, bool frozen,
@@ -170,6 +217,11 @@ class Period {
   Matrix Q_, G_;
   Vector c_, q_free_, plus_free_, minus_free_, ddq_free_, zero_free_, sigma_free_, M_sigma_free_;
   Matrix Y_free_;  // (nv_free, n_inertial)
+  // The composite laws' filters (set_prediction).
+  bool predicts_ = false, has_previous_ = false;
+  double bandwidth_ = 0.0, alpha_dt_ = 0.0, alpha_ = 0.0;
+  Matrix W_, A_, B_, A_previous_, B_previous_, mean_, forward_, backward_;
+  Vector tau_f_, torque_previous_, prediction_error_, q_step_, h_dq_, dq_copy_;
 };
 
 }  // namespace pinadapt

@@ -3,8 +3,9 @@
 :class:`~pinadapt.controller.AdaptiveController` runs one C++ call per period when the
 extension is installed and loads, the regressor is a
 :class:`~pinadapt.model.regressor.SlotineLiRegressor` and the law is one the extension knows
-(exponential, Slotine-Li, none, barrier, barrier-natural, a stack of them, and the robust
-modifiers leak, dead-zone and projection over them),
+(exponential, Slotine-Li, none, barrier, barrier-natural, composite with its filtered
+regressor and torque, a stack of them, and the robust modifiers leak, dead-zone and
+projection over them),
 robots with mimic joints included
 (the regressor of the model without them, as :mod:`pinadapt.model.mimic`). Otherwise the
 Python period runs; a missing or broken extension is said once per process, with a
@@ -29,12 +30,14 @@ from .errors import CompiledUnavailableWarning
 from .laws import EstimationLaw, ExponentialLaw, FixedLaw, SlotineLiLaw, StackedLaw
 from .laws.barrier import BarrierLaw
 from .laws.barrier_natural import BarrierNaturalLaw
+from .laws.composite import CompositeLaw
 from .laws.exponential import PrintedExponentialLaw
 from .laws.pseudo_inertia import BASIS
 from .laws.robust import DeadZoneLaw, LeakLaw, Modifier, ProjectionLaw
 from .model.regressor import SlotineLiRegressor
 
 if TYPE_CHECKING:
+    from .model.filtered import FilteredRegressor
     from .model.robot import Robot
 
 #: The exponential laws whose update is ExponentialLaw.update (their state is read after reset).
@@ -47,7 +50,7 @@ default: bool | None = {"0": False, "1": True}.get(os.environ.get("PINADAPT_COMP
 
 #: The interface of pinadapt_compiled this pinadapt calls (its ``interface``, raised when
 #: a binding changes).
-INTERFACE = 3
+INTERFACE = 4
 
 _module: ModuleType | None = None
 _reason: str | None = None  # why the extension is not usable, once known
@@ -136,7 +139,7 @@ def _segments(
     ``SlotineLiLaw._diagonal`` or ``_gain``; ``ExponentialLaw._c``, ``_z_per_u``,
     ``_half_limit``; ``LeakLaw._inverse_gain`` and ``_initial``; ``ProjectionLaw.lower``
     and ``upper``; each barrier part's ``_gain``, ``_lower``, ``_layout``, ``_weights`` and
-    ``_inverse_gain``.
+    ``_inverse_gain``; CompositeLaw's ``gain`` and ``_bound``.
     """
     if type(law) is StackedLaw:
         parts: list[tuple[str, int, Any]] = []
@@ -171,6 +174,11 @@ def _segments(
     if type(law) in _EXPONENTIAL:
         assert isinstance(law, ExponentialLaw)
         return [("exponential", start, (law._c, law._z_per_u, law._half_limit))]
+    if type(law) is CompositeLaw:  # never under a projection (its P couples the entries)
+        if projected:
+            return None
+        options = (law.prediction_gain, law.least_squares, law.forgetting, law._bound)
+        return [("composite", start, (law.gain, *options))]
     barriers = _mirror_parts(law)
     if barriers is not None:  # never under a projection: ProjectionLaw refuses a coupled law
         return [("mirror", start, (size, [_mirror_part(part) for part in barriers]))]
@@ -237,11 +245,18 @@ def make_period(controller: Any) -> tuple[Any | None, str | None]:
     mimic = regressor.mimic
     if mimic is not None:
         period.set_mimic(mimic.free, mimic.Q, mimic.c, mimic.G)
+    if any(kind == "composite" for kind, _, _ in segments):
+        prediction = controller.prediction
+        if prediction is None or prediction.regressor is not regressor:
+            return None, "the composite law's filters are not the controller's own"
+        period.set_prediction(prediction.bandwidth)
     for kind, start, data in segments:
         if kind == "fixed":
             period.add_fixed(start, data)
         elif kind == "gradient":
             period.add_gradient(start, data)
+        elif kind == "composite":
+            period.add_composite(start, *data)
         elif kind == "mirror":
             size, parts = data
             period.add_mirror(start, size)
@@ -257,55 +272,98 @@ def make_period(controller: Any) -> tuple[Any | None, str | None]:
 
 def write_back(law: EstimationLaw, period: Any) -> None:
     """Put the compiled period's state (theta, z = -g s / (2c) of exponential elements, the
-    barrier parts' estimates) into the Python law, so that it reads as if it had run every
-    period itself.
+    barrier parts' estimates, the composite laws' P, W and prediction error) into the Python
+    law, so that it reads as if it had run every period itself.
     """
-    _write_back(law, period.estimate(), period.exponential_state(), period.mirror_state(), 0)
+    gains = list(period.composite_gains())
+    observed = period.prediction_state() if gains else None
+    state = _State(period.estimate(), period.exponential_state(), period.mirror_state(), gains)
+    if observed is not None:
+        state.W, state.error = observed[0], observed[-1]
+    _write_back(law, state, slice(0, state.theta.size))
 
 
-def _write_back(
-    law: EstimationLaw, theta: np.ndarray, z: np.ndarray, mirror: np.ndarray, used: int
-) -> int:
-    """:func:`write_back` into ``law``, whose parts' estimates start at ``mirror[used]``;
-    the entries of ``mirror`` used so far, after it.
-    """
+class _State:
+    """The compiled period's state, read once, and how much of its lists the laws used."""
+
+    def __init__(self, theta: np.ndarray, z: np.ndarray, mirror: np.ndarray, gains: list):
+        self.theta, self.z, self.mirror, self.gains = theta, z, mirror, gains
+        self.mirror_used = self.gains_used = 0
+        self.W: np.ndarray | None = None
+        self.error: np.ndarray | None = None
+
+
+def _write_back(law: EstimationLaw, state: _State, part: slice) -> None:
+    """:func:`write_back` into ``law``, which runs on ``part`` of theta."""
     if type(law) is StackedLaw:
-        for sub, part in zip(law.laws, law.slices, strict=True):
-            used = _write_back(sub, theta[part], z[part], mirror, used)
+        for sub, own in zip(law.laws, law.slices, strict=True):
+            _write_back(sub, state, slice(part.start + own.start, part.start + own.stop))
     elif isinstance(law, Modifier):
-        used = _write_back(law.base, theta, z, mirror, used)
+        _write_back(law.base, state, part)
     elif isinstance(law, ExponentialLaw):
-        law._z = np.array(z, dtype=float)
+        law._z = np.array(state.z[part], dtype=float)
+    elif type(law) is CompositeLaw:
+        law.gain = np.array(state.gains[state.gains_used], dtype=float)
+        state.gains_used += 1
+        if state.W is not None and state.error is not None:
+            law._W, law._error = state.W[:, part].copy(), np.array(state.error, dtype=float)
     for barrier in _mirror_parts(law) or ():
-        size = barrier.estimate.size
-        barrier._publish(np.array(mirror[used : used + size], dtype=float))
-        used += size
-    law._publish(np.array(theta, dtype=float))
-    return used
+        size, used = barrier.estimate.size, state.mirror_used
+        barrier._publish(np.array(state.mirror[used : used + size], dtype=float))
+        state.mirror_used += size
+    law._publish(np.array(state.theta[part], dtype=float))
 
 
 def restore(period: Any, law: EstimationLaw, time: float) -> None:
     """Put ``law``'s state and ``time`` [s] into the compiled period: what
-    :func:`write_back` puts into the law, read back out.
+    :func:`write_back` puts into the law, read back out (the filters apart:
+    :func:`restore_prediction`).
     """
     estimate = np.array(law.estimate)
-    z, mirror = np.zeros(estimate.size), list[np.ndarray]()
-    _read_state(law, z, mirror)
+    z, mirror, gains = np.zeros(estimate.size), list[np.ndarray](), list[np.ndarray]()
+    _read_state(law, z, mirror, gains)
     period.restore(estimate, z, np.concatenate([np.zeros(0), *mirror]), time)
+    if gains:
+        period.restore_composite_gains(gains)
 
 
-def _read_state(law: EstimationLaw, z: np.ndarray, mirror: list[np.ndarray]) -> None:
-    """The z (in place, 0 where not exponential) of ``law``'s exponential elements, and its
-    barrier parts' estimates appended to ``mirror``, in the period's order.
+def _read_state(
+    law: EstimationLaw, z: np.ndarray, mirror: list[np.ndarray], gains: list[np.ndarray]
+) -> None:
+    """The z (in place, 0 where not exponential) of ``law``'s exponential elements, its
+    barrier parts' estimates appended to ``mirror`` and its composite laws' P to ``gains``,
+    in the period's order.
     """
     if type(law) is StackedLaw:
         for sub, part in zip(law.laws, law.slices, strict=True):
-            _read_state(sub, z[part], mirror)
+            _read_state(sub, z[part], mirror, gains)
     elif isinstance(law, Modifier):
-        _read_state(law.base, z, mirror)
+        _read_state(law.base, z, mirror, gains)
     elif isinstance(law, ExponentialLaw):
         z[:] = law._z
+    elif type(law) is CompositeLaw:
+        gains.append(np.array(law.gain, dtype=float))
     mirror += [part.estimate for part in _mirror_parts(law) or ()]
+
+
+def write_back_prediction(prediction: FilteredRegressor, period: Any) -> np.ndarray:
+    """Put the compiled filters' state into ``prediction``; the torque of the last period
+    (nv,) [N m], which the next period's filters take.
+    """
+    W, torque, A, B, previous, last_torque, alpha_dt, alpha, _ = period.prediction_state()
+    prediction.W, prediction.torque = W, torque
+    prediction._previous = (A, B) if previous else None
+    prediction._alpha = (alpha_dt, alpha)
+    return last_torque
+
+
+def restore_prediction(period: Any, prediction: FilteredRegressor, torque: np.ndarray) -> None:
+    """Put ``prediction``'s state and the last period's ``torque`` into the compiled filters."""
+    previous = prediction._previous
+    A, B = previous if previous is not None else (np.zeros((0, 0)), np.zeros((0, 0)))
+    period.set_prediction_state(
+        prediction.W, prediction.torque, A, B, previous is not None, torque, *prediction._alpha
+    )
 
 
 def make_rk4(

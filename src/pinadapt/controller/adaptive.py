@@ -32,9 +32,11 @@ from ..compiled import (
     choose,
     make_period,
     restore,
+    restore_prediction,
     unavailable_reason,
     warn_unavailable,
     write_back,
+    write_back_prediction,
 )
 from ..errors import (
     CompiledUnavailableError,
@@ -172,10 +174,9 @@ class AdaptiveController:
         whole = friction_law is None and adapt_friction and self._laws[0].gain_size() == p + 2 * nv
         self._estimator = copy.deepcopy(self._laws[0]) if whole else stack(self._laws, (p, 2 * nv))
         bandwidth = self._estimator.prediction_bandwidth
-        #: The filtered torque and regressor, for laws that learn from the prediction error.
-        self.prediction: FilteredRegressor | None = None
+        self._prediction: FilteredRegressor | None = None
         if bandwidth is not None:
-            self.prediction = FilteredRegressor(
+            self._prediction = FilteredRegressor(
                 robot.model, self.regressor, bandwidth, self.sign_width
             )
         self.friction_names = [f"{j}.Fv" for j in robot.joint_names] + [
@@ -239,6 +240,7 @@ class AdaptiveController:
         if self._period is not None:
             compiled_time = self.time
             self.estimator  # noqa: B018 - brings the Python law up to date
+            self.prediction  # noqa: B018 - and the filters
         skipped = ("_quiet", "_period")
         state = {k: v for k, v in self.__dict__.items() if k not in skipped}
         state["_compiled_time"] = compiled_time
@@ -246,6 +248,8 @@ class AdaptiveController:
 
     def __setstate__(self, state: dict) -> None:
         compiled_time = state.pop("_compiled_time", None)
+        if "prediction" in state:  # saved before the filters could run compiled
+            state["_prediction"] = state.pop("prediction")
         self.__dict__.update(state)
         self._quiet = _quiet_context()
         self._period = None
@@ -261,6 +265,8 @@ class AdaptiveController:
             self._time = compiled_time
             return
         restore(period, running, compiled_time)
+        if self._prediction is not None:
+            restore_prediction(period, self._prediction, self._torque)
         self._period = period
 
     @property
@@ -276,6 +282,15 @@ class AdaptiveController:
     def _compiled_runs(self) -> bool:
         """Whether this period runs compiled (not while frozen)."""
         return self._period is not None and self._adapting
+
+    @property
+    def prediction(self) -> FilteredRegressor | None:
+        """The filtered torque and regressor, for laws that learn from the prediction error
+        (None for the others); with the compiled period, brought up to date when read.
+        """
+        if self._prediction is not None and self._compiled_runs():
+            self._torque = write_back_prediction(self._prediction, self._period)
+        return self._prediction
 
     @property
     def estimator(self) -> EstimationLaw:
@@ -295,8 +310,8 @@ class AdaptiveController:
         self._last_q = None
         if self._period is not None:
             self._period.reset()
-        if self.prediction is not None:
-            self.prediction.reset()
+        if self._prediction is not None:
+            self._prediction.reset()
             self._torque = np.zeros(self.robot.nv)  # pragma: no mutate (first sample: unread)
 
     def reset_estimate(self) -> None:
@@ -323,8 +338,11 @@ class AdaptiveController:
             if not value:  # the Python period runs while frozen: bring it up to date
                 self._time = self._period.time
                 self.estimator  # noqa: B018 - writes the compiled state back
+                self.prediction  # noqa: B018 - and the filters'
             else:
                 restore(self._period, self._estimator, self._time)
+                if self._prediction is not None:
+                    restore_prediction(self._period, self._prediction, self._torque)
         self._adapting = value
 
     def save(self, path) -> Path:
@@ -535,8 +553,8 @@ class AdaptiveController:
             if clipped.any():
                 np.clip(tau, -self._limit, self._limit, out=tau)
                 sigma = np.where(clipped, 0.0, sigma)
-        if self.prediction is not None:  # the torque of the period that just ended
-            filtered = self.prediction.update(q, dq, self._torque, dt)
+        if self._prediction is not None:  # the torque of the period that just ended
+            filtered = self._prediction.update(q, dq, self._torque, dt)
             if self._adapting:
                 estimator.observe(*filtered)
             self._torque = tau

@@ -459,7 +459,8 @@ def test_fixed_laws_share_and_hold_a_float_copy():
     law.reset(initial)
     initial[0] = 7
     assert law.estimate.dtype == float and law.estimate.tolist() == [1.0, 2.0]
-    np.testing.assert_array_equal(law.small_signal_gain(), [0.0, 0.0])
+    gain = law.small_signal_gain()  # (n,): a diagonal of zeros
+    assert gain.shape == (2,) and gain.dtype == np.float64 and not gain.any()
 
 
 def test_per_parameter_gives_floats_and_a_scaling_part_slices_every_field():
@@ -648,3 +649,85 @@ def test_slotine_li_works_in_floats_and_refuses_inf_times_zero_without_warnings(
     gamma = np.array([[2e300, 1e300], [1e300, 2e300]])
     with pytest.raises(InputError, match="leaves double precision"):
         SlotineLiLaw(gamma).reset(np.zeros(2), AdaptationScaling(np.array([1e10, 0.0]), 1.0))
+
+
+def test_a_stack_says_what_its_laws_need_and_promise():
+    """finite_estimates holds when every law promises it; needs_scaling and
+    uses_unidentifiable when one law does."""
+    promising = StackedLaw([ExponentialLaw(), FixedLaw()], [2, 2])
+    promising.reset(np.ones(4))
+    assert promising.finite_estimates is True
+    unbounded = StackedLaw([ExponentialLaw(), SlotineLiLaw()], [2, 2])
+    unbounded.reset(np.ones(4))
+    assert unbounded.finite_estimates is False
+    assert StackedLaw([make_law("barrier"), SlotineLiLaw()], [10, 2]).needs_scaling() is True
+    assert StackedLaw([SlotineLiLaw(), FixedLaw()], [1, 1]).needs_scaling() is False
+    assert StackedLaw([SlotineLiLaw(), make_law("barrier")], [2, 10]).uses_unidentifiable()
+    assert not StackedLaw([SlotineLiLaw(), FixedLaw()], [1, 1]).uses_unidentifiable()
+
+
+def test_a_stack_places_a_full_gain_matrix_as_its_block(rng):
+    """A law whose gain is a full (n, n) matrix keeps it as its block (not its diagonal)."""
+    A = rng.standard_normal((3, 3))
+    full = A @ A.T + np.eye(3)
+    law = StackedLaw([SlotineLiLaw(full, units="si"), SlotineLiLaw(2.0, units="si")], [3, 2])
+    law.reset(np.zeros(5))
+    expected = np.zeros((5, 5))
+    expected[:3, :3], expected[3:, 3:] = full, 2.0 * np.eye(2)
+    np.testing.assert_allclose(law.small_signal_gain(), expected, rtol=1e-15)
+
+
+def test_a_stack_tells_each_law_sigma():
+    """A dead zone in the stack scales its input by max(0, 1 - width / rms(sigma)): the sigma
+    the stack was told."""
+    law = StackedLaw([make_law("dead-zone", width=0.5), SlotineLiLaw(1.0, units="si")], [2, 2])
+    law.reset(np.zeros(4))
+    law.observe_sigma(np.array([2.0, 0.0]))  # rms sqrt(2): the dead zone passes 1 - 0.5/sqrt 2
+    law.update(np.ones(4), 0.1)
+    share = 1 - 0.5 / np.sqrt(2.0)
+    np.testing.assert_allclose(law.estimate[2:], [0.1, 0.1])
+    np.testing.assert_allclose(law.estimate[:2] / law.laws[0].base.small_signal_gain(), 0.1 * share)
+
+
+def test_a_layout_part_counts_each_kind_other_entries_first():
+    from pinadapt.laws.law import ParameterLayout
+
+    layout = ParameterLayout(bodies=2, armature=3, friction=4, other=5)
+    assert layout.size == 32
+    assert layout.part(slice(0, 25)) == ParameterLayout(2, 0, 0, 5)
+    assert layout.part(slice(2, 15)) == ParameterLayout(1, 0, 0, 3)
+    assert layout.part(slice(25, 32)) == ParameterLayout(0, 3, 4, 0)
+    with pytest.raises(ValueError, match="cuts an inertial body in two"):
+        layout.part(slice(0, 10))
+
+
+def test_a_scaling_part_keeps_the_directions_that_move_only_its_entries():
+    directions = np.array([[1.0, 1.0, 0.0], [0.0, 0.0, 2.0], [0.0, 1.0, 0.0], [0.0, 0.0, 3.0]])
+    scaling = AdaptationScaling(np.ones(4), unidentifiable=directions)
+    np.testing.assert_array_equal(scaling.part(slice(0, 2)).unidentifiable, [[1.0], [0.0]])
+    np.testing.assert_array_equal(
+        scaling.part(slice(0, 3)).unidentifiable, [[1, 1], [0, 0], [0, 1]]
+    )
+    assert scaling.part(slice(2, 4)).unidentifiable.shape == (2, 0)
+
+
+def test_what_a_law_cannot_do_is_said_with_its_name():
+    from pinadapt.laws.law import EstimationLaw, checked_layout
+
+    class Probe(EstimationLaw):
+        name = "probe"
+
+        def reset(self, initial, scaling=None):
+            self._publish(np.array(initial, dtype=float))
+
+        def update(self, u, dt):
+            pass
+
+    with pytest.raises(NotImplementedError, match="^Probe has no small-signal gain$"):
+        Probe().small_signal_gain()
+    with pytest.raises(NotImplementedError, match="^SlotineLiLaw has no parts to design$"):
+        SlotineLiLaw().designed([1.0])
+    with pytest.raises(InputError, match=r"the barrier law needs the parameter layout .*: give "
+                       r"the controller a scaling \(pinadapt.design\(robot, law, motion\) "
+                       r"designs one\)$"):  # fmt: skip
+        checked_layout("barrier", np.zeros(10), None)

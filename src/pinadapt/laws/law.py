@@ -11,6 +11,7 @@ the command line, ``pinadapt laws`` and :func:`pinadapt.laws.make_law` read it f
 
 from __future__ import annotations
 
+import itertools
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -62,8 +63,7 @@ class ParameterLayout:
         """The layout of theta[piece], for a slice that does not cut a body in two."""
         edges = np.cumsum([0, self.other, 10 * self.bodies, self.armature, self.friction])
         start, stop, _ = piece.indices(self.size)
-        pairs = zip(edges[:-1], edges[1:], strict=True)
-        counts = [max(0, min(stop, b) - max(start, a)) for a, b in pairs]
+        counts = [max(0, min(stop, b) - max(start, a)) for a, b in itertools.pairwise(edges)]
         if counts[1] % 10:
             raise ValueError(f"slice {piece} cuts an inertial body in two")
         return ParameterLayout(counts[1] // 10, counts[2], counts[3], counts[0])
@@ -128,9 +128,9 @@ class AdaptationScaling:
         weights = None if self.weights is None else self.weights[piece]
         basis = self.unidentifiable
         if basis is not None:
-            outside = np.ones(basis.shape[0], dtype=bool)
-            outside[piece] = False
-            basis = basis[piece][:, ~np.any(basis[outside], axis=0)]
+            inside = np.zeros(basis.shape[0], dtype=bool)
+            inside[piece] = True
+            basis = basis[piece][:, ~np.any(basis[~inside], axis=0)]
         return AdaptationScaling(
             self.scales[piece], self.reference, extents, layout, weights, basis
         )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import itertools
 from collections.abc import Sequence
 
 import numpy as np
@@ -25,7 +26,7 @@ class StackedLaw(EstimationLaw):
             raise InputError(f"{len(laws)} laws for {len(sizes)} slices")
         self.laws = list(laws)
         bounds = np.cumsum([0, *sizes])
-        self.slices = [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+        self.slices = [slice(int(a), int(b)) for a, b in itertools.pairwise(bounds)]
         self.name = " + ".join(law.name for law in self.laws)
         bandwidths = {
             law.prediction_bandwidth for law in self.laws if law.prediction_bandwidth is not None
@@ -36,14 +37,19 @@ class StackedLaw(EstimationLaw):
             )
         self.prediction_bandwidth = bandwidths.pop() if bandwidths else None
 
+    @property
+    def _parts(self) -> list[tuple[EstimationLaw, slice]]:
+        """Each law with its slice."""
+        return [(law, self.slices[i]) for i, law in enumerate(self.laws)]
+
     def reset(self, initial: np.ndarray, scaling: AdaptationScaling | None = None) -> None:
         """Reset each law on its slice of ``initial`` (and of ``scaling``)."""
-        initial = np.asarray(initial, dtype=float)
+        initial = np.asarray(initial)  # each law makes its float copy
         if initial.size != self.slices[-1].stop:
             raise InputError(
                 f"initial has {initial.size} entries, the slices {self.slices[-1].stop}"
             )
-        for law, part in zip(self.laws, self.slices, strict=True):
+        for law, part in self._parts:
             law.reset(initial[part], None if scaling is None else scaling.part(part))
         self.finite_estimates = all(law.finite_estimates for law in self.laws)
         self._publish(np.concatenate([law.estimate for law in self.laws]))
@@ -53,19 +59,19 @@ class StackedLaw(EstimationLaw):
         less the other slices' share (at their current estimates).
         """
         rest = torque - regressor @ self._estimate
-        for law, part in zip(self.laws, self.slices, strict=True):
+        for law, part in self._parts:
             if law.prediction_bandwidth is not None:
                 own = regressor[:, part]
                 law.observe(own, rest + own @ self._estimate[part])
 
     def update(self, u: np.ndarray, dt: float) -> None:
         """Update each law on its slice; if one overflows, the others are put back."""
-        states = [dict(vars(law)) for law in self.laws]
-        for law, part in zip(self.laws, self.slices, strict=True):
+        states = [(law, dict(vars(law))) for law in self.laws]
+        for law, part in self._parts:
             try:
                 law.update(u[part], dt)
             except EstimatorOverflowError as err:
-                for other, state in zip(self.laws, states, strict=True):
+                for other, state in states:
                     vars(other).update(state)
                 raise EstimatorOverflowError(
                     part.start + int(err.parameter), err.integral, limit=err.limit, dt=err.dt
@@ -85,7 +91,7 @@ class StackedLaw(EstimationLaw):
         """The laws' gains as one block-diagonal (n, n) matrix."""
         n = self.slices[-1].stop
         gain = np.zeros((n, n))
-        for law, part in zip(self.laws, self.slices, strict=True):
+        for law, part in self._parts:
             own = law.small_signal_gain()
             gain[part, part] = np.diag(own) if own.ndim == 1 else own
         return gain

@@ -71,7 +71,10 @@ def test_a_state_is_refused_for_another_robot_by_name(ur5, tmp_path, two_link):
     with pytest.raises(pinadapt.InputError, match=r"saved for 'ur5' with other joints"):
         AdaptiveController.load(tmp_path / "state.npz", two_link)
     ur10 = pinadapt.load_robot("ur10")
-    with pytest.raises(pinadapt.InputError, match="kinematics"):
+    with pytest.raises(
+        pinadapt.InputError,
+        match=r"other kinematics \(joint placements and axes\) than 'ur10': the digests differ$",
+    ):
         AdaptiveController.load(tmp_path / "state.npz", ur10)
     (tmp_path / "other.npz").write_bytes(b"not a state")
     with pytest.raises(pinadapt.InputError, match="not a pinadapt controller state"):
@@ -221,9 +224,33 @@ def test_the_guard_answers_bad_measurements_and_keeps_the_estimate(ur5, policy):
     tau = controller.step(*inputs(ur5, 52), 1e-3)
     assert np.isfinite(tau).all()
     assert not np.array_equal(controller.parameter_estimate, estimate)
-    for bad in (dict(dt=0.0), dict(dt=1e-3, policy="ignore"), dict(dt=1e-3, max_jump=0.0)):
-        with pytest.raises(pinadapt.InputError):
+    for bad, message in (
+        (dict(dt=0.0), "guard dt must be a positive number, got 0.0"),
+        (dict(dt=1e-3, dt_tolerance=-1), "guard dt_tolerance must be a positive number, got -1"),
+        (
+            dict(dt=1e-3, policy="ignore"),
+            "guard policy must be one of ('hold', 'damp', 'raise'), got 'ignore'",
+        ),  # fmt: skip
+        (dict(dt=1e-3, max_jump=0.0), "guard max_jump must be > 0, got 0.0"),
+    ):
+        with pytest.raises(pinadapt.InputError) as caught:
             MeasurementGuard(**bad)
+        assert str(caught.value) == message
+
+
+def test_the_guard_refuses_beyond_its_bounds_and_accepts_them_exactly():
+    """A period exactly at the tolerance and a jump exactly at max_jump pass; a period that
+    is not a positive number is named as such (not as one too far from dt)."""
+    guard = MeasurementGuard(dt=1.0, dt_tolerance=0.5, max_jump=0.5)
+    q = np.zeros(2)
+    assert guard.problem(q, q, 1.5, None) is None and guard.problem(q, q, 0.5, None) is None
+    assert guard.problem(q, q, 1.5000001, None) == "dt = 1.5 s is more than 50% from 1 s"
+    for dt in (0.0, -1.0, np.inf, np.nan):
+        assert guard.problem(q, q, dt, None) == f"dt = {dt!r} s is not a positive period"
+    assert guard.problem(np.array([0.5, -0.5]), q, 1.0, q) is None
+    jumped = guard.problem(np.array([0.5, -0.50001]), q, 1.0, q)
+    assert jumped == "q jumped by 0.5 (more than 0.5) since the last period"
+    assert guard.problem(np.zeros(0), np.zeros(0), 1.0, np.zeros(0)) is None  # no joint
 
 
 def test_the_guard_judges_a_jump_from_the_last_finite_q_and_warns_once_per_1000():
@@ -445,3 +472,66 @@ def test_a_law_that_needs_a_design_keeps_every_option_given(ur5):
     np.testing.assert_allclose(ctrl.parameter_estimate, prior, rtol=1e-12, atol=1e-15)
     run(ctrl, ur5, 0, 20)
     np.testing.assert_array_equal(ctrl.friction_estimate, friction)  # not adapted
+
+
+def test_a_state_file_says_what_it_holds_and_what_differs(tmp_path, two_link, write_urdf):
+    """Its meta says the law and the time; loading names the difference: a format, the joint
+    count, a joint's name, a joint's type, the kinematics, the parameter layout."""
+    import json
+
+    from pinadapt.controller.state import FORMAT
+
+    controller = AdaptiveController(two_link, "slotine-li", compiled=False)
+    run(controller, two_link, 0, 10)
+    path = controller.save(tmp_path / "state.npz")
+    with np.load(path) as data:
+        meta = json.loads(str(data["meta"]))
+    assert meta["law"] == controller.describe() and meta["time"] == pytest.approx(0.01)
+    text = two_link.files.urdf.read_text()
+    renamed = pinadapt.load_robot(write_urdf(text.replace('"joint2"', '"elbow"'), "renamed.urdf"))
+    sliding = text.replace('<joint name="joint2" type="revolute">',
+                           '<joint name="joint2" type="prismatic">')  # fmt: skip
+    prismatic = pinadapt.load_robot(write_urdf(sliding, "prismatic.urdf"))
+    model = two_link.model.copy()
+    model.armature = np.full(2, 0.01)
+    armed = pinadapt.Robot(two_link.name, model, two_link.files, two_link.q0)
+    other = tmp_path / "other.npz"
+    np.savez(other, meta=np.array(json.dumps({"format": "x"})), state=np.zeros(1, np.uint8))
+    cases = [
+        (other, two_link, f"{other}: format 'x', pinadapt reads {FORMAT!r}"),
+        (path, pinadapt.load_robot("ur5"), "with other joints than 'ur5': 2 saved, 6 here"),
+        (path, renamed, "with other joints than 'renamed': entry 1: 'joint2' saved, 'elbow' here"),
+        (
+            path,
+            prismatic,
+            "with other joint types than 'prismatic': entry 1: 'JointModelRX' "
+            "saved, 'JointModelPX' here",
+        ),  # fmt: skip
+        (path, armed, "saved with another parameter layout than 'two_link''s: 20 saved, 22 here"),
+    ]
+    for saved, robot, message in cases:
+        with pytest.raises(pinadapt.InputError) as caught:
+            AdaptiveController.load(saved, robot)
+        assert str(caught.value).endswith(message), str(caught.value)
+
+
+def test_the_kinematics_digest_sees_every_joint_beyond_rounding(two_link):
+    """The digest covers every joint's placement (the first one's too), to 12 decimals:
+    a move of 1e-9 m is another robot, one of 3e-13 m (a URDF printed with other digits)
+    is not; the joint types are the joints' own, the universe left out."""
+    from pinadapt.controller.state import fingerprint
+
+    names = list(two_link.dynamics_regressor.parameter_names())
+    digest = fingerprint(two_link, names)["kinematics"]
+    assert fingerprint(two_link, names)["joint_types"] == ["JointModelRX", "JointModelRX"]
+
+    def moved(joint, by):
+        model = two_link.model.copy()
+        placement = model.jointPlacements[joint].copy()
+        placement.translation = placement.translation + np.array([by, 0.0, 0.0])
+        model.jointPlacements[joint] = placement
+        robot = pinadapt.Robot(two_link.name, model, two_link.files, two_link.q0)
+        return fingerprint(robot, names)["kinematics"]
+
+    assert moved(1, 1e-9) != digest and moved(2, 1e-9) != digest
+    assert moved(1, 3e-13) == digest and moved(2, 3e-13) == digest

@@ -91,12 +91,6 @@ class TorquePeriod:
         self.__dict__.update(state)
         self.make_buffers()
 
-    def gain_at(self, q: np.ndarray) -> np.ndarray:
-        """K at configuration q (nq,), (nv, nv)."""
-        if self.K_schedule is None:
-            return self.K
-        return self.K_schedule.bandwidth * np.array(mass_matrix(self.robot, self._data, q))
-
     def torque(self, q, dq, q_des, dq_des, ddq_des, estimate) -> np.ndarray:
         """tau = Y(q, dq, dq_r, ddq_r) theta_hat + K sigma (nv,), possibly not finite (call
         inside an errstate); fills the period's buffers (dq_r, ddq_r, sigma, Y).

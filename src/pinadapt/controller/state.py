@@ -35,12 +35,14 @@ def fingerprint(robot: Robot, parameter_names: list[str]) -> dict:
     """
     model = robot.model
     kinematics = hashlib.sha256()
-    for j in range(1, model.njoints):
-        kinematics.update(model.joints[j].shortname().encode())
-        kinematics.update(np.round(model.jointPlacements[j].homogeneous, 12).tobytes())
+    types = [joint.shortname() for joint in model.joints[1:]]  # the universe left out
+    placements = model.jointPlacements[1:]
+    for i, kind in enumerate(types):
+        kinematics.update(kind.encode())
+        kinematics.update(np.round(placements[i].homogeneous, 12).tobytes())
     return {
         "joints": list(robot.joint_names),
-        "joint_types": [model.joints[j].shortname() for j in range(1, model.njoints)],
+        "joint_types": types,
         "parameters": list(parameter_names),
         "kinematics": kinematics.hexdigest(),
     }
@@ -58,7 +60,7 @@ def save(controller: AdaptiveController, path: str | Path) -> Path:
         "law": controller.describe(),
         "time": controller.time,
     }
-    state = pickle.dumps(controller, protocol=pickle.HIGHEST_PROTOCOL)
+    state = pickle.dumps(controller)
     buffer = io.BytesIO()
     np.savez(buffer, meta=np.array(json.dumps(meta)), state=np.frombuffer(state, np.uint8))
     with atomic_file(path) as file:
@@ -76,7 +78,7 @@ def load(path: str | Path, robot: Robot) -> AdaptiveController:
     """
     path = Path(path)
     try:
-        with np.load(path, allow_pickle=False) as data:
+        with np.load(path, allow_pickle=False) as data:  # pragma: no mutate (numpy's default, said)
             meta = json.loads(str(data["meta"]))
             payload = data["state"].tobytes()
     except (OSError, ValueError, KeyError) as err:

@@ -18,7 +18,7 @@ list(APPEND CMAKE_PREFIX_PATH "${CMEEL_PREFIX}")
 find_package(pinocchio REQUIRED)
 find_package(eigenpy REQUIRED)
 
-Python_add_library(_period MODULE WITH_SOABI src/period.cpp src/mirror.cpp src/plant.cpp
+Python_add_library(_period MODULE WITH_SOABI src/period.cpp src/mirror.cpp src/natural.cpp src/plant.cpp
   src/bindings.cpp)
 target_link_libraries(_period PRIVATE pinocchio::pinocchio_default eigenpy::eigenpy)
 target_compile_definitions(_period PRIVATE PINADAPT_PINOCCHIO_VERSION="${pinocchio_VERSION}")

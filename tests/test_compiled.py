@@ -778,3 +778,96 @@ def test_the_composite_law_under_a_projection_runs_in_python(ur5):
     why) and the Python period runs it."""
     with pytest.raises(CompiledUnavailableError, match="no compiled form"):
         AdaptiveController(ur5, "projection:base=composite:bound=1e-4", compiled=True)
+
+
+NATURAL = ["natural", "natural:rate=0", "dead-zone:base=natural:width=0.01"]
+
+
+@pytest.mark.parametrize("law", NATURAL)
+def test_the_natural_law_runs_compiled_as_in_python(robot, law, rng):
+    """20 periods of jittering dt from each of 10 random states: the torques agree to 1e-13
+    of their size (measured: at most 6e-15), the estimates and each body's J = F F' to
+    1e-12 (measured: 1e-13; the two eigensolvers give F in other bases, the same J)."""
+    nv = robot.nv
+    fast, slow = pair(robot, law, K=10.0, Lambda=3.0)
+    for _ in range(10):
+        fast.reset()
+        slow.reset()
+        q, dq, _, _ = random_state(robot, rng)
+        q_des = robot.integrate(q, 0.1 * rng.standard_normal(nv))
+        dq_des, ddq_des = 0.3 * rng.standard_normal((2, nv))
+        for dt in rng.uniform(0.5e-3, 2e-3, 20):
+            state = (q, 0.3 * dq, q_des, dq_des, ddq_des, dt)
+            expected = slow.step(*state)
+            np.testing.assert_allclose(
+                fast.step(*state), expected, rtol=0, atol=1e-13 * (1 + np.abs(expected).max())
+            )
+    ours, theirs = _natural(fast.estimator), _natural(slow.estimator)
+    np.testing.assert_allclose(ours.estimate, theirs.estimate, rtol=1e-12, atol=1e-13)
+    np.testing.assert_allclose(_J(ours), _J(theirs), rtol=1e-12, atol=1e-13)
+    assert np.abs(theirs.estimate - theirs._initial).max() > 1e-3  # the estimate moved
+    assert fast.time == slow.time
+
+
+def _natural(law):
+    """The NaturalLaw of a controller's estimator (under a modifier, the base)."""
+    return law.base if hasattr(law, "base") else law
+
+
+def _J(law) -> np.ndarray:
+    """Each body's J = F F' of a natural law, (nb, 4, 4)."""
+    return law._factor @ np.swapaxes(law._factor, -1, -2)
+
+
+def test_the_natural_law_keeps_its_factors_through_freeze_reset_and_pickle(ur5, rng):
+    """Frozen and resumed, its prior put back mid-run, pickled and loaded, the compiled
+    natural law goes on as the Python one: torques to 1e-13 of their size, J to 1e-12."""
+    import pickle
+
+    fast, slow = pair(ur5, "natural", K=10.0, Lambda=3.0)
+    q, dq, _, _ = random_state(ur5, rng)
+    q_des = ur5.integrate(q, np.full(ur5.nv, 0.1))
+
+    def run(periods):
+        for dt in rng.uniform(0.5e-3, 2e-3, periods):
+            state = (q, dq, q_des, dq, dq, dt)
+            expected = slow.step(*state)
+            tolerance = 1e-13 * (1 + np.abs(expected).max())
+            np.testing.assert_allclose(fast.step(*state), expected, rtol=0, atol=tolerance)
+
+    run(20)
+    for ctrl in (fast, slow):
+        ctrl.adapting = False
+    run(5)
+    for ctrl in (fast, slow):
+        ctrl.adapting = True
+    run(20)
+    moved = _J(slow.estimator).copy()
+    for ctrl in (fast, slow):
+        ctrl.reset_estimate()
+    np.testing.assert_allclose(_J(fast.estimator), _J(slow.estimator), rtol=1e-15, atol=1e-15)
+    run(20)
+    fast = pickle.loads(pickle.dumps(fast))
+    assert fast.compiled
+    run(20)
+    np.testing.assert_allclose(_J(fast.estimator), _J(slow.estimator), rtol=1e-12, atol=1e-13)
+    assert np.abs(_J(slow.estimator) - moved).max() > 1e-6
+    np.testing.assert_allclose(
+        fast.estimator.estimate, slow.estimator.estimate, rtol=1e-12, atol=1e-13
+    )
+
+
+def test_a_natural_step_beyond_double_precision_is_named_alike(two_link):
+    """A period of 1e308 s makes a body's exponent overflow: both periods stop naming the
+    law, the body and its parameters, the estimate and time as before the period."""
+    prior = AdaptiveController(two_link, "natural", K=10.0, Lambda=3.0).estimator.estimate
+    for flag in (True, False):
+        ctrl = AdaptiveController(two_link, "natural", K=10.0, Lambda=3.0, compiled=flag)
+        with pytest.raises(pinadapt.SimulationError) as caught:
+            ctrl.step(two_link.q0 + 0.1, np.ones(2), two_link.q0, np.zeros(2), np.zeros(2), 1e308)
+        assert caught.value.reason == (
+            "natural law: the step of body 0 (parameters 0..) is not finite: the input "
+            "u = Y' sigma left double precision"
+        )
+        assert ctrl.time == 0.0
+        np.testing.assert_array_equal(ctrl.estimator.estimate, prior)

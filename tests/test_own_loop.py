@@ -43,7 +43,7 @@ def run(controller, robot, start, stop):
 # composite law's filters), on both periods.
 RESTORED = [
     (law, c)
-    for law in ("exponential", "slotine-li", "composite", "barrier-natural")
+    for law in ("exponential", "slotine-li", "composite", "natural", "barrier-natural")
     for c in COMPILED
 ]
 

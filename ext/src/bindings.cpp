@@ -92,6 +92,19 @@ void restore_composite_gains(Period& self, const bp::object& gains) {
   self.restore_composite_gains(list);
 }
 
+bp::list natural_factors(const Period& self) {
+  bp::list factors;
+  for (const Matrix& F : self.natural_factors()) factors.append(F);
+  return factors;
+}
+
+void restore_natural_factors(Period& self, const bp::object& factors) {
+  std::vector<Matrix> list;
+  for (bp::stl_input_iterator<bp::object> it(factors), end; it != end; ++it)
+    list.push_back(bp::extract<Matrix>(*it)());
+  self.restore_natural_factors(list);
+}
+
 std::vector<pinocchio::Model> model_list(const bp::object& models) {
   std::vector<pinocchio::Model> list;
   for (bp::stl_input_iterator<bp::object> it(models), end; it != end; ++it)
@@ -131,7 +144,7 @@ BOOST_PYTHON_MODULE(_period) {
   bp::scope().attr("pinocchio_version") = PINADAPT_PINOCCHIO_VERSION;
   // What pinadapt.compiled expects of this module (pinadapt.compiled.INTERFACE); raised
   // when a binding changes, so that an extension built from older sources is not used.
-  // 2: advance returns the sums, the modifiers; 3: mirror; 4: composite
+  // 2: advance returns the sums, the modifiers; 3: mirror; 4: composite and natural
   bp::scope().attr("interface") = 4;
 
   bp::class_<Period, boost::noncopyable>(
@@ -153,6 +166,9 @@ BOOST_PYTHON_MODULE(_period) {
       .def("add_mirror_part", &Period::add_mirror_part,
            (bp::arg("self"), "initial", "gain", "lower", "bodies_start", "weights", "G", "basis",
             "label"))
+      .def("add_natural", &Period::add_natural,
+           (bp::arg("self"), "start", "gradient", "lower", "prior", "rate", "bodies_start",
+            "rates", "factor"))
       .def("set_prediction", &Period::set_prediction, (bp::arg("self"), "bandwidth"),
            "The filtered regressor and torque of the composite laws, a = bandwidth [1/s].")
       .def("add_composite", &Period::add_composite,
@@ -181,6 +197,8 @@ BOOST_PYTHON_MODULE(_period) {
             "alpha"))
       .def("composite_gains", &composite_gains, "The composite laws' P, in theta's order.")
       .def("restore_composite_gains", &restore_composite_gains, (bp::arg("self"), "gains"))
+      .def("natural_factors", &natural_factors, "The natural laws' F (4 nb, 4), in theta's order.")
+      .def("restore_natural_factors", &restore_natural_factors, (bp::arg("self"), "factors"))
       .add_property("time", &Period::time);
 
   bp::class_<Rk4Plant, boost::noncopyable>(

@@ -155,6 +155,18 @@ void Period::add_mirror_part(const Vector& initial, const Vector& gain, const Ve
                                       label);
 }
 
+void Period::add_natural(Eigen::Index start, const Vector& gradient, const Vector& lower,
+                         const Vector& prior, double rate, Eigen::Index bodies_start,
+                         const Vector& rates, const Matrix& factor) {
+  check_slice(start, gradient.size(), "add_natural");
+  Segment s;
+  s.kind = Segment::Natural;
+  s.start = start;
+  s.size = gradient.size();
+  s.natural = NaturalPart(gradient, lower, prior, rate, bodies_start, rates, factor);
+  segments_.push_back(std::move(s));
+}
+
 void Period::set_prediction(double bandwidth) {
   if (!(std::isfinite(bandwidth) && bandwidth > 0))
     throw InputError{"set_prediction: the bandwidth must be a positive number, got " +
@@ -264,6 +276,7 @@ void Period::reset() {
     if (s.kind == Segment::Exponential) s.z.setZero();
     for (MirrorPart& part : s.parts) part.reset();
     if (s.kind == Segment::Composite) s.P = s.P_initial;
+    if (s.kind == Segment::Natural) s.natural.reset();
   }
   if (predicts_) {
     W_.setZero();
@@ -350,6 +363,25 @@ void Period::restore_composite_gains(const std::vector<Matrix>& gains) {
   }
   if (next != gains.size())
     throw InputError{"restore_composite_gains: one (size, size) P per composite law"};
+}
+
+std::vector<Matrix> Period::natural_factors() const {
+  std::vector<Matrix> factors;
+  for (const Segment& s : segments_)
+    if (s.kind == Segment::Natural) factors.push_back(s.natural.factor());
+  return factors;
+}
+
+void Period::restore_natural_factors(const std::vector<Matrix>& factors) {
+  size_t next = 0;
+  for (Segment& s : segments_) {
+    if (s.kind != Segment::Natural) continue;
+    if (next >= factors.size())
+      throw InputError{"restore_natural_factors: one (4 nb, 4) factor per natural law"};
+    s.natural.set_factor(factors[next++]);
+  }
+  if (next != factors.size())
+    throw InputError{"restore_natural_factors: one (4 nb, 4) factor per natural law"};
 }
 
 void Period::free_regressor(const Eigen::Ref<const Vector>& q, Vector& plus, Vector& minus,
@@ -592,6 +624,12 @@ void Period::trial(const Vector& u, double dt, Vector& theta_out, bool frozen,
         }
         break;
       }
+      case Segment::Natural:  // never under a projection, as the composite law
+        if (frozen)
+          out = theta;
+        else
+          s.natural.trial(theta, in, dt, time_, out);
+        break;
       case Segment::Composite:
         // Never under a projection (pinadapt.compiled does not compile it there): with a
         // projection elsewhere, its step is the first trial's.
@@ -660,6 +698,7 @@ void Period::accept() {
   for (Segment& s : segments_) {
     for (MirrorPart& part : s.parts) part.accept();
     if (s.kind == Segment::Composite && s.least_squares) s.P.swap(s.P_next);
+    if (s.kind == Segment::Natural) s.natural.accept();
   }
 }
 

@@ -17,6 +17,7 @@
 
 #include "errors.hpp"
 #include "mirror.hpp"
+#include "natural.hpp"
 
 namespace pinadapt {
 
@@ -26,7 +27,7 @@ using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::R
 
 // The estimation law on a slice [start, start + size) of theta = [pi_hat; beta_hat].
 struct Segment {
-  enum Kind { Fixed, Gradient, Exponential, Mirror, Composite } kind = Fixed;
+  enum Kind { Fixed, Gradient, Exponential, Mirror, Composite, Natural } kind = Fixed;
   Eigen::Index start = 0, size = 0;
   // Gradient (Slotine-Li): theta += Gamma u dt, Gamma diagonal or full.
   bool diagonal = true;
@@ -44,6 +45,8 @@ struct Segment {
   Eigen::PartialPivLU<Matrix> lu;
   double kappa = 0.0, forgetting = 0.0, bound = 0.0;
   bool least_squares = false;
+  // Natural (pinadapt.laws.natural.NaturalLaw).
+  NaturalPart natural;
 };
 
 // A robust modification (pinadapt.laws.robust) of the input u on a slice [start, start +
@@ -91,6 +94,10 @@ class Period {
   void add_mirror_part(const Vector& initial, const Vector& gain, const Vector& lower,
                        Eigen::Index bodies_start, const Vector& weights, const Matrix& G,
                        const Matrix& basis, const std::string& label);
+  // A natural law on [start, start + gradient.size()): NaturalPart's arguments.
+  void add_natural(Eigen::Index start, const Vector& gradient, const Vector& lower,
+                   const Vector& prior, double rate, Eigen::Index bodies_start,
+                   const Vector& rates, const Matrix& factor);
   // The filtered regressor and torque of the composite laws (pinadapt.model.filtered.
   // FilteredRegressor, with the period's sign width), filters a / (s + a), a = bandwidth
   // [1/s]; before add_composite.
@@ -154,6 +161,9 @@ class Period {
                             double alpha_dt, double alpha);
   std::vector<Matrix> composite_gains() const;
   void restore_composite_gains(const std::vector<Matrix>& gains);
+  // The natural laws' factors F (4 nb, 4) in theta's order, and putting them back.
+  std::vector<Matrix> natural_factors() const;
+  void restore_natural_factors(const std::vector<Matrix>& factors);
   bool covered() const;  // whether the segments cover theta exactly once
 
  private:
@@ -176,7 +186,7 @@ class Period {
   void composite_trial(Segment& s, const Eigen::Ref<const Vector>& in, double dt,
                        Eigen::Ref<Vector> out);
   void update(double dt);
-  void accept();  // the mirror parts' trials and least-squares P become the state
+  void accept();  // the mirror parts' and natural laws' trials, least-squares P: the state
   // The estimates after a period of input u into theta_out, each exponential segment's state
   // into z_next (frozen: z_frozen); an overflow throws, or with `overflowed` is marked there.
   void trial(const Vector& u, double dt, Vector& theta_out, bool frozen,

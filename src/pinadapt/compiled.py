@@ -3,8 +3,8 @@
 :class:`~pinadapt.controller.AdaptiveController` runs one C++ call per period when the
 extension is installed and loads, the regressor is a
 :class:`~pinadapt.model.regressor.SlotineLiRegressor` and the law is one the extension knows
-(exponential, Slotine-Li, none, barrier, barrier-natural, composite with its filtered
-regressor and torque, a stack of them, and the robust modifiers leak, dead-zone and
+(exponential, Slotine-Li, none, natural, barrier, barrier-natural, composite with its
+filtered regressor and torque, a stack of them, and the robust modifiers leak, dead-zone and
 projection over them),
 robots with mimic joints included
 (the regressor of the model without them, as :mod:`pinadapt.model.mimic`). Otherwise the
@@ -32,6 +32,7 @@ from .laws.barrier import BarrierLaw
 from .laws.barrier_natural import BarrierNaturalLaw
 from .laws.composite import CompositeLaw
 from .laws.exponential import PrintedExponentialLaw
+from .laws.natural import NaturalLaw
 from .laws.pseudo_inertia import BASIS
 from .laws.robust import DeadZoneLaw, LeakLaw, Modifier, ProjectionLaw
 from .model.regressor import SlotineLiRegressor
@@ -139,7 +140,8 @@ def _segments(
     ``SlotineLiLaw._diagonal`` or ``_gain``; ``ExponentialLaw._c``, ``_z_per_u``,
     ``_half_limit``; ``LeakLaw._inverse_gain`` and ``_initial``; ``ProjectionLaw.lower``
     and ``upper``; each barrier part's ``_gain``, ``_lower``, ``_layout``, ``_weights`` and
-    ``_inverse_gain``; CompositeLaw's ``gain`` and ``_bound``.
+    ``_inverse_gain``; CompositeLaw's ``gain`` and ``_bound``; NaturalLaw's ``_gradient``,
+    ``_lower``, ``_initial``, ``_layout``, ``_rates`` and ``_factor``.
     """
     if type(law) is StackedLaw:
         parts: list[tuple[str, int, Any]] = []
@@ -179,6 +181,11 @@ def _segments(
             return None
         options = (law.prediction_gain, law.least_squares, law.forgetting, law._bound)
         return [("composite", start, (law.gain, *options))]
+    if type(law) is NaturalLaw:  # never under a projection: its bodies' steps are coupled
+        if projected:
+            return None
+        bodies = (law._layout.other, law._rates, law._factor.reshape(-1, 4))
+        return [("natural", start, (law._gradient, law._lower, law._initial, law.rate, *bodies))]
     barriers = _mirror_parts(law)
     if barriers is not None:  # never under a projection: ProjectionLaw refuses a coupled law
         return [("mirror", start, (size, [_mirror_part(part) for part in barriers]))]
@@ -257,6 +264,8 @@ def make_period(controller: Any) -> tuple[Any | None, str | None]:
             period.add_gradient(start, data)
         elif kind == "composite":
             period.add_composite(start, *data)
+        elif kind == "natural":
+            period.add_natural(start, *data)
         elif kind == "mirror":
             size, parts = data
             period.add_mirror(start, size)
@@ -272,12 +281,14 @@ def make_period(controller: Any) -> tuple[Any | None, str | None]:
 
 def write_back(law: EstimationLaw, period: Any) -> None:
     """Put the compiled period's state (theta, z = -g s / (2c) of exponential elements, the
-    barrier parts' estimates, the composite laws' P, W and prediction error) into the Python
-    law, so that it reads as if it had run every period itself.
+    barrier parts' estimates, the composite laws' P, W and prediction error, the natural
+    laws' factors) into the Python law, so that it reads as if it had run every period
+    itself.
     """
     gains = list(period.composite_gains())
     observed = period.prediction_state() if gains else None
     state = _State(period.estimate(), period.exponential_state(), period.mirror_state(), gains)
+    state.factors = list(period.natural_factors())
     if observed is not None:
         state.W, state.error = observed[0], observed[-1]
     _write_back(law, state, slice(0, state.theta.size))
@@ -288,7 +299,8 @@ class _State:
 
     def __init__(self, theta: np.ndarray, z: np.ndarray, mirror: np.ndarray, gains: list):
         self.theta, self.z, self.mirror, self.gains = theta, z, mirror, gains
-        self.mirror_used = self.gains_used = 0
+        self.mirror_used = self.gains_used = self.factors_used = 0
+        self.factors: list[np.ndarray] = []
         self.W: np.ndarray | None = None
         self.error: np.ndarray | None = None
 
@@ -307,6 +319,9 @@ def _write_back(law: EstimationLaw, state: _State, part: slice) -> None:
         state.gains_used += 1
         if state.W is not None and state.error is not None:
             law._W, law._error = state.W[:, part].copy(), np.array(state.error, dtype=float)
+    elif type(law) is NaturalLaw:
+        law._factor = np.array(state.factors[state.factors_used], dtype=float).reshape(-1, 4, 4)
+        state.factors_used += 1
     for barrier in _mirror_parts(law) or ():
         size, used = barrier.estimate.size, state.mirror_used
         barrier._publish(np.array(state.mirror[used : used + size], dtype=float))
@@ -320,29 +335,38 @@ def restore(period: Any, law: EstimationLaw, time: float) -> None:
     :func:`restore_prediction`).
     """
     estimate = np.array(law.estimate)
-    z, mirror, gains = np.zeros(estimate.size), list[np.ndarray](), list[np.ndarray]()
-    _read_state(law, z, mirror, gains)
+    z, mirror = np.zeros(estimate.size), list[np.ndarray]()
+    gains, factors = list[np.ndarray](), list[np.ndarray]()
+    _read_state(law, z, mirror, gains, factors)
     period.restore(estimate, z, np.concatenate([np.zeros(0), *mirror]), time)
     if gains:
         period.restore_composite_gains(gains)
+    if factors:
+        period.restore_natural_factors(factors)
 
 
 def _read_state(
-    law: EstimationLaw, z: np.ndarray, mirror: list[np.ndarray], gains: list[np.ndarray]
+    law: EstimationLaw,
+    z: np.ndarray,
+    mirror: list[np.ndarray],
+    gains: list[np.ndarray],
+    factors: list[np.ndarray],
 ) -> None:
     """The z (in place, 0 where not exponential) of ``law``'s exponential elements, its
-    barrier parts' estimates appended to ``mirror`` and its composite laws' P to ``gains``,
-    in the period's order.
+    barrier parts' estimates appended to ``mirror``, its composite laws' P to ``gains`` and
+    its natural laws' factors (4 nb, 4) to ``factors``, in the period's order.
     """
     if type(law) is StackedLaw:
         for sub, part in zip(law.laws, law.slices, strict=True):
-            _read_state(sub, z[part], mirror, gains)
+            _read_state(sub, z[part], mirror, gains, factors)
     elif isinstance(law, Modifier):
-        _read_state(law.base, z, mirror, gains)
+        _read_state(law.base, z, mirror, gains, factors)
     elif isinstance(law, ExponentialLaw):
         z[:] = law._z
     elif type(law) is CompositeLaw:
         gains.append(np.array(law.gain, dtype=float))
+    elif type(law) is NaturalLaw:
+        factors.append(np.array(law._factor, dtype=float).reshape(-1, 4))
     mirror += [part.estimate for part in _mirror_parts(law) or ()]
 
 

@@ -731,3 +731,10 @@ def test_what_a_law_cannot_do_is_said_with_its_name():
                        r"the controller a scaling \(pinadapt.design\(robot, law, motion\) "
                        r"designs one\)$"):  # fmt: skip
         checked_layout("barrier", np.zeros(10), None)
+
+
+def test_a_scaling_of_another_size_is_named():
+    with pytest.raises(InputError, match=r"^scaling has shape \(3,\), the law has 4 parameters$"):
+        AdaptationScaling(np.ones(3)).unit_gain(4)
+    with pytest.raises(InputError, match=r"^weights has shape \(2,\), the law has 3 parameters$"):
+        AdaptationScaling(np.ones(3), weights=np.ones(2)).unit_gain(3)

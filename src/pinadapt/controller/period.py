@@ -121,7 +121,8 @@ class TorquePeriod:
             self._scratch *= self.K_schedule.bandwidth
             tau += self._scratch
         elif self._K_diagonal is not None:
-            tau += np.multiply(self._K_diagonal, sigma, out=self._scratch)  # pragma: no mutate (a buffer)
+            scratch = self._scratch
+            tau += np.multiply(self._K_diagonal, sigma, out=scratch)  # pragma: no mutate (a buffer)
         else:
             tau += np.dot(self.K, sigma, out=self._scratch)  # pragma: no mutate (a buffer)
         return tau

@@ -121,10 +121,9 @@ class TorquePeriod:
             self._scratch *= self.K_schedule.bandwidth
             tau += self._scratch
         elif self._K_diagonal is not None:
-            scratch = self._scratch
-            tau += np.multiply(self._K_diagonal, sigma, out=scratch)  # pragma: no mutate (a buffer)
+            tau += self._K_diagonal * sigma
         else:
-            tau += np.dot(self.K, sigma, out=self._scratch)  # pragma: no mutate (a buffer)
+            tau += self.K @ sigma
         return tau
 
     def refinite(self, tau: np.ndarray, estimate: np.ndarray) -> bool:

@@ -714,6 +714,25 @@ def test_the_composite_law_and_its_filters_run_compiled_as_in_python(robot, law,
     assert fast.time == slow.time
 
 
+def test_a_composite_law_with_a_full_gain_matrix_runs_compiled_as_in_python(ur5, rng):
+    """A full Gamma over all of theta (the gradient gain's implicit step through its
+    products, not its diagonal): torques to 1e-12 N m, estimates to 1e-12 of their size."""
+    from pinadapt.laws import CompositeLaw
+
+    n = ur5.n_parameters + 2 * ur5.nv
+    A = rng.standard_normal((n, n))
+    gain = 0.1 * (A @ A.T / n + np.eye(n))
+    fast, slow = pair(ur5, CompositeLaw(gamma=gain, units="si"), K=10.0, Lambda=3.0)
+    prior = slow.estimator.estimate.copy()
+    for state in _moving(ur5, rng, 40):
+        np.testing.assert_allclose(fast.step(*state), slow.step(*state), rtol=0, atol=1e-12)
+    theirs = slow.estimator.estimate
+    np.testing.assert_allclose(
+        fast.estimator.estimate, theirs, rtol=0, atol=1e-12 * np.abs(theirs).max()
+    )
+    assert np.abs(theirs - prior).max() > 1e-6  # it adapted
+
+
 def _composite_errors(law) -> list[np.ndarray]:
     """The prediction errors of the CompositeLaw parts of ``law``."""
     if isinstance(law, StackedLaw):

@@ -199,6 +199,8 @@ void Period::add_composite(Eigen::Index start, const Matrix& P, double kappa,
   s.lu = Eigen::PartialPivLU<Matrix>(nv_);
   s.drive.setZero(s.size);
   s.step.setZero(s.size);
+  s.P_is_diagonal = !least_squares && is_diagonal(P);
+  s.P_diagonal = P.diagonal();
   s.kappa = kappa;
   s.least_squares = least_squares;
   s.forgetting = forgetting;
@@ -683,9 +685,15 @@ void Period::composite_trial(Segment& s, const Eigen::Ref<const Vector>& in, dou
   }
   s.drive = in;
   if (kappa > 0) s.drive.noalias() += kappa * (W.transpose() * prediction_error_);
-  s.step.noalias() = *P * s.drive;
+  if (s.P_is_diagonal)  // the products with P's zeros left out: the same sums
+    s.step = s.P_diagonal.cwiseProduct(s.drive);
+  else
+    s.step.noalias() = *P * s.drive;
   if (kappa > 0 && !s.least_squares) {
-    s.PWt.noalias() = s.P * W.transpose();
+    if (s.P_is_diagonal)
+      s.PWt = s.P_diagonal.asDiagonal() * W.transpose();
+    else
+      s.PWt.noalias() = s.P * W.transpose();
     s.inner.noalias() = W * s.PWt;
     s.inner.diagonal().array() += 1.0 / (dt * kappa);
     s.lu.compute(s.inner);

@@ -39,9 +39,11 @@ struct Segment {
   // Mirror (the barrier family): theta = the sum of the parts' estimates.
   std::vector<MirrorPart> parts;
   // Composite (pinadapt.laws.composite.CompositeLaw): P (size, size), its value at reset
-  // and after the trial (least squares), kappa, lambda_0 and k_0 of the forgetting.
+  // and after the trial (least squares), kappa, lambda_0 and k_0 of the forgetting; a
+  // constant diagonal P (the gradient gain of a diagonal Gamma) as its diagonal.
   Matrix P, P_initial, P_next, transposed, PWt, inner, solved;
-  Vector drive, step;
+  Vector drive, step, P_diagonal;
+  bool P_is_diagonal = false;
   Eigen::PartialPivLU<Matrix> lu;
   double kappa = 0.0, forgetting = 0.0, bound = 0.0;
   bool least_squares = false;

@@ -135,3 +135,35 @@ def test_an_installed_extension_that_cannot_load_is_said_once(
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         AdaptiveController(two_link, K=10, Lambda=5)  # said once only
+
+
+@pytest.mark.parametrize("calls", [2, 3])
+def test_the_python_period_takes_the_two_call_regressors_own_form(ur5, calls, monkeypatch, rng):
+    """With the two-call regressor the period builds its velocities itself and calls
+    ``from_velocities`` (not the regressor, which would form them again); with the
+    three-call one it calls the regressor. Both give the regressor's torque."""
+    from helpers import random_state
+    from pinadapt.controller.period import TorquePeriod
+    from pinadapt.model.regressor import SlotineLiRegressor
+
+    regressor = SlotineLiRegressor(ur5.model, calls=calls)
+    nv = ur5.nv
+    period = TorquePeriod(ur5, regressor, 3.0 * np.eye(nv), 10.0 * np.eye(nv), None, None)
+    called = []
+    plain = SlotineLiRegressor.__call__
+
+    def counted(self, *args, **kwargs):
+        called.append(1)
+        return plain(self, *args, **kwargs)
+
+    monkeypatch.setattr(SlotineLiRegressor, "__call__", counted)
+    q, dq, _, _ = random_state(ur5, rng)
+    dq_des = rng.standard_normal(nv)
+    theta = np.concatenate((regressor.parameters(), np.ones(2 * nv)))  # Fv = Fc = 1
+    tau = period.torque(q, dq, q, dq_des, np.zeros(nv), theta)
+    assert len(called) == (calls == 3)
+    # q_des = q: dq_r = dq_des, ddq_r = Lambda (dq_des - dq), sigma = dq_r - dq
+    Y = plain(regressor, q, dq, dq_des, 3.0 * (dq_des - dq))
+    expected = Y @ theta[: regressor.n_parameters] + dq_des + np.sign(dq_des)
+    expected += 10.0 * (dq_des - dq)
+    np.testing.assert_allclose(tau, expected, rtol=1e-13, atol=1e-12)

@@ -167,3 +167,37 @@ def test_the_python_period_takes_the_two_call_regressors_own_form(ur5, calls, mo
     expected = Y @ theta[: regressor.n_parameters] + dq_des + np.sign(dq_des)
     expected += 10.0 * (dq_des - dq)
     np.testing.assert_allclose(tau, expected, rtol=1e-13, atol=1e-12)
+
+
+def test_the_python_period_takes_q_des_minus_q_where_it_is_the_difference(monkeypatch, rng):
+    """On a robot whose every joint has nq = nv the tracking error is q_des - q itself (no
+    pin.difference call); on one with a continuous joint it is pin.difference. A constant K
+    is folded into the reference map (K sigma comes out of the same product), a scheduled
+    one is not."""
+    from pinadapt.controller import InertiaScaledGain
+    from pinadapt.controller.period import TorquePeriod
+
+    called = []
+    difference = pin.difference
+
+    def counted(*args):
+        called.append(1)
+        return difference(*args)
+
+    monkeypatch.setattr(pin, "difference", counted)
+    for name, calls in (("ur5", 0), ("double_pendulum_continuous", 1)):
+        robot = pinadapt.load_robot(name)
+        nv = robot.nv
+        period = TorquePeriod(robot, robot.dynamics_regressor, np.eye(nv), np.eye(nv), None, None)
+        assert period.K_folded and period.A.shape == (6 * nv, 4 * nv)
+        called.clear()
+        q = robot.integrate(robot.q0, rng.uniform(-1, 1, nv))
+        q_des = robot.integrate(q, 0.1 * np.ones(nv))
+        theta = np.zeros(robot.n_parameters + 2 * nv)
+        tau = period.torque(q, np.zeros(nv), q_des, np.zeros(nv), np.zeros(nv), theta)
+        assert len(called) == calls
+        np.testing.assert_allclose(tau, 0.1 * np.ones(nv), rtol=1e-12)  # K sigma = Lambda e
+    robot = pinadapt.load_robot("ur5")
+    scheduled = TorquePeriod(robot, robot.dynamics_regressor, np.eye(6), np.eye(6),
+                             InertiaScaledGain(10.0), None)  # fmt: skip
+    assert not scheduled.K_folded and scheduled.A.shape == (30, 24)

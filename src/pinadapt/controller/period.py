@@ -15,7 +15,6 @@ import pinocchio as pin
 from ..model.friction import sign
 from ..model.regressor import Regressor, SlotineLiRegressor
 from ..model.robot import Robot
-from ..validation import diagonal_of
 from .gains import InertiaScaledGain, mass_matrix, reference_map
 
 #: The work arrays :meth:`TorquePeriod.make_buffers` makes (not copied nor pickled).
@@ -58,7 +57,6 @@ class TorquePeriod:
             else None
         )
         self.A, self.K_folded = reference_map(Lambda, None if K_schedule else K)
-        self._K_diagonal = diagonal_of(K)
         # e = q_des - q: pin.difference is the plain difference when nq = nv (every 1-DOF
         # joint but the continuous one, whose (cos, sin) pair step checks and scales).
         self._euclidean = robot.nq == robot.nv
@@ -71,7 +69,7 @@ class TorquePeriod:
         nv, p = self.nv, self.p
         self.Yx = np.zeros((nv, p + 2 * nv))
         self.Y = self.Yx[:, :p]
-        flat = self.Yx.reshape(-1)
+        flat = self.Yx.ravel()  # a view
         stride = p + 2 * nv + 1
         self._Yx_dq_r = flat[p::stride][:nv]
         self._Yx_sign = flat[p + nv :: stride][:nv]
@@ -120,9 +118,7 @@ class TorquePeriod:
             np.dot(M, sigma, out=self._scratch)
             self._scratch *= self.K_schedule.bandwidth
             tau += self._scratch
-        elif self._K_diagonal is not None:
-            tau += self._K_diagonal * sigma
-        else:
+        else:  # K Lambda left double precision, so K is not in the map
             tau += self.K @ sigma
         return tau
 

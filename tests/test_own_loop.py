@@ -443,6 +443,22 @@ def test_a_state_without_the_compiled_time_loads_on_the_python_period(ur5):
     np.testing.assert_array_equal(run(copy, ur5, 50, 60), run(original, ur5, 50, 60))
 
 
+def test_a_state_saved_with_the_filters_under_their_old_name_loads(ur5):
+    """As a composite controller pickled when its filters were ``prediction`` (before they
+    could run compiled): it goes on with them, as the original does."""
+    import pickle
+
+    original = AdaptiveController(ur5, "composite", compiled=False)
+    run(original, ur5, 0, 50)
+    state = pickle.loads(pickle.dumps(original.__getstate__()))
+    state["prediction"] = state.pop("_prediction")
+    copy = AdaptiveController.__new__(AdaptiveController)
+    copy.__setstate__(state)
+    np.testing.assert_array_equal(copy.prediction.W, original.prediction.W)
+    assert np.abs(copy.prediction.W).max() > 0.1  # the filters had run
+    np.testing.assert_array_equal(run(copy, ur5, 50, 60), run(original, ur5, 50, 60))
+
+
 def test_a_law_that_needs_a_design_keeps_every_option_given(ur5):
     """barrier-natural designs its scaling on the way in; the controller it returns has the
     gains, regressor, start, sign width, torque limit, guard and friction choice asked for."""

@@ -287,8 +287,10 @@ def test_default_law_describe_and_regressor_size_check(two_link, ur5):
     )
     with pytest.raises(InputError, match="regressor has nv = 6, the robot has nv = 2"):
         AdaptiveController(two_link, K=1, Lambda=1, regressor=ur5.dynamics_regressor)
-    with pytest.raises(InputError, match="regressor must be a pinadapt Regressor"):
+    with pytest.raises(InputError, match="regressor must be a pinadapt Regressor .*, got object$"):
         AdaptiveController(two_link, K=1, Lambda=1, regressor=object())
+    with pytest.raises(InputError, match=r"^sign_width must be a positive number, got -0.1$"):
+        AdaptiveController(two_link, K=1, Lambda=1, sign_width=-0.1)
 
 
 def test_inertia_scaled_gain_is_bandwidth_times_the_mass_matrix(rng):

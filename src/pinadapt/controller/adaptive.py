@@ -166,13 +166,14 @@ class AdaptiveController:
         self._initial_parameters = vector(pi0, p, "initial_parameters")
         self._initial_friction = vector(beta0, 2 * nv, "initial_friction")
         chosen = friction_law if friction_law is not None else law
-        self._laws = (make_law(law), make_law(chosen if adapt_friction else "none"))
-        self.law_name = self._laws[0].name
+        parameter_law = make_law(law)
+        self._laws = (parameter_law, make_law(chosen if adapt_friction else "none"))
+        self.law_name = parameter_law.name
         # One estimator over theta = [pi_hat; beta_hat] (its own copies of the laws): a single
         # law when the friction law is the same as the parameter law, as in (3.23)/(3.24), or
         # when the law's gains are sized for all of theta (p + 2 nv).
-        whole = friction_law is None and adapt_friction and self._laws[0].gain_size() == p + 2 * nv
-        self._estimator = copy.deepcopy(self._laws[0]) if whole else stack(self._laws, (p, 2 * nv))
+        whole = friction_law is None and adapt_friction and parameter_law.gain_size() == p + 2 * nv
+        self._estimator = copy.deepcopy(parameter_law) if whole else stack(self._laws, (p, 2 * nv))
         bandwidth = self._estimator.prediction_bandwidth
         self._prediction: FilteredRegressor | None = None
         if bandwidth is not None:

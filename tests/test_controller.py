@@ -328,8 +328,14 @@ def test_inertia_scaled_gain_is_bandwidth_times_the_mass_matrix(rng):
 def test_scaling_must_cover_the_parameters_and_the_friction(two_link):
     from pinadapt.laws import AdaptationScaling
 
-    with pytest.raises(InputError, match=r"scaling has \(5,\) scales, the controller 24 "):
+    with pytest.raises(InputError) as caught:
         AdaptiveController(two_link, K=1, Lambda=1, scaling=AdaptationScaling(np.ones(5)))
+    assert str(caught.value) == (
+        "scaling has (5,) scales, the controller 24 parameters (the regressor's, then 2 nv "
+        "friction)"
+    )
+    with pytest.raises(InputError, match="^guard must be a MeasurementGuard, got dict$"):
+        AdaptiveController(two_link, K=1, Lambda=1, guard={"dt": 1e-3})
     AdaptiveController(two_link, K=1, Lambda=1, scaling=AdaptationScaling(np.ones(24)))
 
 

@@ -201,3 +201,23 @@ def test_the_python_period_takes_q_des_minus_q_where_it_is_the_difference(monkey
     scheduled = TorquePeriod(robot, robot.dynamics_regressor, np.eye(6), np.eye(6),
                              InertiaScaledGain(10.0), None)  # fmt: skip
     assert not scheduled.K_folded and scheduled.A.shape == (30, 24)
+
+
+def test_the_python_step_normalises_only_a_robot_with_continuous_joints(monkeypatch):
+    """A robot whose every joint has nq = nv has no (cos, sin) pair to scale: its step does
+    not call Robot.normalized; one with a continuous joint normalises q and q_des."""
+    called = []
+    normalized = pinadapt.Robot.normalized
+
+    def counted(self, q):
+        called.append(1)
+        return normalized(self, q)
+
+    monkeypatch.setattr(pinadapt.Robot, "normalized", counted)
+    for name, calls in (("ur5", 0), ("double_pendulum_continuous", 2)):
+        robot = pinadapt.load_robot(name)
+        ctrl = AdaptiveController(robot, "slotine-li", K=10.0, Lambda=3.0, compiled=False)
+        called.clear()
+        zero = np.zeros(robot.nv)
+        ctrl.step(robot.q0, zero, robot.q0, zero, zero, 1e-3)
+        assert len(called) == calls

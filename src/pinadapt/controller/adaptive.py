@@ -173,7 +173,10 @@ class AdaptiveController:
         # law when the friction law is the same as the parameter law, as in (3.23)/(3.24), or
         # when the law's gains are sized for all of theta (p + 2 nv).
         whole = friction_law is None and adapt_friction and parameter_law.gain_size() == p + 2 * nv
-        self._estimator = copy.deepcopy(parameter_law) if whole else stack(self._laws, (p, 2 * nv))
+        if whole:  # its own copy (a shallow one would run alike: reset rebinds every array)
+            self._estimator = copy.deepcopy(parameter_law)  # pragma: no mutate (see above)
+        else:
+            self._estimator = stack(self._laws, (p, 2 * nv))
         bandwidth = self._estimator.prediction_bandwidth
         self._prediction: FilteredRegressor | None = None
         if bandwidth is not None:

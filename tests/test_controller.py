@@ -339,6 +339,18 @@ def test_scaling_must_cover_the_parameters_and_the_friction(two_link):
     AdaptiveController(two_link, K=1, Lambda=1, scaling=AdaptationScaling(np.ones(24)))
 
 
+def test_a_torque_limit_runs_in_python_and_says_so_when_compiled_is_asked(two_link):
+    from pinadapt.errors import CompiledUnavailableError
+
+    limited = AdaptiveController(two_link, K=1, Lambda=1, torque_limit="urdf")
+    assert not limited.compiled and limited.time == 0.0
+    with pytest.raises(CompiledUnavailableError) as caught:
+        AdaptiveController(two_link, K=1, Lambda=1, torque_limit="urdf", compiled=True)
+    assert str(caught.value) == (
+        "the compiled control period cannot be used: a torque limit runs in the Python period"
+    )
+
+
 def test_the_python_period_says_it_is_not_compiled(two_link):
     ctrl = AdaptiveController(two_link, "exponential", K=105, Lambda=110, compiled=False)
     assert ctrl.compiled is False

@@ -33,7 +33,6 @@ from ..compiled import (
     make_period,
     restore,
     restore_prediction,
-    unavailable_reason,
     warn_unavailable,
     write_back,
     write_back_prediction,
@@ -218,12 +217,10 @@ class AdaptiveController:
             raise InputError(f"guard must be a MeasurementGuard, got {type(guard).__name__}")
         self.guard = guard
         self._adapting = True
-        self._last_q: np.ndarray | None = None
         self._last_tau = np.zeros(nv)
         self._refused = 0
         self._period: Any = None  # the compiled period (a C++ object), or None
-        self._time = 0.0
-        self.reset()
+        self.reset()  # the time and the last measurement too
         compiled = choose(compiled)
         if self._limit is not None:
             if compiled:
@@ -233,8 +230,7 @@ class AdaptiveController:
             self._period, reason = make_period(self)
             if self._period is None and compiled:
                 raise CompiledUnavailableError(str(reason))
-            if self._period is None and unavailable_reason() is not None:
-                warn_unavailable()
+            warn_unavailable()  # once per process, where the extension is missing
 
     def __getstate__(self) -> dict:
         """The controller's state for copy and pickle: the compiled period (a C++ object)
@@ -311,7 +307,7 @@ class AdaptiveController:
         self._estimator.reset(initial, self.scaling)
         self._checks_estimate = not self._estimator.finite_estimates
         self._time = 0.0
-        self._last_q = None
+        self._last_q: np.ndarray | None = None
         if self._period is not None:
             self._period.reset()
         if self._prediction is not None:

@@ -110,10 +110,10 @@ def load(path: str | Path, robot: Robot) -> AdaptiveController:
 
 def _difference(saved, mine) -> str:
     """The first difference of two lists (or values), in words."""
-    if isinstance(saved, list) and isinstance(mine, list):
+    if isinstance(saved, list):  # then mine is one too: both come from fingerprint
         if len(saved) != len(mine):
             return f"{len(saved)} saved, {len(mine)} here"
-        for i, (a, b) in enumerate(zip(saved, mine, strict=True)):
-            if a != b:
-                return f"entry {i}: {a!r} saved, {b!r} here"
+        for i, entry in enumerate(saved):
+            if entry != mine[i]:
+                return f"entry {i}: {entry!r} saved, {mine[i]!r} here"
     return "the digests differ"

@@ -71,9 +71,7 @@ class ParameterLayout:
 
 def per_parameter(value: float | np.ndarray, size: int, name: str) -> np.ndarray:
     """A scalar or (size,) gain as a (size,) array."""
-    array = (
-        np.broadcast_to(np.asarray(value, dtype=float), (size,)) if np.ndim(value) == 0 else value
-    )
+    array = np.broadcast_to(value, (size,)) if np.ndim(value) == 0 else value
     if np.shape(array) != (size,):
         raise InputError(f"{name} has shape {np.shape(value)}, the law has {size} parameters")
     return np.array(array, dtype=float)

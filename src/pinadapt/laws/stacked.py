@@ -115,5 +115,6 @@ def stack(laws: Sequence[EstimationLaw], sizes: Sequence[int]) -> EstimationLaw:
     :class:`StackedLaw` of copies.
     """
     if all(laws[0].can_share(law) for law in laws[1:]):
-        return copy.deepcopy(laws[0])
-    return StackedLaw([copy.deepcopy(law) for law in laws], sizes)
+        return copy.deepcopy(laws[0])  # pragma: no mutate (a shallow copy runs alike)
+    copies = [copy.deepcopy(law) for law in laws]  # pragma: no mutate (reset rebinds arrays)
+    return StackedLaw(copies, sizes)

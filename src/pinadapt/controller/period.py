@@ -76,10 +76,10 @@ class TorquePeriod:
         self._x = np.zeros(4 * nv)
         self._x_e, self._x_rest = self._x[:nv], self._x[nv:]
         self._y = np.zeros(self.A.shape[0])
-        rows = list(self._y.reshape(-1, nv))
+        rows = np.split(self._y, self._y.size // nv)  # views
         self.dq_r, self.ddq_r, self.sigma = rows[:3]
         self._u, self._w = rows[3:5]  # the two-call regressor's velocities
-        self._K_sigma = rows[-1] if self.K_folded else None
+        self._K_sigma = rows[-1] if self.K_folded else None  # pragma: no mutate (same K sigma, faster)
         self._scratch = np.empty(nv)
 
     def __getstate__(self) -> dict:

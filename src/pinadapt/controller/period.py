@@ -79,7 +79,8 @@ class TorquePeriod:
         rows = np.split(self._y, self._y.size // nv)  # views
         self.dq_r, self.ddq_r, self.sigma = rows[:3]
         self._u, self._w = rows[3:5]  # the two-call regressor's velocities
-        self._K_sigma = rows[-1] if self.K_folded else None  # pragma: no mutate (same K sigma, faster)
+        # K sigma out of the map when K is folded in: the same product as K @ sigma, faster
+        self._K_sigma = rows[-1] if self.K_folded else None  # pragma: no mutate (speed)
         self._scratch = np.empty(nv)
 
     def __getstate__(self) -> dict:

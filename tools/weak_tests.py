@@ -114,8 +114,8 @@ CASES = [
     ),
     (
         "controller/period.py",
-        "tau += np.multiply(self._K_diagonal, sigma, out=self._scratch)",
-        "tau -= np.multiply(self._K_diagonal, sigma, out=self._scratch)",
+        "tau += self.K @ sigma",
+        "tau -= self.K @ sigma",
         "tests/test_controller.py::test_the_torque_is_the_model_plus_K_sigma_on_every_gain_path",
     ),
 ]

@@ -576,6 +576,15 @@ def test_stacked_modifiers_and_a_projection_in_a_projection(ur5, rng):
             AdaptiveController(ur5, law, compiled=True)
 
 
+def _frozen_for(periods: int, run, *controllers) -> None:
+    """Freeze ``controllers`` (the Python period runs), ``run(periods)``, resume them."""
+    for ctrl in controllers:
+        ctrl.adapting = False
+    run(periods)
+    for ctrl in controllers:
+        ctrl.adapting = True
+
+
 def test_barrier_natural_keeps_its_parts_through_freeze_reset_and_pickle(ur5, rng):
     """The compiled period keeps each part's estimate (their sum is theta): frozen and
     resumed, its prior put back mid-run, pickled and loaded, it goes on as the Python
@@ -596,11 +605,7 @@ def test_barrier_natural_keeps_its_parts_through_freeze_reset_and_pickle(ur5, rn
         return [part.estimate for part in ctrl.estimator._parts]
 
     run(20)
-    for ctrl in (fast, slow):
-        ctrl.adapting = False
-    run(5)
-    for ctrl in (fast, slow):
-        ctrl.adapting = True
+    _frozen_for(5, run, fast, slow)
     run(20)
     moved = parts(slow)
     for ctrl in (fast, slow):
@@ -767,11 +772,7 @@ def test_the_composite_filters_go_on_through_freeze_reset_and_pickle(ur5, rng):
             np.testing.assert_allclose(ours, theirs, rtol=0, atol=1e-12 * np.abs(theirs).max())
 
     run(20)
-    for ctrl in (fast, slow):
-        ctrl.adapting = False
-    run(5)
-    for ctrl in (fast, slow):
-        ctrl.adapting = True
+    _frozen_for(5, run, fast, slow)
     run(20)
     same_state()
     P = slow.estimator.gain.copy()
@@ -855,11 +856,7 @@ def test_the_natural_law_keeps_its_factors_through_freeze_reset_and_pickle(ur5, 
             np.testing.assert_allclose(fast.step(*state), expected, rtol=0, atol=tolerance)
 
     run(20)
-    for ctrl in (fast, slow):
-        ctrl.adapting = False
-    run(5)
-    for ctrl in (fast, slow):
-        ctrl.adapting = True
+    _frozen_for(5, run, fast, slow)
     run(20)
     moved = _J(slow.estimator).copy()
     for ctrl in (fast, slow):

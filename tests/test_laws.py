@@ -15,6 +15,21 @@ from pinadapt.laws import (
 )
 
 
+def probe_law(name: str) -> type:
+    """A new minimal law class called ``Probe`` (its estimate stays where reset put it)."""
+    from pinadapt.laws.law import EstimationLaw
+
+    class Probe(EstimationLaw):
+        def reset(self, initial, scaling=None):
+            self._publish(np.array(initial, dtype=float))
+
+        def update(self, u, dt):
+            pass
+
+    Probe.name = name
+    return Probe
+
+
 def run(law, initial, inputs, dt):
     law.reset(initial)
     history = [law.estimate.copy()]
@@ -479,17 +494,9 @@ def test_per_parameter_gives_floats_and_a_scaling_part_slices_every_field():
 
 
 def test_register_refuses_an_empty_or_taken_name_and_returns_the_class():
-    from pinadapt.laws.law import REGISTRY, EstimationLaw, register
+    from pinadapt.laws.law import REGISTRY, register
 
-    class Probe(EstimationLaw):
-        name = "probe-law"
-
-        def reset(self, initial, scaling=None):
-            self._publish(np.array(initial, dtype=float))
-
-        def update(self, u, dt):
-            pass
-
+    Probe = probe_law("probe-law")
     try:
         assert register(Probe) is Probe and REGISTRY["probe-law"] is Probe
         with pytest.raises(ValueError, match="already registered"):
@@ -712,17 +719,9 @@ def test_a_scaling_part_keeps_the_directions_that_move_only_its_entries():
 
 
 def test_what_a_law_cannot_do_is_said_with_its_name():
-    from pinadapt.laws.law import EstimationLaw, checked_layout
+    from pinadapt.laws.law import checked_layout
 
-    class Probe(EstimationLaw):
-        name = "probe"
-
-        def reset(self, initial, scaling=None):
-            self._publish(np.array(initial, dtype=float))
-
-        def update(self, u, dt):
-            pass
-
+    Probe = probe_law("probe")
     with pytest.raises(NotImplementedError, match="^Probe has no small-signal gain$"):
         Probe().small_signal_gain()
     with pytest.raises(NotImplementedError, match="^SlotineLiLaw has no parts to design$"):

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import os
 import warnings
+from collections.abc import Iterator
 from pathlib import Path
 from types import ModuleType
 from typing import TYPE_CHECKING, Any
@@ -287,20 +288,22 @@ def write_back(law: EstimationLaw, period: Any) -> None:
     """
     gains = list(period.composite_gains())
     observed = period.prediction_state() if gains else None
-    state = _State(period.estimate(), period.exponential_state(), period.mirror_state(), gains)
-    state.factors = list(period.natural_factors())
+    state = _State(period.estimate(), period.exponential_state(), period.mirror_state())
+    state.gains, state.factors = iter(gains), iter(period.natural_factors())
     if observed is not None:
         state.W, state.error = observed[0], observed[-1]
     _write_back(law, state, slice(0, state.theta.size))
 
 
 class _State:
-    """The compiled period's state, read once, and how much of its lists the laws used."""
+    """The compiled period's state, read once: the parts' estimates with how many the laws
+    used, the composite laws' P and the natural laws' factors in theta's order.
+    """
 
-    def __init__(self, theta: np.ndarray, z: np.ndarray, mirror: np.ndarray, gains: list):
-        self.theta, self.z, self.mirror, self.gains = theta, z, mirror, gains
-        self.mirror_used = self.gains_used = self.factors_used = 0
-        self.factors: list[np.ndarray] = []
+    def __init__(self, theta: np.ndarray, z: np.ndarray, mirror: np.ndarray):
+        self.theta, self.z, self.mirror, self.mirror_used = theta, z, mirror, 0
+        self.gains: Iterator[np.ndarray] = iter(())
+        self.factors: Iterator[np.ndarray] = iter(())
         self.W: np.ndarray | None = None
         self.error: np.ndarray | None = None
 
@@ -315,13 +318,11 @@ def _write_back(law: EstimationLaw, state: _State, part: slice) -> None:
     elif isinstance(law, ExponentialLaw):
         law._z = np.array(state.z[part], dtype=float)
     elif type(law) is CompositeLaw:
-        law.gain = np.array(state.gains[state.gains_used], dtype=float)
-        state.gains_used += 1
+        law.gain = np.array(next(state.gains), dtype=float)
         if state.W is not None and state.error is not None:
             law._W, law._error = state.W[:, part].copy(), np.array(state.error, dtype=float)
     elif type(law) is NaturalLaw:
-        law._factor = np.array(state.factors[state.factors_used], dtype=float).reshape(-1, 4, 4)
-        state.factors_used += 1
+        law._factor = np.array(next(state.factors), dtype=float).reshape(-1, 4, 4)
     for barrier in _mirror_parts(law) or ():
         size, used = barrier.estimate.size, state.mirror_used
         barrier._publish(np.array(state.mirror[used : used + size], dtype=float))

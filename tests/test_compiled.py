@@ -101,7 +101,7 @@ def test_random_states_give_the_python_torque(robot, law, rng):
     K = 10.0 * (A @ A.T / nv + np.eye(nv))
     fast, slow = pair(robot, law, K=K, Lambda=rng.uniform(1, 5, nv), sign_width=None)
     loose = law in MIRROR and robot.name == "double_pendulum_continuous"
-    rtol, estimates = (1e-10, 1e-5) if loose else (0.0, 1e-13)
+    rtol, estimates = (1e-10, 1e-5) if loose else (1e-13, 1e-13) if law in MIRROR else (0.0, 1e-13)
     for _ in range(30):
         fast.reset()
         slow.reset()

@@ -10,6 +10,7 @@ import pytest
 
 from pinadapt import InputError, SimulationError
 from pinadapt.laws import REGISTRY, BarrierLaw, SlotineLiLaw, describe_laws, make_law
+from pinadapt.laws import barrier as barrier_law
 from pinadapt.studies.scenario import Scenario, simulate_scenario
 from test_law_consistent import consistent_by_pinocchio, random_bodies, scaling_for
 
@@ -77,6 +78,18 @@ def test_every_body_stays_consistent_for_inputs_of_any_size(seed):
             assert consistent_by_pinocchio(law.estimate)
 
 
+def settle(law, periods=40):
+    """Periods without input: the estimate converges to the exact law's, grad psi^-1(z)."""
+    for _ in range(periods):
+        law.update(np.zeros(law.estimate.size), 1e-3)
+    return law.estimate.copy()
+
+
+def dual_norm(law, v):
+    """sqrt(v' H^-1 v / beta) at the law's estimate (H^-1: its small-signal gain)."""
+    return math.sqrt(v @ law.small_signal_gain()[: v.size, : v.size] @ v / law._beta)
+
+
 def test_the_step_solves_the_mirror_equation_and_dissipates_the_bregman_divergence():
     rng = np.random.default_rng(4)
     law = barrier_on(rng, 2, barrier=1e-2)
@@ -84,8 +97,14 @@ def test_the_step_solves_the_mirror_equation_and_dissipates_the_bregman_divergen
     truth = random_bodies(rng, 2).reshape(-1)
     u = rng.normal(size=pi.size) * 5.0 / np.sqrt(law._gain)
     dt = 1e-3
+    length = dual_norm(law, dt * u)
+    assert 0.01 < length < barrier_law.RADIUS  # a chord step
     law.update(u, dt)
-    after = law.estimate.copy()
+    # one period leaves less than (1 - RADIUS)^-2 - 1 of its step to the next ones
+    lag = gradient(law, law.estimate) - gradient(law, pi) - dt * u
+    assert dual_norm(law, lag) < ((1 - barrier_law.RADIUS) ** -2 - 1) * length
+    assert dual_norm(law, lag) > 1e-6 * length  # not the exact step: a chord step
+    after = settle(law)
     # grad psi(pi+) - grad psi(pi) = dt u, with psi's gradient by finite differences
     np.testing.assert_allclose(gradient(law, after) - gradient(law, pi), dt * u, rtol=1e-4)
     # the discrete Lyapunov identity of mirror descent:
@@ -94,6 +113,52 @@ def test_the_step_solves_the_mirror_equation_and_dissipates_the_bregman_divergen
     expected = dt * u @ (after - truth) - bregman(law, after, pi)
     assert bregman(law, after, pi) > 0
     assert change == pytest.approx(expected, rel=1e-5, abs=1e-12 * abs(dt * u @ truth))
+
+
+def test_the_estimate_lags_the_exact_law_by_a_fraction_of_a_step_and_never_drifts():
+    """200 periods of random input: z stays grad psi(pi_0) + the sum of dt u (Pinocchio's
+    gradient at the start), every estimate is within (1 - RADIUS)^-2 - 1 of one period's
+    step of the exact law's (solved to 1e-8 by damped Newton from it), and without input
+    the estimate reaches the exact one geometrically."""
+    rng = np.random.default_rng(21)
+    law = barrier_on(rng, 3, barrier=1e-2)
+    dual = law._dual
+    total = closed_form_gradient(law, law.estimate)
+    bound = (1 - barrier_law.RADIUS) ** -2 - 1
+    kept = 0
+    for _ in range(200):
+        u = rng.normal(size=law.estimate.size) * 3.0 / np.sqrt(law._gain)
+        reference = dual.reference.copy()
+        law.update(u, 1e-3)
+        kept += not np.array_equal(reference, dual.reference)
+        total += 1e-3 * u
+        exact = barrier_law.mirror_step(law.estimate, dual.z, law._weights, law._inverse_gain, "")
+        lag = closed_form_gradient(law, law.estimate) - dual.z
+        assert dual_norm(law, lag) <= bound * dual_norm(law, 1e-3 * u)
+        assert np.abs(law.estimate - exact).max() < 0.1 * np.abs(1e-3 * law._gain * u).max()
+    np.testing.assert_allclose(dual.z, total, rtol=1e-9, atol=1e-12 * np.abs(total).max())
+    assert 2 <= kept < 100  # the Hessian is kept across periods, and computed again
+    for _ in range(30):
+        law.update(np.zeros(law.estimate.size), 1e-3)
+    lag = closed_form_gradient(law, law.estimate) - dual.z
+    assert dual_norm(law, lag) < 1e-9
+
+
+def test_the_hessian_is_computed_again_exactly_when_the_step_would_leave_its_radius():
+    rng = np.random.default_rng(22)
+    law = barrier_on(rng, 2, barrier=1e-2)
+    dual = law._dual
+    direction = rng.normal(size=law.estimate.size) / np.sqrt(law._gain)
+    unit = dual_norm(law, 1e-3 * direction)
+    law.update(0.3 * barrier_law.RADIUS / unit * direction, 1e-3)  # the first: computed
+    reference, moved = dual.reference.copy(), math.sqrt(dual.distance)
+    # the distance kept is the step's length in that Hessian's norm
+    assert moved == pytest.approx(0.3 * barrier_law.RADIUS, rel=1e-6)
+    law.update(0.3 * barrier_law.RADIUS / unit * direction, 1e-3)
+    np.testing.assert_array_equal(dual.reference, reference)  # 0.6 RADIUS: kept
+    law.update(0.6 * barrier_law.RADIUS / unit * direction, 1e-3)  # 1.2 RADIUS: anew
+    assert not np.array_equal(dual.reference, reference)
+    assert math.sqrt(dual.distance) == pytest.approx(0.6 * barrier_law.RADIUS, rel=0.05)
 
 
 @pytest.mark.parametrize("mass", [1.0, 1e-6])
@@ -172,7 +237,7 @@ def test_along_unidentifiable_directions_the_step_solves_the_coupled_mirror_equa
         before = law.estimate[:30].copy()
         u = np.concatenate((rng.normal(size=30) * size / np.sqrt(law._gain[:30]), [0, 0]))
         law.update(u, 1e-3)
-        after = law.estimate[:30].copy()
+        after = settle(law)[:30]
         assert consistent_by_pinocchio(after)
         change = gradient(after) - gradient(before)
         np.testing.assert_allclose(change, 1e-3 * u[:30], rtol=1e-6, atol=1e-8 * size)
@@ -565,7 +630,8 @@ def test_leakage_over_the_coupled_law_pulls_every_direction_back_at_its_rate():
     law.reset(pi, scaling)
     u = rng.normal(size=20) * 1e-3 / np.sqrt(law.base._gain)
     law.update(u, 1e-3)  # away from the prior, along N too
-    moved = law.estimate - pi
+    settle(law.base)  # the barrier law reaches its exact estimate, without the leakage
+    moved = law.base.estimate - pi
     law.update(np.zeros(20), 1e-3)  # then leakage alone: d theta = -rate (theta - theta0) dt
     step = law.estimate - (pi + moved)
     scale = np.abs(moved).max()

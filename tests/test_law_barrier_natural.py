@@ -49,20 +49,27 @@ def test_the_estimate_is_the_sum_of_a_barrier_law_and_a_natural_part_on_their_sh
     barrier.reset(0.7 * start, scaling)
     np.testing.assert_allclose(law.estimate, start, rtol=1e-12)
     second = law._parts[1]
+    natural_start = start - barrier.estimate  # the natural part
+    total = np.zeros(start.size)
     for _ in range(5):
         u = 30.0 * rng.normal(size=start.size) / np.sqrt(np.diag(law.small_signal_gain()))
-        before = law.estimate - barrier.estimate  # the natural part
+        before = law.estimate - barrier.estimate
         law.update(u, 1e-3)
         barrier.update(u, 1e-3)
+        total += 1e-3 * u
         after = law.estimate - barrier.estimate
-        # the natural part solves its own mirror equation for the same input
-        change = natural_potential_gradient(
-            after[:20], second._weights, second._inverse_gain
-        ) - natural_potential_gradient(before[:20], second._weights, second._inverse_gain)
-        np.testing.assert_allclose(change, 1e-3 * u[:20], rtol=1e-6, atol=1e-9 * abs(u).max())
         # its friction follows the projected gradient at 0.3 of Slotine-Li's gain
         expected = np.maximum(before[20:] + 1e-3 * 0.3 * scaling.unit_gain(22)[20:] * u[20:], 0)
         np.testing.assert_allclose(after[20:], expected, rtol=1e-12)
+    for _ in range(40):  # no input: each part reaches its exact estimate
+        law.update(np.zeros(start.size), 1e-3)
+        barrier.update(np.zeros(start.size), 1e-3)
+    settled = law.estimate - barrier.estimate
+    # the natural part solves its own mirror equation for the same inputs
+    change = natural_potential_gradient(
+        settled[:20], second._weights, second._inverse_gain
+    ) - natural_potential_gradient(natural_start[:20], second._weights, second._inverse_gain)
+    np.testing.assert_allclose(change, total[:20], rtol=1e-6, atol=1e-9 * abs(total).max())
 
 
 @pytest.mark.parametrize(("gamma", "factors"), [(1.0, (1.0, 1.0)), (2.0, (1.5, 0.4))])

@@ -144,8 +144,9 @@ BOOST_PYTHON_MODULE(_period) {
   bp::scope().attr("pinocchio_version") = PINADAPT_PINOCCHIO_VERSION;
   // What pinadapt.compiled expects of this module (pinadapt.compiled.INTERFACE); raised
   // when a binding changes, so that an extension built from older sources is not used.
-  // 2: advance returns the sums, the modifiers; 3: mirror; 4: composite and natural
-  bp::scope().attr("interface") = 4;
+  // 2: advance returns the sums, the modifiers; 3: mirror; 4: composite and natural; 5:
+  // the mirror parts' dual state
+  bp::scope().attr("interface") = 5;
 
   bp::class_<Period, boost::noncopyable>(
       "Period",

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include <Eigen/Eigenvalues>
@@ -12,10 +13,13 @@ namespace pinadapt {
 
 namespace {
 
-// As pinadapt.laws.barrier: Newton iterations of one period's step at most, and the bound
-// on the next decrement below which the step is solved.
+// As pinadapt.laws.barrier: Newton iterations of one period's exact step at most, the
+// bound on the next decrement below which it is solved, and the radius within which the
+// kept Hessian serves.
 const int kMaxIterations = 100;
 const double kTolerance = 1e-8;
+const double kRadius = 0.25;
+const double kInfinity = std::numeric_limits<double>::infinity();
 
 std::string not_finite(const std::string& label, Eigen::Index body, const char* where) {
   std::ostringstream out;
@@ -76,11 +80,16 @@ MirrorPart::MirrorPart(const Vector& initial, const Vector& gain, const Vector& 
     }
   }
   pair_start_.push_back(pair_terms_.size());
-  for (Vector* v : {&point_, &drive_, &gradient_, &target_, &residual_, &step_, &following_})
+  for (Vector* v : {&point_, &drive_, &gradient_, &target_, &residual_, &step_, &following_,
+                    &z_, &reference_, &gradient_x_, &z_next_, &gradient_next_})
     v->setZero(m_);
   for (Matrix4s* list : {&J_, &J_inverse_, &J_following_, &J_following_inverse_})
     list->resize(static_cast<size_t>(bodies_));
   blocks_.resize(static_cast<size_t>(bodies_));
+  block_llt_.resize(static_cast<size_t>(bodies_));
+  block_lu_.resize(static_cast<size_t>(bodies_));
+  block_uses_lu_.assign(static_cast<size_t>(bodies_), 0);
+  reset();
   if (diagonal_) return;
   H_.setZero(m_, m_);
   std::vector<Eigen::Index> coupled;  // the rows of G with an entry off its diagonal
@@ -110,8 +119,53 @@ MirrorPart::MirrorPart(const Vector& initial, const Vector& gain, const Vector& 
   llt_ = Eigen::LLT<Matrix>(mc);
 }
 
+MirrorPart::Vector MirrorPart::state() const {
+  Vector state(state_size());
+  state << x_, z_, reference_, distance_;
+  return state;
+}
+
+void MirrorPart::set(const Eigen::Ref<const Vector>& state) {
+  const Eigen::Index n = x_.size();
+  x_ = state.head(n);
+  z_ = state.segment(n, m_);
+  reference_ = state.segment(n + m_, m_);
+  distance_ = state[n + 2 * m_];
+  if (bodies_ == 0) return;
+  if (std::isfinite(distance_)) {  // the kept Hessian, computed again at its reference
+    point_ = reference_;
+    inverses_at_point();
+    barrier_blocks(J_inverse_);
+    factor();
+  }
+  point_ = x_.segment(start_, m_);
+  inverses_at_point();
+  gradient(point_, J_inverse_, gradient_x_);
+}
+
+void MirrorPart::reset() {
+  // DualMirror at the start: z = grad psi(x_0), no Hessian kept.
+  x_ = initial_;
+  distance_ = kInfinity;
+  if (bodies_ == 0) return;
+  point_ = x_.segment(start_, m_);
+  reference_ = point_;
+  inverses_at_point();
+  gradient(point_, J_inverse_, gradient_x_);
+  z_ = gradient_x_;
+}
+
+void MirrorPart::accept() {
+  x_.swap(next_);
+  if (bodies_ == 0) return;
+  z_.swap(z_next_);
+  gradient_x_.swap(gradient_next_);
+  distance_ = distance_next_;
+}
+
 void MirrorPart::trial(const Eigen::Ref<const Vector>& u, double dt, double time) {
-  // BarrierLaw.update: the projected gradient step everywhere, then the bodies' mirror step.
+  // BarrierLaw.update: the projected gradient step everywhere, then the bodies' mirror step
+  // (DualMirror.step).
   for (Eigen::Index i = 0; i < x_.size(); ++i)
     next_[i] = std::max(x_[i] + (dt * gain_[i]) * u[i], lower_[i]);
   if (bodies_ == 0) return;
@@ -123,7 +177,45 @@ void MirrorPart::trial(const Eigen::Ref<const Vector>& u, double dt, double time
     where << " (parameters " << start_ + 10 * body << "..)";
     throw SimulationError{not_finite(label_, body, where.str().c_str()), time};
   }
-  mirror(time);
+  target_ = z_ + drive_;
+  point_ = x_.segment(start_, m_);
+  if (std::isinf(distance_)) {
+    inverses_at_point();
+    keep();
+  }
+  const bool fresh = distance_ == 0.0;
+  residual_ = gradient_x_ - target_;
+  double length = solve(time);
+  if (std::sqrt(distance_) + length > kRadius && !fresh) {
+    inverses_at_point();
+    keep();
+    length = solve(time);
+  }
+  z_next_ = target_;
+  following_ = point_ - step_;
+  if (std::sqrt(distance_) + length <= kRadius) {
+    pseudo_inertia(following_, J_following_);
+    if (positive_definite(J_following_, J_following_inverse_)) {
+      const double moved = (point_ - reference_).dot(residual_);
+      distance_next_ =
+          std::max(distance_ - 2.0 * moved / floor_ + length * length, 0.0);
+      gradient(following_, J_following_inverse_, gradient_next_);
+      next_.segment(start_, m_) = following_;
+      return;
+    }
+  }
+  distance_ = kInfinity;  // the exact step computes its own Hessians
+  inverses_at_point();
+  exact(time);
+  distance_next_ = kInfinity;
+  gradient_next_ = gradient_;
+  next_.segment(start_, m_) = point_;
+}
+
+void MirrorPart::inverses_at_point() {
+  pseudo_inertia(point_, J_);
+  for (Eigen::Index b = 0; b < bodies_; ++b)
+    J_inverse_[static_cast<size_t>(b)] = J_[static_cast<size_t>(b)].inverse();
 }
 
 void MirrorPart::pseudo_inertia(const Vector& p, Matrix4s& J) const {
@@ -156,21 +248,34 @@ bool MirrorPart::positive_definite(const Matrix4s& J, Matrix4s& inverse) const {
   return true;
 }
 
-void MirrorPart::barrier_terms() {
+void MirrorPart::gradient(const Vector& p, const Matrix4s& inverse, Vector& out) const {
+  if (diagonal_)
+    out = G_diagonal_.cwiseProduct(p);
+  else
+    out.noalias() = G_ * p;
   for (Eigen::Index b = 0; b < bodies_; ++b) {
-    const double* inverse = J_inverse_[static_cast<size_t>(b)].data();  // column-major
+    const double* entries = inverse[static_cast<size_t>(b)].data();  // column-major
+    const double w = weights_[b];
+    for (size_t k = 0; k < 10; ++k) {
+      double trace = 0.0;
+      for (const Term& t : trace_terms_[k]) trace += t.value * entries[t.a];
+      out[10 * b + static_cast<Eigen::Index>(k)] -= w * trace;
+    }
+  }
+}
+
+void MirrorPart::barrier_blocks(const Matrix4s& inverse) {
+  for (Eigen::Index b = 0; b < bodies_; ++b) {
+    const double* entries = inverse[static_cast<size_t>(b)].data();  // column-major
     const double w = weights_[b];
     Block& block = blocks_[static_cast<size_t>(b)];
     size_t pair = 0;
     for (size_t k = 0; k < 10; ++k) {
-      double trace = 0.0;
-      for (const Term& t : trace_terms_[k]) trace += t.value * inverse[t.a];
-      gradient_[10 * b + static_cast<Eigen::Index>(k)] = w * trace;
       for (size_t l = 0; l <= k; ++l, ++pair) {
         double sum = 0.0;
         for (size_t i = pair_start_[pair]; i < pair_start_[pair + 1]; ++i) {
           const Term& t = pair_terms_[i];
-          sum += t.value * inverse[t.a] * inverse[t.b];
+          sum += t.value * entries[t.a] * entries[t.b];
         }
         const auto row = static_cast<Eigen::Index>(k), col = static_cast<Eigen::Index>(l);
         block(row, col) = block(col, row) = w * sum;
@@ -179,30 +284,37 @@ void MirrorPart::barrier_terms() {
   }
 }
 
-void MirrorPart::newton_step() {
-  if (diagonal_) {  // the bodies decouple: nb solves of 10 x 10
+void MirrorPart::keep() {
+  barrier_blocks(J_inverse_);
+  factor();
+  reference_ = point_;
+  distance_ = 0.0;
+}
+
+void MirrorPart::factor() {
+  use_lu_ = false;
+  if (diagonal_) {  // the bodies decouple: nb factors of 10 x 10
     for (Eigen::Index b = 0; b < bodies_; ++b) {
-      Block& block = blocks_[static_cast<size_t>(b)];
+      const auto i = static_cast<size_t>(b);
+      Block& block = blocks_[i];
       block.diagonal() += G_diagonal_.segment<10>(10 * b);
-      Eigen::LLT<Block> llt(block);
-      if (llt.info() == Eigen::Success)
-        step_.segment<10>(10 * b) = llt.solve(residual_.segment<10>(10 * b));
-      else
-        step_.segment<10>(10 * b) = block.partialPivLu().solve(residual_.segment<10>(10 * b));
+      block_llt_[i].compute(block);
+      block_uses_lu_[i] = block_llt_[i].info() != Eigen::Success;
+      if (block_uses_lu_[i]) block_lu_[i].compute(block);
     }
     return;
   }
-  if (coupled_step()) return;
+  if (coupled_factor()) return;
   H_ = G_;  // rounding made a pivot fail: LU of the whole H
   for (Eigen::Index b = 0; b < bodies_; ++b)
     H_.block<10, 10>(10 * b, 10 * b) += blocks_[static_cast<size_t>(b)];
-  step_ = H_.partialPivLu().solve(residual_);
+  lu_.compute(H_);
+  use_lu_ = true;
 }
 
-bool MirrorPart::coupled_step() {
+bool MirrorPart::coupled_factor() {
   // H = [H_uu H_uc; H_cu H_cc] with H_uu and H_uc block diagonal by body (G is diagonal
-  // on the uncoupled rows): S = H_cc - sum_b H_cu,b H_uu,b^-1 H_uc,b, S s_c = r_c -
-  // sum_b W_b' y_b, then s_u,b = L_b^-T (y_b - W_b s_c,b).
+  // on the uncoupled rows): S = H_cc - sum_b H_cu,b H_uu,b^-1 H_uc,b = S's L L'.
   S_ = G_coupled_;
   for (Eigen::Index b = 0; b < bodies_; ++b) {
     Body& body = body_[static_cast<size_t>(b)];
@@ -218,23 +330,59 @@ bool MirrorPart::coupled_step() {
       for (Eigen::Index j = 0; j < nu; ++j) body.H_uu(i, j) = B(u[i], u[j]);
       body.H_uu(i, i) += G_(10 * b + u[i], 10 * b + u[i]);
       for (Eigen::Index j = 0; j < nc; ++j) body.W(i, j) = B(u[i], c[j]);
-      body.y[i] = residual_[10 * b + u[i]];
     }
     body.llt.compute(body.H_uu);
     if (body.llt.info() != Eigen::Success) return false;
     body.llt.matrixL().solveInPlace(body.W);
-    body.llt.matrixL().solveInPlace(body.y);
     S_.block(body.offset, body.offset, nc, nc).noalias() -= body.W.transpose() * body.W;
   }
   llt_.compute(S_);
-  if (llt_.info() != Eigen::Success) return false;
+  return llt_.info() == Eigen::Success;
+}
+
+double MirrorPart::solve(double time) {
+  if (use_lu_) {
+    step_ = lu_.solve(residual_);
+  } else if (diagonal_) {
+    for (Eigen::Index b = 0; b < bodies_; ++b) {
+      const auto i = static_cast<size_t>(b);
+      const auto r = residual_.segment<10>(10 * b);
+      if (block_uses_lu_[i])
+        step_.segment<10>(10 * b) = block_lu_[i].solve(r);
+      else
+        step_.segment<10>(10 * b) = block_llt_[i].solve(r);
+    }
+  } else {
+    coupled_solve();
+  }
+  const double length = std::sqrt(std::max(step_.dot(residual_), 0.0) / floor_);
+  if (!std::isfinite(length)) {
+    Eigen::Index body = 0;
+    for (Eigen::Index b = 0; b < bodies_; ++b) {
+      const auto part = step_.segment<10>(10 * b).cwiseProduct(residual_.segment<10>(10 * b));
+      if (!part.allFinite()) {
+        body = b;
+        break;
+      }
+    }
+    throw SimulationError{not_finite(label_, body, ""), time};
+  }
+  return length;
+}
+
+void MirrorPart::coupled_solve() {
+  // S s_c = r_c - sum_b W_b' y_b with y_b = L_b^-1 r_u,b, then s_u,b = L_b^-T (y_b - W_b
+  // s_c,b).
   for (Eigen::Index b = 0; b < bodies_; ++b) {
     Body& body = body_[static_cast<size_t>(b)];
     const auto nc = static_cast<Eigen::Index>(body.coupled.size());
     for (Eigen::Index i = 0; i < nc; ++i)
       r_coupled_[body.offset + i] = residual_[10 * b + body.coupled[static_cast<size_t>(i)]];
-    if (!body.uncoupled.empty())
-      r_coupled_.segment(body.offset, nc).noalias() -= body.W.transpose() * body.y;
+    if (body.uncoupled.empty()) continue;
+    for (size_t i = 0; i < body.uncoupled.size(); ++i)
+      body.y[static_cast<Eigen::Index>(i)] = residual_[10 * b + body.uncoupled[i]];
+    body.llt.matrixL().solveInPlace(body.y);
+    r_coupled_.segment(body.offset, nc).noalias() -= body.W.transpose() * body.y;
   }
   llt_.solveInPlace(r_coupled_);  // now s_c
   for (Eigen::Index b = 0; b < bodies_; ++b) {
@@ -248,38 +396,16 @@ bool MirrorPart::coupled_step() {
     for (size_t i = 0; i < body.uncoupled.size(); ++i)
       step_[10 * b + body.uncoupled[i]] = body.y[static_cast<Eigen::Index>(i)];
   }
-  return true;
 }
 
-void MirrorPart::mirror(double time) {
-  // pinadapt.laws.barrier.mirror_step on the bodies of x_, with drive_, into next_'s bodies.
-  point_ = x_.segment(start_, m_);
-  pseudo_inertia(point_, J_);
-  for (Eigen::Index b = 0; b < bodies_; ++b)
-    J_inverse_[static_cast<size_t>(b)] = J_[static_cast<size_t>(b)].inverse();
+void MirrorPart::exact(double time) {
+  // pinadapt.laws.barrier.mirror_step from point_ (J_inverse_ its J^-1) to target_.
   for (int iteration = 0; iteration < kMaxIterations; ++iteration) {
-    barrier_terms();
-    // gradient = G x - w_b tr(J^-1 dJ/dpi_k)
-    if (diagonal_)
-      gradient_ = G_diagonal_.cwiseProduct(point_) - gradient_;
-    else
-      gradient_ = G_ * point_ - gradient_;
-    if (iteration == 0) target_ = gradient_ + drive_;
+    gradient(point_, J_inverse_, gradient_);
+    barrier_blocks(J_inverse_);
+    factor();
     residual_ = gradient_ - target_;
-    newton_step();
-    const double products = step_.dot(residual_);
-    const double decrement = std::sqrt(std::max(products, 0.0) / floor_);
-    if (!std::isfinite(decrement)) {
-      Eigen::Index body = 0;
-      for (Eigen::Index b = 0; b < bodies_; ++b) {
-        const auto part = step_.segment<10>(10 * b).cwiseProduct(residual_.segment<10>(10 * b));
-        if (!part.allFinite()) {
-          body = b;
-          break;
-        }
-      }
-      throw SimulationError{not_finite(label_, body, ""), time};
-    }
+    const double decrement = solve(time);
     const bool damped = decrement > 0.25;
     following_ = point_ - step_ / (damped ? 1.0 + decrement : 1.0);
     // Every damped iterate is consistent in exact arithmetic; one that rounding pushed out
@@ -294,7 +420,7 @@ void MirrorPart::mirror(double time) {
     const bool solved = !damped && bound * bound < kTolerance;
     if (solved || step_.cwiseAbs().maxCoeff() <= 1e-13 * point_.cwiseAbs().maxCoeff()) break;
   }
-  next_.segment(start_, m_) = point_;
+  gradient(point_, J_inverse_, gradient_);
 }
 
 }  // namespace pinadapt

@@ -1,8 +1,10 @@
 // One part of a law of the barrier family (pinadapt.laws.barrier.BarrierLaw and the two
-// parts of pinadapt.laws.barrier_natural.BarrierNaturalLaw), compiled: the exact mirror step
-// of its bodies (pinadapt.laws.barrier.mirror_step, damped Newton on psi(x) = x' G x / 2 -
-// sum_b w_b log det J_b(x)) and the projected gradient step of its other entries. The Python
-// functions are the reference; see their docstrings for the equations.
+// parts of pinadapt.laws.barrier_natural.BarrierNaturalLaw), compiled: the mirror step of
+// its bodies for psi(x) = x' G x / 2 - sum_b w_b log det J_b(x) (pinadapt.laws.barrier.
+// DualMirror: the dual point z, a chord step with the Hessian kept from an earlier estimate,
+// the exact damped-Newton step of mirror_step when the step is long) and the projected
+// gradient step of its other entries. The Python code is the reference; see its docstrings
+// for the equations.
 #pragma once
 
 #include <string>
@@ -29,15 +31,17 @@ class MirrorPart {
              Eigen::Index bodies_start, const Vector& weights, const Matrix& G,
              const Matrix& basis, std::string label);
 
-  Eigen::Index size() const { return x_.size(); }
-  const Vector& estimate() const { return x_; }
+  // The state: the estimate (n,), then DualMirror.state(): z (10 nb,), the reference
+  // (10 nb,) and the distance (1).
+  Eigen::Index state_size() const { return x_.size() + 2 * m_ + 1; }
+  Vector state() const;
+  void set(const Eigen::Ref<const Vector>& state);  // the Hessian computed at the reference
+  void reset();
   const Vector& next() const { return next_; }
-  void reset() { x_ = initial_; }
-  void set(const Eigen::Ref<const Vector>& x) { x_ = x; }
   // The estimate after a period of input u (n,) into next(); throws SimulationError (at
   // ``time``) when the step is not finite.
   void trial(const Eigen::Ref<const Vector>& u, double dt, double time);
-  void accept() { x_.swap(next_); }
+  void accept();
 
  private:
   using Matrix4 = Eigen::Matrix4d;
@@ -45,24 +49,40 @@ class MirrorPart {
   using Matrix4s = std::vector<Matrix4, Eigen::aligned_allocator<Matrix4>>;
   using Blocks = std::vector<Block, Eigen::aligned_allocator<Block>>;
 
+  // J_ and J_inverse_ at point_.
+  void inverses_at_point();
   // J_b of the body parameters p (10 nb,) into J.
   void pseudo_inertia(const Vector& p, Matrix4s& J) const;
   // Whether every J_b is positive definite beyond rounding (smallest eigenvalue above
   // 1e-12 times the largest, as pinadapt.laws.barrier._positive_definite); their inverses
   // into inverse.
   bool positive_definite(const Matrix4s& J, Matrix4s& inverse) const;
-  // The barrier's gradient w_b tr(J_b^-1 dJ/dpi_k) into gradient_ and its Hessian blocks
-  // w_b tr(J_b^-1 dJ/dpi_k J_b^-1 dJ/dpi_l) into blocks_, from J_inverse_.
-  void barrier_terms();
-  // The Newton step H^-1 residual into step_ (H = G + the barrier's blocks_).
-  void newton_step();
-  // The same for a G that is not diagonal: the entries that G does not couple (its row is
-  // diagonal) are eliminated body by body, then a Cholesky of the Schur complement on the
-  // coupled ones (H is SPD, so this is H's Cholesky in that order); false if one fails.
-  bool coupled_step();
-  void mirror(double time);  // x_ bodies, drive_ -> next_ bodies
+  // grad psi = G p - w_b tr(J_b^-1 dJ/dpi_k) at the bodies p from their J^-1, into gradient.
+  void gradient(const Vector& p, const Matrix4s& inverse, Vector& gradient) const;
+  // The barrier's Hessian blocks w_b tr(J_b^-1 dJ/dpi_k J_b^-1 dJ/dpi_l) into blocks_, from
+  // inverse.
+  void barrier_blocks(const Matrix4s& inverse);
+  // Factor H = G + the barrier's blocks_ (kept until the next factor()).
+  void factor();
+  // A G that is not diagonal: the entries that G does not couple (its row is diagonal) are
+  // eliminated body by body, then a Cholesky of the Schur complement on the coupled ones
+  // (H is SPD, so this is H's Cholesky in that order); false if one fails.
+  bool coupled_factor();
+  // step_ = H^-1 residual_ with the kept factor; returns its length sqrt(step' residual /
+  // floor); throws SimulationError (at ``time``) when it is not finite.
+  double solve(double time);
+  void coupled_solve();
+  // Keep the Hessian at point_ (whose J^-1 is J_inverse_): reference_ = point_, distance 0.
+  void keep();
+  // The exact step to target_ from point_ by damped Newton (pinadapt.laws.barrier.
+  // mirror_step), into point_, J_inverse_ and gradient_.
+  void exact(double time);
 
   Vector initial_, x_, next_, gain_, lower_, weights_;
+  // DualMirror's state (z_, reference_, distance_: ||x - reference||^2 in the kept
+  // Hessian's norm, inf when none is kept), the gradient at x_, and their trial values.
+  Vector z_, reference_, gradient_x_, z_next_, gradient_next_;
+  double distance_ = 0.0, distance_next_ = 0.0;
   Eigen::Index start_, bodies_, m_;
   bool diagonal_;
   Vector G_diagonal_;
@@ -84,7 +104,15 @@ class MirrorPart {
   Vector point_, drive_, gradient_, target_, residual_, step_, following_;
   Matrix4s J_, J_inverse_, J_following_, J_following_inverse_;
   Blocks blocks_;
+  // The kept factor: a diagonal G's per-body Cholesky (or LU where rounding failed it), a
+  // coupled G's body_ and llt_ below, or the LU of the whole H_ (use_lu_).
+  std::vector<Eigen::LLT<Block>, Eigen::aligned_allocator<Eigen::LLT<Block>>> block_llt_;
+  std::vector<Eigen::PartialPivLU<Block>, Eigen::aligned_allocator<Eigen::PartialPivLU<Block>>>
+      block_lu_;
+  std::vector<char> block_uses_lu_;
   Matrix H_;  // the whole H, for the fallback
+  Eigen::PartialPivLU<Matrix> lu_;
+  bool use_lu_ = false;
   // coupled_step: per body its uncoupled and coupled entries (0..9) and where its coupled
   // ones start in the Schur complement S (the coupled entries in theta's order).
   struct Body {

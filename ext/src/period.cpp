@@ -299,8 +299,8 @@ void Period::restore(const Eigen::Ref<const Vector>& theta, const Eigen::Ref<con
   for (Segment& s : segments_) {
     if (s.kind == Segment::Exponential) s.z = z.segment(s.start, s.size);
     for (MirrorPart& part : s.parts) {
-      part.set(mirror.segment(next, part.size()));
-      next += part.size();
+      part.set(mirror.segment(next, part.state_size()));
+      next += part.state_size();
     }
   }
   time_ = time;
@@ -309,13 +309,13 @@ void Period::restore(const Eigen::Ref<const Vector>& theta, const Eigen::Ref<con
 Vector Period::mirror_state() const {
   Eigen::Index size = 0;
   for (const Segment& s : segments_)
-    for (const MirrorPart& part : s.parts) size += part.size();
+    for (const MirrorPart& part : s.parts) size += part.state_size();
   Vector state(size);
   Eigen::Index next = 0;
   for (const Segment& s : segments_)
     for (const MirrorPart& part : s.parts) {
-      state.segment(next, part.size()) = part.estimate();
-      next += part.size();
+      state.segment(next, part.state_size()) = part.state();
+      next += part.state_size();
     }
   return state;
 }

@@ -138,7 +138,8 @@ class Period {
   const Vector& estimate() const { return theta_; }
   // The exponential segments' state z = -g s / (2c) (0 elsewhere).
   Vector exponential_state() const;
-  // The mirror segments' parts' estimates, one after another in theta's order.
+  // The mirror segments' parts' states (MirrorPart::state), one after another in theta's
+  // order.
   Vector mirror_state() const;
   // Put back a state read with estimate(), exponential_state(), mirror_state() and time()
   // (a restart).

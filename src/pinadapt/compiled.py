@@ -52,7 +52,7 @@ default: bool | None = {"0": False, "1": True}.get(os.environ.get("PINADAPT_COMP
 
 #: The interface of pinadapt_compiled this pinadapt calls (its ``interface``, raised when
 #: a binding changes).
-INTERFACE = 4
+INTERFACE = 5
 
 _module: ModuleType | None = None
 _reason: str | None = None  # why the extension is not usable, once known
@@ -204,6 +204,13 @@ def _mirror_parts(law: EstimationLaw) -> list[BarrierLaw] | None:
     return None
 
 
+def _mirror_size(part: BarrierLaw) -> int:
+    """The size of ``part``'s state in the period's ``mirror_state``: its estimate, then its
+    :meth:`~pinadapt.laws.barrier.DualMirror.state`.
+    """
+    return part.estimate.size + part._dual.state().size
+
+
 def _mirror_part(part: BarrierLaw) -> tuple:
     """The arguments of the extension's ``add_mirror_part`` for ``part``: its G as a column
     when it is diagonal (the bodies then decouple, as the mirror step's own test finds).
@@ -282,9 +289,9 @@ def make_period(controller: Any) -> tuple[Any | None, str | None]:
 
 def write_back(law: EstimationLaw, period: Any) -> None:
     """Put the compiled period's state (theta, z = -g s / (2c) of exponential elements, the
-    barrier parts' estimates, the composite laws' P, W and prediction error, the natural
-    laws' factors) into the Python law, so that it reads as if it had run every period
-    itself.
+    barrier parts' estimates and dual states, the composite laws' P, W and prediction
+    error, the natural laws' factors) into the Python law, so that it reads as if it had
+    run every period itself.
     """
     gains = list(period.composite_gains())
     observed = period.prediction_state() if gains else None
@@ -325,8 +332,10 @@ def _write_back(law: EstimationLaw, state: _State, part: slice) -> None:
         law._factor = np.array(next(state.factors), dtype=float).reshape(-1, 4, 4)
     for barrier in _mirror_parts(law) or ():
         size, used = barrier.estimate.size, state.mirror_used
-        barrier._publish(np.array(state.mirror[used : used + size], dtype=float))
-        state.mirror_used += size
+        part_state = np.array(state.mirror[used : used + _mirror_size(barrier)], dtype=float)
+        barrier._publish(part_state[:size])
+        barrier._dual.set_state(part_state[size:])
+        state.mirror_used += part_state.size
     law._publish(np.array(state.theta[part], dtype=float))
 
 
@@ -354,8 +363,9 @@ def _read_state(
     factors: list[np.ndarray],
 ) -> None:
     """The z (in place, 0 where not exponential) of ``law``'s exponential elements, its
-    barrier parts' estimates appended to ``mirror``, its composite laws' P to ``gains`` and
-    its natural laws' factors (4 nb, 4) to ``factors``, in the period's order.
+    barrier parts' states (estimate, then dual state) appended to ``mirror``, its composite
+    laws' P to ``gains`` and its natural laws' factors (4 nb, 4) to ``factors``, in the
+    period's order.
     """
     if type(law) is StackedLaw:
         for sub, part in zip(law.laws, law.slices, strict=True):
@@ -368,7 +378,9 @@ def _read_state(
         gains.append(np.array(law.gain, dtype=float))
     elif type(law) is NaturalLaw:
         factors.append(np.array(law._factor, dtype=float).reshape(-1, 4))
-    mirror += [part.estimate for part in _mirror_parts(law) or ()]
+    mirror += [
+        np.concatenate((part.estimate, part._dual.state())) for part in _mirror_parts(law) or ()
+    ]
 
 
 def write_back_prediction(prediction: FilteredRegressor, period: Any) -> np.ndarray:

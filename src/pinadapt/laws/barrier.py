@@ -22,11 +22,15 @@ from .law import (
 )
 from .natural import START_FLOOR
 
-#: Newton iterations of one period's mirror step, at most.
+#: Newton iterations of one period's exact mirror step, at most.
 MAX_ITERATIONS = 100
-#: The step is solved when the Newton decrement (dimensionless) is below this, or when
-#: the Newton step is below rounding (1e-13 of the estimate).
+#: The exact step is solved when the Newton decrement (dimensionless) is below this, or
+#: when the Newton step is below rounding (1e-13 of the estimate).
 TOLERANCE = 1e-8
+#: The Hessian kept across periods serves while the estimate stays within this distance
+#: of where it was computed, in that Hessian's norm (Dikin radii, dimensionless): there
+#: the true Hessian is within a factor (1 - RADIUS)^-2 = 1.78 of it either way.
+RADIUS = 0.25
 
 
 @register
@@ -59,20 +63,28 @@ class BarrierLaw(EstimationLaw):
     Without N (a law reset without it), or with delta = 1, G = Gamma^-1 and the law splits
     into one per body.
 
-    Discrete time (period dt, u held): the exact mirror step grad psi(pi+) = grad psi(pi)
-    + dt u. psi is of Legendre type (strictly convex, its gradient blows up at the edge of
-    J > 0 and is onto), so the step has one solution, and it lies in J > 0 for any dt and
-    u. It is found by damped Newton on the self-concordant phi(x) = (psi(x) - x'(grad
-    psi(pi) + dt u)) / beta, starting at pi: the step x -= dx / (1 + lambda) (lambda the
-    Newton decrement) stays inside the Dikin ellipsoid, hence in J > 0, at every iterate;
-    the first iterate is the linearised step pi + dt H(pi)^-1 u. Once a full step's
-    decrement lambda < 1/4 gives (lambda / (1 - lambda))^2, the bound on the next one, below
-    :data:`TOLERANCE`, the step is solved: two iterations in normal tracking. The
-    consistency guarantee does not rest on the tolerance: every iterate is consistent. A
-    step too long for :data:`MAX_ITERATIONS` (an input far beyond tracking: each damped
-    iteration lowers phi by at least 1/4 - log(5/4) = 0.027) is cut short at the last
-    iterate, which is consistent and has a lower phi than pi, as the natural law
-    shortens its longest steps.
+    Discrete time (period dt, u held): the law is kept in its dual form, z = grad psi of
+    the estimate, which the exact mirror step moves by z+ = z + dt u; the estimate is
+    grad psi^-1(z). psi is of Legendre type (strictly convex, its gradient blows up at the
+    edge of J > 0 and is onto), so this point is unique and lies in J > 0 for any dt and u.
+    Each period takes one step toward it, x+ = x - H_0^-1 (grad psi(x) - z+), with H_0 the
+    Hessian at an earlier estimate x_0 kept across periods (a chord step of Newton's
+    method), and computes H_0 anew at x when the step would take the estimate beyond
+    :data:`RADIUS` of x_0 in H_0's norm (the norm of the self-concordant psi / beta, so
+    every such point is consistent, and H is within (1 - RADIUS)^-2 of H_0 there). What
+    one step leaves of the distance to grad psi^-1(z+) stays in z, and the next step takes
+    it with the next input: the estimate lags the exact law's by a fraction of one
+    period's step, shrinks geometrically to it when the input stops, and never drifts
+    from it, because z itself is exact. A step longer than :data:`RADIUS` (an input far
+    beyond tracking, e.g. a payload picked up) is solved exactly by damped Newton on the
+    self-concordant phi(x) = (psi(x) - x'z+) / beta from x: the step x -= dx / (1 +
+    lambda) (lambda the Newton decrement) stays inside the Dikin ellipsoid, hence in J > 0,
+    at every iterate, until (lambda / (1 - lambda))^2, the bound on the next decrement
+    after a full step, is below :data:`TOLERANCE`. The consistency guarantee does not rest
+    on the radius or the tolerance: every iterate is checked consistent, and one that
+    rounding pushed out is not taken. A step too long for :data:`MAX_ITERATIONS` (each
+    damped iteration lowers phi by at least 1/4 - log(5/4) = 0.027) stops at its last
+    iterate, consistent, and the rest stays in z.
 
     Armature and friction (after the bodies) follow the projected gradient x+ = max(0, x +
     dt Gamma u): rotor inertia and friction stay >= 0. Entries of a regressor of its own
@@ -120,6 +132,7 @@ class BarrierLaw(EstimationLaw):
         self._beta = 1.0
         self._weights = np.zeros(0)
         self._inverse_gain = np.zeros((0, 0))
+        self._dual = DualMirror(np.zeros(0), self._weights, self._inverse_gain)
 
     def needs_scaling(self) -> bool:
         """True: its estimate is per body, which the scaling's layout says."""
@@ -153,24 +166,29 @@ class BarrierLaw(EstimationLaw):
             self._gain[start:stop], _body_directions(scaling), self.unidentifiable
         )
         self._publish(estimate)
+        self._start_dual()
+
+    def _start_dual(self) -> None:
+        """z = grad psi of the bodies' estimate, no Hessian kept (after reset or a change of
+        psi's weights or quadratic).
+        """
+        start, stop = self._layout.other, self._layout.other + 10 * self._layout.bodies
+        self._dual = DualMirror(self._estimate[start:stop], self._weights, self._inverse_gain)
 
     def uses_unidentifiable(self) -> bool:
         """Whether it moves along them more freely (delta < 1)."""
         return self.unidentifiable < 1.0
 
     def update(self, u: np.ndarray, dt: float) -> None:
-        """One exact mirror step for the bodies, a projected gradient step for the rest."""
+        """One mirror step for the bodies (:class:`DualMirror`), a projected gradient step
+        for the rest.
+        """
         start, stop = self._layout.other, self._layout.other + 10 * self._layout.bodies
         estimate = self._estimate + dt * self._gain * u
         np.maximum(estimate, self._lower, out=estimate)
         if stop > start:
-            estimate[start:stop] = mirror_step(
-                self._estimate[start:stop],
-                dt * u[start:stop],
-                self._weights,
-                self._inverse_gain,
-                f"{self.name} law",
-                start,
+            estimate[start:stop] = self._dual.step(
+                self._estimate[start:stop], dt * u[start:stop], f"{self.name} law", start
             )
         self._publish(estimate)
 
@@ -247,54 +265,139 @@ def _inverse_gain(gain: np.ndarray, directions: np.ndarray, delta: float) -> np.
     return root[:, None] * whitened * root[None, :]
 
 
-def mirror_step(
-    pi: np.ndarray,
-    drive: np.ndarray,
-    weights: np.ndarray,
-    G: np.ndarray,
-    law: str,
-    first: int = 0,
-) -> np.ndarray:
-    """The x (10 nb,) with grad psi(x) = grad psi(pi) + drive for psi(x) = x' G x / 2 -
-    sum_b weights_b log det J_b(x), by damped Newton from pi (every J_b(pi) > 0).
+class DualMirror:
+    """The bodies' mirror step across periods for psi(x) = x' G x / 2 - sum_b weights_b log
+    det J_b(x) (the x are the bodies' parameters, (10 nb,)): the dual point z = grad psi of
+    the exact law's estimate, and the Hessian kept from an earlier estimate (the
+    :class:`BarrierLaw` docstring says how a period uses them).
 
     G is (10 nb, 10 nb), or (10 nb,) for a diagonal one (then the bodies decouple and each
-    Newton step is nb solves of 10 x 10); weights (nb,) > 0. The decrement is measured in
-    psi / min(weights), which is self-concordant (each barrier term has a weight >= 1),
-    so that every damped iterate stays in J > 0. Errors name ``law`` and the body, whose
-    parameters start at ``first`` + 10 b in the law's estimate.
+    solve is nb solves of 10 x 10); weights (nb,) > 0. Distances are in psi / min(weights),
+    which is self-concordant (each barrier term has a weight >= 1). State: ``z`` (10 nb,),
+    ``reference`` x_0 (10 nb,) and ``distance`` ||x - x_0||^2 in H(x_0)'s norm, inf when
+    no Hessian is kept (then the next period computes one).
     """
-    if not np.all(np.isfinite(drive)):
-        body = int(np.flatnonzero(~np.isfinite(drive.reshape(-1, 10)).all(axis=1))[0])
+
+    def __init__(self, x: np.ndarray, weights: np.ndarray, G: np.ndarray):
+        self.weights, self.G = weights, G
+        self.z = gradient(x, weights, G) if x.size else np.zeros(0)
+        self.reference = np.array(x, dtype=float)
+        self.distance = math.inf
+        self._hessian: np.ndarray | None = None
+
+    def state(self) -> np.ndarray:
+        """(z, reference, distance) as one vector (20 nb + 1,), as the compiled period has it."""
+        return np.concatenate((self.z, self.reference, [self.distance]))
+
+    def set_state(self, state: np.ndarray) -> None:
+        """Put back a :meth:`state`: its Hessian is computed again at the reference."""
+        m = self.z.size
+        self.z, self.reference = np.array(state[:m]), np.array(state[m : 2 * m])
+        self.distance = float(state[2 * m])
+        self._hessian = None if math.isinf(self.distance) else self._hessian_at(self.reference)
+
+    def step(self, x: np.ndarray, drive: np.ndarray, law: str, first: int = 0) -> np.ndarray:
+        """The estimate after a period of ``drive`` = dt u (10 nb,) from ``x`` (every J_b(x)
+        > 0). Errors name ``law`` and the body, whose parameters start at ``first`` + 10 b.
+        """
+        if not np.all(np.isfinite(drive)):
+            body = int(np.flatnonzero(~np.isfinite(drive.reshape(-1, 10)).all(axis=1))[0])
+            raise SimulationError(
+                f"{law}: the step of body {body} (parameters {first + 10 * body}..) "
+                "is not finite: the input u = Y' sigma left double precision"
+            )
+        target = self.z + drive
+        if math.isinf(self.distance):
+            self._keep(x)
+        fresh = self.distance == 0.0
+        residual = gradient(x, self.weights, self.G) - target
+        step, length = self._chord(residual, law)
+        if math.sqrt(self.distance) + length > RADIUS and not fresh:
+            self._keep(x)
+            step, length = self._chord(residual, law)
+        following = x - step
+        inside = math.sqrt(self.distance) + length <= RADIUS
+        if inside and _positive_definite(_pseudo_inertia(following.reshape(-1, 10))).all():
+            moved = x - self.reference
+            floor = float(self.weights.min())
+            distance = self.distance - 2.0 * float(moved @ residual) / floor + length**2
+            self.z, self.distance = target, max(distance, 0.0)
+            return following
+        self.distance = math.inf  # the exact step computes its own Hessians
+        following = mirror_step(x, target, self.weights, self.G, law)
+        self.z = target
+        return following
+
+    def _keep(self, x: np.ndarray) -> None:
+        """Keep the Hessian at x."""
+        self.reference, self.distance = np.array(x, dtype=float), 0.0
+        self._hessian = self._hessian_at(x)
+
+    def _hessian_at(self, x: np.ndarray) -> np.ndarray:
+        A = _inverse_terms(x)
+        if self.G.ndim == 1:
+            return _body_hessians(A, self.weights, self.G)
+        return _hessian(A, self.weights, self.G)
+
+    def _chord(self, residual: np.ndarray, law: str) -> tuple[np.ndarray, float]:
+        """H_0^-1 residual and its length in H_0's norm."""
+        assert self._hessian is not None
+        return _newton_step(self._hessian, residual, float(self.weights.min()), law)
+
+
+def gradient(x: np.ndarray, weights: np.ndarray, G: np.ndarray) -> np.ndarray:
+    """grad psi(x) (10 nb,) for :class:`DualMirror`'s psi."""
+    return _gradient(_inverse_terms(x), x, weights, G)
+
+
+def _gradient(A: np.ndarray, x: np.ndarray, weights: np.ndarray, G: np.ndarray) -> np.ndarray:
+    """grad psi(x) from A = J^-1 dJ/dpi_k (nb, 10, 4, 4) at x."""
+    quadratic = G * x if G.ndim == 1 else G @ x
+    return quadratic - (weights[:, None] * np.einsum("bkii->bk", A)).reshape(-1)
+
+
+def _inverse_terms(x: np.ndarray) -> np.ndarray:
+    """J_b^-1 dJ/dpi_k (nb, 10, 4, 4) at the bodies x (10 nb,)."""
+    return np.linalg.inv(_pseudo_inertia(x.reshape(-1, 10)))[:, None] @ pseudo.BASIS[None]
+
+
+def _newton_step(
+    hessian: np.ndarray, residual: np.ndarray, floor: float, law: str
+) -> tuple[np.ndarray, float]:
+    """hessian^-1 residual (10 nb,) and its length sqrt(residual' hessian^-1 residual /
+    floor), for a whole Hessian (10 nb, 10 nb) or the bodies' blocks (nb, 10, 10).
+    """
+    if hessian.ndim == 3:
+        step = np.linalg.solve(hessian, residual.reshape(-1, 10, 1)).reshape(-1)
+    else:
+        step = np.linalg.solve(hessian, residual)
+    with np.errstate(over="ignore", invalid="ignore"):  # checked next
+        products = step * residual
+        length = math.sqrt(max(float(products.sum()), 0.0) / floor)
+    if not math.isfinite(length):
+        finite = np.isfinite(products).reshape(-1, 10).all(axis=1)
+        body = int(np.flatnonzero(~finite)[0]) if not finite.all() else 0
         raise SimulationError(
-            f"{law}: the step of body {body} (parameters {first + 10 * body}..) "
-            "is not finite: the input u = Y' sigma left double precision"
+            f"{law}: the step of body {body} is not finite: the input "
+            "u = Y' sigma left double precision"
         )
-    nb, floor = len(weights), float(weights.min())
+    return step, length
+
+
+def mirror_step(
+    pi: np.ndarray, target: np.ndarray, weights: np.ndarray, G: np.ndarray, law: str
+) -> np.ndarray:
+    """The x (10 nb,) with grad psi(x) = target for :class:`DualMirror`'s psi, by damped
+    Newton from pi (every J_b(pi) > 0): every damped iterate stays in J > 0. Errors name
+    ``law`` and the body.
+    """
+    floor = float(weights.min())
     x, J = pi.copy(), _pseudo_inertia(pi.reshape(-1, 10))
-    target = None
     for _ in range(MAX_ITERATIONS):
         A = np.linalg.inv(J)[:, None] @ pseudo.BASIS[None]  # (nb, 10, 4, 4): J^-1 dJ/dpi_k
-        quadratic = G * x if G.ndim == 1 else G @ x
-        gradient = quadratic - (weights[:, None] * np.einsum("bkii->bk", A)).reshape(-1)
-        if target is None:
-            target = gradient + drive
-        residual = gradient - target
-        if G.ndim == 1:
-            blocks = _body_hessians(A, weights, G)
-            step = np.linalg.solve(blocks, residual.reshape(nb, 10, 1)).reshape(-1)
-        else:
-            step = np.linalg.solve(_hessian(A, weights, G), residual)
-        with np.errstate(over="ignore", invalid="ignore"):  # checked next
-            products = step * residual
-            decrement = math.sqrt(max(float(products.sum()), 0.0) / floor)
-        if not math.isfinite(decrement):
-            finite = np.isfinite(products).reshape(-1, 10).all(axis=1)
-            body = int(np.flatnonzero(~finite)[0]) if not finite.all() else 0
-            raise SimulationError(
-                f"{law}: the step of body {body} is not finite: the input "
-                "u = Y' sigma left double precision"
-            )
+        residual = _gradient(A, x, weights, G) - target
+        H = _body_hessians(A, weights, G) if G.ndim == 1 else _hessian(A, weights, G)
+        step, decrement = _newton_step(H, residual, floor, law)
         damped = decrement > 0.25
         following = x - step / (1.0 + decrement if damped else 1.0)
         # Every damped iterate is consistent in exact arithmetic; one that rounding
@@ -312,8 +415,8 @@ def mirror_step(
 
 
 def mirror_gain(pi: np.ndarray, weights: np.ndarray, G: np.ndarray) -> np.ndarray:
-    """H(pi)^-1 (10 nb, 10 nb), the gain of the mirror step of :func:`mirror_step`'s psi."""
-    A = np.linalg.inv(_pseudo_inertia(pi))[:, None] @ pseudo.BASIS[None]
+    """H(pi)^-1 (10 nb, 10 nb), the gain of the mirror step of :class:`DualMirror`'s psi."""
+    A = _inverse_terms(pi)
     if G.ndim == 2:
         return np.linalg.inv(_hessian(A, weights, G))
     nb = len(weights)

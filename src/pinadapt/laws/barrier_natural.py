@@ -218,6 +218,7 @@ class CappedNaturalPart(BarrierLaw):
         rates = matched_rates(pseudo.pseudo_inertia(bodies), body_scales, rate)
         self._weights = 1.0 / np.where(lifted, rate, rates)
         self._inverse_gain = 1.0 / (self.cap * self._gain[start:stop] / self.gamma)
+        self._start_dual()
 
 
 def _settings(law: BarrierNaturalLaw) -> tuple:

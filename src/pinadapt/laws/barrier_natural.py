@@ -21,9 +21,9 @@ start (its weakness on e.g. finger_edu, kinova). It is mirror descent on the inf
 convolution of psi_1 and psi_2, whose conjugate is the sum of theirs.
 
 - **Consistency.** J_b(pi_hat) = J_b(pi_1) + J_b(pi_2), a sum of two positive definite
-  matrices. Each part's step is the exact mirror step grad psi_i(pi_i+) = grad psi_i(pi_i)
-  + dt u by damped Newton (:func:`~pinadapt.laws.barrier.mirror_step`), whose every iterate
-  stays in J > 0, so the guarantee holds at any dt.
+  matrices. Each part is the mirror descent grad psi_i(pi_i+) = grad psi_i(pi_i) + dt u
+  in its dual form (:class:`~pinadapt.laws.barrier.DualMirror`), whose every step stays in
+  J > 0, so the guarantee holds at any dt.
 - **Tracking.** For any split pi* = pi_1* + pi_2* of the true parameters into two
   consistent parts (e.g. (1 - a) pi* and a pi*), V = sigma' M sigma / 2 + D_1(pi_1* ||
   pi_1) + D_2(pi_2* || pi_2) (D_i the Bregman divergence of psi_i) has dV/dt = -sigma' K
@@ -146,7 +146,7 @@ class BarrierNaturalLaw(EstimationLaw):
         self._publish(first.estimate + second.estimate)
 
     def update(self, u: np.ndarray, dt: float) -> None:
-        """One exact mirror step of each part; the estimate is their sum."""
+        """One mirror step of each part; the estimate is their sum."""
         first, second = self._checked_parts()
         first.update(u, dt)
         second.update(u, dt)

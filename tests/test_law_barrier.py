@@ -151,14 +151,14 @@ def test_the_hessian_is_computed_again_exactly_when_the_step_would_leave_its_rad
     direction = rng.normal(size=law.estimate.size) / np.sqrt(law._gain)
     unit = dual_norm(law, 1e-3 * direction)
     law.update(0.3 * barrier_law.RADIUS / unit * direction, 1e-3)  # the first: computed
-    reference, moved = dual.reference.copy(), math.sqrt(dual.distance)
+    reference, moved = dual.reference.copy(), math.sqrt(dual.squared_distance)
     # the distance kept is the step's length in that Hessian's norm
     assert moved == pytest.approx(0.3 * barrier_law.RADIUS, rel=1e-6)
     law.update(0.3 * barrier_law.RADIUS / unit * direction, 1e-3)
     np.testing.assert_array_equal(dual.reference, reference)  # 0.6 RADIUS: kept
     law.update(0.6 * barrier_law.RADIUS / unit * direction, 1e-3)  # 1.2 RADIUS: anew
     assert not np.array_equal(dual.reference, reference)
-    assert math.sqrt(dual.distance) == pytest.approx(0.6 * barrier_law.RADIUS, rel=0.05)
+    assert math.sqrt(dual.squared_distance) == pytest.approx(0.6 * barrier_law.RADIUS, rel=0.05)
 
 
 @pytest.mark.parametrize("mass", [1.0, 1e-6])

@@ -121,7 +121,7 @@ MirrorPart::MirrorPart(const Vector& initial, const Vector& gain, const Vector& 
 
 MirrorPart::Vector MirrorPart::state() const {
   Vector state(state_size());
-  state << x_, z_, reference_, distance_;
+  state << x_, z_, reference_, squared_distance_;
   return state;
 }
 
@@ -130,9 +130,9 @@ void MirrorPart::set(const Eigen::Ref<const Vector>& state) {
   x_ = state.head(n);
   z_ = state.segment(n, m_);
   reference_ = state.segment(n + m_, m_);
-  distance_ = state[n + 2 * m_];
+  squared_distance_ = state[n + 2 * m_];
   if (bodies_ == 0) return;
-  if (std::isfinite(distance_)) {  // the kept Hessian, computed again at its reference
+  if (std::isfinite(squared_distance_)) {  // the kept Hessian, computed again at its reference
     point_ = reference_;
     inverses_at_point();
     barrier_blocks(J_inverse_);
@@ -146,7 +146,7 @@ void MirrorPart::set(const Eigen::Ref<const Vector>& state) {
 void MirrorPart::reset() {
   // DualMirror at the start: z = grad psi(x_0), no Hessian kept.
   x_ = initial_;
-  distance_ = kInfinity;
+  squared_distance_ = kInfinity;
   if (bodies_ == 0) return;
   point_ = x_.segment(start_, m_);
   reference_ = point_;
@@ -160,7 +160,7 @@ void MirrorPart::accept() {
   if (bodies_ == 0) return;
   z_.swap(z_next_);
   gradient_x_.swap(gradient_next_);
-  distance_ = distance_next_;
+  squared_distance_ = squared_distance_next_;
 }
 
 void MirrorPart::trial(const Eigen::Ref<const Vector>& u, double dt, double time) {
@@ -179,35 +179,35 @@ void MirrorPart::trial(const Eigen::Ref<const Vector>& u, double dt, double time
   }
   target_ = z_ + drive_;
   point_ = x_.segment(start_, m_);
-  if (std::isinf(distance_)) {
+  if (std::isinf(squared_distance_)) {
     inverses_at_point();
     keep();
   }
-  const bool fresh = distance_ == 0.0;
+  const bool fresh = squared_distance_ == 0.0;
   residual_ = gradient_x_ - target_;
   double length = solve(time);
-  if (std::sqrt(distance_) + length > kRadius && !fresh) {
+  if (std::sqrt(squared_distance_) + length > kRadius && !fresh) {
     inverses_at_point();
     keep();
     length = solve(time);
   }
   z_next_ = target_;
   following_ = point_ - step_;
-  if (std::sqrt(distance_) + length <= kRadius) {
+  if (std::sqrt(squared_distance_) + length <= kRadius) {
     pseudo_inertia(following_, J_following_);
     if (positive_definite(J_following_, J_following_inverse_)) {
       const double moved = (point_ - reference_).dot(residual_);
-      distance_next_ =
-          std::max(distance_ - 2.0 * moved / floor_ + length * length, 0.0);
+      squared_distance_next_ =
+          std::max(squared_distance_ - 2.0 * moved / floor_ + length * length, 0.0);
       gradient(following_, J_following_inverse_, gradient_next_);
       next_.segment(start_, m_) = following_;
       return;
     }
   }
-  distance_ = kInfinity;  // the exact step computes its own Hessians
+  squared_distance_ = kInfinity;  // the exact step computes its own Hessians
   inverses_at_point();
   exact(time);
-  distance_next_ = kInfinity;
+  squared_distance_next_ = kInfinity;
   gradient_next_ = gradient_;
   next_.segment(start_, m_) = point_;
 }
@@ -288,7 +288,7 @@ void MirrorPart::keep() {
   barrier_blocks(J_inverse_);
   factor();
   reference_ = point_;
-  distance_ = 0.0;
+  squared_distance_ = 0.0;
 }
 
 void MirrorPart::factor() {

@@ -32,7 +32,7 @@ class MirrorPart {
              const Matrix& basis, std::string label);
 
   // The state: the estimate (n,), then DualMirror.state(): z (10 nb,), the reference
-  // (10 nb,) and the distance (1).
+  // (10 nb,) and the squared distance (1).
   Eigen::Index state_size() const { return x_.size() + 2 * m_ + 1; }
   Vector state() const;
   void set(const Eigen::Ref<const Vector>& state);  // the Hessian computed at the reference
@@ -79,10 +79,10 @@ class MirrorPart {
   void exact(double time);
 
   Vector initial_, x_, next_, gain_, lower_, weights_;
-  // DualMirror's state (z_, reference_, distance_: ||x - reference||^2 in the kept
+  // DualMirror's state (z_, reference_, squared_distance_: ||x - reference||^2 in the kept
   // Hessian's norm, inf when none is kept), the gradient at x_, and their trial values.
   Vector z_, reference_, gradient_x_, z_next_, gradient_next_;
-  double distance_ = 0.0, distance_next_ = 0.0;
+  double squared_distance_ = 0.0, squared_distance_next_ = 0.0;
   Eigen::Index start_, bodies_, m_;
   bool diagonal_;
   Vector G_diagonal_;

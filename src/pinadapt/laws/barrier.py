@@ -274,27 +274,31 @@ class DualMirror:
     G is (10 nb, 10 nb), or (10 nb,) for a diagonal one (then the bodies decouple and each
     solve is nb solves of 10 x 10); weights (nb,) > 0. Distances are in psi / min(weights),
     which is self-concordant (each barrier term has a weight >= 1). State: ``z`` (10 nb,),
-    ``reference`` x_0 (10 nb,) and ``distance`` ||x - x_0||^2 in H(x_0)'s norm, inf when
-    no Hessian is kept (then the next period computes one).
+    ``reference`` x_0 (10 nb,) and ``squared_distance`` ||x - x_0||^2 in H(x_0)'s norm, inf
+    when no Hessian is kept (then the next period computes one).
     """
 
     def __init__(self, x: np.ndarray, weights: np.ndarray, G: np.ndarray):
         self.weights, self.G = weights, G
         self.z = gradient(x, weights, G) if x.size else np.zeros(0)
         self.reference = np.array(x, dtype=float)
-        self.distance = math.inf
+        self.squared_distance = math.inf
         self._hessian: np.ndarray | None = None
 
     def state(self) -> np.ndarray:
-        """(z, reference, distance) as one vector (20 nb + 1,), as the compiled period has it."""
-        return np.concatenate((self.z, self.reference, [self.distance]))
+        """(z, reference, squared_distance) as one vector (20 nb + 1,), as the compiled
+        period has it.
+        """
+        return np.concatenate((self.z, self.reference, [self.squared_distance]))
 
     def set_state(self, state: np.ndarray) -> None:
         """Put back a :meth:`state`: its Hessian is computed again at the reference."""
         m = self.z.size
         self.z, self.reference = np.array(state[:m]), np.array(state[m : 2 * m])
-        self.distance = float(state[2 * m])
-        self._hessian = None if math.isinf(self.distance) else self._hessian_at(self.reference)
+        self.squared_distance = float(state[2 * m])
+        self._hessian = (
+            None if math.isinf(self.squared_distance) else self._hessian_at(self.reference)
+        )
 
     def step(self, x: np.ndarray, drive: np.ndarray, law: str, first: int = 0) -> np.ndarray:
         """The estimate after a period of ``drive`` = dt u (10 nb,) from ``x`` (every J_b(x)
@@ -307,30 +311,30 @@ class DualMirror:
                 "is not finite: the input u = Y' sigma left double precision"
             )
         target = self.z + drive
-        if math.isinf(self.distance):
+        if math.isinf(self.squared_distance):
             self._keep(x)
-        fresh = self.distance == 0.0
+        fresh = self.squared_distance == 0.0
         residual = gradient(x, self.weights, self.G) - target
         step, length = self._chord(residual, law)
-        if math.sqrt(self.distance) + length > RADIUS and not fresh:
+        if math.sqrt(self.squared_distance) + length > RADIUS and not fresh:
             self._keep(x)
             step, length = self._chord(residual, law)
         following = x - step
-        inside = math.sqrt(self.distance) + length <= RADIUS
+        inside = math.sqrt(self.squared_distance) + length <= RADIUS
         if inside and _positive_definite(_pseudo_inertia(following.reshape(-1, 10))).all():
             moved = x - self.reference
             floor = float(self.weights.min())
-            distance = self.distance - 2.0 * float(moved @ residual) / floor + length**2
-            self.z, self.distance = target, max(distance, 0.0)
+            squared = self.squared_distance - 2.0 * float(moved @ residual) / floor + length**2
+            self.z, self.squared_distance = target, max(squared, 0.0)
             return following
-        self.distance = math.inf  # the exact step computes its own Hessians
+        self.squared_distance = math.inf  # the exact step computes its own Hessians
         following = mirror_step(x, target, self.weights, self.G, law)
         self.z = target
         return following
 
     def _keep(self, x: np.ndarray) -> None:
         """Keep the Hessian at x."""
-        self.reference, self.distance = np.array(x, dtype=float), 0.0
+        self.reference, self.squared_distance = np.array(x, dtype=float), 0.0
         self._hessian = self._hessian_at(x)
 
     def _hessian_at(self, x: np.ndarray) -> np.ndarray:

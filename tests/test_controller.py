@@ -283,8 +283,11 @@ def test_default_law_describe_and_regressor_size_check(two_link, ur5):
     ctrl = AdaptiveController(two_link, K=[10, 20], Lambda=5, adapt_friction=False)
     assert ctrl.law_name == "exponential"
     assert ctrl.describe() == (
-        "law exponential (own units), friction not adapted, K = diag(10, 20), Lambda = 5"
+        "law exponential (own units), friction not adapted, K = diag(10, 20), Lambda = 5 "
+        "(no scaling: own units are SI units)"
     )
+    designed = AdaptiveController(ur5, "barrier", K=10.0, Lambda=5.0)  # it designs one
+    assert designed.scaling is not None and designed.describe().endswith("Lambda = 5")
     with pytest.raises(InputError, match="regressor has nv = 6, the robot has nv = 2"):
         AdaptiveController(two_link, K=1, Lambda=1, regressor=ur5.dynamics_regressor)
     with pytest.raises(InputError, match="regressor must be a pinadapt Regressor .*, got object$"):
@@ -482,7 +485,9 @@ def test_describe_a_one_joint_robot(write_urdf):
 
     robot = pinadapt.load_robot(write_urdf(chain_urdf(["revolute"])))
     ctrl = AdaptiveController(robot, "slotine-li", K=5.0, Lambda=[7.0], adapt_friction=False)
-    assert ctrl.describe().endswith("friction not adapted, K = 5, Lambda = 7")
+    assert ctrl.describe().endswith(
+        "friction not adapted, K = 5, Lambda = 7 (no scaling: own units are SI units)"
+    )
 
 
 def test_a_scaling_without_layout_gets_the_controllers(two_link):

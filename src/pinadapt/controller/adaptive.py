@@ -423,13 +423,18 @@ class AdaptiveController:
         return self._estimator.estimate[self._p :]
 
     def describe(self) -> str:
-        """Law and gains in one line, for reports and legends."""
+        """Law and gains in one line, for reports and legends. Without a scaling a law's
+        "own units" are SI units, which the line then says.
+        """
         friction = self._laws[1].describe() if self.adapt_friction else "not adapted"
-        return (
+        text = (
             f"law {self._laws[0].describe()}, friction {friction}, "
             f"K = {self.K_schedule.describe() if self.K_schedule else gain_text(self.K)}, "
             f"Lambda = {gain_text(self.Lambda)}"
         )
+        if self.scaling is None and "own units" in text:
+            text += " (no scaling: own units are SI units)"
+        return text
 
     def step(self, q, dq, q_des, dq_des, ddq_des, dt: float) -> np.ndarray:
         """One control period: the torque (nv,) [N m] for the measured state, then the

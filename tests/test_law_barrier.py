@@ -7,6 +7,7 @@ import warnings
 import numpy as np
 import pinocchio as pin
 import pytest
+import scipy.linalg
 
 from pinadapt import InputError, SimulationError
 from pinadapt.laws import REGISTRY, BarrierLaw, SlotineLiLaw, describe_laws, make_law
@@ -149,10 +150,14 @@ def test_the_hessian_is_computed_again_exactly_when_the_step_would_leave_its_rad
     law = barrier_on(rng, 2, barrier=1e-2)
     dual = law._dual
     direction = rng.normal(size=law.estimate.size) / np.sqrt(law._gain)
-    unit = dual_norm(law, 1e-3 * direction)
+    # the first step's length in the norm of the barrier's Hessian B at the start
+    step = law.small_signal_gain() @ (1e-3 * direction)
+    B = barrier_law._barrier_hessians(barrier_law._inverse_terms(law.estimate), law._weights)
+    unit = math.sqrt(step @ scipy.linalg.block_diag(*B) @ step / law._weights.min())
+    assert unit < dual_norm(law, 1e-3 * direction)  # B < H = G + B
     law.update(0.3 * barrier_law.RADIUS / unit * direction, 1e-3)  # the first: computed
     reference, moved = dual.reference.copy(), math.sqrt(dual.squared_distance)
-    # the distance kept is the step's length in that Hessian's norm
+    # the distance kept is the step's length in that norm
     assert moved == pytest.approx(0.3 * barrier_law.RADIUS, rel=1e-6)
     law.update(0.3 * barrier_law.RADIUS / unit * direction, 1e-3)
     np.testing.assert_array_equal(dual.reference, reference)  # 0.6 RADIUS: kept
@@ -339,8 +344,8 @@ def test_the_mirror_equation_holds_for_long_damped_steps_too():
         pi = law.estimate.copy()
         u = rng.normal(size=pi.size) * size / np.sqrt(law._gain)
         law.update(u, 1e-3)
-        after = law.estimate.copy()
-        assert consistent_by_pinocchio(after)
+        assert consistent_by_pinocchio(law.estimate)
+        after = settle(law)
         change = closed_form_gradient(law, after) - closed_form_gradient(law, pi)
         np.testing.assert_allclose(change, 1e-3 * u, rtol=1e-6, atol=1e-8 * np.abs(1e-3 * u).max())
 

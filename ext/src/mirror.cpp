@@ -81,11 +81,12 @@ MirrorPart::MirrorPart(const Vector& initial, const Vector& gain, const Vector& 
   }
   pair_start_.push_back(pair_terms_.size());
   for (Vector* v : {&point_, &drive_, &gradient_, &target_, &residual_, &step_, &following_,
-                    &z_, &reference_, &gradient_x_, &z_next_, &gradient_next_})
+                    &z_, &reference_, &gradient_x_, &z_next_, &gradient_next_, &pushed_})
     v->setZero(m_);
   for (Matrix4s* list : {&J_, &J_inverse_, &J_following_, &J_following_inverse_})
     list->resize(static_cast<size_t>(bodies_));
   blocks_.resize(static_cast<size_t>(bodies_));
+  barrier_reference_.resize(static_cast<size_t>(bodies_));
   block_llt_.resize(static_cast<size_t>(bodies_));
   block_lu_.resize(static_cast<size_t>(bodies_));
   block_uses_lu_.assign(static_cast<size_t>(bodies_), 0);
@@ -135,8 +136,8 @@ void MirrorPart::set(const Eigen::Ref<const Vector>& state) {
   if (std::isfinite(squared_distance_)) {  // the kept Hessian, computed again at its reference
     point_ = reference_;
     inverses_at_point();
-    barrier_blocks(J_inverse_);
-    factor();
+    keep();
+    squared_distance_ = state[n + 2 * m_];
   }
   point_ = x_.segment(start_, m_);
   inverses_at_point();
@@ -185,18 +186,18 @@ void MirrorPart::trial(const Eigen::Ref<const Vector>& u, double dt, double time
   }
   const bool fresh = squared_distance_ == 0.0;
   residual_ = gradient_x_ - target_;
-  double length = solve(time);
+  double length = chord(time);
   if (std::sqrt(squared_distance_) + length > kRadius && !fresh) {
     inverses_at_point();
     keep();
-    length = solve(time);
+    length = chord(time);
   }
   z_next_ = target_;
   following_ = point_ - step_;
   if (std::sqrt(squared_distance_) + length <= kRadius) {
     pseudo_inertia(following_, J_following_);
     if (positive_definite(J_following_, J_following_inverse_)) {
-      const double moved = (point_ - reference_).dot(residual_);
+      const double moved = (point_ - reference_).dot(pushed_);
       squared_distance_next_ =
           std::max(squared_distance_ - 2.0 * moved / floor_ + length * length, 0.0);
       gradient(following_, J_following_inverse_, gradient_next_);
@@ -286,6 +287,7 @@ void MirrorPart::barrier_blocks(const Matrix4s& inverse) {
 
 void MirrorPart::keep() {
   barrier_blocks(J_inverse_);
+  barrier_reference_ = blocks_;
   factor();
   reference_ = point_;
   squared_distance_ = 0.0;
@@ -368,6 +370,14 @@ double MirrorPart::solve(double time) {
     throw SimulationError{not_finite(label_, body, ""), time};
   }
   return length;
+}
+
+double MirrorPart::chord(double time) {
+  solve(time);
+  for (Eigen::Index b = 0; b < bodies_; ++b)
+    pushed_.segment<10>(10 * b).noalias() =
+        barrier_reference_[static_cast<size_t>(b)] * step_.segment<10>(10 * b);
+  return std::sqrt(std::max(step_.dot(pushed_), 0.0) / floor_);
 }
 
 void MirrorPart::coupled_solve() {

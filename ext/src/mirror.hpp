@@ -72,7 +72,11 @@ class MirrorPart {
   // floor); throws SimulationError (at ``time``) when it is not finite.
   double solve(double time);
   void coupled_solve();
-  // Keep the Hessian at point_ (whose J^-1 is J_inverse_): reference_ = point_, distance 0.
+  // The chord step: solve(), then pushed_ = B_0 step_ (B_0: the barrier's blocks kept with
+  // the factor); returns the step's length sqrt(step' B_0 step / floor) in B_0's norm.
+  double chord(double time);
+  // Keep the Hessian at point_ (whose J^-1 is J_inverse_), and the barrier's blocks:
+  // reference_ = point_, distance 0.
   void keep();
   // The exact step to target_ from point_ by damped Newton (pinadapt.laws.barrier.
   // mirror_step), into point_, J_inverse_ and gradient_.
@@ -80,8 +84,9 @@ class MirrorPart {
 
   Vector initial_, x_, next_, gain_, lower_, weights_;
   // DualMirror's state (z_, reference_, squared_distance_: ||x - reference||^2 in the kept
-  // Hessian's norm, inf when none is kept), the gradient at x_, and their trial values.
-  Vector z_, reference_, gradient_x_, z_next_, gradient_next_;
+  // barrier Hessian's norm, inf when none is kept), the gradient at x_, and their trial
+  // values; B_0 step.
+  Vector z_, reference_, gradient_x_, z_next_, gradient_next_, pushed_;
   double squared_distance_ = 0.0, squared_distance_next_ = 0.0;
   Eigen::Index start_, bodies_, m_;
   bool diagonal_;
@@ -103,7 +108,7 @@ class MirrorPart {
   // Work buffers.
   Vector point_, drive_, gradient_, target_, residual_, step_, following_;
   Matrix4s J_, J_inverse_, J_following_, J_following_inverse_;
-  Blocks blocks_;
+  Blocks blocks_, barrier_reference_;
   // The kept factor: a diagonal G's per-body Cholesky (or LU where rounding failed it), a
   // coupled G's body_ and llt_ below, or the LU of the whole H_ (use_lu_).
   std::vector<Eigen::LLT<Block>, Eigen::aligned_allocator<Eigen::LLT<Block>>> block_llt_;

@@ -28,8 +28,9 @@ MAX_ITERATIONS = 100
 #: when the Newton step is below rounding (1e-13 of the estimate).
 TOLERANCE = 1e-8
 #: The Hessian kept across periods serves while the estimate stays within this distance
-#: of where it was computed, in that Hessian's norm (Dikin radii, dimensionless): there
-#: the true Hessian is within a factor (1 - RADIUS)^-2 = 1.78 of it either way.
+#: of where it was computed, in the norm of the barrier's Hessian there (Dikin radii of
+#: the barrier, dimensionless): there the barrier's Hessian, the part of the Hessian that
+#: changes, is within a factor (1 - RADIUS)^-2 = 1.78 of the kept one either way.
 RADIUS = 0.25
 
 
@@ -70,8 +71,10 @@ class BarrierLaw(EstimationLaw):
     Each period takes one step toward it, x+ = x - H_0^-1 (grad psi(x) - z+), with H_0 the
     Hessian at an earlier estimate x_0 kept across periods (a chord step of Newton's
     method), and computes H_0 anew at x when the step would take the estimate beyond
-    :data:`RADIUS` of x_0 in H_0's norm (the norm of the self-concordant psi / beta, so
-    every such point is consistent, and H is within (1 - RADIUS)^-2 of H_0 there). What
+    :data:`RADIUS` of x_0 in the norm of the barrier's Hessian B_0 at x_0 (H = G + B and G
+    is constant; the barrier -sum_b (w_b / min w) log det J_b is self-concordant, so every
+    such point is consistent and B is within (1 - RADIUS)^-2 of B_0 there, hence H - H_0
+    within ((1 - RADIUS)^-2 - 1) H_0: each step leaves at most 0.78 of what it takes). What
     one step leaves of the distance to grad psi^-1(z+) stays in z, and the next step takes
     it with the next input: the estimate lags the exact law's by a fraction of one
     period's step, shrinks geometrically to it when the input stops, and never drifts
@@ -272,10 +275,11 @@ class DualMirror:
     :class:`BarrierLaw` docstring says how a period uses them).
 
     G is (10 nb, 10 nb), or (10 nb,) for a diagonal one (then the bodies decouple and each
-    solve is nb solves of 10 x 10); weights (nb,) > 0. Distances are in psi / min(weights),
-    which is self-concordant (each barrier term has a weight >= 1). State: ``z`` (10 nb,),
-    ``reference`` x_0 (10 nb,) and ``squared_distance`` ||x - x_0||^2 in H(x_0)'s norm, inf
-    when no Hessian is kept (then the next period computes one).
+    solve is nb solves of 10 x 10); weights (nb,) > 0. Decrements and distances are in psi
+    / min(weights) and its barrier, which are self-concordant (each barrier term has a
+    weight >= 1). State: ``z`` (10 nb,), ``reference`` x_0 (10 nb,) and
+    ``squared_distance`` ||x - x_0||^2 in the norm of the barrier's Hessian at x_0, inf when
+    no Hessian is kept (then the next period computes one).
     """
 
     def __init__(self, x: np.ndarray, weights: np.ndarray, G: np.ndarray):
@@ -284,6 +288,7 @@ class DualMirror:
         self.reference = np.array(x, dtype=float)
         self.squared_distance = math.inf
         self._hessian: np.ndarray | None = None
+        self._barrier = np.zeros((0, 10, 10))
 
     def state(self) -> np.ndarray:
         """(z, reference, squared_distance) as one vector (20 nb + 1,), as the compiled
@@ -315,16 +320,16 @@ class DualMirror:
             self._keep(x)
         fresh = self.squared_distance == 0.0
         residual = gradient(x, self.weights, self.G) - target
-        step, length = self._chord(residual, law)
+        step, pushed, length = self._chord(residual, law)
         if math.sqrt(self.squared_distance) + length > RADIUS and not fresh:
             self._keep(x)
-            step, length = self._chord(residual, law)
+            step, pushed, length = self._chord(residual, law)
         following = x - step
         inside = math.sqrt(self.squared_distance) + length <= RADIUS
         if inside and _positive_definite(_pseudo_inertia(following.reshape(-1, 10))).all():
             moved = x - self.reference
             floor = float(self.weights.min())
-            squared = self.squared_distance - 2.0 * float(moved @ residual) / floor + length**2
+            squared = self.squared_distance - 2.0 * float(moved @ pushed) / floor + length**2
             self.z, self.squared_distance = target, max(squared, 0.0)
             return following
         self.squared_distance = math.inf  # the exact step computes its own Hessians
@@ -333,20 +338,29 @@ class DualMirror:
         return following
 
     def _keep(self, x: np.ndarray) -> None:
-        """Keep the Hessian at x."""
+        """Keep the Hessian at x, and the barrier's."""
         self.reference, self.squared_distance = np.array(x, dtype=float), 0.0
         self._hessian = self._hessian_at(x)
 
     def _hessian_at(self, x: np.ndarray) -> np.ndarray:
+        """H(x), (10 nb, 10 nb) or per body (nb, 10, 10) for a diagonal G; the barrier's
+        blocks into ``_barrier``.
+        """
         A = _inverse_terms(x)
+        self._barrier = _barrier_hessians(A, self.weights)
         if self.G.ndim == 1:
             return _body_hessians(A, self.weights, self.G)
         return _hessian(A, self.weights, self.G)
 
-    def _chord(self, residual: np.ndarray, law: str) -> tuple[np.ndarray, float]:
-        """H_0^-1 residual and its length in H_0's norm."""
+    def _chord(self, residual: np.ndarray, law: str) -> tuple[np.ndarray, np.ndarray, float]:
+        """s = H_0^-1 residual, B_0 s and the length of s in B_0's norm (B_0: the barrier's
+        Hessian at the reference).
+        """
         assert self._hessian is not None
-        return _newton_step(self._hessian, residual, float(self.weights.min()), law)
+        floor = float(self.weights.min())
+        step, _ = _newton_step(self._hessian, residual, floor, law)
+        pushed = np.einsum("bkl,bl->bk", self._barrier, step.reshape(-1, 10)).reshape(-1)
+        return step, pushed, math.sqrt(max(float(step @ pushed), 0.0) / floor)
 
 
 def gradient(x: np.ndarray, weights: np.ndarray, G: np.ndarray) -> np.ndarray:

@@ -18,12 +18,17 @@ from pathlib import Path
 import numpy as np
 import tables
 
+from pinadapt.output.files import file_stem
+
 
 def law_rows(folder: Path, times: list[float]) -> tuple[str, dict[str, str]]:
-    """(robot, {law: "change at each time / consistent fraction"}) of one drift run."""
+    """(robot, {law: "change at each time / consistent fraction"}) of one drift run, the
+    laws as the run named them (its metrics.json), in its order, without ``none``.
+    """
     cells, robot = {}, folder.name
-    for path in sorted(folder.glob("timeseries-*.npz")):
-        data = np.load(path)
+    labels = json.loads((folder / "metrics.json").read_text())["cases"]
+    for label in (name for name in labels if name != "none"):
+        data = np.load(folder / f"timeseries-{file_stem(label)}.npz")
         meta = json.loads(str(data["meta"]))
         robot = meta["info"]["robot"]
         t, change = data["t"], data["relative_parameter_change"]
@@ -31,9 +36,7 @@ def law_rows(folder: Path, times: list[float]) -> tuple[str, dict[str, str]]:
         upto = [f"{change[t <= s].max():.3g}" if t[-1] >= s else "-" for s in times]
         consistent = float(np.mean(np.all(eigen > 0, axis=1))) if eigen.size else 1.0
         stopped = "" if meta["completed"] else f" (stopped at {t[-1]:.3g} s)"
-        cells[path.stem.removeprefix("timeseries-")] = (
-            f"{' / '.join(upto)}{stopped} | {100 * consistent:.3g} %"
-        )
+        cells[label] = f"{' / '.join(upto)}{stopped} | {100 * consistent:.3g} %"
     return robot, cells
 
 

@@ -76,10 +76,11 @@ class BarrierLaw(EstimationLaw):
     such point is consistent and B is within (1 - RADIUS)^-2 of B_0 there, hence H - H_0
     within ((1 - RADIUS)^-2 - 1) H_0: each step leaves at most 0.78 of what it takes). What
     one step leaves of the distance to grad psi^-1(z+) stays in z, and the next step takes
-    it with the next input: the estimate lags the exact law's by a fraction of one
-    period's step, shrinks geometrically to it when the input stops, and never drifts
-    from it, because z itself is exact. A step longer than :data:`RADIUS` (an input far
-    beyond tracking, e.g. a payload picked up) is solved exactly by damped Newton on the
+    it with the next input: the estimate lags the exact law's (by under 0.3 of one
+    period's motion in default runs, ``benchmarks/mirror_lag.py``), reaches it
+    geometrically when the input stops, and never drifts from it, because z itself is
+    exact. A step longer than :data:`RADIUS` (an input far beyond tracking) is solved
+    exactly by damped Newton on the
     self-concordant phi(x) = (psi(x) - x'z+) / beta from x: the step x -= dx / (1 +
     lambda) (lambda the Newton decrement) stays inside the Dikin ellipsoid, hence in J > 0,
     at every iterate, until (lambda / (1 - lambda))^2, the bound on the next decrement

@@ -94,14 +94,17 @@ def test_random_states_give_the_python_torque(robot, law, rng):
     estimate in a period, through many damped iterations: there the two solves' rounding
     parts the estimates by up to 6e-7 along directions no torque sees, and the torques by
     up to 1.1e-9 N m of 71 N m (measured); tested to 1e-10 relative, estimates to 1e-5. On
-    the other robots the family agrees as the other laws do (at most 7.7e-13 N m, 6.2e-13).
+    the other robots the family's torques agree to 1e-12 N m plus 1e-12 of the torque's
+    size (measured: at most 1.3e-13 of it, two_link and Panda): its chord step takes the
+    difference of two gradients of the size of grad psi, solved by LU in Python and by a
+    Cholesky of the Schur complement in C++.
     """
     nv = robot.nv
     A = rng.standard_normal((nv, nv))
     K = 10.0 * (A @ A.T / nv + np.eye(nv))
     fast, slow = pair(robot, law, K=K, Lambda=rng.uniform(1, 5, nv), sign_width=None)
     loose = law in MIRROR and robot.name == "double_pendulum_continuous"
-    rtol, estimates = (1e-10, 1e-5) if loose else (1e-13, 1e-13) if law in MIRROR else (0.0, 1e-13)
+    rtol, estimates = (1e-10, 1e-5) if loose else (0.0, 1e-13)
     for _ in range(30):
         fast.reset()
         slow.reset()
@@ -111,7 +114,8 @@ def test_random_states_give_the_python_torque(robot, law, rng):
         for dt in rng.uniform(0.5e-3, 2e-3, 3):  # a real loop's period jitters
             tau = fast.step(q, 0.3 * dq, q_des, dq_des, ddq_des, dt)
             expected = slow.step(q, 0.3 * dq, q_des, dq_des, ddq_des, dt)
-            np.testing.assert_allclose(tau, expected, rtol=rtol, atol=1e-12)
+            size = 1e-12 * np.abs(expected).max() if law in MIRROR else 0.0
+            np.testing.assert_allclose(tau, expected, rtol=rtol, atol=1e-12 + size)
         np.testing.assert_allclose(fast.estimator.estimate, slow.estimator.estimate, atol=estimates)
     assert fast.time == slow.time
 

@@ -2,6 +2,7 @@
 
 import dataclasses
 import math
+import pickle
 import warnings
 
 import numpy as np
@@ -143,6 +144,26 @@ def test_the_estimate_lags_the_exact_law_by_a_fraction_of_a_step_and_never_drift
         law.update(np.zeros(law.estimate.size), 1e-3)
     lag = closed_form_gradient(law, law.estimate) - dual.z
     assert dual_norm(law, lag) < 1e-9
+
+
+def test_a_law_pickled_before_its_dual_point_starts_it_from_its_estimate():
+    """A state saved by pinadapt before the dual form has no ``_dual``: unpickled, the law
+    goes on as one reset at that estimate (z = grad psi of it)."""
+    rng = np.random.default_rng(23)
+    law = barrier_on(rng, 2, barrier=1e-2)
+    u = rng.normal(size=law.estimate.size) / np.sqrt(law._gain)
+    law.update(u, 1e-3)
+    old = law.__dict__.copy()
+    del old["_dual"]
+    restored = pickle.loads(pickle.dumps(law))
+    restored.__dict__.clear()
+    restored.__setstate__(old)
+    np.testing.assert_allclose(
+        restored._dual.z, closed_form_gradient(law, law.estimate), rtol=1e-9, atol=1e-12
+    )
+    assert math.isinf(restored._dual.squared_distance)
+    restored.update(u, 1e-3)
+    assert consistent_by_pinocchio(restored.estimate)
 
 
 def test_the_hessian_is_computed_again_exactly_when_the_step_would_leave_its_radius():

@@ -80,15 +80,14 @@ class BarrierLaw(EstimationLaw):
     period's motion in default runs, ``benchmarks/mirror_lag.py``), reaches it
     geometrically when the input stops, and never drifts from it, because z itself is
     exact. A step longer than :data:`RADIUS` (an input far beyond tracking) is solved
-    exactly by damped Newton on the
-    self-concordant phi(x) = (psi(x) - x'z+) / beta from x: the step x -= dx / (1 +
-    lambda) (lambda the Newton decrement) stays inside the Dikin ellipsoid, hence in J > 0,
-    at every iterate, until (lambda / (1 - lambda))^2, the bound on the next decrement
-    after a full step, is below :data:`TOLERANCE`. The consistency guarantee does not rest
-    on the radius or the tolerance: every iterate is checked consistent, and one that
-    rounding pushed out is not taken. A step too long for :data:`MAX_ITERATIONS` (each
-    damped iteration lowers phi by at least 1/4 - log(5/4) = 0.027) stops at its last
-    iterate, consistent, and the rest stays in z.
+    exactly by damped Newton on the self-concordant phi(x) = (psi(x) - x'z+) / beta from
+    x: the step x -= dx / (1 + lambda) (lambda the Newton decrement) stays inside the Dikin
+    ellipsoid, hence in J > 0, at every iterate, until (lambda / (1 - lambda))^2, the bound
+    on the next decrement after a full step, is below :data:`TOLERANCE`. The consistency
+    guarantee does not rest on the radius or the tolerance: every iterate is checked
+    consistent, and one that rounding pushed out is not taken. A step too long for
+    :data:`MAX_ITERATIONS` (each damped iteration lowers phi by at least 1/4 - log(5/4) =
+    0.027) stops at its last iterate, consistent, and the rest stays in z.
 
     Armature and friction (after the bodies) follow the projected gradient x+ = max(0, x +
     dt Gamma u): rotor inertia and friction stay >= 0. Entries of a regressor of its own
@@ -171,6 +170,14 @@ class BarrierLaw(EstimationLaw):
         )
         self._publish(estimate)
         self._start_dual()
+
+    def __setstate__(self, state: dict) -> None:
+        """Unpickle; a law pickled before it kept its dual point starts it from its
+        estimate (z = grad psi of it, no Hessian kept).
+        """
+        self.__dict__.update(state)
+        if "_dual" not in state:
+            self._start_dual()
 
     def _start_dual(self) -> None:
         """z = grad psi of the bodies' estimate, no Hessian kept (after reset or a change of

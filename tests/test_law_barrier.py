@@ -1,5 +1,6 @@
 """The barrier law: mirror descent on Slotine-Li's quadratic plus a log-det barrier."""
 
+import copy
 import dataclasses
 import math
 import pickle
@@ -144,6 +145,35 @@ def test_the_estimate_lags_the_exact_law_by_a_fraction_of_a_step_and_never_drift
         law.update(np.zeros(law.estimate.size), 1e-3)
     lag = closed_form_gradient(law, law.estimate) - dual.z
     assert dual_norm(law, lag) < 1e-9
+
+
+def test_the_dual_state_put_back_continues_the_run_exactly():
+    """state() into another law at the same estimate (as the compiled period's write-back
+    does): the next periods are the same, the kept Hessian computed again at its point."""
+    rng = np.random.default_rng(24)
+    law = barrier_on(rng, 2, barrier=1e-2)
+    inputs = rng.normal(size=(6, law.estimate.size)) / np.sqrt(law._gain)
+    for u in inputs[:3]:
+        law.update(u, 1e-3)
+    assert 0.0 < law._dual.squared_distance < math.inf  # a kept Hessian, moved from
+    other = copy.deepcopy(law)
+    other._dual = barrier_law.DualMirror(law.estimate[:20], law._weights, law._inverse_gain)
+    other._dual.set_state(law._dual.state())
+    for u in inputs[3:]:
+        law.update(u, 1e-3)
+        other.update(u, 1e-3)
+        np.testing.assert_array_equal(other.estimate, law.estimate)
+
+
+def test_a_step_exactly_at_the_radius_is_a_chord_step(monkeypatch):
+    rng = np.random.default_rng(25)
+    law = barrier_on(rng, 2, barrier=1e-2)
+    u = rng.normal(size=law.estimate.size) / np.sqrt(law._gain)
+    probe = copy.deepcopy(law)
+    probe.update(u, 1e-3)  # its first step from a fresh Hessian: the distance is its length
+    monkeypatch.setattr(barrier_law, "RADIUS", math.sqrt(probe._dual.squared_distance))
+    law.update(u, 1e-3)
+    assert law._dual.squared_distance == probe._dual.squared_distance  # kept, not exact
 
 
 def test_a_law_pickled_before_its_dual_point_starts_it_from_its_estimate():

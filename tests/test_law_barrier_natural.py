@@ -191,15 +191,32 @@ def test_closed_loop_completes_consistent_and_tracks_within_1_2_of_slotine_li(tw
 
 
 def test_options_registry_and_errors():
-    for bad in ({"share": 0.0}, {"share": 1.0}, {"cap": 0.0}, {"gamma": -1.0}, {"barrier": 0}):
-        with pytest.raises(InputError):
+    for bad, message in (
+        ({"share": 0.0}, "barrier-natural law share must be in (0, 1), got 0.0"),
+        ({"share": 1.0}, "barrier-natural law share must be in (0, 1), got 1.0"),
+        ({"cap": 0.0}, "barrier-natural law cap must be a positive number, got 0.0"),
+        ({"gamma": -1.0}, "barrier-natural law gamma must be a positive number, got -1.0"),
+        ({"barrier": 0}, "barrier law weight must be a positive number, got 0"),
+    ):
+        with pytest.raises(InputError) as caught:
             BarrierNaturalLaw(**bad)
+        assert str(caught.value) == message
+    defaults = BarrierNaturalLaw()
+    assert (defaults.gamma, defaults.share, defaults.cap) == (1.0, 0.1, 5.0)
     with pytest.raises(InputError, match="unidentifiable weight"):
         BarrierNaturalLaw(unidentifiable=2.0)
     with pytest.raises(InputError, match="two positive factors"):
         BarrierNaturalLaw().designed([1.0, 0.0])
-    with pytest.raises(InputError, match="reset it before use"):
+    with pytest.raises(InputError, match="^barrier-natural law: reset it before use$"):
         BarrierNaturalLaw().update(np.zeros(10), 1e-3)
+    with pytest.raises(InputError, match="^the barrier-natural law needs the parameter layout"):
+        BarrierNaturalLaw().reset(np.zeros(10))
+    rng = np.random.default_rng(8)
+    reset, start, scaling = law_on(rng, 2, unidentifiable=0.5)
+    # the barrier part has the law's options; a designed copy is reset before use
+    assert reset._parts[0].unidentifiable == 0.5 and reset._parts[0].barrier == 1e-2
+    with pytest.raises(InputError, match="reset it before use"):
+        reset.designed([1.0, 2.0]).update(np.zeros(start.size), 1e-3)
     # a law without parts has nothing for the scenario to design part by part
     assert make_law("barrier").design_components() is None
     with pytest.raises(NotImplementedError, match="no parts"):

@@ -162,9 +162,7 @@ class BarrierLaw(EstimationLaw):
         self._lower = np.full(estimate.size, -np.inf)
         self._lower[stop:] = 0.0
         estimate[stop:] = np.maximum(estimate[stop:], 0.0)
-        _lift_inconsistent(
-            estimate[start:stop].reshape(-1, 10), scaling.scales[start:stop].reshape(-1, 10)
-        )
+        _lift_inconsistent(_per_body(estimate[start:stop]), _per_body(scaling.scales[start:stop]))
         self._inverse_gain = _inverse_gain(
             self._gain[start:stop], _body_directions(scaling), self.unidentifiable
         )
@@ -210,7 +208,7 @@ class BarrierLaw(EstimationLaw):
         gain = np.diag(self._gain)
         start, stop = self._layout.other, self._layout.other + 10 * self._layout.bodies
         if stop > start:
-            pi = self._estimate[start:stop].reshape(-1, 10)
+            pi = _per_body(self._estimate[start:stop])
             gain[start:stop, start:stop] = mirror_gain(pi, self._weights, self._inverse_gain)
         return gain
 
@@ -290,13 +288,14 @@ class DualMirror:
     no Hessian is kept (then the next period computes one).
     """
 
+    _hessian: np.ndarray | None = None  # H(reference), set with the reference
+    _barrier: np.ndarray = np.zeros((0, 10, 10))  # the barrier's blocks at the reference
+
     def __init__(self, x: np.ndarray, weights: np.ndarray, G: np.ndarray):
         self.weights, self.G = weights, G
-        self.z = gradient(x, weights, G) if x.size else np.zeros(0)
-        self.reference = np.array(x, dtype=float)
+        self.z = gradient(x, weights, G)
+        self.reference = x.copy()
         self.squared_distance = math.inf
-        self._hessian: np.ndarray | None = None
-        self._barrier = np.zeros((0, 10, 10))
 
     def state(self) -> np.ndarray:
         """(z, reference, squared_distance) as one vector (20 nb + 1,), as the compiled
@@ -318,7 +317,7 @@ class DualMirror:
         > 0). Errors name ``law`` and the body, whose parameters start at ``first`` + 10 b.
         """
         if not np.all(np.isfinite(drive)):
-            body = int(np.flatnonzero(~np.isfinite(drive.reshape(-1, 10)).all(axis=1))[0])
+            body = int(np.flatnonzero(~np.isfinite(_per_body(drive)).all(axis=1))[0])
             raise SimulationError(
                 f"{law}: the step of body {body} (parameters {first + 10 * body}..) "
                 "is not finite: the input u = Y' sigma left double precision"
@@ -334,7 +333,7 @@ class DualMirror:
             step, pushed, length = self._chord(residual, law)
         following = x - step
         inside = math.sqrt(self.squared_distance) + length <= RADIUS
-        if inside and _positive_definite(_pseudo_inertia(following.reshape(-1, 10))).all():
+        if inside and _positive_definite(_pseudo_inertia(_per_body(following))).all():
             moved = x - self.reference
             floor = float(self.weights.min())
             squared = self.squared_distance - 2.0 * float(moved @ pushed) / floor + length**2
@@ -347,7 +346,7 @@ class DualMirror:
 
     def _keep(self, x: np.ndarray) -> None:
         """Keep the Hessian at x, and the barrier's."""
-        self.reference, self.squared_distance = np.array(x, dtype=float), 0.0
+        self.reference, self.squared_distance = x.copy(), 0.0
         self._hessian = self._hessian_at(x)
 
     def _hessian_at(self, x: np.ndarray) -> np.ndarray:
@@ -367,8 +366,13 @@ class DualMirror:
         assert self._hessian is not None
         floor = float(self.weights.min())
         step, _ = _newton_step(self._hessian, residual, floor, law)
-        pushed = np.einsum("bkl,bl->bk", self._barrier, step.reshape(-1, 10)).reshape(-1)
+        pushed = (self._barrier @ _per_body(step)[:, :, None]).ravel()
         return step, pushed, math.sqrt(max(float(step @ pushed), 0.0) / floor)
+
+
+def _per_body(v: np.ndarray) -> np.ndarray:
+    """The bodies' parameters (10 nb,) as rows (nb, 10), a view."""
+    return v.reshape(v.size // 10, 10)
 
 
 def gradient(x: np.ndarray, weights: np.ndarray, G: np.ndarray) -> np.ndarray:
@@ -379,12 +383,12 @@ def gradient(x: np.ndarray, weights: np.ndarray, G: np.ndarray) -> np.ndarray:
 def _gradient(A: np.ndarray, x: np.ndarray, weights: np.ndarray, G: np.ndarray) -> np.ndarray:
     """grad psi(x) from A = J^-1 dJ/dpi_k (nb, 10, 4, 4) at x."""
     quadratic = G * x if G.ndim == 1 else G @ x
-    return quadratic - (weights[:, None] * np.einsum("bkii->bk", A)).reshape(-1)
+    return quadratic - (weights[:, None] * np.trace(A, axis1=2, axis2=3)).ravel()
 
 
 def _inverse_terms(x: np.ndarray) -> np.ndarray:
     """J_b^-1 dJ/dpi_k (nb, 10, 4, 4) at the bodies x (10 nb,)."""
-    return np.linalg.inv(_pseudo_inertia(x.reshape(-1, 10)))[:, None] @ pseudo.BASIS[None]
+    return np.linalg.inv(_pseudo_inertia(_per_body(x)))[:, None] @ pseudo.BASIS[None]
 
 
 def _newton_step(
@@ -394,14 +398,14 @@ def _newton_step(
     floor), for a whole Hessian (10 nb, 10 nb) or the bodies' blocks (nb, 10, 10).
     """
     if hessian.ndim == 3:
-        step = np.linalg.solve(hessian, residual.reshape(-1, 10, 1)).reshape(-1)
+        step = np.linalg.solve(hessian, _per_body(residual)[:, :, None]).ravel()
     else:
         step = np.linalg.solve(hessian, residual)
     with np.errstate(over="ignore", invalid="ignore"):  # checked next
         products = step * residual
         length = math.sqrt(max(float(products.sum()), 0.0) / floor)
     if not math.isfinite(length):
-        finite = np.isfinite(products).reshape(-1, 10).all(axis=1)
+        finite = np.isfinite(_per_body(products)).all(axis=1)
         body = int(np.flatnonzero(~finite)[0]) if not finite.all() else 0
         raise SimulationError(
             f"{law}: the step of body {body} is not finite: the input "
@@ -418,7 +422,7 @@ def mirror_step(
     ``law`` and the body.
     """
     floor = float(weights.min())
-    x, J = pi.copy(), _pseudo_inertia(pi.reshape(-1, 10))
+    x, J = pi.copy(), _pseudo_inertia(_per_body(pi))
     for _ in range(MAX_ITERATIONS):
         A = np.linalg.inv(J)[:, None] @ pseudo.BASIS[None]  # (nb, 10, 4, 4): J^-1 dJ/dpi_k
         residual = _gradient(A, x, weights, G) - target
@@ -428,7 +432,7 @@ def mirror_step(
         following = x - step / (1.0 + decrement if damped else 1.0)
         # Every damped iterate is consistent in exact arithmetic; one that rounding
         # pushed out is not taken (the bodies keep their last consistent iterate).
-        J_following = _pseudo_inertia(following.reshape(-1, 10))
+        J_following = _pseudo_inertia(_per_body(following))
         if not _positive_definite(J_following).all():
             break
         x, J = following, J_following
@@ -470,7 +474,7 @@ def _barrier_hessians(A: np.ndarray, weights: np.ndarray) -> np.ndarray:
 def _body_hessians(A: np.ndarray, weights: np.ndarray, G: np.ndarray) -> np.ndarray:
     """Each body's block of the Hessian (nb, 10, 10) for a diagonal quadratic G (10 nb,)."""
     blocks = _barrier_hessians(A, weights)
-    blocks[:, np.arange(10), np.arange(10)] += G.reshape(-1, 10)
+    blocks[:, np.arange(10), np.arange(10)] += _per_body(G)
     return blocks
 
 

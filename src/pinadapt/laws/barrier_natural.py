@@ -210,11 +210,12 @@ class CappedNaturalPart(BarrierLaw):
         """
         super().reset(initial, scaling)
         assert scaling is not None  # the barrier law's reset refuses None
-        start, stop = self._layout.other, self._layout.other + 10 * self._layout.bodies
-        bodies = self._estimate[start:stop].reshape(-1, 10)
-        lifted = np.any(bodies != np.asarray(initial)[start:stop].reshape(-1, 10), 1)
+        nb, start = self._layout.bodies, self._layout.other
+        stop = start + 10 * nb
+        bodies = self._estimate[start:stop].reshape(nb, 10)
+        lifted = np.any(bodies != np.asarray(initial)[start:stop].reshape(nb, 10), 1)
         rate = self.gamma * scaling.reference
-        body_scales = scaling.scales[start:stop].reshape(-1, 10)
+        body_scales = scaling.scales[start:stop].reshape(nb, 10)
         rates = matched_rates(pseudo.pseudo_inertia(bodies), body_scales, rate)
         self._weights = 1.0 / np.where(lifted, rate, rates)
         self._inverse_gain = 1.0 / (self.cap * self._gain[start:stop] / self.gamma)

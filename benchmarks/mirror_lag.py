@@ -38,7 +38,7 @@ def measure(robot_name: str, duration: float) -> list[str]:
     def measured_step(self, x, drive, law, first=0):
         out = step(self, x, drive, law, first)
         exact = barrier.mirror_step(out, self.z, self.weights, self.G, law)
-        H = self._hessian_at(exact)
+        H = barrier.psi_hessian(barrier._inverse_terms(exact), self.weights, self.G)
         H = scipy.linalg.block_diag(*H) if H.ndim == 3 else H
         floor = float(self.weights.min())
 

@@ -306,11 +306,11 @@ class DualMirror:
     def set_state(self, state: np.ndarray) -> None:
         """Put back a :meth:`state`: its Hessian is computed again at the reference."""
         m = self.z.size
-        self.z, self.reference = np.array(state[:m]), np.array(state[m : 2 * m])
-        self.squared_distance = float(state[2 * m])
-        self._hessian = (
-            None if math.isinf(self.squared_distance) else self._hessian_at(self.reference)
-        )
+        self.z, reference, squared = np.array(state[:m]), np.array(state[m : 2 * m]), state[2 * m]
+        self._hessian = None
+        if math.isfinite(squared):
+            self._keep(reference)
+        self.reference, self.squared_distance = reference, float(squared)
 
     def step(self, x: np.ndarray, drive: np.ndarray, law: str, first: int = 0) -> np.ndarray:
         """The estimate after a period of ``drive`` = dt u (10 nb,) from ``x`` (every J_b(x)
@@ -346,18 +346,10 @@ class DualMirror:
 
     def _keep(self, x: np.ndarray) -> None:
         """Keep the Hessian at x, and the barrier's."""
-        self.reference, self.squared_distance = x.copy(), 0.0
-        self._hessian = self._hessian_at(x)
-
-    def _hessian_at(self, x: np.ndarray) -> np.ndarray:
-        """H(x), (10 nb, 10 nb) or per body (nb, 10, 10) for a diagonal G; the barrier's
-        blocks into ``_barrier``.
-        """
         A = _inverse_terms(x)
+        self._hessian = psi_hessian(A, self.weights, self.G)
         self._barrier = _barrier_hessians(A, self.weights)
-        if self.G.ndim == 1:
-            return _body_hessians(A, self.weights, self.G)
-        return _hessian(A, self.weights, self.G)
+        self.reference, self.squared_distance = x.copy(), 0.0
 
     def _chord(self, residual: np.ndarray, law: str) -> tuple[np.ndarray, np.ndarray, float]:
         """s = H_0^-1 residual, B_0 s and the length of s in B_0's norm (B_0: the barrier's
@@ -426,7 +418,7 @@ def mirror_step(
     for _ in range(MAX_ITERATIONS):
         A = np.linalg.inv(J)[:, None] @ pseudo.BASIS[None]  # (nb, 10, 4, 4): J^-1 dJ/dpi_k
         residual = _gradient(A, x, weights, G) - target
-        H = _body_hessians(A, weights, G) if G.ndim == 1 else _hessian(A, weights, G)
+        H = psi_hessian(A, weights, G)
         step, decrement = _newton_step(H, residual, floor, law)
         damped = decrement > 0.25
         following = x - step / (1.0 + decrement if damped else 1.0)
@@ -464,6 +456,13 @@ def _lift_inconsistent(bodies: np.ndarray, body_scales: np.ndarray) -> None:
     lifted = pseudo.lifted(J, body_scales[:, 0], body_scales[:, 4] / body_scales[:, 0], START_FLOOR)
     moved = np.any(lifted != J, axis=(1, 2))
     bodies[moved] = pseudo.parameters(lifted[moved])
+
+
+def psi_hessian(A: np.ndarray, weights: np.ndarray, G: np.ndarray) -> np.ndarray:
+    """H = G + the barrier's blocks from A = J^-1 dJ/dpi_k (nb, 10, 4, 4): (10 nb, 10 nb), or
+    per body (nb, 10, 10) for a diagonal G (10 nb,).
+    """
+    return _body_hessians(A, weights, G) if G.ndim == 1 else _hessian(A, weights, G)
 
 
 def _barrier_hessians(A: np.ndarray, weights: np.ndarray) -> np.ndarray:
